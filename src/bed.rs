@@ -1,0 +1,549 @@
+//! A bed: the die, its grains, and the elementary moves every deposition is made of.
+//!
+//! Moves follow `shared/docs/model.md` ("Contacts, support points, rolling"):
+//! - a grain that no contact constrains **falls** straight down to its first contact;
+//! - a constrained grain whose support points straddle its centre's x is **stable**;
+//! - otherwise it **rolls** about its lowest constraining contact (the paper's rule), or about
+//!   the next one if that roll is blocked at once, until a new contact forms or the pivot
+//!   contact releases it. Walls are frictionless: never a pivot.
+//!
+//! Every move stops [`STOP_SHORT`] contact tolerances short of its time of impact, so no
+//! move ever creates an overlap.
+
+use crate::error::{Error, Result};
+use crate::geom::{Pose, Sense, Vec2, perp, v2};
+use crate::grain::{Boundary, Contact, ContactPoints, Grain};
+use crate::grid::Grid;
+use crate::shape::ShapeSpec;
+use std::f64::consts::{FRAC_PI_2, TAU};
+
+/// Fraction of the contact tolerance by which a move stops short of its time of impact, so
+/// that the gap it leaves lies in (0, contact_tol].
+pub const STOP_SHORT: f64 = 0.25;
+
+/// Length (diameters) of the trial move [`Bed::is_at_rest`] makes and undoes.
+const PROBE_MOVE: f64 = 1e-12;
+
+/// Cap on the moves one grain may make in one sequential settle.
+pub const MAX_SETTLE_MOVES: usize = 200_000;
+
+/// A body a grain can touch or rest on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Owner {
+    /// Another grain, by id.
+    Grain(usize),
+    /// The left wall (x = 0).
+    Left,
+    /// The right wall (x = W).
+    Right,
+    /// The floor (y = 0).
+    Floor,
+}
+
+impl Owner {
+    fn boundary(self, width: f64) -> Option<Boundary> {
+        match self {
+            Owner::Grain(_) => None,
+            Owner::Left => Some(Boundary::LeftWall),
+            Owner::Right => Some(Boundary::RightWall(width)),
+            Owner::Floor => Some(Boundary::Floor),
+        }
+    }
+}
+
+/// What one call of [`Bed::step`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Step {
+    /// The grain is stable; its supports were recorded.
+    Rest,
+    /// It fell by this distance (diameters).
+    Fell(f64),
+    /// It rolled; its centre travelled this arc length (diameters).
+    Rolled(f64),
+    /// Constrained, not stable, and every roll blocked at once: it stays where it is and its
+    /// constraining contacts are recorded as supports.
+    Jammed,
+}
+
+impl Step {
+    /// True for the outcomes in which the grain moved.
+    pub fn moved(self) -> bool {
+        matches!(self, Step::Fell(_) | Step::Rolled(_))
+    }
+}
+
+/// The die with its grains (base grains first).
+#[derive(Clone, Debug)]
+pub struct Bed<G: Grain> {
+    /// The grain shape of this bed.
+    pub spec: ShapeSpec,
+    /// Shared shape data.
+    pub kind: G::Kind,
+    grains: Vec<G>,
+    fixed: Vec<bool>,
+    supports: Vec<Vec<Owner>>,
+    width: f64,
+    tol: f64,
+    grid: Grid,
+    contacts_buf: Vec<(Owner, Contact)>,
+    near_buf: Vec<usize>,
+}
+
+impl<G: Grain> Bed<G> {
+    /// An empty die `width` wide (diameters) for grains of circumradius at most `max_radius`,
+    /// with contact tolerance `tol` (diameters).
+    pub fn new(spec: ShapeSpec, kind: G::Kind, width: f64, max_radius: f64, tol: f64) -> Self {
+        Bed {
+            spec,
+            kind,
+            grains: Vec::new(),
+            fixed: Vec::new(),
+            supports: Vec::new(),
+            width,
+            tol,
+            grid: Grid::new(width, 2.0 * max_radius + 2.0 * tol),
+            contacts_buf: Vec::new(),
+            near_buf: Vec::new(),
+        }
+    }
+
+    /// Adds a grain; returns its id.
+    pub fn push(&mut self, g: G, fixed: bool) -> usize {
+        let id = self.grains.len();
+        let p = g.pose();
+        debug_assert!(g.radius() * 2.0 + 2.0 * self.tol <= self.grid.cell() + 1e-12);
+        self.grid.insert(id, p.x, p.y);
+        self.grains.push(g);
+        self.fixed.push(fixed);
+        self.supports.push(Vec::new());
+        id
+    }
+
+    /// Die width W (diameters).
+    pub fn width(&self) -> f64 {
+        self.width
+    }
+
+    /// Sets the die width (used once the base is complete).
+    pub fn set_width(&mut self, w: f64) {
+        self.width = w;
+    }
+
+    /// Contact tolerance (diameters).
+    pub fn tol(&self) -> f64 {
+        self.tol
+    }
+
+    /// All grains, by id.
+    pub fn grains(&self) -> &[G] {
+        &self.grains
+    }
+
+    /// Grain `i`.
+    pub fn grain(&self, i: usize) -> &G {
+        &self.grains[i]
+    }
+
+    /// True for base grains (they never move).
+    pub fn is_fixed(&self, i: usize) -> bool {
+        self.fixed[i]
+    }
+
+    /// Number of grains, base included.
+    pub fn len(&self) -> usize {
+        self.grains.len()
+    }
+
+    /// True when the bed holds no grain.
+    pub fn is_empty(&self) -> bool {
+        self.grains.is_empty()
+    }
+
+    /// Supports recorded for grain `i` when it last came to rest (empty while it moves).
+    pub fn supports(&self, i: usize) -> &[Owner] {
+        &self.supports[i]
+    }
+
+    /// Replaces the recorded supports of grain `i` (used when loading a snapshot).
+    pub fn set_supports(&mut self, i: usize, s: Vec<Owner>) {
+        self.supports[i] = s;
+    }
+
+    /// Moves grain `i` to `pose`, keeping the neighbour grid current.
+    pub fn set_pose(&mut self, i: usize, pose: Pose) {
+        let old = self.grains[i].pose();
+        self.grains[i].set_pose(pose);
+        self.grid.relocate(i, (old.x, old.y), (pose.x, pose.y));
+    }
+
+    /// Ids of the grains whose centres lie in cells meeting the rectangle.
+    fn near(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, skip: usize) -> Vec<usize> {
+        let mut out = std::mem::take(&mut self.near_buf);
+        out.clear();
+        self.grid.for_each_in(x0, y0, x1, y1, |j| {
+            if j != skip {
+                out.push(j)
+            }
+        });
+        out
+    }
+
+    /// Grains that may touch grain `i` now (centres in adjacent cells).
+    fn neighbours(&mut self, i: usize) -> Vec<usize> {
+        let p = self.grains[i].pose();
+        let h = self.grid.cell();
+        self.near(p.x - h, p.y - h, p.x + h, p.y + h, i)
+    }
+
+    /// Every contact of grain `i` (grains and boundaries within the tolerance).
+    pub fn contacts(&mut self, i: usize) -> Vec<(Owner, Contact)> {
+        let mut out = std::mem::take(&mut self.contacts_buf);
+        out.clear();
+        let near = self.neighbours(i);
+        let g = &self.grains[i];
+        for &j in &near {
+            if let Some(c) = g.contact(&self.grains[j], self.tol) {
+                out.push((Owner::Grain(j), c));
+            }
+        }
+        self.near_buf = near;
+        for o in [Owner::Floor, Owner::Left, Owner::Right] {
+            if let Some(c) = g.contact_boundary(o.boundary(self.width).unwrap(), self.tol) {
+                out.push((o, c));
+            }
+        }
+        out
+    }
+
+    /// Number of grains touching grain `i` (walls and the floor not counted; a face contact
+    /// counts once).
+    pub fn grain_contact_count(&mut self, i: usize) -> usize {
+        let cs = self.contacts(i);
+        let n = cs
+            .iter()
+            .filter(|(o, _)| matches!(o, Owner::Grain(_)))
+            .count();
+        self.contacts_buf = cs;
+        n
+    }
+
+    /// Smallest gap between grain `i` and anything (negative: overlap depth).
+    pub fn min_gap(&mut self, i: usize) -> f64 {
+        let near = self.neighbours(i);
+        let g = &self.grains[i];
+        let mut m = f64::INFINITY;
+        for &j in &near {
+            m = m.min(g.gap(&self.grains[j]));
+        }
+        self.near_buf = near;
+        for b in [
+            Boundary::Floor,
+            Boundary::LeftWall,
+            Boundary::RightWall(self.width),
+        ] {
+            m = m.min(-g.boundary_overlap(b));
+        }
+        m
+    }
+
+    /// True when grain `i` overlaps another grain or a boundary by more than the tolerance.
+    pub fn overlaps_anything(&mut self, i: usize) -> bool {
+        self.min_gap(i) < -self.tol
+    }
+
+    /// One elementary move of mobile grain `i`: a fall, a roll, or nothing if it is stable.
+    ///
+    /// `limit` caps the move (PMDM: a fall of at most `delta`, a roll of arc length `delta` of
+    /// its centre); `None` moves to the next event (sequential deposition).
+    pub fn step(&mut self, i: usize, limit: Option<f64>) -> Result<Step> {
+        debug_assert!(!self.fixed[i]);
+        let contacts = self.contacts(i);
+        let out = self.step_with(i, &contacts, limit);
+        self.contacts_buf = contacts;
+        out
+    }
+
+    fn step_with(
+        &mut self,
+        i: usize,
+        contacts: &[(Owner, Contact)],
+        limit: Option<f64>,
+    ) -> Result<Step> {
+        let c = self.grains[i].pose().centre();
+        let constrained = contacts.iter().any(|(_, ct)| ct.constrains());
+        if !constrained {
+            self.supports[i].clear();
+            return self.fall(i, contacts, limit);
+        }
+        if let Some(sup) = straddling_supports(c.x, contacts, self.tol) {
+            self.supports[i] = sup;
+            return Ok(Step::Rest);
+        }
+        self.supports[i].clear();
+        // Pivot candidates: constraining contacts other than walls, lowest first. A face
+        // contact pivots about its end nearest the centre's x.
+        let mut pivots: Vec<(f64, Owner, Vec2)> = contacts
+            .iter()
+            .filter(|(o, ct)| !matches!(o, Owner::Left | Owner::Right) && ct.constrains())
+            .map(|(o, ct)| {
+                let q = match ct.points {
+                    ContactPoints::Point { at, .. } => at,
+                    ContactPoints::Face { a, b } => {
+                        if (a.x - c.x).abs() <= (b.x - c.x).abs() {
+                            a
+                        } else {
+                            b
+                        }
+                    }
+                };
+                (q.y, *o, q)
+            })
+            .collect();
+        pivots.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut wedge: Option<Vec<Owner>> = None;
+        for &(_, owner, q) in &pivots {
+            match self.roll(i, owner, q, contacts, limit) {
+                Ok(arc) => return Ok(Step::Rolled(arc)),
+                Err(blocker) => {
+                    if wedge.is_none() {
+                        wedge = Some(match blocker {
+                            Some(b) if b != owner => vec![owner, b],
+                            _ => vec![owner],
+                        });
+                    }
+                }
+            }
+        }
+        // Wedged: held by its lowest pivot and what blocks the roll about it.
+        self.supports[i] = wedge.unwrap_or_default();
+        Ok(Step::Jammed)
+    }
+
+    fn fall(
+        &mut self,
+        i: usize,
+        contacts: &[(Owner, Contact)],
+        limit: Option<f64>,
+    ) -> Result<Step> {
+        let down = v2(0.0, -1.0);
+        if contacts.iter().any(|(_, ct)| ct.blocks_motion(|_| down)) {
+            return Ok(Step::Jammed);
+        }
+        let g = &self.grains[i];
+        let (x0, x1) = g.x_extent();
+        let (y0, y1) = g.y_extent();
+        let reach = self.grid.cell();
+        let max = limit.unwrap_or(f64::INFINITY);
+        let near = self.near(
+            x0 - reach,
+            y0 - max.min(1e9) - reach,
+            x1 + reach,
+            y1 + reach,
+            i,
+        );
+        let g = &self.grains[i];
+        let mut best = g.cast_boundary(Boundary::Floor, down, max, self.tol);
+        for &j in &near {
+            let cap = best.unwrap_or(max);
+            if let Some(t) = g.cast(&self.grains[j], down, cap, self.tol)
+                && best.is_none_or(|b| t < b)
+            {
+                best = Some(t);
+            }
+        }
+        self.near_buf = near;
+        let t = match (best, limit) {
+            (Some(t), _) => stop_short(t, STOP_SHORT * self.tol),
+            (None, Some(d)) => d,
+            (None, None) => {
+                return Err(Error::NoSettle { grain: i, moves: 0 });
+            }
+        };
+        let p = self.grains[i].pose();
+        self.set_pose(i, p.translated(v2(0.0, -t)));
+        Ok(Step::Fell(t))
+    }
+
+    /// Tries a roll about the contact at `q` with `owner`; returns the centre's arc length,
+    /// or, when the roll cannot start, the contact that blocks it (if any).
+    fn roll(
+        &mut self,
+        i: usize,
+        owner: Owner,
+        q: Vec2,
+        contacts: &[(Owner, Contact)],
+        limit: Option<f64>,
+    ) -> std::result::Result<f64, Option<Owner>> {
+        let g = &self.grains[i];
+        let c = g.pose().centre();
+        let r = g.radius();
+        let other = match owner {
+            Owner::Grain(j) => Some(&self.grains[j]),
+            _ => None,
+        };
+        let p = g.pivot(q, other);
+        let sense = Sense::lowering(c, p).ok_or(None)?;
+        let s = sense.sign();
+        let vel = |x: Vec2| perp(x - p) * s;
+        if let Some((o, _)) = contacts.iter().find(|(_, ct)| ct.blocks_motion(vel)) {
+            return Err(Some(*o));
+        }
+        let arm = (c - p).norm();
+        let phi = (c.y - p.y).atan2(c.x - p.x);
+        let cap = match sense {
+            Sense::Cw => (phi + FRAC_PI_2).rem_euclid(TAU),
+            Sense::Ccw => (-FRAC_PI_2 - phi).rem_euclid(TAU),
+        };
+        let mut max = g.release_angle(p, sense, other, self.tol).min(cap);
+        if let Some(d) = limit {
+            max = max.min(d / arm);
+        }
+        if max <= 0.0 {
+            return Err(None);
+        }
+        // Swept region: the grain's box grown by the farthest any point travels.
+        let lever = arm + r;
+        let sweep = (max * lever).min(2.0 * lever);
+        let (x0, x1) = g.x_extent();
+        let (y0, y1) = g.y_extent();
+        let reach = self.grid.cell() * 0.5;
+        let near = self.near(
+            x0 - sweep - reach,
+            y0 - sweep - reach,
+            x1 + sweep + reach,
+            y1 + sweep + reach,
+            i,
+        );
+        let g = &self.grains[i];
+        let mut best: Option<f64> = None;
+        for b in [
+            Boundary::Floor,
+            Boundary::LeftWall,
+            Boundary::RightWall(self.width),
+        ] {
+            if let Some(t) = g.rotate_toi_boundary(p, sense, b, best.unwrap_or(max), self.tol)
+                && best.is_none_or(|x| t < x)
+            {
+                best = Some(t);
+            }
+        }
+        for &j in &near {
+            if let Some(t) = g.rotate_toi(p, sense, &self.grains[j], best.unwrap_or(max), self.tol)
+                && best.is_none_or(|x| t < x)
+            {
+                best = Some(t);
+            }
+        }
+        self.near_buf = near;
+        let theta = match best {
+            Some(t) => stop_short(t, STOP_SHORT * self.tol / lever),
+            None => max,
+        };
+        let pose = self.grains[i].pose().rotated_about(p, s * theta);
+        self.set_pose(i, pose);
+        Ok(theta * arm)
+    }
+
+    /// Moves grain `i` by steepest descent until it is stable (sequential deposition).
+    /// Returns the number of elementary moves.
+    pub fn settle(&mut self, i: usize) -> Result<usize> {
+        for n in 0..MAX_SETTLE_MOVES {
+            match self.step(i, None)? {
+                Step::Rest | Step::Jammed => return Ok(n),
+                Step::Fell(_) | Step::Rolled(_) => {}
+            }
+        }
+        Err(Error::NoSettle {
+            grain: i,
+            moves: MAX_SETTLE_MOVES,
+        })
+    }
+
+    /// True when grain `i` is at rest now: one more step would not move it (it is stable, or
+    /// wedged with every roll blocked). Leaves the grain and its recorded supports unchanged.
+    pub fn is_at_rest(&mut self, i: usize) -> bool {
+        let pose = self.grains[i].pose();
+        let sup = self.supports[i].clone();
+        let moved = self
+            .step(i, Some(PROBE_MOVE))
+            .map(|s| s.moved())
+            .unwrap_or(true);
+        self.set_pose(i, pose);
+        self.supports[i] = sup;
+        !moved
+    }
+
+    /// Highest point of any grain (diameters above the floor); 0 for an empty bed.
+    pub fn top(&self) -> f64 {
+        self.grains
+            .iter()
+            .map(|g| g.y_extent().1)
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Moves stop `margin` short of a time of impact `t`; a time shorter than twice the margin is
+/// halved instead, so that a grain always gets closer to a contact it is heading for.
+#[inline]
+fn stop_short(t: f64, margin: f64) -> f64 {
+    if t > 2.0 * margin {
+        t - margin
+    } else {
+        0.5 * t
+    }
+}
+
+/// The supports of a grain with centre x `cx` when its support points straddle it.
+///
+/// Support points are those of contacts that do not press from above. The grain is held when
+/// one lies left of `cx` and one right of it, or one lies within `tol` of `cx` on a
+/// constraining contact. On each side the point nearest `cx` is chosen, constraining contacts
+/// first; a face spanning `cx` gives a single support.
+pub fn straddling_supports(cx: f64, contacts: &[(Owner, Contact)], tol: f64) -> Option<Vec<Owner>> {
+    // (not constraining, distance from cx, owner) for each side.
+    let mut left: Option<(bool, f64, Owner)> = None;
+    let mut right: Option<(bool, f64, Owner)> = None;
+    let mut middle: Option<Owner> = None;
+    let better = |cur: &Option<(bool, f64, Owner)>, cand: (bool, f64, Owner)| {
+        cur.is_none_or(|c| (cand.0, cand.1) < (c.0, c.1))
+    };
+    for (o, ct) in contacts {
+        if !ct.supports() {
+            continue;
+        }
+        let cons = ct.constrains();
+        for p in ct.support_points() {
+            let dx = p.x - cx;
+            if dx.abs() <= tol {
+                if cons && middle.is_none() {
+                    middle = Some(*o);
+                }
+            } else if dx < 0.0 {
+                let cand = (!cons, -dx, *o);
+                if better(&left, cand) {
+                    left = Some(cand);
+                }
+            } else {
+                let cand = (!cons, dx, *o);
+                if better(&right, cand) {
+                    right = Some(cand);
+                }
+            }
+        }
+    }
+    match (left, right, middle) {
+        (Some(l), Some(r), _) => {
+            // At least one side must hold the grain up.
+            if l.0 && r.0 {
+                return middle.map(|m| vec![m]);
+            }
+            Some(if l.2 == r.2 {
+                vec![l.2]
+            } else {
+                vec![l.2, r.2]
+            })
+        }
+        (_, _, Some(m)) => Some(vec![m]),
+        _ => None,
+    }
+}

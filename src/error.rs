@@ -1,0 +1,85 @@
+//! Typed errors of the library. Each variant says which input triggers it.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in archtap's library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A parameter outside its valid range.
+    #[error("invalid {param} = {value}: must be {valid}")]
+    Param {
+        /// The parameter's name as the user spells it (a CLI flag or a config key).
+        param: &'static str,
+        /// The value given.
+        value: String,
+        /// The valid range, in words.
+        valid: String,
+    },
+    /// A shape name that is neither in the catalogue, nor `polygon:N`, nor a readable file.
+    #[error(
+        "unknown shape '{name}' for --shape: known shapes are {known}, or polygon:N (N >= 3), or a path to a shape file"
+    )]
+    UnknownShape {
+        /// What the user asked for.
+        name: String,
+        /// The catalogue's names, comma separated.
+        known: String,
+    },
+    /// A shape file that does not parse or describes an invalid shape.
+    #[error("shape file {path}: {msg}")]
+    ShapeFile {
+        /// The file.
+        path: String,
+        /// What is wrong with it.
+        msg: String,
+    },
+    /// A snapshot that cannot be read or is not valid.
+    #[error("snapshot {path}: {msg}")]
+    Snapshot {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        msg: String,
+    },
+    /// An input or output file that cannot be read or written.
+    #[error("{what} {path}: {source}")]
+    Io {
+        /// Which file it was (for example "--out directory").
+        what: &'static str,
+        /// The path.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// A grain that kept moving past the move cap (a bug or a degenerate configuration).
+    #[error("grain {grain} did not come to rest within {moves} moves")]
+    NoSettle {
+        /// The grain's id.
+        grain: usize,
+        /// The cap that was reached.
+        moves: usize,
+    },
+}
+
+impl Error {
+    /// True for errors caused by the user's input (the CLI exits with status 2 for them).
+    pub fn is_input_error(&self) -> bool {
+        !matches!(self, Error::NoSettle { .. })
+    }
+
+    /// Shorthand for [`Error::Param`].
+    pub fn param(
+        param: &'static str,
+        value: impl std::fmt::Display,
+        valid: impl Into<String>,
+    ) -> Self {
+        Error::Param {
+            param,
+            value: value.to_string(),
+            valid: valid.into(),
+        }
+    }
+}
+
+/// Result alias of the library.
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,218 @@
+//! Plane geometry primitives shared by every kernel.
+//!
+//! Frame: the die's frame, x to the right, y up, the floor at y = 0, lengths in mean grain
+//! diameters. Angles in radians, counter-clockwise positive.
+
+use nalgebra::Vector2;
+
+/// A point or a vector in the die's frame (lengths in mean diameters).
+pub type Vec2 = Vector2<f64>;
+
+/// Shorthand constructor for [`Vec2`].
+#[inline]
+pub fn v2(x: f64, y: f64) -> Vec2 {
+    Vec2::new(x, y)
+}
+
+/// z component of the cross product `a x b` (positive when `b` is counter-clockwise of `a`).
+#[inline]
+pub fn cross(a: Vec2, b: Vec2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// `a` turned by +90 degrees (counter-clockwise).
+#[inline]
+pub fn perp(a: Vec2) -> Vec2 {
+    v2(-a.y, a.x)
+}
+
+/// `u` rotated by `angle` radians about the origin (counter-clockwise positive).
+#[inline]
+pub fn rotate(u: Vec2, angle: f64) -> Vec2 {
+    let (s, c) = angle.sin_cos();
+    v2(c * u.x - s * u.y, s * u.x + c * u.y)
+}
+
+/// Sense of a rotation about a pivot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sense {
+    /// Counter-clockwise (positive angles).
+    Ccw,
+    /// Clockwise (negative angles).
+    Cw,
+}
+
+impl Sense {
+    /// +1 for counter-clockwise, -1 for clockwise.
+    #[inline]
+    pub fn sign(self) -> f64 {
+        match self {
+            Sense::Ccw => 1.0,
+            Sense::Cw => -1.0,
+        }
+    }
+
+    /// The sense in which rotating about `pivot` lowers a centre at `centre`: clockwise when
+    /// the centre lies right of the pivot. `None` when the centre is straight above or below it.
+    pub fn lowering(centre: Vec2, pivot: Vec2) -> Option<Sense> {
+        let dx = centre.x - pivot.x;
+        if dx > 0.0 {
+            Some(Sense::Cw)
+        } else if dx < 0.0 {
+            Some(Sense::Ccw)
+        } else {
+            None
+        }
+    }
+}
+
+/// Position and orientation of a grain: centre `(x, y)` in diameters, `angle` in radians.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// Centre, x (diameters).
+    pub x: f64,
+    /// Centre, y above the floor (diameters).
+    pub y: f64,
+    /// Orientation (radians, counter-clockwise), reduced modulo the shape's symmetry.
+    pub angle: f64,
+}
+
+impl Pose {
+    /// A pose from its centre and orientation.
+    pub fn new(x: f64, y: f64, angle: f64) -> Self {
+        Pose { x, y, angle }
+    }
+
+    /// The centre as a vector.
+    #[inline]
+    pub fn centre(&self) -> Vec2 {
+        v2(self.x, self.y)
+    }
+
+    /// This pose translated by `d`.
+    #[inline]
+    pub fn translated(&self, d: Vec2) -> Pose {
+        Pose::new(self.x + d.x, self.y + d.y, self.angle)
+    }
+
+    /// This pose rotated rigidly about `pivot` by `angle` (counter-clockwise positive).
+    #[inline]
+    pub fn rotated_about(&self, pivot: Vec2, angle: f64) -> Pose {
+        let c = pivot + rotate(self.centre() - pivot, angle);
+        Pose::new(c.x, c.y, self.angle + angle)
+    }
+}
+
+/// Solves `alpha cos(t) + beta sin(t) + gamma = 0` for the one root in `[0, 2 pi)` at which the
+/// left side goes from positive to negative (its derivative is negative there).
+///
+/// This is the form every rotational time of impact takes: a signed distance that is a rigid
+/// rotation of a point measured against a line (or a squared distance against a circle).
+/// Returns `None` when the left side never changes sign (`|gamma| >= rho`), including the
+/// degenerate `alpha = beta = 0`.
+pub fn entering_root(alpha: f64, beta: f64, gamma: f64) -> Option<f64> {
+    // alpha cos t + beta sin t = rho cos(t - phi0), with phi0 = atan2(beta, alpha).
+    // rho cos(t - phi0) = -gamma; derivative -rho sin(t - phi0) < 0 needs sin(t - phi0) > 0,
+    // so t - phi0 = +acos(-gamma / rho).
+    let rho = alpha.hypot(beta);
+    if rho <= 0.0 || gamma.abs() >= rho {
+        return None;
+    }
+    let phi0 = beta.atan2(alpha);
+    let t = phi0 + (-gamma / rho).acos();
+    Some(t.rem_euclid(std::f64::consts::TAU))
+}
+
+/// Distance from point `p` to the segment `[a, b]`.
+#[inline]
+pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let ab = b - a;
+    let l2 = ab.norm_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * t)).norm()
+}
+
+/// Area of the part of a disk of radius `r` lying below the height `h` measured from its
+/// centre (`h` clamped to `[-r, r]`).
+pub fn disk_area_below(r: f64, h: f64) -> f64 {
+    let h = h.clamp(-r, r);
+    r * r * (std::f64::consts::PI - (h / r).acos()) + h * (r * r - h * h).max(0.0).sqrt()
+}
+
+/// Shoelace area of a simple polygon (positive when counter-clockwise).
+pub fn polygon_area(vs: &[Vec2]) -> f64 {
+    let n = vs.len();
+    let mut a = 0.0;
+    for k in 0..n {
+        a += cross(vs[k], vs[(k + 1) % n]);
+    }
+    0.5 * a
+}
+
+/// Area of the part of a convex polygon lying in the horizontal band `y0 <= y <= y1`
+/// (Sutherland-Hodgman clipping against the two lines, then the shoelace formula).
+pub fn polygon_area_in_band(vs: &[Vec2], y0: f64, y1: f64) -> f64 {
+    if y1 <= y0 {
+        return 0.0;
+    }
+    let above = clip_at_height(vs, y0, true);
+    let both = clip_at_height(&above, y1, false);
+    polygon_area(&both).max(0.0)
+}
+
+/// Keeps the part of the polygon `vs` above (`keep_above`) or below the line `y = level`.
+fn clip_at_height(vs: &[Vec2], level: f64, keep_above: bool) -> Vec<Vec2> {
+    let side = |p: Vec2| if keep_above { p.y - level } else { level - p.y };
+    let n = vs.len();
+    let mut out = Vec::with_capacity(n + 2);
+    for k in 0..n {
+        let a = vs[k];
+        let b = vs[(k + 1) % n];
+        let (fa, fb) = (side(a), side(b));
+        if fa >= 0.0 {
+            out.push(a);
+        }
+        if (fa >= 0.0) != (fb >= 0.0) {
+            let t = fa / (fa - fb);
+            out.push(v2(a.x + (b.x - a.x) * t, level));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn entering_root_of_a_rotating_point_against_a_line() {
+        // Point (1, 0) rotating counter-clockwise about the origin against the line y = 0.5,
+        // outward side y < 0.5: d = 0.5 - y = 0.5 - sin t, so alpha = 0, beta = -1, gamma = 0.5.
+        let t = entering_root(0.0, -1.0, 0.5).unwrap();
+        assert_relative_eq!(t, PI / 6.0, epsilon = 1e-15);
+        assert!(entering_root(0.0, -1.0, 1.5).is_none());
+        assert!(entering_root(0.0, 0.0, 0.0).is_none());
+    }
+
+    #[test]
+    fn disk_band_areas() {
+        assert_relative_eq!(disk_area_below(1.0, 0.0), PI / 2.0, epsilon = 1e-15);
+        assert_relative_eq!(disk_area_below(1.0, 2.0), PI, epsilon = 1e-15);
+        assert_relative_eq!(disk_area_below(1.0, -1.0), 0.0, epsilon = 1e-15);
+    }
+
+    #[test]
+    fn square_band_area() {
+        let sq = [v2(0.0, 0.0), v2(1.0, 0.0), v2(1.0, 1.0), v2(0.0, 1.0)];
+        assert_relative_eq!(polygon_area(&sq), 1.0);
+        assert_relative_eq!(polygon_area_in_band(&sq, 0.25, 0.5), 0.25, epsilon = 1e-15);
+        assert_relative_eq!(polygon_area_in_band(&sq, -1.0, 2.0), 1.0, epsilon = 1e-15);
+        assert_relative_eq!(polygon_area_in_band(&sq, 2.0, 3.0), 0.0);
+    }
+}

@@ -1,0 +1,211 @@
+//! Disks: the round grain of the paper's comparison runs.
+//!
+//! Kernels follow `shared/docs/geometry-notes.md`: a fall against a disk is a ray against the
+//! circle of radius r_i + r_j; a roll is the centre turning about the supporter's centre, and
+//! its first contact with disk k is a circle-circle crossing.
+
+use super::{Boundary, Contact, Grain};
+use crate::geom::{Pose, Sense, Vec2, disk_area_below, entering_root, v2};
+use std::f64::consts::{PI, TAU};
+
+/// A disk of radius `r` (diameters) at a pose; its orientation is kept only for drawing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Disk {
+    r: f64,
+    pose: Pose,
+}
+
+/// Angle (radians) within which a rotational root is taken for the contact present now.
+const ROOT_ANGLE_EPS: f64 = 1e-9;
+
+impl Disk {
+    #[inline]
+    fn c(&self) -> Vec2 {
+        self.pose.centre()
+    }
+}
+
+impl Grain for Disk {
+    type Kind = ();
+
+    fn make(_: &(), radius: f64, pose: Pose) -> Self {
+        let mut d = Disk { r: radius, pose };
+        d.set_pose(pose);
+        d
+    }
+
+    fn sides(_: &()) -> Option<u32> {
+        None
+    }
+
+    fn pose(&self) -> Pose {
+        self.pose
+    }
+
+    fn set_pose(&mut self, pose: Pose) {
+        self.pose = Pose::new(pose.x, pose.y, pose.angle.rem_euclid(TAU));
+    }
+
+    fn radius(&self) -> f64 {
+        self.r
+    }
+
+    fn area(&self) -> f64 {
+        PI * self.r * self.r
+    }
+
+    fn vertices(&self) -> &[Vec2] {
+        &[]
+    }
+
+    fn y_extent(&self) -> (f64, f64) {
+        (self.pose.y - self.r, self.pose.y + self.r)
+    }
+
+    fn x_extent(&self) -> (f64, f64) {
+        (self.pose.x - self.r, self.pose.x + self.r)
+    }
+
+    fn area_in_band(&self, y0: f64, y1: f64) -> f64 {
+        if y1 <= y0 {
+            return 0.0;
+        }
+        disk_area_below(self.r, y1 - self.pose.y) - disk_area_below(self.r, y0 - self.pose.y)
+    }
+
+    fn top_in_slab(&self, x0: f64, x1: f64) -> Option<f64> {
+        let dx = self.pose.x.clamp(x0, x1) - self.pose.x;
+        if dx.abs() >= self.r {
+            return None;
+        }
+        Some(self.pose.y + (self.r * self.r - dx * dx).sqrt())
+    }
+
+    fn gap(&self, other: &Self) -> f64 {
+        (self.c() - other.c()).norm() - self.r - other.r
+    }
+
+    fn contact(&self, other: &Self, tol: f64) -> Option<Contact> {
+        let d = self.c() - other.c();
+        let dist = d.norm();
+        let gap = dist - self.r - other.r;
+        if gap > tol {
+            return None;
+        }
+        let n = if dist > 0.0 { d / dist } else { v2(0.0, 1.0) };
+        Some(Contact::point(other.c() + n * other.r, n, gap))
+    }
+
+    fn contact_boundary(&self, b: Boundary, tol: f64) -> Option<Contact> {
+        let gap = b.distance(self.c()) - self.r;
+        if gap > tol {
+            return None;
+        }
+        let (n, _) = b.plane();
+        Some(Contact::point(self.c() - n * self.r, n, gap))
+    }
+
+    fn boundary_overlap(&self, b: Boundary) -> f64 {
+        self.r - b.distance(self.c())
+    }
+
+    fn cast(&self, other: &Self, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
+        // |c + t dir - c_k| = R: t^2 + 2 b t + (|D|^2 - R^2) = 0 with D = c - c_k, b = dir . D.
+        let d = self.c() - other.c();
+        let rr = self.r + other.r;
+        if d.norm() - rr <= tol {
+            return None;
+        }
+        let b = dir.dot(&d);
+        if b >= 0.0 {
+            return None;
+        }
+        let disc = b * b - (d.norm_squared() - rr * rr);
+        if disc < 0.0 {
+            return None;
+        }
+        let t = (-b - disc.sqrt()).max(0.0);
+        (t <= max).then_some(t)
+    }
+
+    fn cast_boundary(&self, b: Boundary, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
+        let (n, _) = b.plane();
+        let d0 = b.distance(self.c()) - self.r;
+        let rate = n.dot(&dir);
+        if d0 <= tol || rate >= 0.0 {
+            return None;
+        }
+        let t = d0 / -rate;
+        (t <= max).then_some(t)
+    }
+
+    fn pivot(&self, at: Vec2, other: Option<&Self>) -> Vec2 {
+        other.map_or(at, |o| o.c())
+    }
+
+    fn rotate_toi(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        other: &Self,
+        max: f64,
+        tol: f64,
+    ) -> Option<f64> {
+        if self.gap(other) <= tol {
+            return None;
+        }
+        // f(t) = |m + R(s t) u|^2 - R^2 with u = c - p, m = p - c_k:
+        // = |m|^2 + |u|^2 - R^2 + 2 (m . u) cos t + 2 s (m_y u_x - m_x u_y) sin t.
+        let u = self.c() - pivot;
+        let m = pivot - other.c();
+        let rr = self.r + other.r;
+        let s = sense.sign();
+        let alpha = 2.0 * m.dot(&u);
+        let beta = 2.0 * s * (m.y * u.x - m.x * u.y);
+        let gamma = m.norm_squared() + u.norm_squared() - rr * rr;
+        let t = entering_root(alpha, beta, gamma)?;
+        (t <= max).then_some(t)
+    }
+
+    fn rotate_toi_boundary(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        b: Boundary,
+        max: f64,
+        tol: f64,
+    ) -> Option<f64> {
+        // d(t) = n . (p + R(s t) u) - c0 - r.
+        let (n, c0) = b.plane();
+        let u = self.c() - pivot;
+        let s = sense.sign();
+        let alpha = n.dot(&u);
+        let beta = s * (n.y * u.x - n.x * u.y);
+        let gamma = n.dot(&pivot) - c0 - self.r;
+        let d0 = alpha + gamma;
+        if d0 <= tol && beta < 0.0 {
+            return None;
+        }
+        let t = entering_root(alpha, beta, gamma)?;
+        if d0 <= tol && (t < ROOT_ANGLE_EPS || t > TAU - ROOT_ANGLE_EPS) {
+            return None;
+        }
+        (t <= max).then_some(t)
+    }
+
+    fn release_angle(&self, pivot: Vec2, sense: Sense, other: Option<&Self>, _tol: f64) -> f64 {
+        if other.is_none() {
+            return f64::INFINITY;
+        }
+        // The normal turns with the centre about the pivot; it releases when horizontal.
+        let n = self.c() - pivot;
+        let phi = n.y.atan2(n.x);
+        if phi <= 0.0 {
+            return 0.0;
+        }
+        match sense {
+            Sense::Cw => phi,
+            Sense::Ccw => PI - phi,
+        }
+    }
+}

@@ -1,0 +1,274 @@
+//! The `Grain` trait: what the engine needs to know about a grain shape, and the contact types
+//! every shape reports.
+//!
+//! Conventions (every implementation follows them):
+//! - world frame, lengths in mean diameters, angles in radians, counter-clockwise positive;
+//! - a contact's `normal` is a unit vector pointing **from the other body into this grain**;
+//! - a gap is a signed distance: positive apart, zero touching, negative overlapping;
+//! - a time of impact is the distance (translation) or the angle (rotation) at which the moving
+//!   grain first touches a body it is not touching now; contacts that exist now are the
+//!   engine's to judge, through their [`Cone`].
+
+mod disk;
+mod polygon;
+
+pub use disk::Disk;
+pub use polygon::{Polygon, PolygonKind};
+
+use crate::geom::{Pose, Sense, Vec2, cross, perp, rotate};
+
+/// The die's fixed boundaries. Each is a solid half-plane; its outward normal points into
+/// the die.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Boundary {
+    /// The floor, y = 0, solid below.
+    Floor,
+    /// The left wall, x = 0, solid to the left.
+    LeftWall,
+    /// The right wall at x = W (diameters), solid to the right.
+    RightWall(f64),
+}
+
+impl Boundary {
+    /// Outward normal `n` and offset `c`: the die is `n . x >= c`.
+    #[inline]
+    pub fn plane(self) -> (Vec2, f64) {
+        match self {
+            Boundary::Floor => (Vec2::new(0.0, 1.0), 0.0),
+            Boundary::LeftWall => (Vec2::new(1.0, 0.0), 0.0),
+            Boundary::RightWall(w) => (Vec2::new(-1.0, 0.0), -w),
+        }
+    }
+
+    /// Signed distance of `p` from the boundary, positive inside the die.
+    #[inline]
+    pub fn distance(self, p: Vec2) -> f64 {
+        let (n, c) = self.plane();
+        n.dot(&p) - c
+    }
+
+    /// True for the two frictionless side walls (never a rolling pivot).
+    pub fn is_wall(self) -> bool {
+        !matches!(self, Boundary::Floor)
+    }
+}
+
+/// The open cone of directions in which a grain cannot move at a point contact without
+/// overlapping the other body. It runs counter-clockwise from `lo` to `hi` (unit vectors) and
+/// spans at most pi; a contact with a face or a disk spans exactly pi (a half-plane).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cone {
+    /// First boundary direction (unit).
+    pub lo: Vec2,
+    /// Last boundary direction, counter-clockwise from `lo` (unit).
+    pub hi: Vec2,
+}
+
+/// Angular tolerance (radians) of [`Cone::blocks`]: a motion within this of a cone's boundary
+/// slides along the other body and is not blocked.
+pub const CONE_ANGLE_TOL: f64 = 1e-10;
+
+impl Cone {
+    /// The half-plane of directions `v` with `n . v < 0`: what a face or a disk with outward
+    /// normal `n` (pointing into this grain) blocks.
+    pub fn half_plane(n: Vec2) -> Cone {
+        let t = perp(n);
+        Cone { lo: t, hi: -t }
+    }
+
+    /// The smallest cone holding every direction of `dirs`, all of which lie in the closed
+    /// half-plane `m . d <= 0` (`m` unit, the separating normal pointing into the grain).
+    pub fn spanning(dirs: &[Vec2], m: Vec2) -> Cone {
+        let r = -m;
+        let mut lo = (f64::INFINITY, dirs[0]);
+        let mut hi = (f64::NEG_INFINITY, dirs[0]);
+        for &d in dirs {
+            let psi = cross(r, d).atan2(r.dot(&d));
+            if psi < lo.0 {
+                lo = (psi, d);
+            }
+            if psi > hi.0 {
+                hi = (psi, d);
+            }
+        }
+        Cone { lo: lo.1, hi: hi.1 }
+    }
+
+    /// Opening angle from `lo` to `hi`, in `[0, pi]`.
+    pub fn span(&self) -> f64 {
+        let s = cross(self.lo, self.hi).atan2(self.lo.dot(&self.hi));
+        if s < 0.0 {
+            s + std::f64::consts::TAU
+        } else {
+            s
+        }
+    }
+
+    /// The unit direction halfway between `lo` and `hi`: the most blocked direction.
+    pub fn axis(&self) -> Vec2 {
+        rotate(self.lo, 0.5 * self.span())
+    }
+
+    /// True when moving along `v` (any length) would overlap the other body at once.
+    pub fn blocks(&self, v: Vec2) -> bool {
+        let len = v.norm();
+        if len == 0.0 {
+            return false;
+        }
+        let eps = CONE_ANGLE_TOL * len;
+        cross(self.lo, v) > eps && cross(v, self.hi) > eps
+    }
+}
+
+/// Where two touching bodies meet.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ContactPoints {
+    /// A point contact (vertex-edge, vertex-vertex, or anything with a disk) and the cone of
+    /// directions it blocks.
+    Point {
+        /// The contact point (world frame).
+        at: Vec2,
+        /// Directions blocked at that point.
+        cone: Cone,
+    },
+    /// A face-to-face contact: both ends of the shared segment. It blocks the half-plane
+    /// opposite to the normal at every point of the segment.
+    Face {
+        /// One end of the shared segment.
+        a: Vec2,
+        /// The other end.
+        b: Vec2,
+    },
+}
+
+/// A contact between a grain and another body, as seen from the grain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact {
+    /// Unit normal from the other body into the grain.
+    pub normal: Vec2,
+    /// Gap at the contact (diameters, at most the contact tolerance).
+    pub gap: f64,
+    /// Contact point(s).
+    pub points: ContactPoints,
+}
+
+impl Contact {
+    /// A point contact blocking the half-plane opposite to `normal`.
+    pub fn point(at: Vec2, normal: Vec2, gap: f64) -> Contact {
+        Contact {
+            normal,
+            gap,
+            points: ContactPoints::Point {
+                at,
+                cone: Cone::half_plane(normal),
+            },
+        }
+    }
+
+    /// The contact points (one or two).
+    pub fn support_points(&self) -> impl Iterator<Item = Vec2> {
+        let (a, b) = match self.points {
+            ContactPoints::Point { at, .. } => (at, None),
+            ContactPoints::Face { a, b } => (a, Some(b)),
+        };
+        std::iter::once(a).chain(b)
+    }
+
+    /// True when the velocity field `vel(point)` of the grain moves it into the other body at
+    /// once at some contact point.
+    pub fn blocks_motion(&self, vel: impl Fn(Vec2) -> Vec2) -> bool {
+        match self.points {
+            ContactPoints::Point { at, cone } => cone.blocks(vel(at)),
+            ContactPoints::Face { a, b } => {
+                let cone = Cone::half_plane(self.normal);
+                cone.blocks(vel(a)) || cone.blocks(vel(b))
+            }
+        }
+    }
+
+    /// True when a straight downward move is blocked: the contact constrains the grain.
+    pub fn constrains(&self) -> bool {
+        self.blocks_motion(|_| Vec2::new(0.0, -1.0))
+    }
+
+    /// True when the contact gives support points: its normal does not press from above
+    /// (`n_y >= 0`, side contacts and walls included).
+    pub fn supports(&self) -> bool {
+        self.normal.y >= -CONE_ANGLE_TOL || self.constrains()
+    }
+}
+
+/// A grain shape with its size and pose, as the engine drives it.
+///
+/// Implementations: [`Disk`] and [`Polygon`] (regular n-gons). Every method is exact (closed
+/// form); `tol` is the contact tolerance (diameters, default 1e-9).
+pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
+    /// What is shared by every grain of one simulation (the number of sides, tables).
+    type Kind: Clone + std::fmt::Debug + Send + Sync;
+
+    /// A grain of this kind with circumradius `radius` (diameters) at `pose`.
+    fn make(kind: &Self::Kind, radius: f64, pose: Pose) -> Self;
+    /// Number of sides, `None` for a disk.
+    fn sides(kind: &Self::Kind) -> Option<u32>;
+
+    /// Current pose.
+    fn pose(&self) -> Pose;
+    /// Moves the grain to `pose` (the orientation is reduced modulo the shape's symmetry).
+    fn set_pose(&mut self, pose: Pose);
+    /// Circumradius (diameters).
+    fn radius(&self) -> f64;
+    /// Area (square diameters).
+    fn area(&self) -> f64;
+    /// World-frame vertices, counter-clockwise; empty for a disk.
+    fn vertices(&self) -> &[Vec2];
+    /// Lowest and highest y of the grain.
+    fn y_extent(&self) -> (f64, f64);
+    /// Leftmost and rightmost x of the grain.
+    fn x_extent(&self) -> (f64, f64);
+    /// Area of the grain inside the horizontal band `y0 <= y <= y1`, exactly.
+    fn area_in_band(&self, y0: f64, y1: f64) -> f64;
+    /// Highest y of the grain over the vertical slab `x0 <= x <= x1`, if it reaches the slab.
+    fn top_in_slab(&self, x0: f64, x1: f64) -> Option<f64>;
+
+    /// Signed gap to `other` (exact).
+    fn gap(&self, other: &Self) -> f64;
+    /// The contact with `other` when their gap is at most `tol`.
+    fn contact(&self, other: &Self, tol: f64) -> Option<Contact>;
+    /// The contact with a boundary when within `tol` of it.
+    fn contact_boundary(&self, b: Boundary, tol: f64) -> Option<Contact>;
+    /// Penetration into a boundary (positive when the grain crosses it).
+    fn boundary_overlap(&self, b: Boundary) -> f64;
+
+    /// Distance in `[0, max]` this grain can translate along the unit `dir` before touching
+    /// `other`; `None` if it does not within `max`. Contacts present now are ignored.
+    fn cast(&self, other: &Self, dir: Vec2, max: f64, tol: f64) -> Option<f64>;
+    /// The same against a boundary.
+    fn cast_boundary(&self, b: Boundary, dir: Vec2, max: f64, tol: f64) -> Option<f64>;
+
+    /// The point a roll on a contact at `at` with `other` (`None`: the floor) turns about: the
+    /// contact point for a polygon, the supporter's centre for a disk.
+    fn pivot(&self, at: Vec2, other: Option<&Self>) -> Vec2;
+    /// Angle in `[0, max]` this grain can turn about `pivot` in `sense` before touching
+    /// `other`; `None` if it does not. Contacts present now are ignored.
+    fn rotate_toi(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        other: &Self,
+        max: f64,
+        tol: f64,
+    ) -> Option<f64>;
+    /// The same against a boundary.
+    fn rotate_toi_boundary(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        b: Boundary,
+        max: f64,
+        tol: f64,
+    ) -> Option<f64>;
+    /// Angle of rotation about `pivot` in `sense` after which the contact with `other`
+    /// (`None`: the floor) no longer blocks a straight fall: the release. Infinite when turning
+    /// never releases it.
+    fn release_angle(&self, pivot: Vec2, sense: Sense, other: Option<&Self>, tol: f64) -> f64;
+}

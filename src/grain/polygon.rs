@@ -1,0 +1,200 @@
+//! Regular n-gons (n >= 3): the pentagons of the paper, and any other order.
+//!
+//! Vertex k of a polygon with centre c, circumradius R and orientation theta is
+//! c + R (cos(theta + 2 pi k / n), sin(theta + 2 pi k / n)), counter-clockwise. Edge k runs from
+//! vertex k to vertex k + 1; its outward normal is the edge direction turned by -90 degrees.
+//! The pose is stored and the vertices rebuilt from it, so repeated rotations never distort
+//! the polygon. The pair kernels are in [`crate::kernels::polygon`].
+
+use super::{Boundary, Contact, Grain};
+use crate::geom::{Pose, Sense, Vec2, polygon_area_in_band, v2};
+use crate::kernels::polygon as k;
+use std::f64::consts::TAU;
+use std::sync::Arc;
+
+/// The shared description of a regular n-gon: its order and its unit vertex table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PolygonKind {
+    n: u32,
+    unit: Arc<[Vec2]>,
+}
+
+impl PolygonKind {
+    /// A regular polygon with `n` sides; `None` when `n < 3`.
+    pub fn new(n: u32) -> Option<Self> {
+        if n < 3 {
+            return None;
+        }
+        let unit = (0..n)
+            .map(|k| {
+                let a = TAU * k as f64 / n as f64;
+                v2(a.cos(), a.sin())
+            })
+            .collect();
+        Some(PolygonKind { n, unit })
+    }
+
+    /// Number of sides.
+    pub fn sides(&self) -> u32 {
+        self.n
+    }
+}
+
+/// A regular polygon with circumradius `r` (diameters) at a pose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Polygon {
+    kind: PolygonKind,
+    r: f64,
+    pose: Pose,
+    verts: Vec<Vec2>,
+}
+
+impl Polygon {
+    /// The view the kernels work on.
+    #[inline]
+    pub fn shape(&self) -> k::Shape<'_> {
+        k::Shape {
+            v: &self.verts,
+            c: self.pose.centre(),
+            r: self.r,
+        }
+    }
+}
+
+impl Grain for Polygon {
+    type Kind = PolygonKind;
+
+    fn make(kind: &PolygonKind, radius: f64, pose: Pose) -> Self {
+        let mut p = Polygon {
+            kind: kind.clone(),
+            r: radius,
+            pose,
+            verts: vec![Vec2::zeros(); kind.n as usize],
+        };
+        p.set_pose(pose);
+        p
+    }
+
+    fn sides(kind: &PolygonKind) -> Option<u32> {
+        Some(kind.n)
+    }
+
+    fn pose(&self) -> Pose {
+        self.pose
+    }
+
+    fn set_pose(&mut self, pose: Pose) {
+        let sym = TAU / self.kind.n as f64;
+        self.pose = Pose::new(pose.x, pose.y, pose.angle.rem_euclid(sym));
+        let c = self.pose.centre();
+        let (s, co) = self.pose.angle.sin_cos();
+        for (v, u) in self.verts.iter_mut().zip(self.kind.unit.iter()) {
+            *v = c + v2(co * u.x - s * u.y, s * u.x + co * u.y) * self.r;
+        }
+    }
+
+    fn radius(&self) -> f64 {
+        self.r
+    }
+
+    fn area(&self) -> f64 {
+        let n = self.kind.n as f64;
+        0.5 * n * self.r * self.r * (TAU / n).sin()
+    }
+
+    fn vertices(&self) -> &[Vec2] {
+        &self.verts
+    }
+
+    fn y_extent(&self) -> (f64, f64) {
+        self.verts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v.y), hi.max(v.y))
+            })
+    }
+
+    fn x_extent(&self) -> (f64, f64) {
+        self.verts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v.x), hi.max(v.x))
+            })
+    }
+
+    fn area_in_band(&self, y0: f64, y1: f64) -> f64 {
+        polygon_area_in_band(&self.verts, y0, y1)
+    }
+
+    fn top_in_slab(&self, x0: f64, x1: f64) -> Option<f64> {
+        k::top_in_slab(&self.verts, x0, x1)
+    }
+
+    fn gap(&self, other: &Self) -> f64 {
+        k::gap(&self.shape(), &other.shape())
+    }
+
+    fn contact(&self, other: &Self, tol: f64) -> Option<Contact> {
+        k::contact(&self.shape(), &other.shape(), tol)
+    }
+
+    fn contact_boundary(&self, b: Boundary, tol: f64) -> Option<Contact> {
+        k::contact_boundary(&self.shape(), b, tol)
+    }
+
+    fn boundary_overlap(&self, b: Boundary) -> f64 {
+        self.verts
+            .iter()
+            .map(|&v| -b.distance(v))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    fn cast(&self, other: &Self, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
+        k::cast(&self.shape(), &other.shape(), dir, max, tol)
+    }
+
+    fn cast_boundary(&self, b: Boundary, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
+        k::cast_boundary(&self.shape(), b, dir, max, tol)
+    }
+
+    fn pivot(&self, at: Vec2, _other: Option<&Self>) -> Vec2 {
+        at
+    }
+
+    fn rotate_toi(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        other: &Self,
+        max: f64,
+        tol: f64,
+    ) -> Option<f64> {
+        k::rotate_toi(&self.shape(), pivot, sense, &other.shape(), max, tol)
+    }
+
+    fn rotate_toi_boundary(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        b: Boundary,
+        max: f64,
+        tol: f64,
+    ) -> Option<f64> {
+        k::rotate_toi_boundary(&self.shape(), pivot, sense, b, max, tol)
+    }
+
+    fn release_angle(&self, pivot: Vec2, sense: Sense, other: Option<&Self>, tol: f64) -> f64 {
+        let me = self.shape();
+        let (b_dirs, m) = match other {
+            Some(o) => {
+                let os = o.shape();
+                let Some(c) = k::contact(&me, &os, tol) else {
+                    return 0.0;
+                };
+                (k::tangent_dirs(&os, pivot, tol), c.normal)
+            }
+            None => ([v2(1.0, 0.0), v2(-1.0, 0.0)], v2(0.0, 1.0)),
+        };
+        k::release_angle(&me, pivot, sense, b_dirs, m, tol)
+    }
+}

@@ -1,0 +1,97 @@
+//! A uniform neighbour grid over the die, keyed by grain centres.
+//!
+//! Cells are square with side at least the largest grain diameter plus the contact
+//! tolerance, so two touching grains sit in the same or adjacent cells. Rows are added as
+//! the bed grows upwards; centres below the floor or outside the walls are clamped into the
+//! edge cells.
+
+/// Grain ids binned by the cell of their centre.
+#[derive(Clone, Debug)]
+pub struct Grid {
+    cell: f64,
+    cols: usize,
+    cells: Vec<Vec<u32>>,
+}
+
+impl Grid {
+    /// An empty grid over a die `width` wide with cells of side `cell` (diameters).
+    pub fn new(width: f64, cell: f64) -> Self {
+        let cols = ((width / cell).ceil() as usize).max(1);
+        Grid {
+            cell,
+            cols,
+            cells: Vec::new(),
+        }
+    }
+
+    /// Cell side (diameters).
+    pub fn cell(&self) -> f64 {
+        self.cell
+    }
+
+    #[inline]
+    fn col(&self, x: f64) -> usize {
+        ((x / self.cell).floor().max(0.0) as usize).min(self.cols - 1)
+    }
+
+    #[inline]
+    fn row(&self, y: f64) -> usize {
+        let r = (y / self.cell).floor();
+        if r.is_finite() && r > 0.0 {
+            (r as usize).min(1 << 24)
+        } else {
+            0
+        }
+    }
+
+    #[inline]
+    fn index(&self, x: f64, y: f64) -> usize {
+        self.row(y) * self.cols + self.col(x)
+    }
+
+    /// Adds grain `id` with centre `(x, y)`.
+    pub fn insert(&mut self, id: usize, x: f64, y: f64) {
+        let k = self.index(x, y);
+        if k >= self.cells.len() {
+            self.cells.resize_with(k + self.cols, Vec::new);
+        }
+        self.cells[k].push(id as u32);
+    }
+
+    /// Removes grain `id` whose centre was `(x, y)`.
+    pub fn remove(&mut self, id: usize, x: f64, y: f64) {
+        let k = self.index(x, y);
+        if let Some(cell) = self.cells.get_mut(k)
+            && let Some(pos) = cell.iter().position(|&j| j as usize == id)
+        {
+            cell.swap_remove(pos);
+        }
+    }
+
+    /// Moves grain `id` from centre `from` to centre `to`.
+    pub fn relocate(&mut self, id: usize, from: (f64, f64), to: (f64, f64)) {
+        if self.index(from.0, from.1) != self.index(to.0, to.1) {
+            self.remove(id, from.0, from.1);
+            self.insert(id, to.0, to.1);
+        }
+    }
+
+    /// Calls `f` with every grain whose centre cell meets the rectangle `[x0, x1] x [y0, y1]`.
+    pub fn for_each_in(&self, x0: f64, y0: f64, x1: f64, y1: f64, mut f: impl FnMut(usize)) {
+        let rows_here = self.cells.len() / self.cols;
+        if rows_here == 0 || y1 < 0.0 && y1 < y0 {
+            return;
+        }
+        let (c0, c1) = (self.col(x0), self.col(x1));
+        let r0 = self.row(y0);
+        let r1 = self.row(y1).min(rows_here - 1);
+        for r in r0..=r1 {
+            let base = r * self.cols;
+            for c in c0..=c1 {
+                for &j in &self.cells[base + c] {
+                    f(j as usize);
+                }
+            }
+        }
+    }
+}

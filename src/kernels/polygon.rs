@@ -1,0 +1,453 @@
+//! Exact kernels for convex polygons (counter-clockwise vertices, world frame).
+//!
+//! Signs: `normal` points from B (the other body) into A (the grain the query is about); a gap
+//! is positive apart and negative overlapping. Edge k runs from vertex k to vertex k + 1, and
+//! its outward normal is the edge direction turned by -90 degrees.
+
+use crate::geom::{Sense, Vec2, cross, entering_root, perp, point_segment_distance, rotate, v2};
+use crate::grain::{Boundary, Cone, Contact, ContactPoints};
+use std::f64::consts::TAU;
+
+/// Relative tolerance on a segment's parameter when deciding that a crossing lies on it
+/// (inclusive: a hit at a segment's very end counts, which can only stop a move early).
+const SEGMENT_EPS: f64 = 1e-12;
+/// Angle (radians) within which a rotational root is taken for the contact present now.
+const ROOT_ANGLE_EPS: f64 = 1e-9;
+
+/// A polygon as the kernels see it: vertices, centre and circumradius (for culling).
+#[derive(Clone, Copy, Debug)]
+pub struct Shape<'a> {
+    /// World-frame vertices, counter-clockwise.
+    pub v: &'a [Vec2],
+    /// Centre.
+    pub c: Vec2,
+    /// Circumradius.
+    pub r: f64,
+}
+
+impl Shape<'_> {
+    #[inline]
+    fn n(&self) -> usize {
+        self.v.len()
+    }
+
+    /// Edge k: start, end, outward unit normal.
+    #[inline]
+    fn edge(&self, k: usize) -> (Vec2, Vec2, Vec2) {
+        let a = self.v[k];
+        let b = self.v[if k + 1 == self.n() { 0 } else { k + 1 }];
+        let e = b - a;
+        let n = v2(e.y, -e.x) / e.norm();
+        (a, b, n)
+    }
+
+    /// Signed distance from `p` to the polygon: negative inside (exact), positive outside
+    /// (exact when at most `limit`, otherwise some value above `limit`).
+    fn signed_distance(&self, p: Vec2, limit: f64) -> f64 {
+        let mut s = f64::NEG_INFINITY;
+        for k in 0..self.n() {
+            let (a, _, n) = self.edge(k);
+            s = s.max(n.dot(&(p - a)));
+        }
+        if s <= 0.0 || s > limit {
+            return s;
+        }
+        (0..self.n())
+            .map(|k| {
+                let (a, b, _) = self.edge(k);
+                point_segment_distance(p, a, b)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Separating-axis test over both polygons' edge normals: the largest separation and its axis
+/// (unit, from B into A). The separation is the exact gap when the polygons overlap or when
+/// their closest features are a vertex and an edge.
+pub fn sat(a: &Shape, b: &Shape) -> (f64, Vec2) {
+    let mut best = (f64::NEG_INFINITY, v2(0.0, 1.0));
+    for k in 0..b.n() {
+        let (p, _, n) = b.edge(k);
+        let s =
+            a.v.iter()
+                .map(|&w| n.dot(&(w - p)))
+                .fold(f64::INFINITY, f64::min);
+        if s > best.0 {
+            best = (s, n);
+        }
+    }
+    for k in 0..a.n() {
+        let (p, _, n) = a.edge(k);
+        let s =
+            b.v.iter()
+                .map(|&w| n.dot(&(w - p)))
+                .fold(f64::INFINITY, f64::min);
+        if s > best.0 {
+            best = (s, -n);
+        }
+    }
+    best
+}
+
+/// Exact signed gap between two convex polygons.
+pub fn gap(a: &Shape, b: &Shape) -> f64 {
+    let (sep, _) = sat(a, b);
+    if sep <= 0.0 {
+        return sep;
+    }
+    // Apart: the distance is attained between a vertex and an edge (or two vertices).
+    let mut d = f64::INFINITY;
+    for (p, q) in [(a, b), (b, a)] {
+        for &w in p.v {
+            if (w - q.c).norm() - q.r > d {
+                continue;
+            }
+            for k in 0..q.n() {
+                let (e0, e1, _) = q.edge(k);
+                d = d.min(point_segment_distance(w, e0, e1));
+            }
+        }
+    }
+    d
+}
+
+/// Directions from `p` along the boundary of `s`: towards both neighbours when `p` is (within
+/// `tol` of) a vertex, both ways along the edge otherwise.
+pub fn tangent_dirs(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
+    let n = s.n();
+    let (kv, dv) =
+        s.v.iter()
+            .enumerate()
+            .map(|(k, &w)| (k, (w - p).norm()))
+            .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+    if dv <= tol {
+        let prev = s.v[(kv + n - 1) % n];
+        let next = s.v[(kv + 1) % n];
+        let w = s.v[kv];
+        return [(prev - w).normalize(), (next - w).normalize()];
+    }
+    let ke = (0..n)
+        .map(|k| {
+            let (a, b, _) = s.edge(k);
+            (k, point_segment_distance(p, a, b))
+        })
+        .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
+        .0;
+    let (a, b, _) = s.edge(ke);
+    let e = (b - a).normalize();
+    [e, -e]
+}
+
+/// The contact between A and B when their gap is at most `tol`.
+///
+/// Face contact: the touching points spread along the tangent by more than `tol` (faces
+/// parallel to within about `tol` / side length); its points are the ends of the shared
+/// segment and its normal the separating face's. Point contact otherwise; its cone is spanned
+/// by B's boundary directions and the reversed boundary directions of A at the point, and its
+/// normal is the reversed cone axis (for a vertex on an edge: the edge's normal; for vertex on
+/// vertex: the bisector of the blocked cone, our documented choice).
+pub fn contact(a: &Shape, b: &Shape, tol: f64) -> Option<Contact> {
+    if (a.c - b.c).norm() > a.r + b.r + tol {
+        return None;
+    }
+    let (sep, m) = sat(a, b);
+    if sep > tol {
+        return None;
+    }
+    let g = if sep <= 0.0 { sep } else { gap(a, b) };
+    if g > tol {
+        return None;
+    }
+    let t = perp(m);
+    let mut lo = (f64::INFINITY, Vec2::zeros());
+    let mut hi = (f64::NEG_INFINITY, Vec2::zeros());
+    let mut found = false;
+    for (p, q) in [(a, b), (b, a)] {
+        for &w in p.v {
+            if q.signed_distance(w, tol) <= tol {
+                found = true;
+                let s = t.dot(&w);
+                if s < lo.0 {
+                    lo = (s, w);
+                }
+                if s > hi.0 {
+                    hi = (s, w);
+                }
+            }
+        }
+    }
+    if !found {
+        // The closest features of touching polygons always include a vertex; reaching here
+        // means the overlap is deep. Report the separating axis at the midpoint of the centres.
+        return Some(Contact::point(0.5 * (a.c + b.c), m, g));
+    }
+    if hi.0 - lo.0 > tol {
+        return Some(Contact {
+            normal: m,
+            gap: g,
+            points: ContactPoints::Face { a: lo.1, b: hi.1 },
+        });
+    }
+    let at = 0.5 * (lo.1 + hi.1);
+    let [b0, b1] = tangent_dirs(b, at, tol);
+    let [a0, a1] = tangent_dirs(a, at, tol);
+    let cone = Cone::spanning(&[b0, b1, -a0, -a1], m);
+    Some(Contact {
+        normal: -cone.axis(),
+        gap: g,
+        points: ContactPoints::Point { at, cone },
+    })
+}
+
+/// The contact of A with a boundary when within `tol` of it.
+pub fn contact_boundary(a: &Shape, bd: Boundary, tol: f64) -> Option<Contact> {
+    let (n, _) = bd.plane();
+    let t = perp(n);
+    let mut lo = (f64::INFINITY, Vec2::zeros());
+    let mut hi = (f64::NEG_INFINITY, Vec2::zeros());
+    let mut g = f64::INFINITY;
+    for &w in a.v {
+        let d = bd.distance(w);
+        g = g.min(d);
+        if d <= tol {
+            let s = t.dot(&w);
+            if s < lo.0 {
+                lo = (s, w);
+            }
+            if s > hi.0 {
+                hi = (s, w);
+            }
+        }
+    }
+    if g > tol {
+        return None;
+    }
+    if hi.0 - lo.0 > tol {
+        return Some(Contact {
+            normal: n,
+            gap: g,
+            points: ContactPoints::Face { a: lo.1, b: hi.1 },
+        });
+    }
+    Some(Contact::point(lo.1, n, g))
+}
+
+/// True when `q` lies on the segment `[e0, e1]` up to [`SEGMENT_EPS`] of its length.
+#[inline]
+fn on_segment(q: Vec2, e0: Vec2, e1: Vec2) -> bool {
+    let e = e1 - e0;
+    let s = (q - e0).dot(&e) / e.norm_squared();
+    (-SEGMENT_EPS..=1.0 + SEGMENT_EPS).contains(&s)
+}
+
+/// Distance A can translate along the unit `dir`, at most `max`, before a vertex of one
+/// polygon enters an edge of the other. Pairs within `tol` of a line now are left to the
+/// caller's contacts.
+pub fn cast(a: &Shape, b: &Shape, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
+    // Cull with the circumcircles: B must lie ahead, within the swept strip.
+    let rel = b.c - a.c;
+    let reach = a.r + b.r + tol;
+    if cross(dir, rel).abs() > reach || dir.dot(&rel) < -reach || dir.dot(&rel) > max + reach {
+        return None;
+    }
+    let mut best = max;
+    let mut hit = false;
+    // Vertices of P moving along `d` against the edges of Q (P = A with d = dir, then
+    // P = B with d = -dir in A's frame).
+    for (p, q, d) in [(a, b, dir), (b, a, -dir)] {
+        for k in 0..q.n() {
+            let (e0, e1, n) = q.edge(k);
+            let rate = n.dot(&d);
+            if rate >= 0.0 {
+                continue;
+            }
+            for &w in p.v {
+                let d0 = n.dot(&(w - e0));
+                if d0 <= tol {
+                    continue;
+                }
+                let t = d0 / -rate;
+                if t <= best && on_segment(w + d * t, e0, e1) {
+                    best = t;
+                    hit = true;
+                }
+            }
+        }
+    }
+    hit.then_some(best)
+}
+
+/// Distance A can translate along `dir` before touching a boundary.
+pub fn cast_boundary(a: &Shape, bd: Boundary, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
+    let (n, _) = bd.plane();
+    let rate = n.dot(&dir);
+    if rate >= 0.0 {
+        return None;
+    }
+    let mut best: Option<f64> = None;
+    for &w in a.v {
+        let d0 = bd.distance(w);
+        if d0 <= tol {
+            continue;
+        }
+        let t = d0 / -rate;
+        if t <= max && best.is_none_or(|b| t < b) {
+            best = Some(t);
+        }
+    }
+    best
+}
+
+/// First angle at which a point `w` turning about `pivot` with sign `s` enters the half-plane
+/// behind the line through `e0` with outward normal `n`, ignoring a crossing happening now.
+#[inline]
+fn turning_point_root(w: Vec2, pivot: Vec2, s: f64, e0: Vec2, n: Vec2, tol: f64) -> Option<f64> {
+    // d(t) = n . (pivot + R(s t) u - e0) = alpha cos t + beta sin t + gamma.
+    let u = w - pivot;
+    let alpha = n.dot(&u);
+    let beta = s * (n.y * u.x - n.x * u.y);
+    let gamma = n.dot(&(pivot - e0));
+    let d0 = alpha + gamma;
+    if d0.abs() <= tol && beta < 0.0 {
+        return None;
+    }
+    let t = entering_root(alpha, beta, gamma)?;
+    if d0.abs() <= tol && (t < ROOT_ANGLE_EPS || t > TAU - ROOT_ANGLE_EPS) {
+        return None;
+    }
+    Some(t)
+}
+
+/// Angle A can turn about `pivot` in `sense`, at most `max`, before touching B. Vertices at
+/// the pivot are skipped (they do not move), and so are crossings happening now.
+pub fn rotate_toi(
+    a: &Shape,
+    pivot: Vec2,
+    sense: Sense,
+    b: &Shape,
+    max: f64,
+    tol: f64,
+) -> Option<f64> {
+    // Cull: A sweeps the annulus about the pivot between rho - r_A and rho + r_A.
+    let rho = (a.c - pivot).norm();
+    let dist = (b.c - pivot).norm();
+    if dist - b.r > rho + a.r + tol || dist + b.r < rho - a.r - tol {
+        return None;
+    }
+    let s = sense.sign();
+    let mut best = max;
+    let mut hit = false;
+    // A's vertices turn with sign s against B's edges; in A's frame B's vertices turn with
+    // sign -s against A's edges.
+    for (p, q, sp) in [(a, b, s), (b, a, -s)] {
+        for &w in p.v {
+            let u = w - pivot;
+            let lever = u.norm();
+            if lever <= tol {
+                continue;
+            }
+            if (q.c - pivot).norm() - q.r > lever + tol {
+                continue;
+            }
+            for k in 0..q.n() {
+                let (e0, e1, n) = q.edge(k);
+                if let Some(t) = turning_point_root(w, pivot, sp, e0, n, tol)
+                    && t <= best
+                    && on_segment(pivot + rotate(u, sp * t), e0, e1)
+                {
+                    best = t;
+                    hit = true;
+                }
+            }
+        }
+    }
+    hit.then_some(best)
+}
+
+/// Angle A can turn about `pivot` before touching a boundary.
+pub fn rotate_toi_boundary(
+    a: &Shape,
+    pivot: Vec2,
+    sense: Sense,
+    bd: Boundary,
+    max: f64,
+    tol: f64,
+) -> Option<f64> {
+    let (n, c) = bd.plane();
+    let e0 = n * c;
+    let s = sense.sign();
+    let mut best: Option<f64> = None;
+    for &w in a.v {
+        if (w - pivot).norm() <= tol {
+            continue;
+        }
+        if let Some(t) = turning_point_root(w, pivot, s, e0, n, tol)
+            && t <= max
+            && best.is_none_or(|b| t < b)
+        {
+            best = Some(t);
+        }
+    }
+    best
+}
+
+/// Angle of rotation of A about `pivot` in `sense` after which the contact there no longer
+/// blocks a straight fall.
+///
+/// At the pivot the directions A cannot move in form the cone spanned by the other body's
+/// boundary directions `b_dirs` and A's reversed boundary directions (`m`: the contact normal,
+/// into A). Turning A turns only its own directions; the fall is free once straight down
+/// leaves the cone. Infinite when the other body's directions alone keep it blocked.
+pub fn release_angle(
+    a: &Shape,
+    pivot: Vec2,
+    sense: Sense,
+    b_dirs: [Vec2; 2],
+    m: Vec2,
+    tol: f64,
+) -> f64 {
+    let r = -m;
+    let psi = |d: Vec2| cross(r, d).atan2(r.dot(&d));
+    let down = psi(v2(0.0, -1.0));
+    let [a0, a1] = tangent_dirs(a, pivot, tol);
+    let (pa0, pa1) = (psi(-a0), psi(-a1));
+    let (pb0, pb1) = (psi(b_dirs[0]), psi(b_dirs[1]));
+    let eps = crate::grain::CONE_ANGLE_TOL;
+    match sense {
+        // Clockwise: A's directions decrease in psi; the cone's upper end must pass `down`.
+        Sense::Cw => {
+            if pb0.max(pb1) > down + eps {
+                f64::INFINITY
+            } else {
+                (pa0.max(pa1) - down).max(0.0)
+            }
+        }
+        Sense::Ccw => {
+            if pb0.min(pb1) < down - eps {
+                f64::INFINITY
+            } else {
+                (down - pa0.min(pa1)).max(0.0)
+            }
+        }
+    }
+}
+
+/// Highest y of the polygon `v` over the slab `x0 <= x <= x1`.
+pub fn top_in_slab(v: &[Vec2], x0: f64, x1: f64) -> Option<f64> {
+    let n = v.len();
+    let mut top: Option<f64> = None;
+    let mut take = |y: f64| top = Some(top.map_or(y, |t: f64| t.max(y)));
+    for k in 0..n {
+        let a = v[k];
+        let b = v[(k + 1) % n];
+        if (x0..=x1).contains(&a.x) {
+            take(a.y);
+        }
+        for x in [x0, x1] {
+            if (a.x - x) * (b.x - x) < 0.0 {
+                take(a.y + (b.y - a.y) * (x - a.x) / (b.x - a.x));
+            }
+        }
+    }
+    top
+}

@@ -1,0 +1,16 @@
+//! archtap: deposit and tap 2D granular beds of convex grains and measure packing fraction,
+//! contacts and arches.
+//!
+//! Lengths are in mean grain diameters (a polygon's diameter is its circumscribed one),
+//! angles in radians. The physics follows Vidales, Pugnaloni & Ippolito, "Pentagon deposits
+//! unpack under gentle tapping" (arXiv:0710.1612); see the README for the model.
+
+pub mod bed;
+pub mod engine;
+pub mod error;
+pub mod geom;
+pub mod grain;
+pub mod grid;
+pub mod kernels;
+pub mod rng;
+pub mod shape;

@@ -1,0 +1,201 @@
+//! The shape catalogue: `shapes/*.toml`, one small file per shape.
+//!
+//! A shape file holds `name`, `kind` (`"disk"` or `"polygon"`), `sides` (polygons, >= 3) and
+//! an optional `description`. The catalogue shipped in `shapes/` is built into the binary;
+//! `--shape NAME` also finds files named `NAME.toml` in the directories listed in the
+//! environment variable `ARCHTAP_SHAPES` (colon separated) and in `./shapes`.
+//! `--shape polygon:N` and `--shape PATH/TO/FILE.toml` work too.
+
+use crate::error::{Error, Result};
+use serde::Deserialize;
+use std::path::Path;
+
+/// A grain shape of one simulation.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ShapeSpec {
+    /// The name written into snapshots (`"pentagon"`, `"disk"`, `"polygon:13"`, ...).
+    pub name: String,
+    /// Number of sides; `None` for a disk.
+    pub sides: Option<u32>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ShapeFile {
+    name: String,
+    kind: String,
+    sides: Option<u32>,
+    #[allow(dead_code)]
+    description: Option<String>,
+}
+
+/// The catalogue shipped with archtap (the files of `shapes/`).
+const BUILT_IN: &[(&str, &str)] = &[
+    ("disk", include_str!("../shapes/disk.toml")),
+    ("triangle", include_str!("../shapes/triangle.toml")),
+    ("square", include_str!("../shapes/square.toml")),
+    ("pentagon", include_str!("../shapes/pentagon.toml")),
+    ("hexagon", include_str!("../shapes/hexagon.toml")),
+    ("heptagon", include_str!("../shapes/heptagon.toml")),
+    ("octagon", include_str!("../shapes/octagon.toml")),
+    ("nonagon", include_str!("../shapes/nonagon.toml")),
+    ("decagon", include_str!("../shapes/decagon.toml")),
+    ("dodecagon", include_str!("../shapes/dodecagon.toml")),
+];
+
+impl ShapeSpec {
+    /// A disk.
+    pub fn disk() -> Self {
+        ShapeSpec {
+            name: "disk".into(),
+            sides: None,
+        }
+    }
+
+    /// A regular polygon with `n` sides (named by the catalogue when it has one).
+    pub fn polygon(n: u32) -> Result<Self> {
+        if n < 3 {
+            return Err(Error::param("sides", n, "an integer >= 3"));
+        }
+        let name = BUILT_IN
+            .iter()
+            .filter_map(|(_, text)| parse(text, "built-in").ok())
+            .find(|s| s.sides == Some(n))
+            .map_or_else(|| format!("polygon:{n}"), |s| s.name);
+        Ok(ShapeSpec {
+            name,
+            sides: Some(n),
+        })
+    }
+
+    /// Resolves what a user typed after `--shape`: a catalogue name, `polygon:N`, or a path.
+    pub fn lookup(arg: &str) -> Result<Self> {
+        let arg = arg.trim();
+        if let Some(n) = arg.strip_prefix("polygon:") {
+            let n: u32 = n
+                .parse()
+                .map_err(|_| Error::param("--shape polygon:N", n, "an integer N >= 3"))?;
+            return Self::polygon(n)
+                .map_err(|_| Error::param("--shape polygon:N", n, "an integer N >= 3"));
+        }
+        if let Some((_, text)) = BUILT_IN.iter().find(|(name, _)| *name == arg) {
+            return parse(text, arg);
+        }
+        let path = Path::new(arg);
+        if arg.ends_with(".toml") || arg.contains('/') {
+            let text = std::fs::read_to_string(path).map_err(|e| Error::ShapeFile {
+                path: arg.to_string(),
+                msg: e.to_string(),
+            })?;
+            return parse(&text, arg);
+        }
+        for dir in search_dirs() {
+            let file = dir.join(format!("{arg}.toml"));
+            if let Ok(text) = std::fs::read_to_string(&file) {
+                return parse(&text, &file.display().to_string());
+            }
+        }
+        Err(Error::UnknownShape {
+            name: arg.to_string(),
+            known: known_names().join(", "),
+        })
+    }
+
+    /// The same shape as recorded in a snapshot (`shape` name and `sides`).
+    pub fn from_recorded(name: &str, sides: Option<u32>) -> Result<Self> {
+        match sides {
+            None => Ok(ShapeSpec {
+                name: name.to_string(),
+                sides: None,
+            }),
+            Some(n) if n >= 3 => Ok(ShapeSpec {
+                name: name.to_string(),
+                sides: Some(n),
+            }),
+            Some(n) => Err(Error::param("sides", n, "null (disk) or an integer >= 3")),
+        }
+    }
+}
+
+fn search_dirs() -> Vec<std::path::PathBuf> {
+    let mut dirs: Vec<_> = std::env::var("ARCHTAP_SHAPES")
+        .unwrap_or_default()
+        .split(':')
+        .filter(|s| !s.is_empty())
+        .map(std::path::PathBuf::from)
+        .collect();
+    dirs.push("shapes".into());
+    dirs
+}
+
+/// Names of every shape the catalogue knows (built in, then user directories).
+pub fn known_names() -> Vec<String> {
+    let mut names: Vec<String> = BUILT_IN.iter().map(|(n, _)| n.to_string()).collect();
+    for dir in search_dirs() {
+        if let Ok(rd) = std::fs::read_dir(dir) {
+            let mut extra: Vec<String> = rd
+                .filter_map(|e| e.ok())
+                .filter_map(|e| {
+                    let p = e.path();
+                    if p.extension()? != "toml" {
+                        return None;
+                    }
+                    Some(p.file_stem()?.to_string_lossy().into_owned())
+                })
+                .filter(|n: &String| !names.contains(n))
+                .collect();
+            extra.sort();
+            names.extend(extra);
+        }
+    }
+    names
+}
+
+fn parse(text: &str, origin: &str) -> Result<ShapeSpec> {
+    let bad = |msg: String| Error::ShapeFile {
+        path: origin.to_string(),
+        msg,
+    };
+    let f: ShapeFile = toml::from_str(text).map_err(|e| bad(e.to_string()))?;
+    match (f.kind.as_str(), f.sides) {
+        ("disk", None) => Ok(ShapeSpec {
+            name: f.name,
+            sides: None,
+        }),
+        ("disk", Some(_)) => Err(bad("a disk has no 'sides'".into())),
+        ("polygon", Some(n)) if n >= 3 => Ok(ShapeSpec {
+            name: f.name,
+            sides: Some(n),
+        }),
+        ("polygon", _) => Err(bad(
+            "'sides' must be an integer >= 3 for kind = \"polygon\"".into(),
+        )),
+        (k, _) => Err(bad(format!(
+            "kind = \"{k}\": must be \"disk\" or \"polygon\""
+        ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn catalogue_names_resolve() {
+        assert_eq!(ShapeSpec::lookup("pentagon").unwrap().sides, Some(5));
+        assert_eq!(ShapeSpec::lookup("disk").unwrap().sides, None);
+        assert_eq!(ShapeSpec::lookup("polygon:5").unwrap().name, "pentagon");
+        assert_eq!(ShapeSpec::lookup("polygon:64").unwrap().name, "polygon:64");
+        for (name, _) in BUILT_IN {
+            assert_eq!(&ShapeSpec::lookup(name).unwrap().name, name);
+        }
+    }
+
+    #[test]
+    fn unknown_shapes_list_the_catalogue() {
+        let e = ShapeSpec::lookup("rhombus").unwrap_err().to_string();
+        assert!(e.contains("pentagon") && e.contains("rhombus"), "{e}");
+        assert!(ShapeSpec::lookup("polygon:2").is_err());
+        assert!(ShapeSpec::lookup("polygon:x").is_err());
+    }
+}
