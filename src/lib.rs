@@ -14,3 +14,7 @@ pub mod grid;
 pub mod kernels;
 pub mod rng;
 pub mod shape;
+pub mod observables;
+pub mod snapshot;
+pub mod render;
+pub mod app;

@@ -1,0 +1,79 @@
+//! Command-line arguments (clap types live only here) and their conversion into the
+//! library's validated parameters.
+
+use archtap::engine::DepositParams;
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Deposit and tap 2D granular beds of disks and regular polygons; measure packing fraction,
+/// contacts and arches. Lengths are in mean grain diameters.
+#[derive(Parser, Debug)]
+#[command(name = "archtap", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Build the initial packing: the irregular base, then sequential deposition.
+    Deposit {
+        #[command(flatten)]
+        bed: BedArgs,
+        /// Output directory: snapshot.json and snapshot.svg are written there.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// Options shared by every command that builds a bed.
+#[derive(Args, Debug, Clone)]
+pub struct BedArgs {
+    /// Grain shape: a catalogue name (disk, triangle, square, pentagon, hexagon, ...),
+    /// polygon:N, or a path to a shape file.
+    #[arg(long, default_value = "pentagon")]
+    pub shape: String,
+    /// Grains in all, base included.
+    #[arg(long, default_value_t = 1000)]
+    pub grains: usize,
+    /// Target die width (diameters); the base row decides the exact width.
+    #[arg(long, default_value_t = 40.0)]
+    pub width: f64,
+    /// Size dispersion x: diameters uniform on [1 - x, 1 + x], 0 <= x < 1.
+    #[arg(long, default_value_t = 0.05)]
+    pub dispersion: f64,
+    /// Base grains are raised by U[0, R] (diameters), 0 <= R <= 1.
+    #[arg(long, default_value_t = 0.5)]
+    pub base_roughness: f64,
+    /// Seed of every random stream.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Contact tolerance (diameters): bodies touch when their gap is at most this.
+    #[arg(long, default_value_t = 1e-9)]
+    pub contact_tol: f64,
+}
+
+impl BedArgs {
+    /// The library's deposit parameters (validated by the library).
+    pub fn params(&self) -> DepositParams {
+        DepositParams {
+            grains: self.grains,
+            width: self.width,
+            dispersion: self.dispersion,
+            base_roughness: self.base_roughness,
+            seed: self.seed,
+            contact_tol: self.contact_tol,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_is_well_formed() {
+        Cli::command().debug_assert();
+    }
+}

@@ -1,0 +1,146 @@
+//! Per-configuration observables (model.md, "Observables").
+//!
+//! - **phi**: area of grains inside the window over the window's area, clipped exactly. The
+//!   window spans the die's full width, from `margin` above the highest point of the base to
+//!   `margin` below the free surface (default margin 3 diameters); the free surface is the
+//!   mean, over columns 1 diameter wide, of the highest grain point in each column.
+//!   `phi_bulk` uses the same definition with no margins.
+//! - **z**: mean number of grains touching a mobile grain whose centre lies in the window
+//!   (base grains count, walls do not, a face contact counts once); `mean_supports` the mean
+//!   number of recorded supports of the same grains (walls included).
+
+use crate::bed::Bed;
+use crate::grain::Grain;
+use serde::{Deserialize, Serialize};
+
+/// Default distance (diameters) between the window and the base's top and the free surface.
+pub const WINDOW_MARGIN: f64 = 3.0;
+
+/// Width (diameters) of the columns over which the free surface is averaged.
+pub const SURFACE_COLUMN: f64 = 1.0;
+
+/// An axis-aligned rectangle (diameters).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Window {
+    /// Left edge.
+    pub x0: f64,
+    /// Bottom edge.
+    pub y0: f64,
+    /// Right edge.
+    pub x1: f64,
+    /// Top edge.
+    pub y1: f64,
+}
+
+impl Window {
+    /// Area (square diameters); zero when empty.
+    pub fn area(&self) -> f64 {
+        ((self.x1 - self.x0) * (self.y1 - self.y0)).max(0.0)
+    }
+}
+
+/// The observables of one configuration.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct Observables {
+    /// Packing fraction in the window; `None` when the bed is too shallow for a window.
+    pub phi: Option<f64>,
+    /// Packing fraction of the whole bed between the base's top and the free surface.
+    pub phi_bulk: Option<f64>,
+    /// The window phi and z are measured in.
+    pub window: Option<Window>,
+    /// Height of the free surface (diameters).
+    pub free_surface: f64,
+    /// Highest point of the base (diameters).
+    pub base_top: f64,
+    /// Mean number of grain contacts of the mobile grains centred in the window.
+    pub z: Option<f64>,
+    /// Mean number of supports (grains and walls) of the same grains.
+    pub mean_supports: Option<f64>,
+    /// How many mobile grains are centred in the window.
+    pub window_grains: usize,
+}
+
+/// Height of the free surface: mean over columns of the highest grain point.
+pub fn free_surface<G: Grain>(bed: &Bed<G>) -> f64 {
+    let w = bed.width();
+    let cols = (w / SURFACE_COLUMN).ceil().max(1.0) as usize;
+    let mut top = vec![f64::NEG_INFINITY; cols];
+    for g in bed.grains() {
+        let (x0, x1) = g.x_extent();
+        let k0 = ((x0 / SURFACE_COLUMN).floor().max(0.0) as usize).min(cols - 1);
+        let k1 = ((x1 / SURFACE_COLUMN).floor().max(0.0) as usize).min(cols - 1);
+        for (k, t) in top.iter_mut().enumerate().take(k1 + 1).skip(k0) {
+            let a = k as f64 * SURFACE_COLUMN;
+            let b = (a + SURFACE_COLUMN).min(w);
+            if let Some(y) = g.top_in_slab(a, b) {
+                *t = t.max(y);
+            }
+        }
+    }
+    let found: Vec<f64> = top.into_iter().filter(|t| t.is_finite()).collect();
+    if found.is_empty() {
+        0.0
+    } else {
+        found.iter().sum::<f64>() / found.len() as f64
+    }
+}
+
+/// Area fraction of the band `y0 <= y <= y1` across the die covered by grains.
+fn band_fraction<G: Grain>(bed: &Bed<G>, y0: f64, y1: f64) -> Option<f64> {
+    if y1 <= y0 {
+        return None;
+    }
+    let area: f64 = bed
+        .grains()
+        .iter()
+        .filter(|g| {
+            let (lo, hi) = g.y_extent();
+            hi > y0 && lo < y1
+        })
+        .map(|g| g.area_in_band(y0, y1))
+        .sum();
+    Some(area / (bed.width() * (y1 - y0)))
+}
+
+/// Measures every observable of `bed` with the window `margin` (diameters) in from the base's
+/// top and the free surface.
+pub fn measure<G: Grain>(bed: &mut Bed<G>, margin: f64) -> Observables {
+    let base_top = (0..bed.len())
+        .filter(|&i| bed.is_fixed(i))
+        .map(|i| bed.grain(i).y_extent().1)
+        .fold(0.0, f64::max);
+    let surface = free_surface(bed);
+    let win = Window {
+        x0: 0.0,
+        y0: base_top + margin,
+        x1: bed.width(),
+        y1: surface - margin,
+    };
+    let phi = band_fraction(bed, win.y0, win.y1);
+    let phi_bulk = band_fraction(bed, base_top, surface);
+    let inside: Vec<usize> = (0..bed.len())
+        .filter(|&i| !bed.is_fixed(i))
+        .filter(|&i| {
+            let y = bed.grain(i).pose().y;
+            y >= win.y0 && y <= win.y1
+        })
+        .collect();
+    let (z, mean_supports) = if inside.is_empty() {
+        (None, None)
+    } else {
+        let n = inside.len() as f64;
+        let contacts: usize = inside.iter().map(|&i| bed.grain_contact_count(i)).sum();
+        let supports: usize = inside.iter().map(|&i| bed.supports(i).len()).sum();
+        (Some(contacts as f64 / n), Some(supports as f64 / n))
+    };
+    Observables {
+        phi,
+        phi_bulk,
+        window: phi.map(|_| win),
+        free_surface: surface,
+        base_top,
+        z,
+        mean_supports,
+        window_grains: inside.len(),
+    }
+}

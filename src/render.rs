@@ -1,0 +1,97 @@
+//! SVG drawings of snapshots: the die, every grain outline, base grains shaded, and
+//! optionally arches as segments joining the centres of mutually stable grains.
+//!
+//! Drawn in the die's frame (1 user unit = 1 diameter) with the y axis flipped, so that the
+//! file scales to any size without losing precision.
+
+use crate::snapshot::Snapshot;
+use std::fmt::Write;
+
+/// What to draw.
+#[derive(Clone, Debug, Default)]
+pub struct RenderOptions {
+    /// Only this rectangle `(x0, y0, x1, y1)` of the die (diameters); the whole bed if `None`.
+    pub crop: Option<(f64, f64, f64, f64)>,
+    /// Arches to draw: each a list of grain ids, and the segments (pairs of ids) joining them.
+    pub arches: Vec<(Vec<usize>, Vec<(usize, usize)>)>,
+    /// Pixels per diameter of the nominal size (default 16).
+    pub scale: Option<f64>,
+}
+
+const BASE_FILL: &str = "#9c9c9c";
+const GRAIN_FILL: &str = "#f1e4c3";
+const ARCH_FILL: &str = "#f4a582";
+const ARCH_LINE: &str = "#b2182b";
+
+/// The SVG text of `snap`.
+pub fn svg(snap: &Snapshot, opt: &RenderOptions) -> String {
+    let w = snap.die.width;
+    let top = snap
+        .grains
+        .iter()
+        .map(|g| g.y + g.radius)
+        .fold(0.0, f64::max)
+        + 1.0;
+    let (x0, y0, x1, y1) = opt.crop.unwrap_or((-0.5, -0.5, w + 0.5, top));
+    let (vw, vh) = (x1 - x0, y1 - y0);
+    let scale = opt.scale.unwrap_or(16.0);
+    let in_arch: std::collections::HashSet<usize> = opt.arches.iter().flat_map(|a| a.0.iter().copied()).collect();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{:.0}" height="{:.0}" viewBox="{x0} {} {vw} {vh}">"#,
+        vw * scale,
+        vh * scale,
+        -y1
+    );
+    let _ = writeln!(
+        s,
+        "<title>{} bed, {} grains, W = {:.3}</title>",
+        snap.shape,
+        snap.grains.len(),
+        w
+    );
+    let _ = writeln!(s, r#"<g transform="scale(1,-1)">"#);
+    let _ = writeln!(
+        s,
+        r##"<path d="M 0 {top:.3} L 0 0 L {w:.6} 0 L {w:.6} {top:.3}" fill="none" stroke="#222" stroke-width="0.08"/>"##
+    );
+    let visible = |g: &crate::snapshot::GrainRecord| {
+        g.x + g.radius >= x0 && g.x - g.radius <= x1 && g.y + g.radius >= y0 && g.y - g.radius <= y1
+    };
+    for g in snap.grains.iter().filter(|g| visible(g)) {
+        let fill = if g.fixed {
+            BASE_FILL
+        } else if in_arch.contains(&g.id) {
+            ARCH_FILL
+        } else {
+            GRAIN_FILL
+        };
+        if g.vertices.is_empty() {
+            let _ = writeln!(
+                s,
+                r##"<circle cx="{:.5}" cy="{:.5}" r="{:.5}" fill="{fill}" stroke="#333" stroke-width="0.03"/>"##,
+                g.x, g.y, g.radius
+            );
+        } else {
+            let pts: Vec<String> = g.vertices.iter().map(|v| format!("{:.5},{:.5}", v[0], v[1])).collect();
+            let _ = writeln!(
+                s,
+                r##"<polygon points="{}" fill="{fill}" stroke="#333" stroke-width="0.03"/>"##,
+                pts.join(" ")
+            );
+        }
+    }
+    for (_, segs) in &opt.arches {
+        for &(a, b) in segs {
+            let (ga, gb) = (&snap.grains[a], &snap.grains[b]);
+            let _ = writeln!(
+                s,
+                r#"<line x1="{:.5}" y1="{:.5}" x2="{:.5}" y2="{:.5}" stroke="{ARCH_LINE}" stroke-width="0.08" stroke-linecap="round"/>"#,
+                ga.x, ga.y, gb.x, gb.y
+            );
+        }
+    }
+    s.push_str("</g>\n</svg>\n");
+    s
+}

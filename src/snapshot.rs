@@ -1,0 +1,256 @@
+//! The snapshot format `archtap.snapshot.v1` (a contract: other tools read it).
+//!
+//! One JSON object:
+//! - `schema`: `"archtap.snapshot.v1"`; `shape`: the shape's name; `sides`: the number of
+//!   sides, or `null` for disks;
+//! - `die`: `{"width": W, "floor": 0.0}` (diameters);
+//! - `params`: the deposit parameters the bed was built with (see [`DepositParams`]);
+//! - `grains`: per grain `{"id", "x", "y", "angle", "radius" (circumradius), "fixed" (base),
+//!   "vertices" ([[x, y], ...] counter-clockwise, world frame; empty for disks),
+//!   "supports" (ids of supporting grains), "wall_supports" (`"left"`, `"right"`, `"floor"`)}`;
+//! - `observables`: see [`Observables`] (`phi`, `phi_bulk`, `window`, `z`, ...).
+//!
+//! Later versions add fields and keep these; readers ignore fields they do not know.
+//! Files are written atomically (a temporary file in the same directory, then a rename).
+
+use crate::bed::{Bed, Owner};
+use crate::engine::DepositParams;
+use crate::error::{Error, Result};
+use crate::geom::Pose;
+use crate::grain::Grain;
+use crate::observables::Observables;
+use crate::shape::ShapeSpec;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The schema tag of this version.
+pub const SCHEMA: &str = "archtap.snapshot.v1";
+
+/// The die of a snapshot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Die {
+    /// Wall-to-wall width W (diameters).
+    pub width: f64,
+    /// Height of the floor (always 0).
+    pub floor: f64,
+}
+
+/// One grain of a snapshot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GrainRecord {
+    /// Index in `grains` (base grains first).
+    pub id: usize,
+    /// Centre x (diameters).
+    pub x: f64,
+    /// Centre y (diameters).
+    pub y: f64,
+    /// Orientation (radians).
+    pub angle: f64,
+    /// Circumradius (diameters).
+    pub radius: f64,
+    /// True for base grains.
+    pub fixed: bool,
+    /// Vertices, counter-clockwise, world frame; empty for disks.
+    #[serde(default)]
+    pub vertices: Vec<[f64; 2]>,
+    /// Ids of the grains supporting this one.
+    #[serde(default)]
+    pub supports: Vec<usize>,
+    /// Walls or floor supporting this one.
+    #[serde(default)]
+    pub wall_supports: Vec<String>,
+}
+
+/// A whole snapshot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    /// Always [`SCHEMA`].
+    pub schema: String,
+    /// Shape name.
+    pub shape: String,
+    /// Number of sides, `None` for disks.
+    pub sides: Option<u32>,
+    /// The die.
+    pub die: Die,
+    /// Deposit parameters.
+    #[serde(default)]
+    pub params: DepositParams,
+    /// Grains, by id.
+    pub grains: Vec<GrainRecord>,
+    /// Observables of this configuration.
+    #[serde(default)]
+    pub observables: Observables,
+}
+
+fn wall_name(o: Owner) -> Option<&'static str> {
+    match o {
+        Owner::Left => Some("left"),
+        Owner::Right => Some("right"),
+        Owner::Floor => Some("floor"),
+        Owner::Grain(_) => None,
+    }
+}
+
+impl Snapshot {
+    /// Records `bed` with its parameters and observables.
+    pub fn from_bed<G: Grain>(bed: &Bed<G>, params: &DepositParams, obs: Observables) -> Self {
+        let grains = (0..bed.len())
+            .map(|i| {
+                let g = bed.grain(i);
+                let p = g.pose();
+                let sup = bed.supports(i);
+                GrainRecord {
+                    id: i,
+                    x: p.x,
+                    y: p.y,
+                    angle: p.angle,
+                    radius: g.radius(),
+                    fixed: bed.is_fixed(i),
+                    vertices: g.vertices().iter().map(|v| [v.x, v.y]).collect(),
+                    supports: sup
+                        .iter()
+                        .filter_map(|o| match o {
+                            Owner::Grain(j) => Some(*j),
+                            _ => None,
+                        })
+                        .collect(),
+                    wall_supports: sup.iter().filter_map(|o| wall_name(*o)).map(String::from).collect(),
+                }
+            })
+            .collect();
+        Snapshot {
+            schema: SCHEMA.into(),
+            shape: bed.spec.name.clone(),
+            sides: bed.spec.sides,
+            die: Die {
+                width: bed.width(),
+                floor: 0.0,
+            },
+            params: params.clone(),
+            grains,
+            observables: obs,
+        }
+    }
+
+    /// The shape this snapshot holds.
+    pub fn shape_spec(&self) -> Result<ShapeSpec> {
+        ShapeSpec::from_recorded(&self.shape, self.sides)
+    }
+
+    /// Rebuilds the bed (poses, sizes, base flags and recorded supports).
+    pub fn to_bed<G: Grain>(&self, kind: G::Kind, path: &Path) -> Result<Bed<G>> {
+        let bad = |msg: String| Error::Snapshot {
+            path: path.to_path_buf(),
+            msg,
+        };
+        let max_r = self.grains.iter().map(|g| g.radius).fold(0.0, f64::max);
+        let mut bed = Bed::<G>::new(self.shape_spec()?, kind, self.die.width + 2.0, max_r, self.params.contact_tol);
+        bed.set_width(self.die.width);
+        for (k, g) in self.grains.iter().enumerate() {
+            if g.id != k {
+                return Err(bad(format!("grain at position {k} has id {}", g.id)));
+            }
+            bed.push(G::make(&bed.kind, g.radius, Pose::new(g.x, g.y, g.angle)), g.fixed);
+        }
+        for (k, g) in self.grains.iter().enumerate() {
+            let mut sup: Vec<Owner> = Vec::new();
+            for &j in &g.supports {
+                if j >= self.grains.len() {
+                    return Err(bad(format!("grain {k} is supported by unknown grain {j}")));
+                }
+                sup.push(Owner::Grain(j));
+            }
+            for w in &g.wall_supports {
+                sup.push(match w.as_str() {
+                    "left" => Owner::Left,
+                    "right" => Owner::Right,
+                    "floor" => Owner::Floor,
+                    other => return Err(bad(format!("grain {k}: unknown wall support '{other}'"))),
+                });
+            }
+            bed.set_supports(k, sup);
+        }
+        Ok(bed)
+    }
+
+    /// Reads and checks a snapshot file.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+            what: "cannot read snapshot",
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        let s: Snapshot = serde_json::from_str(&text).map_err(|e| Error::Snapshot {
+            path: path.to_path_buf(),
+            msg: e.to_string(),
+        })?;
+        s.check(path)?;
+        Ok(s)
+    }
+
+    fn check(&self, path: &Path) -> Result<()> {
+        let bad = |msg: String| Error::Snapshot {
+            path: path.to_path_buf(),
+            msg,
+        };
+        if self.schema != SCHEMA {
+            return Err(bad(format!("schema is '{}', expected '{SCHEMA}'", self.schema)));
+        }
+        self.shape_spec().map_err(|e| bad(e.to_string()))?;
+        if !(self.die.width.is_finite() && self.die.width >= 2.0) {
+            return Err(bad(format!("die width {} must be a number >= 2", self.die.width)));
+        }
+        if !self.grains.iter().any(|g| !g.fixed) {
+            return Err(bad("it holds no mobile grain".into()));
+        }
+        for g in &self.grains {
+            let ok = [g.x, g.y, g.angle, g.radius].iter().all(|v| v.is_finite()) && g.radius > 0.0;
+            if !ok {
+                return Err(bad(format!("grain {} has a non-finite pose or a radius <= 0", g.id)));
+            }
+        }
+        self.params
+            .validate()
+            .map_err(|e| bad(format!("params: {e}")))
+    }
+
+    /// Serialises to pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("snapshots serialise")
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let io = |e: std::io::Error| Error::Io {
+        what: "cannot write",
+        path: path.to_path_buf(),
+        source: e,
+    };
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    std::fs::write(&tmp, bytes).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io(e)
+    })
+}
+
+/// Creates the output directory `dir` (and its parents) if needed.
+pub fn ensure_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::Io {
+        what: "cannot create --out directory",
+        path: dir.to_path_buf(),
+        source: e,
+    })?;
+    // Probe that it is writable before any long computation.
+    let probe = dir.join(format!(".archtap-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|e| Error::Io {
+        what: "cannot write into --out directory",
+        path: dir.to_path_buf(),
+        source: e,
+    })?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
