@@ -38,7 +38,10 @@ pub fn run_deposit(spec: &ShapeSpec, params: &DepositParams, out: &Path) -> Resu
     let snap = deposit_snapshot(spec, params)?;
     let secs = t.elapsed().as_secs_f64();
     write_atomic(&out.join("snapshot.json"), snap.to_json().as_bytes())?;
-    write_atomic(&out.join("snapshot.svg"), svg(&snap, &RenderOptions::default()).as_bytes())?;
+    write_atomic(
+        &out.join("snapshot.svg"),
+        svg(&snap, &RenderOptions::default()).as_bytes(),
+    )?;
     Ok(summary_line("deposit", &snap, secs))
 }
 

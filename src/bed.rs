@@ -62,7 +62,7 @@ pub enum Step {
     Rolled(f64),
     /// Constrained, not stable, and every roll blocked at once: it stays where it is and its
     /// constraining contacts are recorded as supports.
-    Jammed,
+    Wedged,
 }
 
 impl Step {
@@ -316,7 +316,7 @@ impl<G: Grain> Bed<G> {
         }
         // Wedged: held by its lowest pivot and what blocks the roll about it.
         self.supports[i] = wedge.unwrap_or_default();
-        Ok(Step::Jammed)
+        Ok(Step::Wedged)
     }
 
     fn fall(
@@ -327,7 +327,7 @@ impl<G: Grain> Bed<G> {
     ) -> Result<Step> {
         let down = v2(0.0, -1.0);
         if contacts.iter().any(|(_, ct)| ct.blocks_motion(|_| down)) {
-            return Ok(Step::Jammed);
+            return Ok(Step::Wedged);
         }
         let g = &self.grains[i];
         let (x0, x1) = g.x_extent();
@@ -449,7 +449,7 @@ impl<G: Grain> Bed<G> {
     pub fn settle(&mut self, i: usize) -> Result<usize> {
         for n in 0..MAX_SETTLE_MOVES {
             match self.step(i, None)? {
-                Step::Rest | Step::Jammed => return Ok(n),
+                Step::Rest | Step::Wedged => return Ok(n),
                 Step::Fell(_) | Step::Rolled(_) => {}
             }
         }
@@ -471,6 +471,14 @@ impl<G: Grain> Bed<G> {
         self.set_pose(i, pose);
         self.supports[i] = sup;
         !moved
+    }
+
+    /// True when the neighbour grid bins every grain in the cell of its centre.
+    pub fn grid_is_consistent(&self) -> bool {
+        self.grains.iter().enumerate().all(|(i, g)| {
+            let p = g.pose();
+            self.grid.holds(i, p.x, p.y)
+        })
     }
 
     /// Highest point of any grain (diameters above the floor); 0 for an empty bed.

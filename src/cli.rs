@@ -37,19 +37,19 @@ pub struct BedArgs {
     #[arg(long, default_value_t = 1000)]
     pub grains: usize,
     /// Target die width (diameters); the base row decides the exact width.
-    #[arg(long, default_value_t = 40.0)]
+    #[arg(long, default_value_t = 40.0, allow_negative_numbers = true)]
     pub width: f64,
     /// Size dispersion x: diameters uniform on [1 - x, 1 + x], 0 <= x < 1.
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
     pub dispersion: f64,
     /// Base grains are raised by U[0, R] (diameters), 0 <= R <= 1.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     pub base_roughness: f64,
     /// Seed of every random stream.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Contact tolerance (diameters): bodies touch when their gap is at most this.
-    #[arg(long, default_value_t = 1e-9)]
+    #[arg(long, default_value_t = 1e-9, allow_negative_numbers = true)]
     pub contact_tol: f64,
 }
 

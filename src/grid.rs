@@ -53,7 +53,9 @@ impl Grid {
     pub fn insert(&mut self, id: usize, x: f64, y: f64) {
         let k = self.index(x, y);
         if k >= self.cells.len() {
-            self.cells.resize_with(k + self.cols, Vec::new);
+            // Whole rows only: queries count rows as len / cols.
+            self.cells
+                .resize_with((self.row(y) + 1) * self.cols, Vec::new);
         }
         self.cells[k].push(id as u32);
     }
@@ -93,5 +95,14 @@ impl Grid {
                 }
             }
         }
+    }
+}
+
+impl Grid {
+    /// True when grain `id` is binned in the cell of centre `(x, y)` (a consistency check).
+    pub fn holds(&self, id: usize, x: f64, y: f64) -> bool {
+        self.cells
+            .get(self.index(x, y))
+            .is_some_and(|c| c.contains(&(id as u32)))
     }
 }

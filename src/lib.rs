@@ -5,6 +5,7 @@
 //! angles in radians. The physics follows Vidales, Pugnaloni & Ippolito, "Pentagon deposits
 //! unpack under gentle tapping" (arXiv:0710.1612); see the README for the model.
 
+pub mod app;
 pub mod bed;
 pub mod engine;
 pub mod error;
@@ -12,9 +13,8 @@ pub mod geom;
 pub mod grain;
 pub mod grid;
 pub mod kernels;
+pub mod observables;
+pub mod render;
 pub mod rng;
 pub mod shape;
-pub mod observables;
 pub mod snapshot;
-pub mod render;
-pub mod app;

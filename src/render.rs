@@ -7,13 +7,23 @@
 use crate::snapshot::Snapshot;
 use std::fmt::Write;
 
+/// An arch to draw: its grain ids and the segments (pairs of ids) joining mutually stable
+/// grains.
+#[derive(Clone, Debug, Default)]
+pub struct ArchDrawing {
+    /// Grain ids of the arch.
+    pub grains: Vec<usize>,
+    /// Pairs of mutually stable grains.
+    pub segments: Vec<(usize, usize)>,
+}
+
 /// What to draw.
 #[derive(Clone, Debug, Default)]
 pub struct RenderOptions {
     /// Only this rectangle `(x0, y0, x1, y1)` of the die (diameters); the whole bed if `None`.
     pub crop: Option<(f64, f64, f64, f64)>,
-    /// Arches to draw: each a list of grain ids, and the segments (pairs of ids) joining them.
-    pub arches: Vec<(Vec<usize>, Vec<(usize, usize)>)>,
+    /// Arches to draw.
+    pub arches: Vec<ArchDrawing>,
     /// Pixels per diameter of the nominal size (default 16).
     pub scale: Option<f64>,
 }
@@ -35,7 +45,11 @@ pub fn svg(snap: &Snapshot, opt: &RenderOptions) -> String {
     let (x0, y0, x1, y1) = opt.crop.unwrap_or((-0.5, -0.5, w + 0.5, top));
     let (vw, vh) = (x1 - x0, y1 - y0);
     let scale = opt.scale.unwrap_or(16.0);
-    let in_arch: std::collections::HashSet<usize> = opt.arches.iter().flat_map(|a| a.0.iter().copied()).collect();
+    let in_arch: std::collections::HashSet<usize> = opt
+        .arches
+        .iter()
+        .flat_map(|a| a.grains.iter().copied())
+        .collect();
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -74,7 +88,11 @@ pub fn svg(snap: &Snapshot, opt: &RenderOptions) -> String {
                 g.x, g.y, g.radius
             );
         } else {
-            let pts: Vec<String> = g.vertices.iter().map(|v| format!("{:.5},{:.5}", v[0], v[1])).collect();
+            let pts: Vec<String> = g
+                .vertices
+                .iter()
+                .map(|v| format!("{:.5},{:.5}", v[0], v[1]))
+                .collect();
             let _ = writeln!(
                 s,
                 r##"<polygon points="{}" fill="{fill}" stroke="#333" stroke-width="0.03"/>"##,
@@ -82,8 +100,8 @@ pub fn svg(snap: &Snapshot, opt: &RenderOptions) -> String {
             );
         }
     }
-    for (_, segs) in &opt.arches {
-        for &(a, b) in segs {
+    for arch in &opt.arches {
+        for &(a, b) in &arch.segments {
             let (ga, gb) = (&snap.grains[a], &snap.grains[b]);
             let _ = writeln!(
                 s,

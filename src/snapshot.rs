@@ -114,7 +114,11 @@ impl Snapshot {
                             _ => None,
                         })
                         .collect(),
-                    wall_supports: sup.iter().filter_map(|o| wall_name(*o)).map(String::from).collect(),
+                    wall_supports: sup
+                        .iter()
+                        .filter_map(|o| wall_name(*o))
+                        .map(String::from)
+                        .collect(),
                 }
             })
             .collect();
@@ -144,13 +148,22 @@ impl Snapshot {
             msg,
         };
         let max_r = self.grains.iter().map(|g| g.radius).fold(0.0, f64::max);
-        let mut bed = Bed::<G>::new(self.shape_spec()?, kind, self.die.width + 2.0, max_r, self.params.contact_tol);
+        let mut bed = Bed::<G>::new(
+            self.shape_spec()?,
+            kind,
+            self.die.width + 2.0,
+            max_r,
+            self.params.contact_tol,
+        );
         bed.set_width(self.die.width);
         for (k, g) in self.grains.iter().enumerate() {
             if g.id != k {
                 return Err(bad(format!("grain at position {k} has id {}", g.id)));
             }
-            bed.push(G::make(&bed.kind, g.radius, Pose::new(g.x, g.y, g.angle)), g.fixed);
+            bed.push(
+                G::make(&bed.kind, g.radius, Pose::new(g.x, g.y, g.angle)),
+                g.fixed,
+            );
         }
         for (k, g) in self.grains.iter().enumerate() {
             let mut sup: Vec<Owner> = Vec::new();
@@ -194,11 +207,17 @@ impl Snapshot {
             msg,
         };
         if self.schema != SCHEMA {
-            return Err(bad(format!("schema is '{}', expected '{SCHEMA}'", self.schema)));
+            return Err(bad(format!(
+                "schema is '{}', expected '{SCHEMA}'",
+                self.schema
+            )));
         }
         self.shape_spec().map_err(|e| bad(e.to_string()))?;
         if !(self.die.width.is_finite() && self.die.width >= 2.0) {
-            return Err(bad(format!("die width {} must be a number >= 2", self.die.width)));
+            return Err(bad(format!(
+                "die width {} must be a number >= 2",
+                self.die.width
+            )));
         }
         if !self.grains.iter().any(|g| !g.fixed) {
             return Err(bad("it holds no mobile grain".into()));
@@ -206,7 +225,10 @@ impl Snapshot {
         for g in &self.grains {
             let ok = [g.x, g.y, g.angle, g.radius].iter().all(|v| v.is_finite()) && g.radius > 0.0;
             if !ok {
-                return Err(bad(format!("grain {} has a non-finite pose or a radius <= 0", g.id)));
+                return Err(bad(format!(
+                    "grain {} has a non-finite pose or a radius <= 0",
+                    g.id
+                )));
             }
         }
         self.params
@@ -227,8 +249,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         path: path.to_path_buf(),
         source: e,
     };
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     std::fs::write(&tmp, bytes).map_err(io)?;
     std::fs::rename(&tmp, path).map_err(|e| {

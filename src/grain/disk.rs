@@ -187,7 +187,7 @@ impl Grain for Disk {
             return None;
         }
         let t = entering_root(alpha, beta, gamma)?;
-        if d0 <= tol && (t < ROOT_ANGLE_EPS || t > TAU - ROOT_ANGLE_EPS) {
+        if d0 <= tol && !(ROOT_ANGLE_EPS..=TAU - ROOT_ANGLE_EPS).contains(&t) {
             return None;
         }
         (t <= max).then_some(t)

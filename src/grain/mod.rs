@@ -66,7 +66,11 @@ pub struct Cone {
 
 /// Angular tolerance (radians) of [`Cone::blocks`]: a motion within this of a cone's boundary
 /// slides along the other body and is not blocked.
-pub const CONE_ANGLE_TOL: f64 = 1e-10;
+pub const CONE_ANGLE_TOL: f64 = 1e-8;
+
+/// Speed (diameters per unit of motion) below which a contact point counts as not moving:
+/// in a rotation at unit angular speed, points closer than this to the pivot.
+pub const STILL_SPEED: f64 = 1e-9;
 
 impl Cone {
     /// The half-plane of directions `v` with `n . v < 0`: what a face or a disk with outward
@@ -109,10 +113,12 @@ impl Cone {
         rotate(self.lo, 0.5 * self.span())
     }
 
-    /// True when moving along `v` (any length) would overlap the other body at once.
+    /// True when moving along `v` would overlap the other body at once. A velocity slower
+    /// than [`STILL_SPEED`] blocks nothing: in a rotation at unit angular speed it belongs to a
+    /// point within that distance of the pivot, which is the pivot.
     pub fn blocks(&self, v: Vec2) -> bool {
         let len = v.norm();
-        if len == 0.0 {
+        if len <= STILL_SPEED {
             return false;
         }
         let eps = CONE_ANGLE_TOL * len;

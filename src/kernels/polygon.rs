@@ -312,7 +312,7 @@ fn turning_point_root(w: Vec2, pivot: Vec2, s: f64, e0: Vec2, n: Vec2, tol: f64)
         return None;
     }
     let t = entering_root(alpha, beta, gamma)?;
-    if d0.abs() <= tol && (t < ROOT_ANGLE_EPS || t > TAU - ROOT_ANGLE_EPS) {
+    if d0.abs() <= tol && !(ROOT_ANGLE_EPS..=TAU - ROOT_ANGLE_EPS).contains(&t) {
         return None;
     }
     Some(t)

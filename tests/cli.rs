@@ -1,0 +1,224 @@
+//! The command line: outputs, reproducibility and bad input (exit status 2, no partial file).
+
+use std::path::Path;
+use std::process::Command;
+
+fn archtap(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_archtap"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+#[test]
+fn deposit_writes_a_snapshot_and_a_drawing() {
+    let d = tmp();
+    let out = d.path().join("run");
+    let o = archtap(&[
+        "deposit",
+        "--shape",
+        "hexagon",
+        "--grains",
+        "300",
+        "--width",
+        "15",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let line = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        line.contains("300 grains of hexagon") && line.contains("phi"),
+        "{line}"
+    );
+    let snap: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("snapshot.json")).unwrap()).unwrap();
+    assert_eq!(snap["schema"], "archtap.snapshot.v1");
+    assert_eq!(snap["shape"], "hexagon");
+    assert_eq!(snap["sides"], 6);
+    assert_eq!(snap["die"]["floor"], 0.0);
+    let grains = snap["grains"].as_array().unwrap();
+    assert_eq!(grains.len(), 300);
+    let g = &grains[299];
+    for key in [
+        "id",
+        "x",
+        "y",
+        "angle",
+        "radius",
+        "fixed",
+        "vertices",
+        "supports",
+        "wall_supports",
+    ] {
+        assert!(g.get(key).is_some(), "grain lacks {key}");
+    }
+    assert_eq!(g["vertices"].as_array().unwrap().len(), 6);
+    assert!(
+        !g["supports"].as_array().unwrap().is_empty()
+            || !g["wall_supports"].as_array().unwrap().is_empty()
+    );
+    let phi = snap["observables"]["phi"].as_f64().unwrap();
+    assert!(phi > 0.5 && phi < 0.95, "{phi}");
+    for k in ["x0", "y0", "x1", "y1"] {
+        assert!(snap["observables"]["window"][k].is_number());
+    }
+    let svg = std::fs::read_to_string(out.join("snapshot.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    assert_eq!(svg.matches("<polygon").count(), 300);
+    // Disks are drawn as circles and have no vertices.
+    let out2 = d.path().join("disks");
+    let o = archtap(&[
+        "deposit",
+        "--shape",
+        "disk",
+        "--grains",
+        "200",
+        "--width",
+        "10",
+        "--out",
+        out2.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let snap: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out2.join("snapshot.json")).unwrap())
+            .unwrap();
+    assert!(snap["sides"].is_null());
+    assert!(snap["grains"][0]["vertices"].as_array().unwrap().is_empty());
+    assert_eq!(
+        std::fs::read_to_string(out2.join("snapshot.svg"))
+            .unwrap()
+            .matches("<circle")
+            .count(),
+        200
+    );
+}
+
+#[test]
+fn the_same_seed_gives_byte_identical_files() {
+    let d = tmp();
+    let run = |name: &str, seed: &str| {
+        let out = d.path().join(name);
+        let o = archtap(&[
+            "deposit",
+            "--grains",
+            "250",
+            "--width",
+            "12",
+            "--seed",
+            seed,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success());
+        std::fs::read(out.join("snapshot.json")).unwrap()
+    };
+    assert_eq!(run("a", "7"), run("b", "7"));
+    assert_ne!(run("a", "7"), run("c", "8"));
+}
+
+#[test]
+fn shapes_by_name_by_order_and_by_path() {
+    let d = tmp();
+    let file = d.path().join("tri.toml");
+    std::fs::write(
+        &file,
+        "name = \"my-triangle\"\nkind = \"polygon\"\nsides = 3\n",
+    )
+    .unwrap();
+    for (shape, name) in [
+        ("polygon:9", "nonagon"),
+        ("polygon:13", "polygon:13"),
+        (file.to_str().unwrap(), "my-triangle"),
+    ] {
+        let out = d.path().join(name.replace(':', "_"));
+        let o = archtap(&[
+            "deposit",
+            "--shape",
+            shape,
+            "--grains",
+            "150",
+            "--width",
+            "8",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{shape}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let snap: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("snapshot.json")).unwrap())
+                .unwrap();
+        assert_eq!(snap["shape"], name);
+    }
+}
+
+fn assert_bad(args: &[&str], needle: &str, out: &Path) {
+    let o = archtap(args);
+    assert_eq!(o.status.code(), Some(2), "{args:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(needle), "{args:?}: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(!err.contains("panicked"));
+    assert!(
+        !out.join("snapshot.json").exists(),
+        "no partial output for {args:?}"
+    );
+}
+
+#[test]
+fn bad_input_is_named_with_its_range_and_exits_2() {
+    let d = tmp();
+    let out = d.path().join("o");
+    let o = out.to_str().unwrap();
+    assert_bad(&["deposit", "--grains", "20", "--out", o], "--grains", &out);
+    assert_bad(
+        &["deposit", "--dispersion", "1", "--out", o],
+        "[0, 1)",
+        &out,
+    );
+    assert_bad(
+        &["deposit", "--dispersion", "-0.1", "--out", o],
+        "--dispersion",
+        &out,
+    );
+    assert_bad(
+        &["deposit", "--shape", "polygon:2", "--out", o],
+        "N >= 3",
+        &out,
+    );
+    assert_bad(&["deposit", "--width", "1.5", "--out", o], "--width", &out);
+    assert_bad(&["deposit", "--width", "inf", "--out", o], "--width", &out);
+    assert_bad(
+        &["deposit", "--base-roughness", "NaN", "--out", o],
+        "--base-roughness",
+        &out,
+    );
+    assert_bad(
+        &["deposit", "--shape", "rhombus", "--out", o],
+        "pentagon",
+        &out,
+    );
+    let file = d.path().join("blocker");
+    std::fs::write(&file, "").unwrap();
+    let inside = file.join("x");
+    assert_bad(
+        &[
+            "deposit",
+            "--grains",
+            "100",
+            "--width",
+            "5",
+            "--out",
+            inside.to_str().unwrap(),
+        ],
+        "--out",
+        &inside,
+    );
+}

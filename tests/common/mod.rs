@@ -1,0 +1,94 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use archtap::bed::Bed;
+use archtap::geom::Pose;
+use archtap::grain::{Disk, Grain, Polygon, PolygonKind};
+use archtap::shape::ShapeSpec;
+
+pub const TOL: f64 = 1e-9;
+
+pub fn poly(n: u32, r: f64, x: f64, y: f64, angle: f64) -> Polygon {
+    Polygon::make(&PolygonKind::new(n).unwrap(), r, Pose::new(x, y, angle))
+}
+
+pub fn disk(r: f64, x: f64, y: f64) -> Disk {
+    Disk::make(&(), r, Pose::new(x, y, 0.0))
+}
+
+/// A bed `w` wide holding `grains` (the first `fixed` of them fixed).
+pub fn bed_of<G: Grain>(
+    spec: ShapeSpec,
+    kind: G::Kind,
+    w: f64,
+    grains: Vec<G>,
+    fixed: usize,
+) -> Bed<G> {
+    let rmax = grains.iter().map(|g| g.radius()).fold(0.0, f64::max);
+    let mut bed = Bed::new(spec, kind, w, rmax, TOL);
+    for (k, g) in grains.into_iter().enumerate() {
+        bed.push(g, k < fixed);
+    }
+    bed
+}
+
+/// Asserts the invariants every resting bed must satisfy: no overlap beyond the tolerance,
+/// every grain inside the die, every mobile grain at rest with supports that touch it and
+/// straddle its centre's x. Grains wedged by a side contact (every roll blocked, supports on
+/// one side) are allowed but must stay under 1% of the mobile grains. Returns the smallest
+/// gap and the number of wedged grains.
+pub fn assert_resting_bed<G: Grain>(bed: &mut Bed<G>) -> (f64, usize) {
+    assert!(bed.grid_is_consistent(), "the neighbour grid lost a grain");
+    let mut wedged = 0;
+    let mut mobile = 0;
+    let tol = bed.tol();
+    let w = bed.width();
+    let mut min_gap = f64::INFINITY;
+    for i in 0..bed.len() {
+        let g = bed.grain(i).clone();
+        let gap = bed.min_gap(i);
+        min_gap = min_gap.min(gap);
+        assert!(gap >= -tol, "grain {i} overlaps by {gap:e}");
+        let (x0, x1) = g.x_extent();
+        assert!(
+            x0 >= -tol && x1 <= w + tol,
+            "grain {i} outside the die: {x0} {x1} (W {w})"
+        );
+        if bed.is_fixed(i) {
+            continue;
+        }
+        mobile += 1;
+        assert!(
+            bed.is_at_rest(i),
+            "grain {i} at {:?} is not at rest",
+            g.pose()
+        );
+        let sup = bed.supports(i).to_vec();
+        assert!(!sup.is_empty(), "grain {i} has no supports");
+        // Supports touch the grain and straddle its centre's x.
+        let cs = bed.contacts(i);
+        let cx = g.pose().x;
+        let (mut left, mut right, mut mid) = (false, false, false);
+        for o in &sup {
+            let c = cs.iter().find(|(oo, _)| oo == o);
+            let (_, ct) = c.unwrap_or_else(|| panic!("grain {i}: support {o:?} does not touch it"));
+            for p in ct.support_points() {
+                if (p.x - cx).abs() <= tol {
+                    mid = true;
+                } else if p.x < cx {
+                    left = true;
+                } else {
+                    right = true;
+                }
+            }
+        }
+        if !(mid || (left && right)) {
+            wedged += 1;
+        }
+    }
+    assert!(
+        wedged * 100 <= mobile,
+        "{wedged} of {mobile} grains are wedged"
+    );
+    (min_gap, wedged)
+}

@@ -1,0 +1,308 @@
+//! Tier 1: exact kernels on hand-built hard cases.
+
+mod common;
+
+use approx::assert_relative_eq;
+use archtap::bed::{Owner, Step};
+use archtap::geom::{Pose, Sense, v2};
+use archtap::grain::{Boundary, ContactPoints, Grain};
+use archtap::shape::ShapeSpec;
+use common::*;
+use std::f64::consts::PI;
+
+const DOWN: archtap::geom::Vec2 = archtap::geom::Vec2::new(0.0, -1.0);
+
+/// Pentagon orientations: flat bottom (a vertex on top) and flat top (a vertex at the bottom).
+const FLAT_BOTTOM: f64 = PI / 10.0;
+const FLAT_TOP: f64 = -PI / 10.0;
+const R: f64 = 0.5;
+
+fn inradius5() -> f64 {
+    R * (PI / 5.0).cos()
+}
+
+#[test]
+fn face_on_face_fall_stops_at_contact_with_a_face() {
+    let b = poly(5, R, 0.0, 0.0, FLAT_TOP);
+    let mut a = poly(5, R, 0.1, 3.0, FLAT_BOTTOM);
+    let t = a.cast(&b, DOWN, 10.0, TOL).unwrap();
+    assert_relative_eq!(t, 3.0 - 2.0 * inradius5(), epsilon = 1e-12);
+    a.set_pose(a.pose().translated(v2(0.0, -(t - 0.25 * TOL))));
+    let g = a.gap(&b);
+    assert!((0.0..=TOL).contains(&g), "gap {g:e}");
+    let c = a.contact(&b, TOL).unwrap();
+    assert!(matches!(c.points, ContactPoints::Face { .. }), "{c:?}");
+    assert_relative_eq!(c.normal, v2(0.0, 1.0), epsilon = 1e-12);
+    assert!(c.constrains());
+    // A hair further overlaps.
+    let mut deeper = a.clone();
+    deeper.set_pose(a.pose().translated(v2(0.0, -TOL)));
+    assert!(deeper.gap(&b) < 0.0);
+    // The two centres sit 2 R cos 36 = 0.809 diameters apart: the paper's "about 0.8".
+    assert_relative_eq!(a.pose().y - b.pose().y, 0.809017, epsilon = 1e-5);
+}
+
+#[test]
+fn vertex_on_vertex_contact_blocks_the_fall_and_balances() {
+    let b = poly(5, R, 0.0, 0.0, FLAT_BOTTOM); // vertex up
+    let a = poly(5, R, 0.0, 3.0, FLAT_TOP); // vertex down
+    let t = a.cast(&b, DOWN, 10.0, TOL).unwrap();
+    assert_relative_eq!(t, 2.0, epsilon = 1e-12);
+    let mut bed = bed_of(
+        ShapeSpec::lookup("pentagon").unwrap(),
+        archtap::grain::PolygonKind::new(5).unwrap(),
+        10.0,
+        vec![b.translated(5.0, 1.0), a.translated(5.0, 1.0)],
+        1,
+    );
+    let first = bed.step(1, None).unwrap();
+    assert!(matches!(first, Step::Fell(_)));
+    let (_, ct) = bed
+        .contacts(1)
+        .into_iter()
+        .find(|(o, _)| *o == Owner::Grain(0))
+        .unwrap();
+    assert!(matches!(ct.points, ContactPoints::Point { .. }));
+    assert!(
+        ct.constrains(),
+        "a vertex resting on a vertex blocks the fall"
+    );
+    // Straight above: balanced, at rest on a single support.
+    assert_eq!(bed.step(1, None).unwrap(), Step::Rest);
+    assert_eq!(bed.supports(1), &[Owner::Grain(0)]);
+}
+
+/// Offsets helper for polygons in tests.
+trait Shifted {
+    fn translated(&self, dx: f64, dy: f64) -> Self;
+}
+impl<G: Grain> Shifted for G {
+    fn translated(&self, dx: f64, dy: f64) -> Self {
+        let mut g = self.clone();
+        g.set_pose(g.pose().translated(v2(dx, dy)));
+        g
+    }
+}
+
+#[test]
+fn nearly_parallel_faces_on_both_sides_of_the_tolerance() {
+    let b = poly(5, R, 0.0, 0.0, FLAT_TOP);
+    for (tilt, face) in [(1e-12, true), (1e-10, true), (1e-6, false), (1e-4, false)] {
+        let mut a = poly(5, R, 0.05, 2.0, FLAT_BOTTOM + tilt);
+        let t = a.cast(&b, DOWN, 10.0, TOL).unwrap();
+        a.set_pose(a.pose().translated(v2(0.0, -(t - 0.25 * TOL))));
+        let c = a.contact(&b, TOL).unwrap();
+        let is_face = matches!(c.points, ContactPoints::Face { .. });
+        assert_eq!(is_face, face, "tilt {tilt:e}: {c:?}");
+        assert!(c.constrains());
+    }
+}
+
+#[test]
+fn rotation_lands_exactly_face_to_face() {
+    // A square resting on one vertex on a flat square, tilted by 10 degrees: turning about
+    // that vertex brings one of its faces down onto the other's, after 10 degrees clockwise
+    // or 80 degrees counter-clockwise.
+    let tilt = 10f64.to_radians();
+    let b = poly(4, R, 0.0, 0.0, PI / 4.0);
+    let top_b = R * (PI / 4.0).cos();
+    for offset in [-0.2, 0.1] {
+        let a0 = poly(4, R, 0.0, 0.0, PI / 4.0 + tilt);
+        let low = a0
+            .vertices()
+            .iter()
+            .copied()
+            .min_by(|p, q| p.y.total_cmp(&q.y))
+            .unwrap();
+        let a = a0.translated(offset - low.x, top_b - low.y);
+        let pivot = a
+            .vertices()
+            .iter()
+            .copied()
+            .min_by(|p, q| p.y.total_cmp(&q.y))
+            .unwrap();
+        for sense in [Sense::Cw, Sense::Ccw] {
+            let theta = a.rotate_toi(pivot, sense, &b, PI, TOL).unwrap();
+            let expect = if sense == Sense::Cw {
+                tilt
+            } else {
+                PI / 2.0 - tilt
+            };
+            assert_relative_eq!(theta, expect, epsilon = 1e-9);
+            let mut landed = a.clone();
+            landed.set_pose(a.pose().rotated_about(pivot, sense.sign() * theta));
+            let c = landed.contact(&b, TOL).unwrap();
+            assert!(matches!(c.points, ContactPoints::Face { .. }), "{c:?}");
+            assert!(landed.gap(&b) >= -1e-12);
+        }
+    }
+}
+
+#[test]
+fn a_grain_between_a_wall_and_a_neighbour_rests_on_both() {
+    // A fixed pentagon near the left wall leaves a gap narrower than a grain: a grain dropped
+    // into it ends touching the wall and the neighbour, supported by both.
+    let kind = archtap::grain::PolygonKind::new(5).unwrap();
+    let floor_grain = poly(5, R, 1.15, inradius5(), FLAT_BOTTOM);
+    let falling = poly(5, R, 0.5, 3.0, 0.3);
+    let mut bed = bed_of(
+        ShapeSpec::lookup("pentagon").unwrap(),
+        kind,
+        6.0,
+        vec![floor_grain, falling],
+        1,
+    );
+    bed.settle(1).unwrap();
+    let cs = bed.contacts(1);
+    assert!(
+        cs.iter().any(|(o, _)| *o == Owner::Left),
+        "touches the wall: {cs:?}"
+    );
+    assert!(
+        cs.iter().any(|(o, _)| *o == Owner::Grain(0)),
+        "touches the neighbour"
+    );
+    assert_resting_bed(&mut bed);
+    assert!(bed.supports(1).contains(&Owner::Left));
+
+    // The same for disks.
+    let mut bed = bed_of(
+        ShapeSpec::disk(),
+        (),
+        6.0,
+        vec![disk(R, 1.3, R), disk(R, 0.6, 3.0)],
+        1,
+    );
+    bed.settle(1).unwrap();
+    assert_resting_bed(&mut bed);
+    assert!(bed.supports(1).contains(&Owner::Left) && bed.supports(1).contains(&Owner::Grain(0)));
+}
+
+#[test]
+fn falls_and_rolls_stop_within_the_tolerance_and_a_hair_further_overlaps() {
+    for n in [3u32, 4, 5, 6, 64] {
+        let kind = archtap::grain::PolygonKind::new(n).unwrap();
+        let grains = vec![poly(n, R, 2.0, 0.6, 0.1), poly(n, R, 2.37, 3.0, 0.7)];
+        let mut bed = bed_of(ShapeSpec::polygon(n).unwrap(), kind, 6.0, grains, 1);
+        let mut rolled = false;
+        for _ in 0..50 {
+            let before = bed.grain(1).pose();
+            match bed.step(1, None).unwrap() {
+                Step::Rest | Step::Wedged => break,
+                Step::Fell(_) | Step::Rolled(_) => {
+                    rolled |= bed.grain(1).pose().angle != before.angle;
+                    let g = bed.grain(1).gap(bed.grain(0));
+                    let gf = bed.grain(1).boundary_overlap(Boundary::Floor);
+                    assert!(
+                        g >= 0.0 && (g <= TOL || gf >= -TOL || g > 1e-6),
+                        "n = {n}: gap {g:e}"
+                    );
+                }
+            }
+        }
+        assert!(rolled, "n = {n}: the off-centre grain rolls");
+        // The first contact: replay the fall and check the gap window and the hair.
+        let a = poly(n, R, 2.37, 3.0, 0.7);
+        let b = poly(n, R, 2.0, 0.6, 0.1);
+        let t = a.cast(&b, DOWN, 10.0, TOL).unwrap();
+        let stop = a.translated(0.0, -(t - 0.25 * TOL));
+        let g = stop.gap(&b);
+        assert!((0.0..=TOL).contains(&g), "n = {n}: gap {g:e}");
+        assert!(a.translated(0.0, -(t + 1e-9)).gap(&b) < 0.0, "n = {n}");
+    }
+}
+
+#[test]
+fn many_sided_polygons_approach_disks() {
+    let (ra, rb) = (0.5, 0.45);
+    for n in [16u32, 64, 256] {
+        let a = poly(n, ra, 0.3, 3.0, 0.0);
+        let b = poly(n, rb, 0.0, 0.0, 0.0);
+        let t = a.cast(&b, DOWN, 10.0, TOL).unwrap();
+        let da = disk(ra, 0.3, 3.0);
+        let db = disk(rb, 0.0, 0.0);
+        let td = da.cast(&db, DOWN, 10.0, TOL).unwrap();
+        // Circumscribed polygons sit inside the disk by at most r (1 - cos(pi/n)).
+        let bound = (ra + rb) * (1.0 - (PI / n as f64).cos()) * 2.5;
+        assert!(
+            (t - td).abs() <= bound && t >= td - 1e-12,
+            "n = {n}: {t} vs {td}"
+        );
+    }
+}
+
+#[test]
+fn kernels_are_exact_far_from_the_origin() {
+    let shift = 1e4;
+    let b = poly(5, R, 0.0, 0.0, FLAT_TOP);
+    let a = poly(5, R, 0.13, 2.0, 0.4);
+    let t0 = a.cast(&b, DOWN, 10.0, TOL).unwrap();
+    let t1 = a
+        .translated(shift, shift)
+        .cast(&b.translated(shift, shift), DOWN, 10.0, TOL)
+        .unwrap();
+    assert_relative_eq!(t0, t1, epsilon = 1e-10);
+    let p = v2(0.2, 0.41);
+    let r0 = a.rotate_toi(p, Sense::Cw, &b, PI, TOL);
+    let r1 = a.translated(shift, shift).rotate_toi(
+        p + v2(shift, shift),
+        Sense::Cw,
+        &b.translated(shift, shift),
+        PI,
+        TOL,
+    );
+    match (r0, r1) {
+        (Some(x), Some(y)) => assert_relative_eq!(x, y, epsilon = 1e-9),
+        (None, None) => {}
+        other => panic!("{other:?}"),
+    }
+    assert_relative_eq!(
+        a.gap(&b),
+        a.translated(shift, shift).gap(&b.translated(shift, shift)),
+        epsilon = 1e-10
+    );
+}
+
+#[test]
+fn disk_roll_over_a_disk_releases_at_the_supporters_height() {
+    let b = disk(0.5, 0.0, 0.0);
+    let a = disk(0.5, 0.3, (1.0f64 - 0.09).sqrt());
+    let p = a.pivot(v2(0.0, 0.0), Some(&b));
+    assert_eq!(p, v2(0.0, 0.0));
+    let rel = a.release_angle(p, Sense::Cw, Some(&b), TOL);
+    let phi = (a.pose().y).atan2(0.3);
+    assert_relative_eq!(rel, phi, epsilon = 1e-14);
+    let mut bed = bed_of(
+        ShapeSpec::disk(),
+        (),
+        10.0,
+        vec![b.translated(5.0, 1.0), a.translated(5.0, 1.0)],
+        1,
+    );
+    let s = bed.step(1, None).unwrap();
+    assert!(matches!(s, Step::Rolled(_)));
+    let c = bed.grain(1).pose();
+    assert_relative_eq!(c.y, 1.0, epsilon = 1e-12);
+    assert_relative_eq!(c.x, 6.0, epsilon = 1e-9);
+}
+
+#[test]
+fn disk_kernels_match_their_closed_forms() {
+    let a = disk(0.5, 0.3, 2.0);
+    let b = disk(0.4, 0.0, 0.0);
+    let t = a.cast(&b, DOWN, 10.0, TOL).unwrap();
+    assert_relative_eq!(t, 2.0 - (0.81f64 - 0.09).sqrt(), epsilon = 1e-14);
+    assert_relative_eq!(a.gap(&b), (0.09f64 + 4.0).sqrt() - 0.9, epsilon = 1e-15);
+    // A disk turning about the origin at radius 1 meets a disk at (0, -1) of radius 0.2 ...
+    let c = disk(0.3, 1.0, 0.0);
+    let k = disk(0.2, 0.0, -1.0);
+    let th = c.rotate_toi(v2(0.0, 0.0), Sense::Cw, &k, PI, TOL).unwrap();
+    // ... when the centres are 0.5 apart: 2 - 2 cos(phi) = 0.25 with phi = pi/2 - th.
+    let phi = (1.0f64 - 0.125).acos();
+    assert_relative_eq!(th, PI / 2.0 - phi, epsilon = 1e-12);
+    assert!(
+        c.rotate_toi(v2(0.0, 0.0), Sense::Ccw, &k, PI / 2.0, TOL)
+            .is_none()
+    );
+    let _ = Pose::new(0.0, 0.0, 0.0);
+}

@@ -1,0 +1,142 @@
+//! Tier 2: geometric properties on random poses (proptest), with parry2d-f64 as an
+//! independent oracle away from contact (its results near zero gap are not trusted; see
+//! shared/docs/ecosystem.md).
+
+mod common;
+
+use archtap::geom::{Pose, Sense, Vec2, rotate, v2};
+use archtap::grain::{Disk, Grain, Polygon};
+use common::*;
+use parry2d_f64::math::{Pose as PPose, Vector as PVec};
+use parry2d_f64::shape::ConvexPolygon;
+use proptest::prelude::*;
+
+fn to_parry(p: &Polygon) -> ConvexPolygon {
+    let pts: Vec<PVec> = p.vertices().iter().map(|v| PVec::new(v.x, v.y)).collect();
+    ConvexPolygon::from_convex_polyline_unmodified(pts).unwrap()
+}
+
+fn moved<G: Grain>(g: &G, angle: f64, shift: Vec2) -> G {
+    let p = g.pose();
+    let c = rotate(p.centre(), angle) + shift;
+    let mut h = g.clone();
+    h.set_pose(Pose::new(c.x, c.y, p.angle + angle));
+    h
+}
+
+fn sides() -> impl Strategy<Value = u32> {
+    prop_oneof![3u32..=8, Just(12u32), Just(64u32)]
+}
+
+prop_compose! {
+    fn pair()(n in sides(), ra in 0.25..0.75f64, rb in 0.25..0.75f64,
+              xa in -1.5..1.5f64, ya in -1.5..1.5f64, ta in 0.0..7.0f64,
+              xb in -1.5..1.5f64, yb in -1.5..1.5f64, tb in 0.0..7.0f64) -> (Polygon, Polygon) {
+        (poly(n, ra, xa, ya, ta), poly(n, rb, xb, yb, tb))
+    }
+}
+
+/// Smallest gap met while moving `g` through `steps` poses from `f(0)` to `f(1)` (exclusive).
+fn min_gap_along<G: Grain>(g: &G, other: &G, steps: usize, f: impl Fn(&G, f64) -> G) -> f64 {
+    (0..steps)
+        .map(|k| f(g, k as f64 / steps as f64).gap(other))
+        .fold(f64::INFINITY, f64::min)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    #[test]
+    fn polygon_gap_is_symmetric_and_rigid((a, b) in pair(), phi in 0.0..7.0f64, sx in -1e3..1e3f64, sy in -1e3..1e3f64) {
+        let g = a.gap(&b);
+        prop_assert!((g - b.gap(&a)).abs() <= 1e-12);
+        let (a2, b2) = (moved(&a, phi, v2(sx, sy)), moved(&b, phi, v2(sx, sy)));
+        prop_assert!((g - a2.gap(&b2)).abs() <= 1e-9, "{} vs {}", g, a2.gap(&b2));
+    }
+
+    #[test]
+    fn polygon_gap_agrees_with_parry_away_from_contact((a, b) in pair()) {
+        let g = a.gap(&b);
+        let (pa, pb) = (to_parry(&a), to_parry(&b));
+        let id = PPose::IDENTITY;
+        if g > 1e-6 {
+            let d = parry2d_f64::query::distance(&id, &pa, &id, &pb).unwrap().distance;
+            prop_assert!((d - g).abs() <= 1e-9, "ours {} parry {}", g, d);
+        } else if g < -1e-6 {
+            prop_assert!(parry2d_f64::query::intersection_test(&id, &pa, &id, &pb).unwrap().intersecting);
+        }
+    }
+
+    #[test]
+    fn contacts_are_symmetric((a, b) in pair()) {
+        // Slide a onto b so that many cases touch.
+        let dir = (b.pose().centre() - a.pose().centre()).normalize();
+        if a.gap(&b) > 1e-6 && let Some(t) = a.cast(&b, dir, 10.0, TOL) {
+            let mut a2 = a.clone();
+            a2.set_pose(a.pose().translated(dir * (t - 0.25 * TOL)));
+            let (c1, c2) = (a2.contact(&b, TOL), b.contact(&a2, TOL));
+            prop_assert!(c1.is_some() && c2.is_some());
+            let (c1, c2) = (c1.unwrap(), c2.unwrap());
+            prop_assert!((c1.normal + c2.normal).norm() <= 1e-6, "{:?} {:?}", c1.normal, c2.normal);
+            prop_assert!((c1.gap - c2.gap).abs() <= 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_cast_stops_at_first_contact((a, b) in pair(), ang in 0.0..7.0f64) {
+        let dir = v2(ang.cos(), ang.sin());
+        prop_assume!(a.gap(&b) > 1e-6);
+        let max = 5.0;
+        match a.cast(&b, dir, max, TOL) {
+            Some(t) => {
+                let at = |g: &Polygon, s: f64| { let mut h = g.clone(); h.set_pose(g.pose().translated(dir * s)); h };
+                let g_hit = at(&a, t).gap(&b);
+                prop_assert!(g_hit.abs() <= 1e-9, "gap at hit {:e}", g_hit);
+                prop_assert!(min_gap_along(&a, &b, 64, |g, s| at(g, s * t)) >= -1e-9);
+                prop_assert!(at(&a, t + 1e-6).gap(&b) < 0.0, "a hair further overlaps");
+            }
+            None => {
+                let at = |g: &Polygon, s: f64| { let mut h = g.clone(); h.set_pose(g.pose().translated(dir * (s * max))); h };
+                prop_assert!(min_gap_along(&a, &b, 200, at) >= -1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn a_rotation_stops_at_first_contact((a, b) in pair(), k in 0usize..64, ccw in any::<bool>()) {
+        prop_assume!(a.gap(&b) > 1e-6);
+        let pivot = a.vertices()[k % a.vertices().len()];
+        let sense = if ccw { Sense::Ccw } else { Sense::Cw };
+        let turn = |g: &Polygon, th: f64| { let mut h = g.clone(); h.set_pose(g.pose().rotated_about(pivot, sense.sign() * th)); h };
+        let max = 2.0;
+        match a.rotate_toi(pivot, sense, &b, max, TOL) {
+            Some(th) => {
+                let g_hit = turn(&a, th).gap(&b);
+                prop_assert!(g_hit.abs() <= 1e-8, "gap at hit {:e}", g_hit);
+                prop_assert!(min_gap_along(&a, &b, 64, |g, s| turn(g, s * th)) >= -1e-9);
+            }
+            None => prop_assert!(min_gap_along(&a, &b, 400, |g, s| turn(g, s * max)) >= -1e-9),
+        }
+    }
+
+    #[test]
+    fn disk_rolls_stop_at_first_contact(ra in 0.25..0.75f64, rb in 0.25..0.75f64, rk in 0.25..0.75f64,
+                                        ang in 0.0..7.0f64, xk in -2.0..2.0f64, yk in -2.0..2.0f64, ccw in any::<bool>()) {
+        let b = disk(rb, 0.0, 0.0);
+        let a = disk(ra, (ra + rb) * ang.cos(), (ra + rb) * ang.sin());
+        let k = disk(rk, xk, yk);
+        prop_assume!(a.gap(&k) > 1e-6 && b.gap(&k) > -1.0);
+        let sense = if ccw { Sense::Ccw } else { Sense::Cw };
+        let p = a.pivot(v2(0.0, 0.0), Some(&b));
+        let turn = |g: &Disk, th: f64| { let mut h = g.clone(); h.set_pose(g.pose().rotated_about(p, sense.sign() * th)); h };
+        match a.rotate_toi(p, sense, &k, 3.0, TOL) {
+            Some(th) => {
+                prop_assert!(turn(&a, th).gap(&k).abs() <= 1e-9);
+                prop_assert!(min_gap_along(&a, &k, 64, |g, s| turn(g, s * th)) >= -1e-9);
+            }
+            None => prop_assert!(min_gap_along(&a, &k, 300, |g, s| turn(g, s * 3.0)) >= -1e-9),
+        }
+        // The roll keeps the supporter touching.
+        prop_assert!(turn(&a, 0.7).gap(&b).abs() <= 1e-12);
+    }
+}
