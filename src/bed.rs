@@ -87,6 +87,7 @@ pub struct Bed<G: Grain> {
     grid: Grid,
     contacts_buf: Vec<(Owner, Contact)>,
     near_buf: Vec<usize>,
+    clock: u64,
 }
 
 impl<G: Grain> Bed<G> {
@@ -104,6 +105,7 @@ impl<G: Grain> Bed<G> {
             grid: Grid::new(width, 2.0 * max_radius + 2.0 * tol),
             contacts_buf: Vec::new(),
             near_buf: Vec::new(),
+            clock: 0,
         }
     }
 
@@ -173,7 +175,21 @@ impl<G: Grain> Bed<G> {
     pub fn set_pose(&mut self, i: usize, pose: Pose) {
         let old = self.grains[i].pose();
         self.grains[i].set_pose(pose);
-        self.grid.relocate(i, (old.x, old.y), (pose.x, pose.y));
+        self.clock += 1;
+        self.grid
+            .relocate(i, (old.x, old.y), (pose.x, pose.y), self.clock);
+    }
+
+    /// The move clock: incremented by every change of pose.
+    pub fn clock(&self) -> u64 {
+        self.clock
+    }
+
+    /// True when some grain moved near grain `i` (within the cells its contacts come from)
+    /// after the clock read `since`.
+    pub fn moved_near_since(&self, i: usize, since: u64) -> bool {
+        let p = self.grains[i].pose();
+        self.grid.newest_stamp_near(p.x, p.y) > since
     }
 
     /// Ids of the grains whose centres lie in cells meeting the rectangle.
@@ -244,6 +260,19 @@ impl<G: Grain> Bed<G> {
             m = m.min(-g.boundary_overlap(b));
         }
         m
+    }
+
+    /// Grains near grain `i` and their gaps to it, for those closer than the tolerance.
+    pub fn overlapping(&mut self, i: usize) -> Vec<(usize, f64)> {
+        let near = self.neighbours(i);
+        let g = &self.grains[i];
+        let out = near
+            .iter()
+            .map(|&j| (j, g.gap(&self.grains[j])))
+            .filter(|&(_, gap)| gap <= self.tol)
+            .collect();
+        self.near_buf = near;
+        out
     }
 
     /// True when grain `i` overlaps another grain or a boundary by more than the tolerance.

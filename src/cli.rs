@@ -24,6 +24,47 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Tap a bed: expansion by A, wall shake, pseudo-dynamics (PMDM) deposition, T times.
+    Tap {
+        #[command(flatten)]
+        bed: BedArgs,
+        #[command(flatten)]
+        tap: TapArgs,
+        /// Start from this snapshot (snapshot.json or final.json) instead of a fresh deposit.
+        #[arg(long)]
+        from: Option<PathBuf>,
+        /// Output directory: series.csv, final.json and final.svg are written there.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// Options of tapping.
+#[derive(Args, Debug, Clone)]
+pub struct TapArgs {
+    /// Tap amplitude A > 1: every mobile grain's height is multiplied by A.
+    #[arg(long, default_value_t = 1.5, allow_negative_numbers = true)]
+    pub amplitude: f64,
+    /// Number of taps (>= 1).
+    #[arg(long, default_value_t = 100)]
+    pub taps: u64,
+    /// PMDM step (diameters): longest fall and roll arc of one elementary move, > 0.
+    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
+    pub delta: f64,
+    /// Sweep cap of one deposition (0: automatic); reaching it is an error.
+    #[arg(long, default_value_t = 0)]
+    pub max_sweeps: u64,
+}
+
+impl TapArgs {
+    /// The library's tap parameters.
+    pub fn params(&self) -> archtap::engine::TapParams {
+        archtap::engine::TapParams {
+            amplitude: self.amplitude,
+            delta: self.delta,
+            max_sweeps: self.max_sweeps,
+        }
+    }
 }
 
 /// Options shared by every command that builds a bed.

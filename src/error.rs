@@ -51,6 +51,14 @@ pub enum Error {
         /// The operating system's error.
         source: std::io::Error,
     },
+    /// A deposition that kept moving past its sweep cap.
+    #[error(
+        "the PMDM deposition did not come to rest within {sweeps} sweeps (raise --max-sweeps, or check the bed)"
+    )]
+    SweepCap {
+        /// The cap that was reached.
+        sweeps: u64,
+    },
     /// A grain that kept moving past the move cap (a bug or a degenerate configuration).
     #[error("grain {grain} did not come to rest within {moves} moves")]
     NoSettle {
@@ -64,7 +72,7 @@ pub enum Error {
 impl Error {
     /// True for errors caused by the user's input (the CLI exits with status 2 for them).
     pub fn is_input_error(&self) -> bool {
-        !matches!(self, Error::NoSettle { .. })
+        !matches!(self, Error::NoSettle { .. } | Error::SweepCap { .. })
     }
 
     /// Shorthand for [`Error::Param`].

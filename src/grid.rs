@@ -11,6 +11,8 @@ pub struct Grid {
     cell: f64,
     cols: usize,
     cells: Vec<Vec<u32>>,
+    /// Per cell, the move clock of the last move into or out of it.
+    stamps: Vec<u64>,
 }
 
 impl Grid {
@@ -21,6 +23,7 @@ impl Grid {
             cell,
             cols,
             cells: Vec::new(),
+            stamps: Vec::new(),
         }
     }
 
@@ -56,6 +59,7 @@ impl Grid {
             // Whole rows only: queries count rows as len / cols.
             self.cells
                 .resize_with((self.row(y) + 1) * self.cols, Vec::new);
+            self.stamps.resize(self.cells.len(), 0);
         }
         self.cells[k].push(id as u32);
     }
@@ -70,12 +74,34 @@ impl Grid {
         }
     }
 
-    /// Moves grain `id` from centre `from` to centre `to`.
-    pub fn relocate(&mut self, id: usize, from: (f64, f64), to: (f64, f64)) {
-        if self.index(from.0, from.1) != self.index(to.0, to.1) {
+    /// Moves grain `id` from centre `from` to centre `to`, stamping both cells with `clock`.
+    pub fn relocate(&mut self, id: usize, from: (f64, f64), to: (f64, f64), clock: u64) {
+        let (a, b) = (self.index(from.0, from.1), self.index(to.0, to.1));
+        if a != b {
             self.remove(id, from.0, from.1);
             self.insert(id, to.0, to.1);
         }
+        for k in [a, b] {
+            if let Some(s) = self.stamps.get_mut(k) {
+                *s = clock;
+            }
+        }
+    }
+
+    /// The newest stamp of the cells around (and including) the cell of `(x, y)`.
+    pub fn newest_stamp_near(&self, x: f64, y: f64) -> u64 {
+        let rows = self.cells.len() / self.cols;
+        if rows == 0 {
+            return 0;
+        }
+        let (c, r) = (self.col(x), self.row(y).min(rows - 1));
+        let mut t = 0;
+        for rr in r.saturating_sub(1)..=(r + 1).min(rows - 1) {
+            for cc in c.saturating_sub(1)..=(c + 1).min(self.cols - 1) {
+                t = t.max(self.stamps[rr * self.cols + cc]);
+            }
+        }
+        t
     }
 
     /// Calls `f` with every grain whose centre cell meets the rectangle `[x0, x1] x [y0, y1]`.

@@ -14,6 +14,28 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let line = archtap::app::run_deposit(&spec, &bed.params(), &out)?;
             println!("{line}");
         }
+        Command::Tap {
+            bed,
+            tap,
+            from,
+            out,
+        } => {
+            let spec = if from.is_some() {
+                ShapeSpec::disk()
+            } else {
+                ShapeSpec::lookup(&bed.shape)?
+            };
+            let run = archtap::app::TapRun {
+                spec,
+                deposit: bed.params(),
+                tap: tap.params(),
+                taps: tap.taps,
+                from,
+                out,
+                progress: true,
+            };
+            println!("{}", archtap::app::run_tap(&run)?);
+        }
     }
     Ok(())
 }

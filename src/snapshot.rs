@@ -75,6 +75,10 @@ pub struct Snapshot {
     /// Deposit parameters.
     #[serde(default)]
     pub params: DepositParams,
+    /// Taps applied since the sequential deposit (0 for a deposit); tap k of a run uses the
+    /// random stream keyed by k, so a run continued from a snapshot continues the numbering.
+    #[serde(default)]
+    pub taps: u64,
     /// Grains, by id.
     pub grains: Vec<GrainRecord>,
     /// Observables of this configuration.
@@ -131,6 +135,7 @@ impl Snapshot {
                 floor: 0.0,
             },
             params: params.clone(),
+            taps: 0,
             grains,
             observables: obs,
         }

@@ -222,3 +222,110 @@ fn bad_input_is_named_with_its_range_and_exits_2() {
         &inside,
     );
 }
+
+#[test]
+fn tap_writes_a_series_and_a_final_snapshot_reproducibly() {
+    let d = tmp();
+    let run = |name: &str, extra: &[&str]| {
+        let out = d.path().join(name);
+        let mut args = vec![
+            "tap", "--shape", "square", "--grains", "120", "--width", "8", "--taps", "4",
+            "--delta", "0.05",
+        ];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        let o = archtap(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.stderr.is_empty(),
+            "no progress bar when not on a terminal"
+        );
+        (
+            std::fs::read_to_string(out.join("series.csv")).unwrap(),
+            std::fs::read(out.join("final.json")).unwrap(),
+            out,
+        )
+    };
+    let (s1, f1, out) = run("a", &[]);
+    let (s2, f2, _) = run("b", &[]);
+    assert_eq!(s1, s2);
+    assert_eq!(f1, f2);
+    let lines: Vec<&str> = s1.lines().collect();
+    assert_eq!(lines.len(), 5);
+    assert_eq!(
+        lines[0],
+        "tap,amplitude,phi,phi_bulk,z,mean_supports,lifts,shake_accepted,shake_tried,sweeps,moves"
+    );
+    for (k, l) in lines[1..].iter().enumerate() {
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f[0], (k + 1).to_string());
+        assert_eq!(f[1], "1.5");
+        let sweeps: u64 = f[9].parse().unwrap();
+        let moves: u64 = f[10].parse().unwrap();
+        assert!(sweeps > 1 && moves > sweeps);
+    }
+    let snap: serde_json::Value = serde_json::from_slice(&f1).unwrap();
+    assert_eq!(snap["schema"], "archtap.snapshot.v1");
+    assert_eq!(snap["taps"], 4);
+    assert!(out.join("final.svg").exists());
+    // Continuing from the final snapshot numbers the taps on.
+    let more = d.path().join("more");
+    let o = archtap(&[
+        "tap",
+        "--from",
+        out.join("final.json").to_str().unwrap(),
+        "--taps",
+        "2",
+        "--delta",
+        "0.05",
+        "--out",
+        more.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = std::fs::read_to_string(more.join("series.csv")).unwrap();
+    assert!(s.lines().nth(1).unwrap().starts_with("5,"), "{s}");
+    let (_, f3, _) = run("c", &["--seed", "2"]);
+    assert_ne!(f1, f3);
+}
+
+#[test]
+fn bad_tap_input_exits_2() {
+    let d = tmp();
+    let out = d.path().join("o");
+    let o = out.to_str().unwrap();
+    let check = |args: &[&str], needle: &str| {
+        let r = archtap(args);
+        assert_eq!(r.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!out.join("final.json").exists() && !out.join("series.csv").exists());
+    };
+    check(&["tap", "--amplitude", "1", "--out", o], "--amplitude");
+    check(&["tap", "--amplitude", "0.5", "--out", o], "(1, 100]");
+    check(&["tap", "--amplitude", "nan", "--out", o], "--amplitude");
+    check(&["tap", "--delta", "0", "--out", o], "--delta");
+    check(&["tap", "--delta", "-0.01", "--out", o], "--delta");
+    check(&["tap", "--taps", "0", "--out", o], "--taps");
+    check(
+        &[
+            "tap",
+            "--from",
+            d.path().join("missing.json").to_str().unwrap(),
+            "--out",
+            o,
+        ],
+        "cannot read snapshot",
+    );
+    let bad = d.path().join("bad.json");
+    std::fs::write(&bad, "{\"schema\": \"something.else\"}").unwrap();
+    check(
+        &["tap", "--from", bad.to_str().unwrap(), "--out", o],
+        "snapshot",
+    );
+    let wrong = d.path().join("wrong.json");
+    std::fs::write(&wrong, "{\"schema\":\"archtap.snapshot.v1\",\"shape\":\"disk\",\"sides\":2,\"die\":{\"width\":10,\"floor\":0},\"grains\":[]}").unwrap();
+    check(
+        &["tap", "--from", wrong.to_str().unwrap(), "--out", o],
+        "sides",
+    );
+}

@@ -2,9 +2,11 @@
 
 mod base;
 mod sequential;
+pub mod tap;
 
 pub use base::build_base;
 pub use sequential::{deposit, fill_sequentially};
+pub use tap::{TapParams, TapStats, tap};
 
 use crate::error::{Error, Result};
 use crate::grain::{Disk, Grain, Polygon, PolygonKind};

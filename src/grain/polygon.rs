@@ -17,6 +17,8 @@ use std::sync::Arc;
 pub struct PolygonKind {
     n: u32,
     unit: Arc<[Vec2]>,
+    /// Unit outward normals of the edges at orientation 0 (edge k at angle pi (2k + 1) / n).
+    normals: Arc<[Vec2]>,
 }
 
 impl PolygonKind {
@@ -31,7 +33,13 @@ impl PolygonKind {
                 v2(a.cos(), a.sin())
             })
             .collect();
-        Some(PolygonKind { n, unit })
+        let normals = (0..n)
+            .map(|k| {
+                let a = std::f64::consts::PI * (2 * k + 1) as f64 / n as f64;
+                v2(a.cos(), a.sin())
+            })
+            .collect();
+        Some(PolygonKind { n, unit, normals })
     }
 
     /// Number of sides.
@@ -47,6 +55,7 @@ pub struct Polygon {
     r: f64,
     pose: Pose,
     verts: Vec<Vec2>,
+    normals: Vec<Vec2>,
 }
 
 impl Polygon {
@@ -55,6 +64,7 @@ impl Polygon {
     pub fn shape(&self) -> k::Shape<'_> {
         k::Shape {
             v: &self.verts,
+            n: &self.normals,
             c: self.pose.centre(),
             r: self.r,
         }
@@ -70,6 +80,7 @@ impl Grain for Polygon {
             r: radius,
             pose,
             verts: vec![Vec2::zeros(); kind.n as usize],
+            normals: vec![Vec2::zeros(); kind.n as usize],
         };
         p.set_pose(pose);
         p
@@ -88,8 +99,12 @@ impl Grain for Polygon {
         self.pose = Pose::new(pose.x, pose.y, pose.angle.rem_euclid(sym));
         let c = self.pose.centre();
         let (s, co) = self.pose.angle.sin_cos();
+        let turn = |u: &Vec2| v2(co * u.x - s * u.y, s * u.x + co * u.y);
         for (v, u) in self.verts.iter_mut().zip(self.kind.unit.iter()) {
-            *v = c + v2(co * u.x - s * u.y, s * u.x + co * u.y) * self.r;
+            *v = c + turn(u) * self.r;
+        }
+        for (m, u) in self.normals.iter_mut().zip(self.kind.normals.iter()) {
+            *m = turn(u);
         }
     }
 

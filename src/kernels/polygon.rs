@@ -19,6 +19,8 @@ const ROOT_ANGLE_EPS: f64 = 1e-9;
 pub struct Shape<'a> {
     /// World-frame vertices, counter-clockwise.
     pub v: &'a [Vec2],
+    /// Unit outward normal of each edge (edge k from vertex k to vertex k + 1).
+    pub n: &'a [Vec2],
     /// Centre.
     pub c: Vec2,
     /// Circumradius.
@@ -36,9 +38,7 @@ impl Shape<'_> {
     fn edge(&self, k: usize) -> (Vec2, Vec2, Vec2) {
         let a = self.v[k];
         let b = self.v[if k + 1 == self.n() { 0 } else { k + 1 }];
-        let e = b - a;
-        let n = v2(e.y, -e.x) / e.norm();
-        (a, b, n)
+        (a, b, self.n[k])
     }
 
     /// Signed distance from `p` to the polygon: negative inside (exact), positive outside

@@ -1,0 +1,198 @@
+//! Tapping: invariants after every tap, the sequential limit, arches in tapped disks,
+//! convergence in delta, reproducibility.
+
+mod common;
+
+use archtap::bed::{Bed, Owner};
+use archtap::engine::tap::{expand, pmdm};
+use archtap::engine::{DepositParams, TapParams, deposit, tap};
+use archtap::geom::Pose;
+use archtap::grain::{Disk, Grain, Polygon, PolygonKind};
+use archtap::observables::measure;
+use archtap::shape::ShapeSpec;
+use common::assert_resting_bed;
+
+fn small() -> DepositParams {
+    DepositParams {
+        grains: 200,
+        width: 10.0,
+        ..Default::default()
+    }
+}
+
+fn mutual_pairs<G: Grain>(bed: &Bed<G>) -> usize {
+    let mut n = 0;
+    for i in 0..bed.len() {
+        for o in bed.supports(i) {
+            if let Owner::Grain(j) = *o
+                && j > i
+                && bed.supports(j).contains(&Owner::Grain(i))
+            {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+fn tap_and_check<G: Grain>(mut bed: Bed<G>, a: f64, delta: f64, taps: u64) -> Bed<G> {
+    let p = TapParams {
+        amplitude: a,
+        delta,
+        ..Default::default()
+    };
+    for k in 1..=taps {
+        tap(&mut bed, &p, 9, k).unwrap();
+        assert_resting_bed(&mut bed);
+    }
+    bed
+}
+
+fn polygon_bed(n: u32, p: &DepositParams) -> Bed<Polygon> {
+    deposit::<Polygon>(
+        &ShapeSpec::polygon(n).unwrap(),
+        PolygonKind::new(n).unwrap(),
+        p,
+    )
+    .unwrap()
+}
+
+#[test]
+fn every_tap_leaves_a_valid_resting_bed() {
+    let p = small();
+    tap_and_check(
+        deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap(),
+        1.5,
+        0.05,
+        100,
+    );
+    tap_and_check(polygon_bed(5, &p), 1.5, 0.1, 100);
+    tap_and_check(polygon_bed(4, &p), 2.0, 0.05, 100);
+    // Huge steps: every move still stops exactly at contact.
+    tap_and_check(polygon_bed(3, &p), 1.5, 0.5, 100);
+    // Tiny steps, a few taps.
+    tap_and_check(polygon_bed(5, &p), 1.2, 0.002, 3);
+    tap_and_check(
+        deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap(),
+        3.0,
+        0.2,
+        20,
+    );
+}
+
+#[test]
+fn tapped_disks_hold_mutually_supporting_pairs_and_sequential_deposits_none() {
+    let mut bed = deposit::<Disk>(&ShapeSpec::disk(), (), &small()).unwrap();
+    assert_eq!(mutual_pairs(&bed), 0);
+    let p = TapParams {
+        amplitude: 1.5,
+        delta: 0.02,
+        ..Default::default()
+    };
+    let mut total = 0;
+    for k in 1..=20 {
+        tap(&mut bed, &p, 3, k).unwrap();
+        total += mutual_pairs(&bed);
+    }
+    assert!(total > 0, "no arches in 20 taps of 200 disks at A = 1.5");
+}
+
+/// Raise every mobile grain so that consecutive ones are `gap` apart in height, keeping
+/// their order (the paper's sequential limiting case).
+fn raise_in_order<G: Grain>(bed: &mut Bed<G>, gap: f64) {
+    let mut order: Vec<usize> = (0..bed.len()).filter(|&i| !bed.is_fixed(i)).collect();
+    order.sort_by(|&a, &b| bed.grain(a).pose().y.total_cmp(&bed.grain(b).pose().y));
+    let top = bed.top();
+    for (k, &i) in order.iter().enumerate() {
+        let p = bed.grain(i).pose();
+        bed.set_pose(i, Pose::new(p.x, top + 2.0 + gap * (k + 1) as f64, p.angle));
+    }
+}
+
+fn sequential_limit_matches<G: Grain>(mut start: Bed<G>, delta: f64) {
+    // One tap first so that the starting order is not the deposit's own.
+    tap(
+        &mut start,
+        &TapParams {
+            amplitude: 1.5,
+            delta: 0.05,
+            ..Default::default()
+        },
+        5,
+        1,
+    )
+    .unwrap();
+    raise_in_order(&mut start, 8.0);
+    let mut seq = start.clone();
+    let mut order: Vec<usize> = (0..seq.len()).filter(|&i| !seq.is_fixed(i)).collect();
+    order.sort_by(|&a, &b| seq.grain(a).pose().y.total_cmp(&seq.grain(b).pose().y));
+    for &i in &order {
+        seq.settle(i).unwrap();
+    }
+    let mut pm = start;
+    pmdm(&mut pm, delta, 0).unwrap();
+    for i in 0..pm.len() {
+        let (a, b) = (pm.grain(i).pose(), seq.grain(i).pose());
+        assert!(
+            (a.x - b.x).abs() < 1e-9 && (a.y - b.y).abs() < 1e-9,
+            "grain {i}: {a:?} vs {b:?}"
+        );
+        assert_eq!(pm.supports(i), seq.supports(i), "grain {i}");
+    }
+    assert_eq!(mutual_pairs(&pm), 0, "the sequential limit has no arches");
+    assert_resting_bed(&mut pm);
+}
+
+#[test]
+fn far_apart_grains_deposit_exactly_as_the_sequential_limit() {
+    let p = DepositParams {
+        grains: 80,
+        width: 8.0,
+        ..Default::default()
+    };
+    sequential_limit_matches(deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap(), 0.05);
+    sequential_limit_matches(polygon_bed(5, &p), 0.1);
+    sequential_limit_matches(polygon_bed(4, &p), 0.37);
+}
+
+#[test]
+fn expansion_lifts_remove_every_overlap() {
+    let mut bed = polygon_bed(5, &small());
+    tap(&mut bed, &TapParams::default(), 1, 1).unwrap();
+    let lifts = expand(&mut bed, 1.3);
+    let tol = bed.tol();
+    for i in 0..bed.len() {
+        assert!(bed.min_gap(i) >= -tol, "grain {i} overlaps after the lifts");
+    }
+    // Pentagons do overlap after a pure expansion, so some lifts happen (counted).
+    let mut again = polygon_bed(5, &DepositParams { seed: 4, ..small() });
+    let total: u64 = (0..5).map(|_| expand(&mut again, 1.5)).sum();
+    assert!(lifts + total > 0);
+}
+
+#[test]
+fn steady_phi_converges_as_delta_halves() {
+    // 200 disks: steady phi at delta = 0.04, 0.02, 0.01 from the same start and seeds.
+    let start = deposit::<Disk>(&ShapeSpec::disk(), (), &small()).unwrap();
+    let steady = |delta: f64| {
+        let mut bed = start.clone();
+        let p = TapParams {
+            amplitude: 1.5,
+            delta,
+            ..Default::default()
+        };
+        let mut acc = Vec::new();
+        for k in 1..=120 {
+            tap(&mut bed, &p, 11, k).unwrap();
+            if k > 20 {
+                acc.push(measure(&mut bed, 1.0).phi_bulk.unwrap());
+            }
+        }
+        acc.iter().sum::<f64>() / acc.len() as f64
+    };
+    let (a, b, c) = (steady(0.04), steady(0.02), steady(0.01));
+    assert!(
+        (c - b).abs() < (b - a).abs(),
+        "phi {a} {b} {c}: the change does not shrink"
+    );
+}
