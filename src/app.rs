@@ -77,6 +77,10 @@ pub const SERIES_COLUMNS: &[&str] = &[
     "shake_tried",
     "sweeps",
     "moves",
+    "arches",
+    "arch_fraction",
+    "mean_arch_size",
+    "max_arch_size",
 ];
 
 fn fmt_opt(v: Option<f64>) -> String {
@@ -91,7 +95,7 @@ pub fn series_row(
     s: &TapStats,
 ) -> String {
     format!(
-        "{tap},{amplitude},{},{},{},{},{},{},{},{},{}",
+        "{tap},{amplitude},{},{},{},{},{},{},{},{},{},{},{},{},{}",
         fmt_opt(obs.phi),
         fmt_opt(obs.phi_bulk),
         fmt_opt(obs.z),
@@ -100,7 +104,11 @@ pub fn series_row(
         s.shake_accepted,
         s.shake_tried,
         s.sweeps,
-        s.moves
+        s.moves,
+        obs.arches,
+        obs.arch_fraction,
+        fmt_opt(obs.mean_arch_size),
+        obs.max_arch_size
     )
 }
 
@@ -121,6 +129,8 @@ pub struct TapRun {
     pub out: PathBuf,
     /// Show a progress bar on a terminal.
     pub progress: bool,
+    /// Final taps averaged in `summary.json` (default 1000).
+    pub last: usize,
 }
 
 impl TapRun {
@@ -129,6 +139,9 @@ impl TapRun {
         self.tap.validate()?;
         if self.taps == 0 {
             return Err(Error::param("--taps", self.taps, "an integer >= 1"));
+        }
+        if self.last == 0 {
+            return Err(Error::param("--last", self.last, "an integer >= 1"));
         }
         if self.from.is_none() {
             self.deposit.validate()?;
@@ -155,9 +168,16 @@ fn progress_bar(total: u64, show: bool) -> indicatif::ProgressBar {
     pb
 }
 
+/// What a tap run produces besides its files.
+struct TapOutcome {
+    snapshot: Snapshot,
+    /// Arch size histograms of the last `last` taps.
+    histograms: std::collections::VecDeque<std::collections::BTreeMap<usize, usize>>,
+}
+
 impl ShapeVisitor for TapJob<'_> {
-    type Output = Result<Snapshot>;
-    fn visit<G: Grain>(self, spec: &ShapeSpec, kind: G::Kind) -> Result<Snapshot> {
+    type Output = Result<TapOutcome>;
+    fn visit<G: Grain>(self, spec: &ShapeSpec, kind: G::Kind) -> Result<TapOutcome> {
         let run = self.run;
         let (mut bed, params, done): (Bed<G>, DepositParams, u64) = match &self.start {
             Some(s) => (
@@ -182,17 +202,129 @@ impl ShapeVisitor for TapJob<'_> {
         series.flush().map_err(io)?;
         let pb = progress_bar(run.taps, run.progress);
         let mut obs = measure(&mut bed, WINDOW_MARGIN);
+        let mut histograms = std::collections::VecDeque::new();
         for k in done + 1..=done + run.taps {
             let stats = tap(&mut bed, &run.tap, params.seed, k)?;
             obs = measure(&mut bed, WINDOW_MARGIN);
+            if histograms.len() == run.last {
+                histograms.pop_front();
+            }
+            histograms.push_back(obs.arch_sizes.clone());
             writeln!(series, "{}", series_row(k, run.tap.amplitude, &obs, &stats)).map_err(io)?;
             series.flush().map_err(io)?;
             pb.inc(1);
         }
         pb.finish_and_clear();
-        let mut snap = Snapshot::from_bed(&bed, &params, obs);
-        snap.taps = done + run.taps;
-        Ok(snap)
+        let mut snapshot = Snapshot::from_bed(&bed, &params, obs);
+        snapshot.taps = done + run.taps;
+        Ok(TapOutcome {
+            snapshot,
+            histograms,
+        })
+    }
+}
+
+/// The steady-state summary of a tap run (`summary.json`, schema `archtap.summary.v1`).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Summary {
+    /// Always `"archtap.summary.v1"`.
+    pub schema: String,
+    /// Shape name.
+    pub shape: String,
+    /// Number of sides, `None` for disks.
+    pub sides: Option<u32>,
+    /// Tap amplitude of the series' last row.
+    pub amplitude: f64,
+    /// Rows of the series.
+    pub taps: usize,
+    /// Final taps averaged.
+    pub last: usize,
+    /// Steady-state statistics of every numeric column of the series.
+    pub columns: std::collections::BTreeMap<String, crate::stats::SteadyStats>,
+    /// Mean number of arches of each size per configuration over the same taps.
+    pub n_s: std::collections::BTreeMap<usize, f64>,
+}
+
+/// A parsed `series.csv`: column names and the values of each row (`NaN` for empty cells).
+pub struct Series {
+    /// Column names.
+    pub columns: Vec<String>,
+    /// Rows, one value per column.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Series {
+    /// Reads a series file.
+    pub fn read(path: &Path) -> Result<Series> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+            what: "cannot read series",
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses the text of a series file.
+    pub fn parse(text: &str, path: &Path) -> Result<Series> {
+        let bad = |line: usize, msg: String| Error::Snapshot {
+            path: path.to_path_buf(),
+            msg: format!("line {line}: {msg}"),
+        };
+        let mut lines = text.lines();
+        let header = lines
+            .next()
+            .ok_or_else(|| bad(1, "empty file, expected a header".into()))?;
+        let columns: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
+        if columns.first().map(String::as_str) != Some("tap") {
+            return Err(bad(1, "the header must start with 'tap'".into()));
+        }
+        let mut rows = Vec::new();
+        for (k, l) in lines.enumerate() {
+            if l.trim().is_empty() {
+                continue;
+            }
+            let cells: Vec<&str> = l.split(',').collect();
+            if cells.len() != columns.len() {
+                return Err(bad(
+                    k + 2,
+                    format!("{} fields, expected {}", cells.len(), columns.len()),
+                ));
+            }
+            let row = cells
+                .iter()
+                .map(|c| {
+                    let c = c.trim();
+                    if c.is_empty() {
+                        Ok(f64::NAN)
+                    } else {
+                        c.parse::<f64>()
+                            .map_err(|_| bad(k + 2, format!("'{c}' is not a number")))
+                    }
+                })
+                .collect::<Result<Vec<f64>>>()?;
+            rows.push(row);
+        }
+        Ok(Series { columns, rows })
+    }
+
+    /// Steady-state statistics of every column but `tap`, over the last `last` rows.
+    pub fn steady_stats(
+        &self,
+        last: usize,
+    ) -> std::collections::BTreeMap<String, crate::stats::SteadyStats> {
+        let mut out = std::collections::BTreeMap::new();
+        for (c, name) in self.columns.iter().enumerate().skip(1) {
+            let v: Vec<f64> = self
+                .rows
+                .iter()
+                .map(|r| r[c])
+                .filter(|x| x.is_finite())
+                .collect();
+            if let Some(s) = crate::stats::steady_stats(&v, last) {
+                out.insert(name.clone(), s);
+            }
+        }
+        out
     }
 }
 
@@ -210,8 +342,29 @@ pub fn run_tap(run: &TapRun) -> Result<String> {
         None => run.spec.clone(),
     };
     let t = Instant::now();
-    let snap = dispatch(&spec, TapJob { run, start })?;
+    let outcome = dispatch(&spec, TapJob { run, start })?;
     let secs = t.elapsed().as_secs_f64();
+    let snap = outcome.snapshot;
+    let series = Series::read(&run.out.join("series.csv"))?;
+    let mut n_s = std::collections::BTreeMap::new();
+    let nh = outcome.histograms.len().max(1) as f64;
+    for h in &outcome.histograms {
+        for (&s, &c) in h {
+            *n_s.entry(s).or_insert(0.0) += c as f64 / nh;
+        }
+    }
+    let summary = Summary {
+        schema: "archtap.summary.v1".into(),
+        shape: snap.shape.clone(),
+        sides: snap.sides,
+        amplitude: run.tap.amplitude,
+        taps: series.rows.len(),
+        last: run.last,
+        columns: series.steady_stats(run.last),
+        n_s,
+    };
+    let text = serde_json::to_string_pretty(&summary).expect("summaries serialise");
+    write_atomic(&run.out.join("summary.json"), text.as_bytes())?;
     write_atomic(&run.out.join("final.json"), snap.to_json().as_bytes())?;
     write_atomic(
         &run.out.join("final.svg"),
@@ -223,4 +376,196 @@ pub fn run_tap(run: &TapRun) -> Result<String> {
         run.tap.amplitude,
         summary_line("tap", &snap, secs)
     ))
+}
+
+/// `archtap stats`: the steady-state table of a series, one line per column.
+pub fn stats_table(series: &Series, last: usize) -> String {
+    let mut s = format!(
+        "{:<16} {:>14} {:>12} {:>12} {:>9} {:>6}  {}\n",
+        "column", "mean", "se", "se_batch", "tau_int", "n", "steady"
+    );
+    for (name, st) in series.steady_stats(last) {
+        s.push_str(&format!(
+            "{:<16} {:>14.6} {:>12.3e} {:>12} {:>9.2} {:>6}  {}\n",
+            name,
+            st.mean,
+            st.se,
+            st.se_batch.map_or("-".into(), |v| format!("{v:.3e}")),
+            st.tau_int,
+            st.n,
+            if st.steady {
+                "yes".to_string()
+            } else {
+                format!("NO: {}", st.warning.unwrap_or_default())
+            }
+        ));
+    }
+    s
+}
+
+struct Analyze<'a> {
+    snap: &'a Snapshot,
+    path: &'a Path,
+}
+
+impl ShapeVisitor for Analyze<'_> {
+    type Output = Result<crate::observables::Observables>;
+    fn visit<G: Grain>(
+        self,
+        _: &ShapeSpec,
+        kind: G::Kind,
+    ) -> Result<crate::observables::Observables> {
+        let mut bed = self.snap.to_bed::<G>(kind, self.path)?;
+        Ok(measure(&mut bed, WINDOW_MARGIN))
+    }
+}
+
+/// `archtap analyze`: every observable recomputed from a snapshot's geometry and supports.
+pub fn analyze(path: &Path) -> Result<(Snapshot, crate::observables::Observables)> {
+    let snap = Snapshot::read(path)?;
+    let obs = dispatch(&snap.shape_spec()?, Analyze { snap: &snap, path })?;
+    Ok((snap, obs))
+}
+
+/// The text report of `archtap analyze`.
+pub fn analyze_report(snap: &Snapshot, o: &crate::observables::Observables) -> String {
+    let f = |v: Option<f64>| v.map_or("n/a".to_string(), |x| format!("{x:.6}"));
+    let mobile = snap.grains.iter().filter(|g| !g.fixed).count();
+    let mut s = String::new();
+    s.push_str(&format!(
+        "shape            {} ({} grains, {} mobile, W = {:.4})\n",
+        snap.shape,
+        snap.grains.len(),
+        mobile,
+        snap.die.width
+    ));
+    if let Some(w) = o.window {
+        s.push_str(&format!(
+            "window           x {:.3}..{:.3}, y {:.3}..{:.3} ({} grains)\n",
+            w.x0, w.x1, w.y0, w.y1, o.window_grains
+        ));
+    }
+    s.push_str(&format!(
+        "phi              {}\nphi_bulk         {}\n",
+        f(o.phi),
+        f(o.phi_bulk)
+    ));
+    s.push_str(&format!(
+        "z                {}\nmean_supports    {}\n",
+        f(o.z),
+        f(o.mean_supports)
+    ));
+    s.push_str(&format!(
+        "free_surface     {:.6}\nbase_top         {:.6}\n",
+        o.free_surface, o.base_top
+    ));
+    s.push_str(&format!(
+        "arches           {}\narch_fraction    {:.6}\nmean_arch_size   {}\nmax_arch_size    {}\n",
+        o.arches,
+        o.arch_fraction,
+        f(o.mean_arch_size),
+        o.max_arch_size
+    ));
+    let hist: Vec<String> = o
+        .arch_sizes
+        .iter()
+        .map(|(k, v)| format!("{k}:{v}"))
+        .collect();
+    s.push_str(&format!("arch_sizes       {}\n", hist.join(" ")));
+    s
+}
+
+/// The arches of a snapshot, ready to draw: grains and mutually stable pairs.
+pub fn arch_drawings(snap: &Snapshot) -> Vec<crate::render::ArchDrawing> {
+    let set = crate::arches::find_arches(&snap.grain_supports());
+    set.arches
+        .iter()
+        .map(|a| crate::render::ArchDrawing {
+            grains: a.clone(),
+            segments: set
+                .pairs
+                .iter()
+                .filter(|p| a.binary_search(&p.0).is_ok())
+                .copied()
+                .collect(),
+        })
+        .collect()
+}
+
+/// `archtap render`: draws a snapshot (optionally its arches, optionally cropped) to `out`.
+pub fn render_file(
+    path: &Path,
+    out: &Path,
+    arches: bool,
+    crop: Option<(f64, f64, f64, f64)>,
+) -> Result<()> {
+    let snap = Snapshot::read(path)?;
+    if let Some((x0, y0, x1, y1)) = crop
+        && !(x1 > x0 && y1 > y0 && [x0, y0, x1, y1].iter().all(|v| v.is_finite()))
+    {
+        return Err(Error::param(
+            "--crop",
+            format!("{x0},{y0},{x1},{y1}"),
+            "x0,y0,x1,y1 with x1 > x0 and y1 > y0",
+        ));
+    }
+    let opt = RenderOptions {
+        crop,
+        arches: if arches {
+            arch_drawings(&snap)
+        } else {
+            Vec::new()
+        },
+        scale: None,
+    };
+    write_atomic(out, svg(&snap, &opt).as_bytes())
+}
+
+/// Extended XYZ text of a snapshot (read by OVITO and ASE): per grain its species (the
+/// shape's name), position (z = 0), orientation (radians), circumradius, sides (0 for
+/// disks), fixed (0/1) and arch id (-1 outside arches).
+pub fn to_extxyz(snap: &Snapshot) -> String {
+    let set = crate::arches::find_arches(&snap.grain_supports());
+    let mut arch_of = vec![-1i64; snap.grains.len()];
+    for (k, a) in set.arches.iter().enumerate() {
+        for &g in a {
+            arch_of[g] = k as i64;
+        }
+    }
+    let top = snap
+        .grains
+        .iter()
+        .map(|g| g.y + g.radius)
+        .fold(0.0, f64::max);
+    let species = snap
+        .shape
+        .replace(|c: char| c.is_whitespace() || c == ':', "_");
+    let mut s = format!("{}\n", snap.grains.len());
+    s.push_str(&format!(
+        "Lattice=\"{w} 0.0 0.0 0.0 {top} 0.0 0.0 0.0 1.0\" Properties=species:S:1:pos:R:3:orientation:R:1:radius:R:1:sides:I:1:fixed:I:1:arch:I:1 pbc=\"F F F\" shape={species} taps={}\n",
+        snap.taps,
+        w = snap.die.width,
+    ));
+    for g in &snap.grains {
+        s.push_str(&format!(
+            "{species} {} {} 0.0 {} {} {} {} {}\n",
+            g.x,
+            g.y,
+            g.angle,
+            g.radius,
+            snap.sides.unwrap_or(0),
+            u8::from(g.fixed),
+            arch_of[g.id]
+        ));
+    }
+    s
+}
+
+/// `archtap export`: writes a snapshot in another format (`xyz`: extended XYZ).
+pub fn export_file(path: &Path, format: &str, out: &Path) -> Result<()> {
+    if format != "xyz" {
+        return Err(Error::param("--format", format, "xyz"));
+    }
+    let snap = Snapshot::read(path)?;
+    write_atomic(out, to_extxyz(&snap).as_bytes())
 }

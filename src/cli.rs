@@ -33,10 +33,73 @@ pub enum Command {
         /// Start from this snapshot (snapshot.json or final.json) instead of a fresh deposit.
         #[arg(long)]
         from: Option<PathBuf>,
-        /// Output directory: series.csv, final.json and final.svg are written there.
+        /// Final taps averaged in summary.json.
+        #[arg(long, default_value_t = 1000)]
+        last: usize,
+        /// Output directory: series.csv, summary.json, final.json and final.svg.
         #[arg(long)]
         out: PathBuf,
     },
+    /// Recompute every observable of a snapshot from its geometry and recorded supports.
+    Analyze {
+        /// The snapshot (snapshot.json or final.json).
+        snapshot: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Draw a snapshot to SVG, optionally with its arches (segments joining mutually stable
+    /// grains, arch grains tinted) and cropped.
+    Render {
+        /// The snapshot.
+        snapshot: PathBuf,
+        /// Output SVG file.
+        #[arg(short = 'o', long = "out")]
+        out: PathBuf,
+        /// Draw the arches.
+        #[arg(long)]
+        arches: bool,
+        /// Only this part of the die: x0,y0,x1,y1 (diameters).
+        #[arg(long, value_parser = parse_crop, allow_hyphen_values = true)]
+        crop: Option<(f64, f64, f64, f64)>,
+    },
+    /// Write a snapshot in another format: extended XYZ for OVITO and ASE.
+    Export {
+        /// The snapshot.
+        snapshot: PathBuf,
+        /// Output format.
+        #[arg(long, default_value = "xyz")]
+        format: String,
+        /// Output file.
+        #[arg(short = 'o', long = "out")]
+        out: PathBuf,
+    },
+    /// Steady-state statistics of every column of a tap series.
+    Stats {
+        /// The series (series.csv of a tap run).
+        series: PathBuf,
+        /// Final taps averaged.
+        #[arg(long, default_value_t = 1000)]
+        last: usize,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn parse_crop(s: &str) -> Result<(f64, f64, f64, f64), String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("'{p}' is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    match v[..] {
+        [a, b, c, d] => Ok((a, b, c, d)),
+        _ => Err("expected four numbers x0,y0,x1,y1".into()),
+    }
 }
 
 /// Options of tapping.

@@ -6,6 +6,7 @@
 //! unpack under gentle tapping" (arXiv:0710.1612); see the README for the model.
 
 pub mod app;
+pub mod arches;
 pub mod bed;
 pub mod engine;
 pub mod error;
@@ -18,3 +19,4 @@ pub mod render;
 pub mod rng;
 pub mod shape;
 pub mod snapshot;
+pub mod stats;

@@ -18,6 +18,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             bed,
             tap,
             from,
+            last,
             out,
         } => {
             let spec = if from.is_some() {
@@ -33,8 +34,39 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 from,
                 out,
                 progress: true,
+                last,
             };
             println!("{}", archtap::app::run_tap(&run)?);
+        }
+        Command::Analyze { snapshot, json } => {
+            let (snap, obs) = archtap::app::analyze(&snapshot)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&obs)?);
+            } else {
+                print!("{}", archtap::app::analyze_report(&snap, &obs));
+            }
+        }
+        Command::Render {
+            snapshot,
+            out,
+            arches,
+            crop,
+        } => archtap::app::render_file(&snapshot, &out, arches, crop)?,
+        Command::Export {
+            snapshot,
+            format,
+            out,
+        } => archtap::app::export_file(&snapshot, &format, &out)?,
+        Command::Stats { series, last, json } => {
+            if last == 0 {
+                return Err(archtap::error::Error::param("--last", last, "an integer >= 1").into());
+            }
+            let s = archtap::app::Series::read(&series)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&s.steady_stats(last))?);
+            } else {
+                print!("{}", archtap::app::stats_table(&s, last));
+            }
         }
     }
     Ok(())

@@ -8,7 +8,9 @@
 //! - **z**: mean number of grains touching a mobile grain whose centre lies in the window
 //!   (base grains count, walls do not, a face contact counts once); `mean_supports` the mean
 //!   number of recorded supports of the same grains (walls included).
+//! - **arches**: see [`crate::arches`]; counted over the whole bed.
 
+use crate::arches::{arch_stats, find_arches, grain_supports};
 use crate::bed::Bed;
 use crate::grain::Grain;
 use serde::{Deserialize, Serialize};
@@ -58,6 +60,16 @@ pub struct Observables {
     pub mean_supports: Option<f64>,
     /// How many mobile grains are centred in the window.
     pub window_grains: usize,
+    /// Number of arches over the whole bed.
+    pub arches: usize,
+    /// Fraction of the mobile grains in arches.
+    pub arch_fraction: f64,
+    /// Mean arch size (grains); `None` without arches.
+    pub mean_arch_size: Option<f64>,
+    /// Largest arch size (0 without arches).
+    pub max_arch_size: usize,
+    /// Arch size -> number of arches of that size.
+    pub arch_sizes: std::collections::BTreeMap<usize, usize>,
 }
 
 /// Height of the free surface: mean over columns of the highest grain point.
@@ -133,7 +145,14 @@ pub fn measure<G: Grain>(bed: &mut Bed<G>, margin: f64) -> Observables {
         let supports: usize = inside.iter().map(|&i| bed.supports(i).len()).sum();
         (Some(contacts as f64 / n), Some(supports as f64 / n))
     };
+    let mobile = (0..bed.len()).filter(|&i| !bed.is_fixed(i)).count();
+    let arch = arch_stats(&find_arches(&grain_supports(bed)), mobile);
     Observables {
+        arches: arch.arches,
+        arch_fraction: arch.arch_fraction,
+        mean_arch_size: arch.mean_arch_size,
+        max_arch_size: arch.max_arch_size,
+        arch_sizes: arch.arch_sizes,
         phi,
         phi_bulk,
         window: phi.map(|_| win),

@@ -8,7 +8,8 @@
 //! - `grains`: per grain `{"id", "x", "y", "angle", "radius" (circumradius), "fixed" (base),
 //!   "vertices" ([[x, y], ...] counter-clockwise, world frame; empty for disks),
 //!   "supports" (ids of supporting grains), "wall_supports" (`"left"`, `"right"`, `"floor"`)}`;
-//! - `observables`: see [`Observables`] (`phi`, `phi_bulk`, `window`, `z`, ...).
+//! - `observables`: see [`Observables`] (`phi`, `phi_bulk`, `window`, `z`, `arches`, ...);
+//! - `arches`: each arch as a list of grain ids; `taps`: taps applied since the deposit.
 //!
 //! Later versions add fields and keep these; readers ignore fields they do not know.
 //! Files are written atomically (a temporary file in the same directory, then a rename).
@@ -84,6 +85,9 @@ pub struct Snapshot {
     /// Observables of this configuration.
     #[serde(default)]
     pub observables: Observables,
+    /// Arches: each a list of grain ids (components of the mutual-stability graph).
+    #[serde(default)]
+    pub arches: Vec<Vec<usize>>,
 }
 
 fn wall_name(o: Owner) -> Option<&'static str> {
@@ -136,9 +140,15 @@ impl Snapshot {
             },
             params: params.clone(),
             taps: 0,
+            arches: crate::arches::find_arches(&crate::arches::grain_supports(bed)).arches,
             grains,
             observables: obs,
         }
+    }
+
+    /// Every grain's supporting grains, as recorded.
+    pub fn grain_supports(&self) -> Vec<Vec<usize>> {
+        self.grains.iter().map(|g| g.supports.clone()).collect()
     }
 
     /// The shape this snapshot holds.

@@ -254,7 +254,7 @@ fn tap_writes_a_series_and_a_final_snapshot_reproducibly() {
     assert_eq!(lines.len(), 5);
     assert_eq!(
         lines[0],
-        "tap,amplitude,phi,phi_bulk,z,mean_supports,lifts,shake_accepted,shake_tried,sweeps,moves"
+        "tap,amplitude,phi,phi_bulk,z,mean_supports,lifts,shake_accepted,shake_tried,sweeps,moves,arches,arch_fraction,mean_arch_size,max_arch_size"
     );
     for (k, l) in lines[1..].iter().enumerate() {
         let f: Vec<&str> = l.split(',').collect();
@@ -328,4 +328,149 @@ fn bad_tap_input_exits_2() {
         &["tap", "--from", wrong.to_str().unwrap(), "--out", o],
         "sides",
     );
+}
+
+#[test]
+fn analyze_render_export_and_stats_of_a_tap_run() {
+    let d = tmp();
+    let out = d.path().join("run");
+    let o = archtap(&[
+        "tap",
+        "--shape",
+        "disk",
+        "--grains",
+        "200",
+        "--width",
+        "10",
+        "--taps",
+        "12",
+        "--delta",
+        "0.05",
+        "--last",
+        "8",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let fin = out.join("final.json");
+    // analyze recomputes exactly what tap wrote.
+    let o = archtap(&["analyze", fin.to_str().unwrap(), "--json"]);
+    assert!(o.status.success());
+    let recomputed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let snap: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&fin).unwrap()).unwrap();
+    assert_eq!(recomputed, snap["observables"]);
+    let text =
+        String::from_utf8_lossy(&archtap(&["analyze", fin.to_str().unwrap()]).stdout).to_string();
+    assert!(text.contains("phi") && text.contains("arches"), "{text}");
+    // The arches listed in the snapshot are those of its supports.
+    let n_arches = snap["arches"].as_array().unwrap().len();
+    assert_eq!(
+        snap["observables"]["arches"].as_u64().unwrap() as usize,
+        n_arches
+    );
+    // render with arches and a crop.
+    let svg = d.path().join("a.svg");
+    let o = archtap(&[
+        "render",
+        fin.to_str().unwrap(),
+        "-o",
+        svg.to_str().unwrap(),
+        "--arches",
+        "--crop",
+        "0,0,10,8",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") && text.contains("viewBox=\"0 -8 10 8\""));
+    let pairs: usize = snap["arches"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a.as_array().unwrap().len() - 1)
+        .sum();
+    assert!(text.matches("<line").count() >= pairs);
+    let o = archtap(&[
+        "render",
+        fin.to_str().unwrap(),
+        "-o",
+        svg.to_str().unwrap(),
+        "--crop",
+        "5,0,1,8",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    // export to extended XYZ.
+    let xyz = d.path().join("bed.xyz");
+    let o = archtap(&[
+        "export",
+        fin.to_str().unwrap(),
+        "--format",
+        "xyz",
+        "-o",
+        xyz.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let text = std::fs::read_to_string(&xyz).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "200");
+    assert!(lines[1].contains(
+        "Properties=species:S:1:pos:R:3:orientation:R:1:radius:R:1:sides:I:1:fixed:I:1:arch:I:1"
+    ));
+    assert_eq!(lines.len(), 202);
+    assert_eq!(lines[2].split_whitespace().count(), 9);
+    let in_arch = lines[2..].iter().filter(|l| !l.ends_with(" -1")).count();
+    let listed: usize = snap["arches"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a.as_array().unwrap().len())
+        .sum();
+    assert_eq!(in_arch, listed);
+    assert_eq!(
+        archtap(&[
+            "export",
+            fin.to_str().unwrap(),
+            "--format",
+            "pdb",
+            "-o",
+            xyz.to_str().unwrap()
+        ])
+        .status
+        .code(),
+        Some(2)
+    );
+    // stats over the series, and the summary tap wrote.
+    let o = archtap(&[
+        "stats",
+        out.join("series.csv").to_str().unwrap(),
+        "--last",
+        "8",
+    ]);
+    assert!(o.status.success());
+    let table = String::from_utf8_lossy(&o.stdout);
+    for col in ["phi", "z", "arches", "moves"] {
+        assert!(
+            table.lines().any(|l| l.starts_with(col)),
+            "{col} in {table}"
+        );
+    }
+    let o = archtap(&[
+        "stats",
+        out.join("series.csv").to_str().unwrap(),
+        "--last",
+        "8",
+        "--json",
+    ]);
+    let js: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["schema"], "archtap.summary.v1");
+    assert_eq!(js["phi"], summary["columns"]["phi"]);
+    assert_eq!(summary["columns"]["phi"]["n"], 8);
+    assert!(summary["n_s"].is_object());
+    let bad = d.path().join("bad.csv");
+    std::fs::write(&bad, "tap,phi\n1,0.5\n2,abc\n").unwrap();
+    let o = archtap(&["stats", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("line 3"));
 }

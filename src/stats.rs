@@ -1,0 +1,276 @@
+//! Steady-state statistics of a tap series.
+//!
+//! - The steady value is the mean of the last `K` taps (the paper: K = 1000 of 5000).
+//! - Its standard error accounts for correlation between taps through the integrated
+//!   autocorrelation time tau (Sokal's automatic window: the smallest M with M >= 5 tau(M)):
+//!   se = sqrt(2 tau var / n). Batch means (20 batches) are reported beside it.
+//! - The 95% interval uses Student's t with n / (2 tau) - 1 degrees of freedom.
+//! - Where the series becomes steady: MSER-5 (White, Simulation 69, 323, 1997), the
+//!   truncation d (a multiple of 5, within the first half) minimising the squared standard
+//!   error of the remaining batch means of 5, var / (m - d).
+//! - The window is flagged when it starts before that point, or when Geweke's comparison of
+//!   its first 10% and last 50% gives |z| > 3 (a drift).
+
+use serde::{Deserialize, Serialize};
+use statrs::distribution::{ContinuousCDF, StudentsT};
+
+/// Default number of final taps averaged (the paper's 1000).
+pub const DEFAULT_LAST: usize = 1000;
+/// Number of batches of the batch-means error.
+pub const BATCHES: usize = 20;
+/// Sokal's window constant c: the window M is the smallest with M >= c tau(M).
+pub const SOKAL_C: f64 = 5.0;
+/// Largest |z| of Geweke's test that counts as steady.
+pub const GEWEKE_Z: f64 = 3.0;
+
+/// Steady-state statistics of one observable.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SteadyStats {
+    /// Values in the whole series.
+    pub n_total: usize,
+    /// Values averaged (the last K, or all when fewer).
+    pub n: usize,
+    /// Index (from 0) of the first averaged value.
+    pub first: usize,
+    /// Mean of the averaged values.
+    pub mean: f64,
+    /// Their standard deviation.
+    pub std: f64,
+    /// Standard error of the mean from the integrated autocorrelation time.
+    pub se: f64,
+    /// Standard error of the mean from batch means (`None` for fewer than 2 per batch).
+    pub se_batch: Option<f64>,
+    /// Integrated autocorrelation time (in taps; 0.5 for uncorrelated values).
+    pub tau_int: f64,
+    /// 95% confidence interval of the mean.
+    pub ci95: [f64; 2],
+    /// Earliest index from which the series looks steady (`None`: never).
+    pub steady_from: Option<usize>,
+    /// True when the averaged window looks steady.
+    pub steady: bool,
+    /// Why the window is not to be trusted, if it is not.
+    pub warning: Option<String>,
+}
+
+fn mean(x: &[f64]) -> f64 {
+    x.iter().sum::<f64>() / x.len() as f64
+}
+
+fn variance(x: &[f64], m: f64) -> f64 {
+    x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / x.len() as f64
+}
+
+/// Integrated autocorrelation time with Sokal's automatic window.
+pub fn tau_int(x: &[f64]) -> f64 {
+    let n = x.len();
+    if n < 2 {
+        return 0.5;
+    }
+    let m = mean(x);
+    let var = variance(x, m);
+    if var <= 0.0 {
+        return 0.5;
+    }
+    let mut tau = 0.5;
+    for t in 1..n / 2 {
+        let c: f64 =
+            (0..n - t).map(|k| (x[k] - m) * (x[k + t] - m)).sum::<f64>() / (n as f64 * var);
+        tau += c;
+        if t as f64 >= SOKAL_C * tau {
+            break;
+        }
+    }
+    tau.max(0.5)
+}
+
+/// Standard error of the mean of `x` from the integrated autocorrelation time.
+pub fn se_iat(x: &[f64]) -> f64 {
+    if x.len() < 2 {
+        return 0.0;
+    }
+    let var = variance(x, mean(x));
+    (2.0 * tau_int(x) * var / x.len() as f64).sqrt()
+}
+
+/// Standard error of the mean from `BATCHES` batch means.
+pub fn se_batch(x: &[f64]) -> Option<f64> {
+    let b = x.len() / BATCHES;
+    if b < 2 {
+        return None;
+    }
+    let means: Vec<f64> = (0..BATCHES).map(|k| mean(&x[k * b..(k + 1) * b])).collect();
+    let m = mean(&means);
+    let var = means.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (BATCHES - 1) as f64;
+    Some((var / BATCHES as f64).sqrt())
+}
+
+/// Geweke's z between the first 10% and the last 50% of `x` (0 when too short or flat).
+pub fn geweke_z(x: &[f64]) -> f64 {
+    let n = x.len();
+    if n < 20 {
+        return 0.0;
+    }
+    let (a, b) = (&x[..n / 10], &x[n / 2..]);
+    let s = (se_iat(a).powi(2) + se_iat(b).powi(2)).sqrt();
+    if s <= 0.0 {
+        return if (mean(a) - mean(b)).abs() > 0.0 {
+            f64::INFINITY
+        } else {
+            0.0
+        };
+    }
+    (mean(a) - mean(b)) / s
+}
+
+/// MSER-5 truncation point of `x` (an index; `None` for fewer than 10 values).
+pub fn mser5(x: &[f64]) -> Option<usize> {
+    let m = x.len() / 5;
+    if m < 2 {
+        return None;
+    }
+    let b: Vec<f64> = (0..m).map(|k| mean(&x[5 * k..5 * k + 5])).collect();
+    // Suffix sums of the batch means and their squares.
+    let (mut s1, mut s2) = (vec![0.0; m + 1], vec![0.0; m + 1]);
+    for k in (0..m).rev() {
+        s1[k] = s1[k + 1] + b[k];
+        s2[k] = s2[k + 1] + b[k] * b[k];
+    }
+    let mut best = (f64::INFINITY, 0);
+    for d in 0..=m / 2 {
+        let len = (m - d) as f64;
+        let mu = s1[d] / len;
+        let var = (s2[d] / len - mu * mu).max(0.0);
+        let crit = var / len;
+        if crit < best.0 {
+            best = (crit, d);
+        }
+    }
+    Some(5 * best.1)
+}
+
+/// Steady-state statistics of the last `last` values of `x`; `None` for an empty series.
+pub fn steady_stats(x: &[f64], last: usize) -> Option<SteadyStats> {
+    if x.is_empty() {
+        return None;
+    }
+    let n_total = x.len();
+    let n = last.clamp(1, n_total);
+    let first = n_total - n;
+    let w = &x[first..];
+    let m = mean(w);
+    let std = variance(w, m).sqrt();
+    let tau = tau_int(w);
+    let se = if n > 1 {
+        (2.0 * tau * std * std / n as f64).sqrt()
+    } else {
+        0.0
+    };
+    let dof = (n as f64 / (2.0 * tau) - 1.0).max(1.0);
+    let t = StudentsT::new(0.0, 1.0, dof).map_or(1.96, |d| d.inverse_cdf(0.975));
+    let steady_from = mser5(x);
+    let z = geweke_z(w);
+    let mut warning = None;
+    if z.abs() > GEWEKE_Z {
+        warning = Some(format!("the averaged window drifts (Geweke z = {z:.2})"));
+    } else if let Some(s) = steady_from
+        && s > first
+    {
+        warning = Some(format!(
+            "the averaged window starts at index {first}, before the series looks steady (from index {s})"
+        ));
+    }
+    if n < last && warning.is_none() {
+        warning = Some(format!("only {n} values, fewer than the {last} asked for"));
+    }
+    Some(SteadyStats {
+        n_total,
+        n,
+        first,
+        mean: m,
+        std,
+        se,
+        se_batch: se_batch(w),
+        tau_int: tau,
+        ci95: [m - t * se, m + t * se],
+        steady_from,
+        steady: z.abs() <= GEWEKE_Z && steady_from.is_none_or(|s| s <= first),
+        warning,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    fn ar1(n: usize, rho: f64, mu: f64, seed: u64) -> Vec<f64> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut x = vec![0.0; n];
+        let mut v = 0.0;
+        for (k, xi) in x.iter_mut().enumerate() {
+            // Box-Muller normal innovations of unit variance.
+            let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
+            let e = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+            v = if k == 0 {
+                e / (1.0 - rho * rho).sqrt()
+            } else {
+                rho * v + e
+            };
+            *xi = mu + v;
+        }
+        x
+    }
+
+    #[test]
+    fn ar1_standard_error_within_20_percent() {
+        for (rho, seed) in [(0.0, 1u64), (0.5, 2), (0.9, 3)] {
+            let n = 100_000;
+            let x = ar1(2 * n, rho, 0.7, seed);
+            let s = steady_stats(&x, n).unwrap();
+            let var = 1.0 / (1.0 - rho * rho);
+            let truth = (var / n as f64 * (1.0 + rho) / (1.0 - rho)).sqrt();
+            assert!(
+                (s.se / truth - 1.0).abs() < 0.2,
+                "rho {rho}: se {} truth {truth}",
+                s.se
+            );
+            let tau_true = 0.5 * (1.0 + rho) / (1.0 - rho);
+            assert!(
+                (s.tau_int / tau_true - 1.0).abs() < 0.2,
+                "tau {} vs {tau_true}",
+                s.tau_int
+            );
+            assert!((s.mean - 0.7).abs() < 4.0 * truth);
+            assert!(s.ci95[0] < 0.7 && 0.7 < s.ci95[1], "{:?}", s.ci95);
+            assert!(s.steady, "{:?}", s.warning);
+        }
+    }
+
+    #[test]
+    fn a_drifting_series_is_flagged() {
+        let x: Vec<f64> = ar1(5000, 0.5, 0.0, 4)
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v + 0.002 * k as f64)
+            .collect();
+        let s = steady_stats(&x, 1000).unwrap();
+        assert!(!s.steady && s.warning.is_some());
+        // A transient followed by a plateau: steady from after the transient.
+        let y: Vec<f64> = ar1(5000, 0.5, 0.0, 5)
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v + 20.0 * (-(k as f64) / 100.0).exp())
+            .collect();
+        let s = steady_stats(&y, 1000).unwrap();
+        assert!(s.steady, "{:?}", s.warning);
+        assert!(s.steady_from.unwrap() > 0);
+    }
+
+    #[test]
+    fn constant_and_short_series() {
+        let s = steady_stats(&[2.0; 50], 1000).unwrap();
+        assert_eq!((s.mean, s.se, s.n), (2.0, 0.0, 50));
+        assert!(s.warning.unwrap().contains("fewer"));
+        assert!(steady_stats(&[], 10).is_none());
+    }
+}
