@@ -193,6 +193,8 @@ impl<G: Grain> Bed<G> {
     }
 
     /// Ids of the grains whose centres lie in cells meeting the rectangle.
+    /// In the grid's canonical order (cells row by row, ids ascending within a cell), so that
+    /// results never depend on history (a bed restored from a snapshot behaves the same).
     fn near(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, skip: usize) -> Vec<usize> {
         let mut out = std::mem::take(&mut self.near_buf);
         out.clear();

@@ -61,16 +61,19 @@ impl Grid {
                 .resize_with((self.row(y) + 1) * self.cols, Vec::new);
             self.stamps.resize(self.cells.len(), 0);
         }
-        self.cells[k].push(id as u32);
+        // Ids stay sorted within a cell: iteration order is canonical, whatever the history.
+        let cell = &mut self.cells[k];
+        let pos = cell.partition_point(|&j| j < id as u32);
+        cell.insert(pos, id as u32);
     }
 
     /// Removes grain `id` whose centre was `(x, y)`.
     pub fn remove(&mut self, id: usize, x: f64, y: f64) {
         let k = self.index(x, y);
         if let Some(cell) = self.cells.get_mut(k)
-            && let Some(pos) = cell.iter().position(|&j| j as usize == id)
+            && let Ok(pos) = cell.binary_search(&(id as u32))
         {
-            cell.swap_remove(pos);
+            cell.remove(pos);
         }
     }
 
