@@ -1,15 +1,14 @@
 //! Jobs the command line runs: they validate, compute, and write their outputs atomically.
 
-use crate::bed::Bed;
-use crate::engine::{DepositParams, ShapeVisitor, TapParams, TapStats, deposit, dispatch, tap};
+use crate::engine::{DepositParams, ShapeVisitor, TapStats, deposit, dispatch};
 use crate::error::{Error, Result};
 use crate::grain::Grain;
 use crate::observables::{WINDOW_MARGIN, measure};
 use crate::render::{RenderOptions, svg};
 use crate::shape::ShapeSpec;
 use crate::snapshot::{Snapshot, ensure_dir, write_atomic};
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::io::IsTerminal;
+use std::path::Path;
 use std::time::Instant;
 
 struct DepositJob<'a> {
@@ -112,118 +111,6 @@ pub fn series_row(
     )
 }
 
-/// A tap run: where it starts, how it taps, where it writes.
-#[derive(Clone, Debug)]
-pub struct TapRun {
-    /// The shape (ignored when starting from a snapshot, which names its own).
-    pub spec: ShapeSpec,
-    /// Deposit parameters of the starting bed (from the snapshot when given).
-    pub deposit: DepositParams,
-    /// Tapping parameters.
-    pub tap: TapParams,
-    /// Number of taps (>= 1).
-    pub taps: u64,
-    /// Start from this snapshot instead of a fresh sequential deposit.
-    pub from: Option<PathBuf>,
-    /// Output directory.
-    pub out: PathBuf,
-    /// Show a progress bar on a terminal.
-    pub progress: bool,
-    /// Final taps averaged in `summary.json` (default 1000).
-    pub last: usize,
-}
-
-impl TapRun {
-    /// Checks every parameter before anything runs.
-    pub fn validate(&self) -> Result<()> {
-        self.tap.validate()?;
-        if self.taps == 0 {
-            return Err(Error::param("--taps", self.taps, "an integer >= 1"));
-        }
-        if self.last == 0 {
-            return Err(Error::param("--last", self.last, "an integer >= 1"));
-        }
-        if self.from.is_none() {
-            self.deposit.validate()?;
-        }
-        Ok(())
-    }
-}
-
-struct TapJob<'a> {
-    run: &'a TapRun,
-    start: Option<Snapshot>,
-}
-
-fn progress_bar(total: u64, show: bool) -> indicatif::ProgressBar {
-    if !(show && std::io::stderr().is_terminal()) {
-        return indicatif::ProgressBar::hidden();
-    }
-    let pb = indicatif::ProgressBar::new(total);
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} taps  {per_sec}  ETA {eta}")
-    {
-        pb.set_style(style);
-    }
-    pb
-}
-
-/// What a tap run produces besides its files.
-struct TapOutcome {
-    snapshot: Snapshot,
-    /// Arch size histograms of the last `last` taps.
-    histograms: std::collections::VecDeque<std::collections::BTreeMap<usize, usize>>,
-}
-
-impl ShapeVisitor for TapJob<'_> {
-    type Output = Result<TapOutcome>;
-    fn visit<G: Grain>(self, spec: &ShapeSpec, kind: G::Kind) -> Result<TapOutcome> {
-        let run = self.run;
-        let (mut bed, params, done): (Bed<G>, DepositParams, u64) = match &self.start {
-            Some(s) => (
-                s.to_bed::<G>(kind, run.from.as_deref().unwrap_or(Path::new("")))?,
-                s.params.clone(),
-                s.taps,
-            ),
-            None => (
-                deposit::<G>(spec, kind, &run.deposit)?,
-                run.deposit.clone(),
-                0,
-            ),
-        };
-        let path = run.out.join("series.csv");
-        let io = |e: std::io::Error| Error::Io {
-            what: "cannot write",
-            path: path.clone(),
-            source: e,
-        };
-        let mut series = std::io::BufWriter::new(std::fs::File::create(&path).map_err(io)?);
-        writeln!(series, "{}", SERIES_COLUMNS.join(",")).map_err(io)?;
-        series.flush().map_err(io)?;
-        let pb = progress_bar(run.taps, run.progress);
-        let mut obs = measure(&mut bed, WINDOW_MARGIN);
-        let mut histograms = std::collections::VecDeque::new();
-        for k in done + 1..=done + run.taps {
-            let stats = tap(&mut bed, &run.tap, params.seed, k)?;
-            obs = measure(&mut bed, WINDOW_MARGIN);
-            if histograms.len() == run.last {
-                histograms.pop_front();
-            }
-            histograms.push_back(obs.arch_sizes.clone());
-            writeln!(series, "{}", series_row(k, run.tap.amplitude, &obs, &stats)).map_err(io)?;
-            series.flush().map_err(io)?;
-            pb.inc(1);
-        }
-        pb.finish_and_clear();
-        let mut snapshot = Snapshot::from_bed(&bed, &params, obs);
-        snapshot.taps = done + run.taps;
-        Ok(TapOutcome {
-            snapshot,
-            histograms,
-        })
-    }
-}
-
 /// The steady-state summary of a tap run (`summary.json`, schema `archtap.summary.v1`).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Summary {
@@ -243,6 +130,12 @@ pub struct Summary {
     pub columns: std::collections::BTreeMap<String, crate::stats::SteadyStats>,
     /// Mean number of arches of each size per configuration over the same taps.
     pub n_s: std::collections::BTreeMap<usize, f64>,
+    /// Protocol of the run (`constant`, `anneal`, `quench`, `seqlimit`).
+    #[serde(default)]
+    pub protocol: String,
+    /// Per segment of the schedule: its steady statistics and n(s).
+    #[serde(default)]
+    pub segments: Vec<crate::run::SegmentSummary>,
 }
 
 /// A parsed `series.csv`: column names and the values of each row (`NaN` for empty cells).
@@ -328,53 +221,30 @@ impl Series {
     }
 }
 
-/// `archtap tap`: taps a bed `taps` times and writes `series.csv` (one row per tap,
-/// flushed as it goes), `final.json` and `final.svg`. Returns the summary line.
-pub fn run_tap(run: &TapRun) -> Result<String> {
-    run.validate()?;
-    let start = match &run.from {
-        Some(p) => Some(Snapshot::read(p)?),
-        None => None,
-    };
-    ensure_dir(&run.out)?;
-    let spec = match &start {
-        Some(s) => s.shape_spec()?,
-        None => run.spec.clone(),
-    };
+/// `archtap tap` and every protocol: runs (or, with `resume`, continues) a run directory and
+/// returns the one-line summary.
+pub fn run_protocol(
+    spec: Option<&crate::run::RunSpec>,
+    dir: &Path,
+    resume: bool,
+    progress: bool,
+) -> Result<String> {
     let t = Instant::now();
-    let outcome = dispatch(&spec, TapJob { run, start })?;
-    let secs = t.elapsed().as_secs_f64();
-    let snap = outcome.snapshot;
-    let series = Series::read(&run.out.join("series.csv"))?;
-    let mut n_s = std::collections::BTreeMap::new();
-    let nh = outcome.histograms.len().max(1) as f64;
-    for h in &outcome.histograms {
-        for (&s, &c) in h {
-            *n_s.entry(s).or_insert(0.0) += c as f64 / nh;
-        }
-    }
-    let summary = Summary {
-        schema: "archtap.summary.v1".into(),
-        shape: snap.shape.clone(),
-        sides: snap.sides,
-        amplitude: run.tap.amplitude,
-        taps: series.rows.len(),
-        last: run.last,
-        columns: series.steady_stats(run.last),
-        n_s,
+    let summary = match (spec, resume) {
+        (Some(s), false) => crate::run::run(s, dir, progress)?,
+        _ => crate::run::resume(dir, progress)?,
     };
-    let text = serde_json::to_string_pretty(&summary).expect("summaries serialise");
-    write_atomic(&run.out.join("summary.json"), text.as_bytes())?;
-    write_atomic(&run.out.join("final.json"), snap.to_json().as_bytes())?;
-    write_atomic(
-        &run.out.join("final.svg"),
-        svg(&snap, &RenderOptions::default()).as_bytes(),
-    )?;
+    let secs = t.elapsed().as_secs_f64();
+    let snap = Snapshot::read(&dir.join("final.json"))?;
     Ok(format!(
-        "{} taps at A = {}: {}",
-        run.taps,
-        run.tap.amplitude,
-        summary_line("tap", &snap, secs)
+        "{} run, {} taps: {}",
+        if summary.protocol.is_empty() {
+            "tap"
+        } else {
+            &summary.protocol
+        },
+        summary.taps,
+        summary_line("final", &snap, secs)
     ))
 }
 
@@ -568,4 +438,18 @@ pub fn export_file(path: &Path, format: &str, out: &Path) -> Result<()> {
     }
     let snap = Snapshot::read(path)?;
     write_atomic(out, to_extxyz(&snap).as_bytes())
+}
+
+/// A progress bar on standard error when it is a terminal and `show`; hidden otherwise.
+pub fn progress_bar(total: u64, show: bool) -> indicatif::ProgressBar {
+    if !(show && std::io::stderr().is_terminal()) {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::new(total);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} taps  {per_sec}  ETA {eta}")
+    {
+        pb.set_style(style);
+    }
+    pb
 }

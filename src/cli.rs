@@ -24,21 +24,91 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Tap a bed: expansion by A, wall shake, pseudo-dynamics (PMDM) deposition, T times.
+    /// Tap a bed T times at one amplitude (the constant protocol): expansion by A, wall
+    /// shake, pseudo-dynamics (PMDM) deposition.
+    #[command(alias = "constant")]
     Tap {
         #[command(flatten)]
         bed: BedArgs,
+        /// Tap amplitude A > 1: every mobile grain's height is multiplied by A.
+        #[arg(long, default_value_t = 1.5, allow_negative_numbers = true)]
+        amplitude: f64,
+        /// Number of taps (>= 1).
+        #[arg(long, default_value_t = 100)]
+        taps: u64,
         #[command(flatten)]
-        tap: TapArgs,
-        /// Start from this snapshot (snapshot.json or final.json) instead of a fresh deposit.
+        run: RunArgs,
+    },
+    /// Constant tapping at each amplitude of a list, one run per amplitude in OUT/A<a>/,
+    /// run in parallel (--jobs); results do not depend on the number of jobs.
+    Sweep {
+        #[command(flatten)]
+        bed: BedArgs,
+        /// Amplitudes, comma separated (each > 1).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "1.1,1.2,1.3,1.5,1.7,2,2.5,3"
+        )]
+        amplitudes: Vec<f64>,
+        /// Taps per amplitude.
+        #[arg(long, default_value_t = 100)]
+        taps: u64,
+        /// Runs at once (default: the number of cores).
         #[arg(long)]
-        from: Option<PathBuf>,
-        /// Final taps averaged in summary.json.
-        #[arg(long, default_value_t = 1000)]
-        last: usize,
-        /// Output directory: series.csv, summary.json, final.json and final.svg.
-        #[arg(long)]
-        out: PathBuf,
+        jobs: Option<usize>,
+        #[command(flatten)]
+        run: RunArgs,
+    },
+    /// Annealing: from a sequential deposit, A from FROM up to TO in steps of STEP with T
+    /// taps each, then back down.
+    Anneal {
+        #[command(flatten)]
+        bed: BedArgs,
+        /// First (and last) amplitude.
+        #[arg(long = "from-amplitude", default_value_t = 1.1)]
+        from_amplitude: f64,
+        /// Highest amplitude.
+        #[arg(long = "to-amplitude", default_value_t = 1.7)]
+        to_amplitude: f64,
+        /// Amplitude step.
+        #[arg(long, default_value_t = 0.1)]
+        step: f64,
+        /// Taps at each amplitude.
+        #[arg(long, default_value_t = 100)]
+        taps: u64,
+        #[command(flatten)]
+        run: RunArgs,
+    },
+    /// A quench: T1 taps at A1, then T2 taps at A2.
+    Quench {
+        #[command(flatten)]
+        bed: BedArgs,
+        /// First amplitude.
+        #[arg(long, default_value_t = 1.5)]
+        a1: f64,
+        /// Taps at the first amplitude.
+        #[arg(long, default_value_t = 100)]
+        t1: u64,
+        /// Second amplitude.
+        #[arg(long, default_value_t = 1.1)]
+        a2: f64,
+        /// Taps at the second amplitude.
+        #[arg(long, default_value_t = 100)]
+        t2: u64,
+        #[command(flatten)]
+        run: RunArgs,
+    },
+    /// The sequential limit: all mobile grains raised far above the pile in order of height
+    /// and deposited one at a time, lowest first; repeated T times.
+    Seqlimit {
+        #[command(flatten)]
+        bed: BedArgs,
+        /// Repetitions.
+        #[arg(long, default_value_t = 10)]
+        taps: u64,
+        #[command(flatten)]
+        run: RunArgs,
     },
     /// Recompute every observable of a snapshot from its geometry and recorded supports.
     Analyze {
@@ -102,31 +172,63 @@ fn parse_crop(s: &str) -> Result<(f64, f64, f64, f64), String> {
     }
 }
 
-/// Options of tapping.
+/// Options shared by every run: PMDM, outputs, checkpoints.
 #[derive(Args, Debug, Clone)]
-pub struct TapArgs {
-    /// Tap amplitude A > 1: every mobile grain's height is multiplied by A.
-    #[arg(long, default_value_t = 1.5, allow_negative_numbers = true)]
-    pub amplitude: f64,
-    /// Number of taps (>= 1).
-    #[arg(long, default_value_t = 100)]
-    pub taps: u64,
+pub struct RunArgs {
     /// PMDM step (diameters): longest fall and roll arc of one elementary move, > 0.
     #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
     pub delta: f64,
     /// Sweep cap of one deposition (0: automatic); reaching it is an error.
     #[arg(long, default_value_t = 0)]
     pub max_sweeps: u64,
+    /// Final taps (of each amplitude) averaged in summary.json.
+    #[arg(long, default_value_t = 1000)]
+    pub last: usize,
+    /// Write snapshots after these taps (comma separated, counted from 1).
+    #[arg(long, value_delimiter = ',')]
+    pub snapshot_at: Vec<u64>,
+    /// Checkpoint every K taps (0: never), so that --resume can continue a killed run.
+    #[arg(long, default_value_t = 0)]
+    pub checkpoint_every: u64,
+    /// Start from this snapshot (snapshot.json or final.json) instead of a fresh deposit.
+    #[arg(long)]
+    pub from: Option<PathBuf>,
+    /// Output directory (series.csv, summary.json, final.json, final.svg, run.json).
+    #[arg(long, required_unless_present = "resume")]
+    pub out: Option<PathBuf>,
+    /// Continue the run in this directory from its last checkpoint (other options ignored).
+    #[arg(long, conflicts_with = "out")]
+    pub resume: Option<PathBuf>,
 }
 
-impl TapArgs {
-    /// The library's tap parameters.
-    pub fn params(&self) -> archtap::engine::TapParams {
-        archtap::engine::TapParams {
-            amplitude: self.amplitude,
+impl RunArgs {
+    /// The run specification for `schedule`.
+    pub fn spec(
+        &self,
+        protocol: &str,
+        bed: &BedArgs,
+        schedule: Vec<archtap::run::Segment>,
+    ) -> archtap::run::RunSpec {
+        archtap::run::RunSpec {
+            protocol: protocol.into(),
+            shape: bed.shape.clone(),
+            deposit: bed.params(),
             delta: self.delta,
             max_sweeps: self.max_sweeps,
+            schedule,
+            from: self.from.clone(),
+            last: self.last,
+            snapshot_at: self.snapshot_at.clone(),
+            checkpoint_every: self.checkpoint_every,
         }
+    }
+
+    /// Where the run lives.
+    pub fn dir(&self) -> PathBuf {
+        self.resume
+            .clone()
+            .or_else(|| self.out.clone())
+            .expect("clap requires one")
     }
 }
 

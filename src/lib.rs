@@ -17,6 +17,7 @@ pub mod kernels;
 pub mod observables;
 pub mod render;
 pub mod rng;
+pub mod run;
 pub mod shape;
 pub mod snapshot;
 pub mod stats;

@@ -2,6 +2,8 @@
 
 mod cli;
 
+use archtap::error::Error;
+use archtap::run::Segment;
 use archtap::shape::ShapeSpec;
 use clap::Parser;
 use cli::{Cli, Command};
@@ -16,27 +18,121 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Tap {
             bed,
-            tap,
-            from,
-            last,
-            out,
+            amplitude,
+            taps,
+            run,
         } => {
-            let spec = if from.is_some() {
-                ShapeSpec::disk()
+            let seg = vec![Segment {
+                amplitude: Some(amplitude),
+                taps,
+            }];
+            protocol(&run, run.spec("constant", &bed, seg))?
+        }
+        Command::Anneal {
+            bed,
+            from_amplitude,
+            to_amplitude,
+            step,
+            taps,
+            run,
+        } => {
+            if !(step.is_finite() && step > 0.0) {
+                return Err(Error::param("--step", step, "a number > 0").into());
+            }
+            if !(to_amplitude >= from_amplitude) {
+                return Err(Error::param(
+                    "--to-amplitude",
+                    to_amplitude,
+                    "a number >= --from-amplitude",
+                )
+                .into());
+            }
+            let seg = archtap::run::anneal_amplitudes(from_amplitude, to_amplitude, step)
+                .into_iter()
+                .map(|a| Segment {
+                    amplitude: Some(a),
+                    taps,
+                })
+                .collect();
+            protocol(&run, run.spec("anneal", &bed, seg))?
+        }
+        Command::Quench {
+            bed,
+            a1,
+            t1,
+            a2,
+            t2,
+            run,
+        } => {
+            let seg = vec![
+                Segment {
+                    amplitude: Some(a1),
+                    taps: t1,
+                },
+                Segment {
+                    amplitude: Some(a2),
+                    taps: t2,
+                },
+            ];
+            protocol(&run, run.spec("quench", &bed, seg))?
+        }
+        Command::Seqlimit { bed, taps, run } => {
+            let seg = vec![Segment {
+                amplitude: None,
+                taps,
+            }];
+            protocol(&run, run.spec("seqlimit", &bed, seg))?
+        }
+        Command::Sweep {
+            bed,
+            amplitudes,
+            taps,
+            jobs,
+            run,
+        } => {
+            let jobs =
+                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            if jobs == 0 {
+                return Err(Error::param("--jobs", jobs, "an integer >= 1").into());
+            }
+            let dir = run.dir();
+            let resume = run.resume.is_some();
+            let summaries = if resume {
+                let mut specs = Vec::new();
+                let mut dirs: Vec<_> = std::fs::read_dir(&dir)
+                    .map_err(|e| Error::Io {
+                        what: "cannot read --resume sweep",
+                        path: dir.clone(),
+                        source: e,
+                    })?
+                    .filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.join("run.json").exists())
+                    .collect();
+                dirs.sort();
+                for d in dirs {
+                    specs.push((archtap::run::read_spec(&d)?, d));
+                }
+                archtap::run::run_many(&specs, jobs, true)?
             } else {
-                ShapeSpec::lookup(&bed.shape)?
+                let seg = vec![Segment {
+                    amplitude: Some(1.5),
+                    taps,
+                }];
+                let base = run.spec("constant", &bed, seg);
+                archtap::run::sweep(&base, &amplitudes, &dir, jobs, false)?
             };
-            let run = archtap::app::TapRun {
-                spec,
-                deposit: bed.params(),
-                tap: tap.params(),
-                taps: tap.taps,
-                from,
-                out,
-                progress: true,
-                last,
-            };
-            println!("{}", archtap::app::run_tap(&run)?);
+            for s in summaries {
+                let phi = s
+                    .columns
+                    .get("phi")
+                    .map_or("n/a".into(), |c| format!("{:.4} +- {:.4}", c.mean, c.se));
+                println!(
+                    "A = {}: phi {phi} over the last {} of {} taps",
+                    s.amplitude,
+                    s.last.min(s.taps),
+                    s.taps
+                );
+            }
         }
         Command::Analyze { snapshot, json } => {
             let (snap, obs) = archtap::app::analyze(&snapshot)?;
@@ -69,6 +165,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
         }
     }
+    Ok(())
+}
+
+fn protocol(run: &cli::RunArgs, spec: archtap::run::RunSpec) -> anyhow::Result<()> {
+    let dir = run.dir();
+    let line = if run.resume.is_some() {
+        archtap::app::run_protocol(None, &dir, true, true)?
+    } else {
+        archtap::app::run_protocol(Some(&spec), &dir, false, true)?
+    };
+    println!("{line}");
     Ok(())
 }
 

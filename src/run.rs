@@ -1,0 +1,570 @@
+//! Protocols as schedules of taps, run with checkpoints and resumable.
+//!
+//! A run directory holds:
+//! - `run.json`: the run's specification ([`RunSpec`]); `--resume DIR` needs nothing else;
+//! - `series.csv`: one row per tap (see [`crate::app::SERIES_COLUMNS`]), flushed as it goes;
+//! - `snapshots/tap-NNNNNN.json`: snapshots at the taps asked for;
+//! - `checkpoint.json` while running (every `checkpoint_every` taps, written atomically:
+//!   the bed with its recorded supports, the tap count, which keys the random streams, and
+//!   the arch histograms being averaged); removed when the run completes;
+//! - `final.json`, `final.svg`, `summary.json` when it completes.
+//!
+//! A run killed at any moment and resumed ends with byte-identical files to an uninterrupted
+//! one: every tap is a deterministic function of the bed and the tap's number.
+
+use crate::app::{SERIES_COLUMNS, Series, Summary, series_row};
+use crate::bed::Bed;
+use crate::engine::{
+    DepositParams, ShapeVisitor, TapParams, deposit, dispatch, fill_sequentially, tap,
+};
+use crate::error::{Error, Result};
+use crate::geom::Pose;
+use crate::grain::Grain;
+use crate::observables::{Observables, WINDOW_MARGIN, measure};
+use crate::render::{RenderOptions, svg};
+use crate::shape::ShapeSpec;
+use crate::snapshot::{Snapshot, ensure_dir, write_atomic};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, VecDeque};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// One stretch of a schedule: `taps` taps at `amplitude`, or (`amplitude: None`) `taps`
+/// repetitions of the sequential limit (all mobile grains raised far above the pile in order
+/// of height, then deposited one at a time, lowest first).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Segment {
+    /// Tap amplitude A > 1, or `None` for the sequential limit.
+    pub amplitude: Option<f64>,
+    /// Taps in this segment (>= 1).
+    pub taps: u64,
+}
+
+/// Everything a run needs (written to `run.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Protocol name (`constant`, `anneal`, `quench`, `seqlimit`), for people and figures.
+    pub protocol: String,
+    /// Shape as given to `--shape` (ignored when `from` is set).
+    pub shape: String,
+    /// Parameters of the starting sequential deposit.
+    pub deposit: DepositParams,
+    /// PMDM step (diameters).
+    pub delta: f64,
+    /// PMDM sweep cap (0: automatic).
+    pub max_sweeps: u64,
+    /// The taps, in order.
+    pub schedule: Vec<Segment>,
+    /// Start from this snapshot instead of a fresh deposit.
+    pub from: Option<PathBuf>,
+    /// Final taps of each segment averaged in the summary.
+    pub last: usize,
+    /// Taps (counted from 1 within this run) after which a snapshot is written.
+    pub snapshot_at: Vec<u64>,
+    /// Checkpoint every this many taps (0: never).
+    pub checkpoint_every: u64,
+}
+
+/// The largest number of taps one run may hold.
+pub const MAX_TAPS: u64 = 100_000_000;
+
+impl RunSpec {
+    /// Total taps of the schedule.
+    pub fn total_taps(&self) -> u64 {
+        self.schedule.iter().map(|s| s.taps).sum()
+    }
+
+    /// Checks every parameter before anything runs.
+    pub fn validate(&self) -> Result<()> {
+        if self.schedule.is_empty() {
+            return Err(Error::param("schedule", "empty", "at least one segment"));
+        }
+        for s in &self.schedule {
+            if let Some(a) = s.amplitude {
+                TapParams {
+                    amplitude: a,
+                    delta: self.delta,
+                    max_sweeps: self.max_sweeps,
+                }
+                .validate()?;
+            }
+            if s.taps == 0 || s.taps > MAX_TAPS {
+                return Err(Error::param(
+                    "--taps",
+                    s.taps,
+                    format!("an integer in [1, {MAX_TAPS}]"),
+                ));
+            }
+        }
+        TapParams {
+            amplitude: 1.5,
+            delta: self.delta,
+            max_sweeps: self.max_sweeps,
+        }
+        .validate()?;
+        if self.last == 0 {
+            return Err(Error::param("--last", self.last, "an integer >= 1"));
+        }
+        let total = self.total_taps();
+        if let Some(&bad) = self.snapshot_at.iter().find(|&&t| t == 0 || t > total) {
+            return Err(Error::param(
+                "--snapshot-at",
+                bad,
+                format!("taps in [1, {total}]"),
+            ));
+        }
+        if self.from.is_none() {
+            self.deposit.validate()?;
+            ShapeSpec::lookup(&self.shape)?;
+        }
+        Ok(())
+    }
+
+    /// The segment holding tap `t` (from 1) and its index.
+    fn segment_of(&self, t: u64) -> (usize, &Segment) {
+        let mut end = 0;
+        for (k, s) in self.schedule.iter().enumerate() {
+            end += s.taps;
+            if t <= end {
+                return (k, s);
+            }
+        }
+        let k = self.schedule.len() - 1;
+        (k, &self.schedule[k])
+    }
+}
+
+/// The state saved in `checkpoint.json`.
+#[derive(Serialize, Deserialize)]
+struct Checkpoint {
+    schema: String,
+    taps_done: u64,
+    snapshot: Snapshot,
+    windows: Vec<VecDeque<BTreeMap<usize, usize>>>,
+}
+
+const CHECKPOINT_SCHEMA: &str = "archtap.checkpoint.v1";
+
+/// Raises every mobile grain far above the pile, keeping their order of height, then
+/// deposits them one at a time, lowest first (the paper's sequential limiting case).
+pub fn sequential_limit<G: Grain>(bed: &mut Bed<G>) -> Result<()> {
+    let mut order: Vec<usize> = (0..bed.len()).filter(|&i| !bed.is_fixed(i)).collect();
+    order.sort_by(|&a, &b| {
+        bed.grain(a)
+            .pose()
+            .y
+            .total_cmp(&bed.grain(b).pose().y)
+            .then(a.cmp(&b))
+    });
+    let top = bed.top();
+    let step = 2.0 * bed.grains().iter().map(|g| g.radius()).fold(0.0, f64::max) + 0.5;
+    for (k, &i) in order.iter().enumerate() {
+        let p = bed.grain(i).pose();
+        bed.set_pose(i, Pose::new(p.x, top + step * (k + 1) as f64, p.angle));
+    }
+    for &i in &order {
+        bed.settle(i)?;
+    }
+    let _ = fill_sequentially::<G>;
+    Ok(())
+}
+
+struct Runner<'a> {
+    spec: &'a RunSpec,
+    out: &'a Path,
+    resume: Option<Checkpoint>,
+    start: Option<Snapshot>,
+    progress: bool,
+}
+
+struct Outcome {
+    snapshot: Snapshot,
+    windows: Vec<VecDeque<BTreeMap<usize, usize>>>,
+}
+
+fn io_err<'a>(what: &'static str, path: &'a Path) -> impl Fn(std::io::Error) -> Error + 'a {
+    move |e| Error::Io {
+        what,
+        path: path.to_path_buf(),
+        source: e,
+    }
+}
+
+/// Keeps the header and the first `rows` complete rows of a series file (a killed run may
+/// have left a partial last line, or rows past its last checkpoint).
+fn truncate_series(path: &Path, rows: u64) -> Result<()> {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let mut kept = String::new();
+    for (k, line) in text.split_inclusive('\n').enumerate() {
+        if k as u64 > rows || !line.ends_with('\n') {
+            break;
+        }
+        kept.push_str(line);
+    }
+    if kept.is_empty() {
+        kept = format!("{}\n", SERIES_COLUMNS.join(","));
+    }
+    write_atomic(path, kept.as_bytes())
+}
+
+impl ShapeVisitor for Runner<'_> {
+    type Output = Result<Outcome>;
+    fn visit<G: Grain>(self, spec_shape: &ShapeSpec, kind: G::Kind) -> Result<Outcome> {
+        let spec = self.spec;
+        let out = self.out;
+        let series_path = out.join("series.csv");
+        let (mut bed, params, base_taps, done, mut windows) = match self.resume {
+            Some(cp) => {
+                let bed = cp
+                    .snapshot
+                    .to_bed::<G>(kind, &out.join("checkpoint.json"))?;
+                truncate_series(&series_path, cp.taps_done)?;
+                let base = cp.snapshot.taps - cp.taps_done;
+                (
+                    bed,
+                    cp.snapshot.params.clone(),
+                    base,
+                    cp.taps_done,
+                    cp.windows,
+                )
+            }
+            None => {
+                let (bed, params, base) = match &self.start {
+                    Some(s) => (
+                        s.to_bed::<G>(kind, spec.from.as_deref().unwrap_or(Path::new("")))?,
+                        s.params.clone(),
+                        s.taps,
+                    ),
+                    None => (
+                        deposit::<G>(spec_shape, kind, &spec.deposit)?,
+                        spec.deposit.clone(),
+                        0,
+                    ),
+                };
+                write_atomic(
+                    &series_path,
+                    format!("{}\n", SERIES_COLUMNS.join(",")).as_bytes(),
+                )?;
+                (
+                    bed,
+                    params,
+                    base,
+                    0,
+                    vec![VecDeque::new(); spec.schedule.len()],
+                )
+            }
+        };
+        windows.resize(spec.schedule.len(), VecDeque::new());
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&series_path)
+            .map_err(io_err("cannot write", &series_path))?;
+        let mut series = std::io::BufWriter::new(file);
+        let total = spec.total_taps();
+        let pb = crate::app::progress_bar(total, self.progress);
+        pb.set_position(done);
+        let mut obs: Observables = measure(&mut bed, WINDOW_MARGIN);
+        if !spec.snapshot_at.is_empty() {
+            ensure_dir(&out.join("snapshots"))?;
+        }
+        for t in done + 1..=total {
+            let (k, seg) = spec.segment_of(t);
+            let number = base_taps + t;
+            let stats = match seg.amplitude {
+                Some(a) => {
+                    let p = TapParams {
+                        amplitude: a,
+                        delta: spec.delta,
+                        max_sweeps: spec.max_sweeps,
+                    };
+                    tap(&mut bed, &p, params.seed, number)?
+                }
+                None => {
+                    sequential_limit(&mut bed)?;
+                    Default::default()
+                }
+            };
+            obs = measure(&mut bed, WINDOW_MARGIN);
+            let w = &mut windows[k];
+            if w.len() == spec.last {
+                w.pop_front();
+            }
+            w.push_back(obs.arch_sizes.clone());
+            let amp = seg.amplitude.unwrap_or(f64::INFINITY);
+            writeln!(series, "{}", series_row(number, amp, &obs, &stats))
+                .map_err(io_err("cannot write", &series_path))?;
+            series
+                .flush()
+                .map_err(io_err("cannot write", &series_path))?;
+            let snap_now = || {
+                let mut s = Snapshot::from_bed(&bed, &params, obs.clone());
+                s.taps = number;
+                s
+            };
+            if spec.snapshot_at.contains(&t) {
+                let s = snap_now();
+                write_atomic(
+                    &out.join("snapshots").join(format!("tap-{t:06}.json")),
+                    s.to_json().as_bytes(),
+                )?;
+            }
+            if spec.checkpoint_every > 0 && t % spec.checkpoint_every == 0 && t < total {
+                let cp = Checkpoint {
+                    schema: CHECKPOINT_SCHEMA.into(),
+                    taps_done: t,
+                    snapshot: snap_now(),
+                    windows: windows.clone(),
+                };
+                let text = serde_json::to_string(&cp).expect("checkpoints serialise");
+                write_atomic(&out.join("checkpoint.json"), text.as_bytes())?;
+            }
+            pb.inc(1);
+        }
+        pb.finish_and_clear();
+        let mut snapshot = Snapshot::from_bed(&bed, &params, obs);
+        snapshot.taps = base_taps + total;
+        Ok(Outcome { snapshot, windows })
+    }
+}
+
+/// Steady statistics and n(s) of one segment of a finished run.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SegmentSummary {
+    /// Amplitude (`None`: sequential limit).
+    pub amplitude: Option<f64>,
+    /// Taps in the segment.
+    pub taps: u64,
+    /// Steady-state statistics of every column over the segment's last taps.
+    pub columns: BTreeMap<String, crate::stats::SteadyStats>,
+    /// Mean number of arches of each size per configuration over the same taps.
+    pub n_s: BTreeMap<usize, f64>,
+}
+
+fn mean_histogram(w: &VecDeque<BTreeMap<usize, usize>>) -> BTreeMap<usize, f64> {
+    let n = w.len().max(1) as f64;
+    let mut out = BTreeMap::new();
+    for h in w {
+        for (&s, &c) in h {
+            *out.entry(s).or_insert(0.0) += c as f64 / n;
+        }
+    }
+    out
+}
+
+/// Runs `spec` into `out` (a fresh run).
+pub fn run(spec: &RunSpec, out: &Path, progress: bool) -> Result<Summary> {
+    spec.validate()?;
+    let start = match &spec.from {
+        Some(p) => Some(Snapshot::read(p)?),
+        None => None,
+    };
+    ensure_dir(out)?;
+    let _ = std::fs::remove_file(out.join("checkpoint.json"));
+    let text = serde_json::to_string_pretty(spec).expect("specs serialise");
+    write_atomic(&out.join("run.json"), text.as_bytes())?;
+    execute(spec, out, None, start, progress)
+}
+
+/// Reads the specification of the run in `dir`.
+pub fn read_spec(dir: &Path) -> Result<RunSpec> {
+    let path = dir.join("run.json");
+    let text = std::fs::read_to_string(&path).map_err(io_err("cannot read --resume run", &path))?;
+    serde_json::from_str(&text).map_err(|e| Error::Snapshot {
+        path: path.clone(),
+        msg: e.to_string(),
+    })
+}
+
+/// True when the run in `dir` has finished.
+pub fn is_complete(dir: &Path) -> bool {
+    dir.join("summary.json").exists()
+        && dir.join("final.json").exists()
+        && !dir.join("checkpoint.json").exists()
+}
+
+/// Continues the run in `dir` from its last checkpoint (from the start when it has none;
+/// nothing when it is complete).
+pub fn resume(dir: &Path, progress: bool) -> Result<Summary> {
+    let spec = read_spec(dir)?;
+    spec.validate()?;
+    if is_complete(dir) {
+        let path = dir.join("summary.json");
+        let text = std::fs::read_to_string(&path).map_err(io_err("cannot read", &path))?;
+        return serde_json::from_str(&text).map_err(|e| Error::Snapshot {
+            path,
+            msg: e.to_string(),
+        });
+    }
+    let cp_path = dir.join("checkpoint.json");
+    let cp = match std::fs::read_to_string(&cp_path) {
+        Ok(text) => {
+            let cp: Checkpoint = serde_json::from_str(&text).map_err(|e| Error::Snapshot {
+                path: cp_path.clone(),
+                msg: e.to_string(),
+            })?;
+            if cp.schema != CHECKPOINT_SCHEMA {
+                return Err(Error::Snapshot {
+                    path: cp_path,
+                    msg: format!("schema is '{}', expected '{CHECKPOINT_SCHEMA}'", cp.schema),
+                });
+            }
+            Some(cp)
+        }
+        Err(_) => None,
+    };
+    let start = match (&cp, &spec.from) {
+        (None, Some(p)) => Some(Snapshot::read(p)?),
+        _ => None,
+    };
+    execute(&spec, dir, cp, start, progress)
+}
+
+fn execute(
+    spec: &RunSpec,
+    out: &Path,
+    cp: Option<Checkpoint>,
+    start: Option<Snapshot>,
+    progress: bool,
+) -> Result<Summary> {
+    let shape = match (&cp, &start) {
+        (Some(c), _) => c.snapshot.shape_spec()?,
+        (None, Some(s)) => s.shape_spec()?,
+        (None, None) => ShapeSpec::lookup(&spec.shape)?,
+    };
+    let outcome = dispatch(
+        &shape,
+        Runner {
+            spec,
+            out,
+            resume: cp,
+            start,
+            progress,
+        },
+    )?;
+    let snap = outcome.snapshot;
+    let series = Series::read(&out.join("series.csv"))?;
+    let mut segments = Vec::new();
+    let mut first = 0usize;
+    for (k, seg) in spec.schedule.iter().enumerate() {
+        let end = first + seg.taps as usize;
+        let part = Series {
+            columns: series.columns.clone(),
+            rows: series.rows[first.min(series.rows.len())..end.min(series.rows.len())].to_vec(),
+        };
+        segments.push(SegmentSummary {
+            amplitude: seg.amplitude,
+            taps: seg.taps,
+            columns: part.steady_stats(spec.last),
+            n_s: mean_histogram(&outcome.windows[k]),
+        });
+        first = end;
+    }
+    let last = segments.last().expect("a schedule has segments");
+    let summary = Summary {
+        schema: "archtap.summary.v1".into(),
+        shape: snap.shape.clone(),
+        sides: snap.sides,
+        amplitude: last.amplitude.unwrap_or(f64::INFINITY),
+        taps: series.rows.len(),
+        last: spec.last,
+        columns: last.columns.clone(),
+        n_s: last.n_s.clone(),
+        protocol: spec.protocol.clone(),
+        segments,
+    };
+    let text = serde_json::to_string_pretty(&summary).expect("summaries serialise");
+    write_atomic(&out.join("final.json"), snap.to_json().as_bytes())?;
+    write_atomic(
+        &out.join("final.svg"),
+        svg(&snap, &RenderOptions::default()).as_bytes(),
+    )?;
+    write_atomic(&out.join("summary.json"), text.as_bytes())?;
+    let _ = std::fs::remove_file(out.join("checkpoint.json"));
+    Ok(summary)
+}
+
+/// The amplitudes of the paper's annealing: `from` up to `to` in steps of `step`, then back
+/// down (each rounded to 1e-9 so that 1.1 + 3 x 0.1 prints as 1.4).
+pub fn anneal_amplitudes(from: f64, to: f64, step: f64) -> Vec<f64> {
+    let n = ((to - from) / step + 1e-9).floor() as usize;
+    let up: Vec<f64> = (0..=n)
+        .map(|k| ((from + k as f64 * step) * 1e9).round() / 1e9)
+        .collect();
+    let mut all = up.clone();
+    all.extend(up.iter().rev().skip(1));
+    all
+}
+
+/// Directory name of one amplitude's run inside a sweep (`A1.500`).
+pub fn amplitude_dir(a: f64) -> String {
+    format!("A{a:.3}")
+}
+
+/// Runs one constant-tapping run per amplitude into `out/A<a>/`, `jobs` at a time
+/// (results do not depend on `jobs`). With `resume`, continues the runs found there.
+pub fn sweep(
+    base: &RunSpec,
+    amplitudes: &[f64],
+    out: &Path,
+    jobs: usize,
+    resume_existing: bool,
+) -> Result<Vec<Summary>> {
+    if amplitudes.is_empty() {
+        return Err(Error::param(
+            "--amplitudes",
+            "empty",
+            "a comma-separated list of numbers > 1",
+        ));
+    }
+    let specs: Vec<(RunSpec, PathBuf)> = amplitudes
+        .iter()
+        .map(|&a| {
+            let mut s = base.clone();
+            s.protocol = "constant".into();
+            let taps = s.total_taps();
+            s.schedule = vec![Segment {
+                amplitude: Some(a),
+                taps,
+            }];
+            (s, out.join(amplitude_dir(a)))
+        })
+        .collect();
+    for (s, _) in &specs {
+        s.validate()?;
+    }
+    ensure_dir(out)?;
+    run_many(&specs, jobs, resume_existing)
+}
+
+/// Runs independent runs `jobs` at a time; each resumes when `resume_existing` and its
+/// directory holds a run with the same specification.
+pub fn run_many(
+    specs: &[(RunSpec, PathBuf)],
+    jobs: usize,
+    resume_existing: bool,
+) -> Result<Vec<Summary>> {
+    use rayon::prelude::*;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| {
+            Error::param(
+                "--jobs",
+                jobs,
+                format!("a thread count this machine can start ({e})"),
+            )
+        })?;
+    pool.install(|| {
+        specs
+            .par_iter()
+            .map(|(s, dir)| {
+                if resume_existing && read_spec(dir).is_ok_and(|old| &old == s) {
+                    resume(dir, false)
+                } else {
+                    run(s, dir, false)
+                }
+            })
+            .collect()
+    })
+}

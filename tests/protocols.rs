@@ -1,0 +1,241 @@
+//! Protocols: schedules, parallel sweeps, checkpoints and resume after a kill.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+fn archtap(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_archtap"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = archtap(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Every file below `dir`, by relative path.
+fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.insert(
+                    p.strip_prefix(dir).unwrap().display().to_string(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    out
+}
+
+const RUN: &[&str] = &[
+    "tap",
+    "--shape",
+    "pentagon",
+    "--grains",
+    "150",
+    "--width",
+    "8",
+    "--taps",
+    "16",
+    "--delta",
+    "0.04",
+    "--checkpoint-every",
+    "2",
+    "--snapshot-at",
+    "5,16",
+    "--last",
+    "10",
+];
+
+#[test]
+fn a_run_killed_at_random_moments_and_resumed_ends_byte_identical() {
+    let d = tempfile::tempdir().unwrap();
+    let whole = d.path().join("whole");
+    let mut args = RUN.to_vec();
+    args.extend_from_slice(&["--out", whole.to_str().unwrap()]);
+    let t0 = Instant::now();
+    ok(&args);
+    let full = t0.elapsed();
+    let reference = files(&whole);
+    assert!(
+        reference.contains_key("snapshots/tap-000005.json")
+            && reference.contains_key("summary.json")
+    );
+    assert!(!reference.contains_key("checkpoint.json"));
+    // Kill at pseudo-random fractions of the run's length (fixed, so the test is repeatable).
+    for (k, frac) in [0.15f64, 0.5, 0.83].iter().enumerate() {
+        let dir = d.path().join(format!("killed{k}"));
+        let mut args = RUN.to_vec();
+        args.extend_from_slice(&["--out", dir.to_str().unwrap()]);
+        let mut child = Command::new(env!("CARGO_BIN_EXE_archtap"))
+            .args(&args)
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_secs_f64(full.as_secs_f64() * frac));
+        let _ = child.kill();
+        let _ = child.wait();
+        ok(&["tap", "--resume", dir.to_str().unwrap()]);
+        let got = files(&dir);
+        assert_eq!(
+            got.keys().collect::<Vec<_>>(),
+            reference.keys().collect::<Vec<_>>(),
+            "kill at {frac}"
+        );
+        for (name, bytes) in &reference {
+            assert!(
+                got[name] == *bytes,
+                "{name} differs after a kill at {frac} of the run"
+            );
+        }
+    }
+    // Resuming a finished run changes nothing.
+    ok(&["tap", "--resume", whole.to_str().unwrap()]);
+    assert_eq!(files(&whole), reference);
+}
+
+#[test]
+fn sweeps_do_not_depend_on_the_number_of_jobs() {
+    let d = tempfile::tempdir().unwrap();
+    let run = |name: &str, jobs: &str| {
+        let out = d.path().join(name);
+        ok(&[
+            "sweep",
+            "--shape",
+            "disk",
+            "--grains",
+            "120",
+            "--width",
+            "8",
+            "--taps",
+            "5",
+            "--delta",
+            "0.05",
+            "--amplitudes",
+            "1.2,2,3",
+            "--jobs",
+            jobs,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        files(&out)
+    };
+    let one = run("one", "1");
+    let two = run("two", "2");
+    assert_eq!(one, two);
+    assert!(one.contains_key("A1.200/summary.json") && one.contains_key("A3.000/series.csv"));
+}
+
+#[test]
+fn anneal_quench_and_sequential_limit_schedules() {
+    let d = tempfile::tempdir().unwrap();
+    let base = [
+        "--shape", "disk", "--grains", "150", "--width", "8", "--delta", "0.05", "--last", "3",
+    ];
+    let an = d.path().join("anneal");
+    let mut args = vec![
+        "anneal",
+        "--from-amplitude",
+        "1.1",
+        "--to-amplitude",
+        "1.4",
+        "--step",
+        "0.1",
+        "--taps",
+        "3",
+    ];
+    args.extend_from_slice(&base);
+    args.extend_from_slice(&["--out", an.to_str().unwrap()]);
+    ok(&args);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(an.join("summary.json")).unwrap()).unwrap();
+    let amps: Vec<f64> = s["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g["amplitude"].as_f64().unwrap())
+        .collect();
+    assert_eq!(amps, vec![1.1, 1.2, 1.3, 1.4, 1.3, 1.2, 1.1]);
+    assert_eq!(s["protocol"], "anneal");
+    let series = std::fs::read_to_string(an.join("series.csv")).unwrap();
+    assert_eq!(series.lines().count(), 1 + 21);
+    assert!(series.lines().nth(10).unwrap().split(',').nth(1) == Some("1.4"));
+
+    let q = d.path().join("quench");
+    let mut args = vec![
+        "quench",
+        "--a1",
+        "1.5",
+        "--t1",
+        "4",
+        "--a2",
+        "1.1",
+        "--t2",
+        "3",
+        "--snapshot-at",
+        "4,7",
+    ];
+    args.extend_from_slice(&base);
+    args.extend_from_slice(&["--out", q.to_str().unwrap()]);
+    ok(&args);
+    assert!(
+        q.join("snapshots/tap-000004.json").exists()
+            && q.join("snapshots/tap-000007.json").exists()
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(q.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["segments"].as_array().unwrap().len(), 2);
+    assert_eq!(s["amplitude"], 1.1);
+
+    let sl = d.path().join("seq");
+    let mut args = vec!["seqlimit", "--taps", "3"];
+    args.extend_from_slice(&base);
+    args.extend_from_slice(&["--out", sl.to_str().unwrap()]);
+    ok(&args);
+    let series = std::fs::read_to_string(sl.join("series.csv")).unwrap();
+    for row in series.lines().skip(1) {
+        let f: Vec<&str> = row.split(',').collect();
+        assert_eq!(f[1], "inf");
+        assert_eq!(f[11], "0", "the sequential limit has no arches: {row}");
+    }
+}
+
+#[test]
+fn bad_protocol_input_exits_2() {
+    let d = tempfile::tempdir().unwrap();
+    let o = d.path().join("o");
+    let o = o.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["anneal", "--step", "0", "--out", o], "--step"),
+        (vec!["quench", "--a2", "0.9", "--out", o], "--amplitude"),
+        (
+            vec!["sweep", "--amplitudes", "1.2,0.5", "--out", o],
+            "--amplitude",
+        ),
+        (
+            vec!["tap", "--snapshot-at", "200", "--taps", "10", "--out", o],
+            "--snapshot-at",
+        ),
+        (vec!["tap", "--resume", "/nonexistent/run"], "--resume"),
+        (vec!["sweep", "--jobs", "0", "--out", o], "--jobs"),
+    ] {
+        let r = archtap(&args);
+        assert_eq!(r.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
