@@ -39,7 +39,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if !(step.is_finite() && step > 0.0) {
                 return Err(Error::param("--step", step, "a number > 0").into());
             }
-            if !(to_amplitude >= from_amplitude) {
+            if to_amplitude.is_nan() || to_amplitude < from_amplitude {
                 return Err(Error::param(
                     "--to-amplitude",
                     to_amplitude,
