@@ -110,6 +110,37 @@ pub enum Command {
         #[command(flatten)]
         run: RunArgs,
     },
+    /// Print one self-contained command per run of a campaign (for GNU parallel or a Slurm
+    /// job array); every parameter is validated first.
+    Plan {
+        /// The campaign file (TOML).
+        campaign: PathBuf,
+        /// Directory the runs write into.
+        #[arg(long, default_value = "runs")]
+        runs: PathBuf,
+    },
+    /// Run (or reuse) a campaign and render the paper's figures, each with its data as CSV,
+    /// plus README.md with the table of findings. With --from, only assemble finished runs.
+    Figures {
+        /// Built-in campaign: quick (minutes) or paper (the paper's numbers).
+        #[arg(long, default_value = "quick", conflicts_with = "campaign")]
+        preset: String,
+        /// A campaign file instead of a preset.
+        #[arg(long)]
+        campaign: Option<PathBuf>,
+        /// Where the runs live (default: runs/<campaign name>).
+        #[arg(long)]
+        runs: Option<PathBuf>,
+        /// Only assemble the finished runs found below this directory.
+        #[arg(long, conflicts_with_all = ["campaign", "runs"])]
+        from: Option<PathBuf>,
+        /// Output directory of the figures.
+        #[arg(long, default_value = "figures")]
+        out: PathBuf,
+        /// Runs at once (default: the number of cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     /// Recompute every observable of a snapshot from its geometry and recorded supports.
     Analyze {
         /// The snapshot (snapshot.json or final.json).

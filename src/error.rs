@@ -33,6 +33,16 @@ pub enum Error {
         /// What is wrong with it.
         msg: String,
     },
+    /// A campaign file that does not parse or lists an invalid run.
+    #[error("campaign {path}: line {line}: {msg}")]
+    Campaign {
+        /// The file (or preset).
+        path: String,
+        /// The line the problem is on.
+        line: usize,
+        /// What is wrong.
+        msg: String,
+    },
     /// A snapshot that cannot be read or is not valid.
     #[error("snapshot {path}: {msg}")]
     Snapshot {

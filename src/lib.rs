@@ -8,13 +8,16 @@
 pub mod app;
 pub mod arches;
 pub mod bed;
+pub mod campaign;
 pub mod engine;
 pub mod error;
+pub mod figures;
 pub mod geom;
 pub mod grain;
 pub mod grid;
 pub mod kernels;
 pub mod observables;
+pub mod plot;
 pub mod render;
 pub mod rng;
 pub mod run;

@@ -134,6 +134,72 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 );
             }
         }
+        Command::Plan { campaign, runs } => {
+            let c = archtap::campaign::Campaign::read(&campaign)?;
+            for r in &c.runs {
+                println!("{}", archtap::campaign::command(r, &runs));
+            }
+        }
+        Command::Figures {
+            preset,
+            campaign,
+            runs,
+            from,
+            out,
+            jobs,
+        } => {
+            let jobs =
+                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            if jobs == 0 {
+                return Err(Error::param("--jobs", jobs, "an integer >= 1").into());
+            }
+            let (root, command) = match from {
+                Some(dir) => {
+                    let cmd = format!(
+                        "archtap figures --from {} --out {}",
+                        dir.display(),
+                        out.display()
+                    );
+                    (dir, cmd)
+                }
+                None => {
+                    let c = match &campaign {
+                        Some(p) => archtap::campaign::Campaign::read(p)?,
+                        None => archtap::campaign::Campaign::preset(&preset)?,
+                    };
+                    let root =
+                        runs.unwrap_or_else(|| std::path::PathBuf::from("runs").join(&c.name));
+                    let specs: Vec<_> = c
+                        .runs
+                        .iter()
+                        .map(|r| (r.spec.clone(), root.join(&r.dir)))
+                        .collect();
+                    eprintln!(
+                        "archtap: {} runs of campaign '{}' in {} ({jobs} at a time)",
+                        specs.len(),
+                        c.name,
+                        root.display()
+                    );
+                    let t = std::time::Instant::now();
+                    archtap::run::run_many(&specs, jobs, true)?;
+                    eprintln!("archtap: runs done in {:.0} s", t.elapsed().as_secs_f64());
+                    let what = match &campaign {
+                        Some(p) => format!("--campaign {}", p.display()),
+                        None => format!("--preset {preset}"),
+                    };
+                    (
+                        root,
+                        format!("archtap figures {what} --out {}", out.display()),
+                    )
+                }
+            };
+            let found = archtap::figures::collect(&root);
+            let written = archtap::figures::render(&found, &out)?;
+            archtap::figures::write_readme(&out, &written, &found, &command)?;
+            for w in &written {
+                println!("{}", out.join(&w.svg).display());
+            }
+        }
         Command::Analyze { snapshot, json } => {
             let (snap, obs) = archtap::app::analyze(&snapshot)?;
             if json {

@@ -1,0 +1,354 @@
+//! Campaigns: TOML files listing runs, expanded into self-contained run specifications.
+//!
+//! ```toml
+//! name = "quick"
+//! [defaults]                 # any run key may be set here and overridden per run
+//! grains = 300
+//! width = 15
+//! dispersion = 0.05
+//! base_roughness = 0.5
+//! delta = 0.02
+//! taps = 120
+//! last = 60
+//! seeds = [1]
+//! checkpoint_every = 40
+//!
+//! [[run]]
+//! name = "pentagon-constant"
+//! protocol = "constant"      # constant | anneal | quench | seqlimit
+//! shape = "pentagon"
+//! amplitudes = [1.1, 1.5, 3.0]   # constant: one run per amplitude and seed
+//! ```
+//! Quench runs take `a1`, `t1`, `a2`, `t2`; anneal runs `from_amplitude`, `to_amplitude`,
+//! `step` and `taps` (per amplitude); seqlimit runs `taps` repetitions. Run directories are
+//! `<runs>/<name>/A<a>-s<seed>` (constant) or `<runs>/<name>/s<seed>`.
+
+use crate::engine::DepositParams;
+use crate::error::{Error, Result};
+use crate::run::{RunSpec, Segment, amplitude_dir, anneal_amplitudes};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Deserialize, Default, Clone, Debug)]
+#[serde(deny_unknown_fields)]
+struct Keys {
+    grains: Option<usize>,
+    width: Option<f64>,
+    dispersion: Option<f64>,
+    base_roughness: Option<f64>,
+    contact_tol: Option<f64>,
+    delta: Option<f64>,
+    max_sweeps: Option<u64>,
+    taps: Option<u64>,
+    last: Option<usize>,
+    seeds: Option<Vec<u64>>,
+    checkpoint_every: Option<u64>,
+}
+
+#[derive(Deserialize, Clone, Debug)]
+#[serde(deny_unknown_fields)]
+struct RunEntry {
+    name: String,
+    protocol: String,
+    shape: String,
+    amplitudes: Option<Vec<f64>>,
+    a1: Option<f64>,
+    t1: Option<u64>,
+    a2: Option<f64>,
+    t2: Option<u64>,
+    from_amplitude: Option<f64>,
+    to_amplitude: Option<f64>,
+    step: Option<f64>,
+    #[serde(flatten)]
+    keys: Keys,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct CampaignFile {
+    name: String,
+    #[serde(default)]
+    defaults: Keys,
+    #[serde(default)]
+    run: Vec<toml::Spanned<RunEntry>>,
+}
+
+/// One run of a campaign.
+#[derive(Clone, Debug)]
+pub struct PlannedRun {
+    /// Its directory, relative to the campaign's runs directory.
+    pub dir: PathBuf,
+    /// Its specification.
+    pub spec: RunSpec,
+    /// The amplitude of a constant run (for naming).
+    pub amplitude: Option<f64>,
+}
+
+/// A parsed, validated campaign.
+#[derive(Clone, Debug)]
+pub struct Campaign {
+    /// Its name.
+    pub name: String,
+    /// Every run.
+    pub runs: Vec<PlannedRun>,
+}
+
+/// The built-in presets of `archtap figures`.
+pub const PRESETS: &[(&str, &str)] = &[
+    ("quick", include_str!("../campaigns/quick.toml")),
+    ("paper", include_str!("../campaigns/paper.toml")),
+];
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+impl Campaign {
+    /// A built-in preset by name.
+    pub fn preset(name: &str) -> Result<Campaign> {
+        let (_, text) = PRESETS.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+            Error::param(
+                "--preset",
+                name,
+                PRESETS.iter().map(|p| p.0).collect::<Vec<_>>().join(" | "),
+            )
+        })?;
+        Campaign::parse(text, Path::new(&format!("preset {name}")))
+    }
+
+    /// Reads a campaign file.
+    pub fn read(path: &Path) -> Result<Campaign> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+            what: "cannot read campaign",
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        Campaign::parse(&text, path)
+    }
+
+    /// Parses and validates a campaign; errors name the file and the line.
+    pub fn parse(text: &str, path: &Path) -> Result<Campaign> {
+        let bad = |line: usize, msg: String| Error::Campaign {
+            path: path.display().to_string(),
+            line,
+            msg,
+        };
+        let file: CampaignFile = toml::from_str(text).map_err(|e| {
+            let line = e.span().map_or(1, |s| line_of(text, s.start));
+            bad(line, e.message().to_string())
+        })?;
+        let mut runs = Vec::new();
+        let mut names = std::collections::HashSet::new();
+        for entry in &file.run {
+            let line = line_of(text, entry.span().start);
+            let r = entry.get_ref();
+            let fail = |msg: String| bad(line, format!("run '{}': {msg}", r.name));
+            if !names.insert(r.name.clone()) {
+                return Err(fail("a run of this name is listed already".into()));
+            }
+            if r.name.is_empty() || r.name.contains(['/', '\\']) || r.name.starts_with('.') {
+                return Err(fail("'name' must be a plain directory name".into()));
+            }
+            let k =
+                |f: fn(&Keys) -> Option<f64>, d: f64| f(&r.keys).or(f(&file.defaults)).unwrap_or(d);
+            let deposit = DepositParams {
+                grains: r.keys.grains.or(file.defaults.grains).unwrap_or(1000),
+                width: k(|x| x.width, 40.0),
+                dispersion: k(|x| x.dispersion, 0.05),
+                base_roughness: k(|x| x.base_roughness, 0.5),
+                contact_tol: k(|x| x.contact_tol, 1e-9),
+                seed: 1,
+            };
+            let taps = r.keys.taps.or(file.defaults.taps).unwrap_or(100);
+            let seeds = r
+                .keys
+                .seeds
+                .clone()
+                .or(file.defaults.seeds.clone())
+                .unwrap_or(vec![1]);
+            if seeds.is_empty() {
+                return Err(fail("'seeds' is empty".into()));
+            }
+            let base = RunSpec {
+                protocol: r.protocol.clone(),
+                shape: r.shape.clone(),
+                deposit,
+                delta: k(|x| x.delta, 0.01),
+                max_sweeps: r.keys.max_sweeps.or(file.defaults.max_sweeps).unwrap_or(0),
+                schedule: Vec::new(),
+                from: None,
+                last: r.keys.last.or(file.defaults.last).unwrap_or(1000),
+                snapshot_at: Vec::new(),
+                checkpoint_every: r
+                    .keys
+                    .checkpoint_every
+                    .or(file.defaults.checkpoint_every)
+                    .unwrap_or(0),
+            };
+            let need = |v: Option<f64>, key: &str| {
+                v.ok_or_else(|| fail(format!("'{key}' is required for protocol {}", r.protocol)))
+            };
+            let needt = |v: Option<u64>, key: &str| {
+                v.ok_or_else(|| fail(format!("'{key}' is required for protocol {}", r.protocol)))
+            };
+            let variants: Vec<(Option<f64>, Vec<Segment>, Vec<u64>)> = match r.protocol.as_str() {
+                "constant" => {
+                    let amps = r.amplitudes.clone().ok_or_else(|| {
+                        fail("'amplitudes' is required for protocol constant".into())
+                    })?;
+                    if amps.is_empty() {
+                        return Err(fail("'amplitudes' is empty".into()));
+                    }
+                    amps.iter()
+                        .map(|&a| {
+                            (
+                                Some(a),
+                                vec![Segment {
+                                    amplitude: Some(a),
+                                    taps,
+                                }],
+                                Vec::new(),
+                            )
+                        })
+                        .collect()
+                }
+                "quench" => {
+                    let (a1, t1, a2, t2) = (
+                        need(r.a1, "a1")?,
+                        needt(r.t1, "t1")?,
+                        need(r.a2, "a2")?,
+                        needt(r.t2, "t2")?,
+                    );
+                    vec![(
+                        None,
+                        vec![
+                            Segment {
+                                amplitude: Some(a1),
+                                taps: t1,
+                            },
+                            Segment {
+                                amplitude: Some(a2),
+                                taps: t2,
+                            },
+                        ],
+                        vec![t1, t1 + t2],
+                    )]
+                }
+                "anneal" => {
+                    let (f, t, s) = (
+                        need(r.from_amplitude, "from_amplitude")?,
+                        need(r.to_amplitude, "to_amplitude")?,
+                        need(r.step, "step")?,
+                    );
+                    if !(s.is_finite() && s > 0.0 && t >= f) {
+                        return Err(fail(
+                            "'step' must be > 0 and 'to_amplitude' >= 'from_amplitude'".into(),
+                        ));
+                    }
+                    let segs = anneal_amplitudes(f, t, s)
+                        .into_iter()
+                        .map(|a| Segment {
+                            amplitude: Some(a),
+                            taps,
+                        })
+                        .collect();
+                    vec![(None, segs, Vec::new())]
+                }
+                "seqlimit" => vec![(
+                    None,
+                    vec![Segment {
+                        amplitude: None,
+                        taps,
+                    }],
+                    Vec::new(),
+                )],
+                other => {
+                    return Err(fail(format!(
+                        "protocol '{other}': must be constant, anneal, quench or seqlimit"
+                    )));
+                }
+            };
+            for (amp, schedule, snaps) in variants {
+                for &seed in &seeds {
+                    let mut spec = base.clone();
+                    spec.deposit.seed = seed;
+                    spec.schedule = schedule.clone();
+                    spec.snapshot_at = snaps.clone();
+                    spec.validate().map_err(|e| fail(e.to_string()))?;
+                    let leaf = match amp {
+                        Some(a) => format!("{}-s{seed}", amplitude_dir(a)),
+                        None => format!("s{seed}"),
+                    };
+                    runs.push(PlannedRun {
+                        dir: PathBuf::from(&r.name).join(leaf),
+                        spec,
+                        amplitude: amp,
+                    });
+                }
+            }
+        }
+        if runs.is_empty() {
+            return Err(bad(1, "no [[run]] listed".into()));
+        }
+        Ok(Campaign {
+            name: file.name,
+            runs,
+        })
+    }
+}
+
+/// The self-contained command line that performs `run` into `root/run.dir`.
+pub fn command(run: &PlannedRun, root: &Path) -> String {
+    let s = &run.spec;
+    let d = &s.deposit;
+    let mut c = String::from("archtap ");
+    let common = format!(
+        "--shape {} --grains {} --width {} --dispersion {} --base-roughness {} --seed {} --contact-tol {} --delta {} --max-sweeps {} --last {} --checkpoint-every {}",
+        s.shape,
+        d.grains,
+        d.width,
+        d.dispersion,
+        d.base_roughness,
+        d.seed,
+        d.contact_tol,
+        s.delta,
+        s.max_sweeps,
+        s.last,
+        s.checkpoint_every
+    );
+    let seg = &s.schedule;
+    match s.protocol.as_str() {
+        "constant" => c.push_str(&format!(
+            "tap {common} --amplitude {} --taps {}",
+            seg[0].amplitude.unwrap_or(1.5),
+            seg[0].taps
+        )),
+        "quench" => c.push_str(&format!(
+            "quench {common} --a1 {} --t1 {} --a2 {} --t2 {}",
+            seg[0].amplitude.unwrap_or(1.5),
+            seg[0].taps,
+            seg[1].amplitude.unwrap_or(1.1),
+            seg[1].taps
+        )),
+        "anneal" => {
+            let amps: Vec<f64> = seg.iter().filter_map(|g| g.amplitude).collect();
+            let hi = amps.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let step = if amps.len() > 1 {
+                ((amps[1] - amps[0]) * 1e9).round() / 1e9
+            } else {
+                0.1
+            };
+            c.push_str(&format!(
+                "anneal {common} --from-amplitude {} --to-amplitude {hi} --step {step} --taps {}",
+                amps[0], seg[0].taps
+            ));
+        }
+        _ => c.push_str(&format!("seqlimit {common} --taps {}", seg[0].taps)),
+    }
+    if !s.snapshot_at.is_empty() {
+        let v: Vec<String> = s.snapshot_at.iter().map(u64::to_string).collect();
+        c.push_str(&format!(" --snapshot-at {}", v.join(",")));
+    }
+    c.push_str(&format!(" --out {}", root.join(&run.dir).display()));
+    c
+}

@@ -1,0 +1,938 @@
+//! The paper's figures (and ours) from finished runs: SVG with plotters, each with its data
+//! as CSV beside it, and `README.md` with the table of the paper's findings.
+
+use crate::app::{Series, Summary};
+use crate::error::{Error, Result};
+use crate::plot::{Line, Marker, PALETTE, PlotSpec, SeriesSpec, compose, svg};
+use crate::render::{RenderOptions, svg as bed_svg};
+use crate::run::{RunSpec, read_spec};
+use crate::snapshot::{Snapshot, ensure_dir, write_atomic};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A finished run found on disk.
+#[derive(Clone, Debug)]
+pub struct Finished {
+    /// Its directory.
+    pub dir: PathBuf,
+    /// Its specification.
+    pub spec: RunSpec,
+    /// Its summary.
+    pub summary: Summary,
+}
+
+/// Every finished run below `root` (directories holding run.json and summary.json).
+pub fn collect(root: &Path) -> Vec<Finished> {
+    let mut out = Vec::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        if crate::run::is_complete(&d)
+            && let Ok(spec) = read_spec(&d)
+            && let Ok(text) = std::fs::read_to_string(d.join("summary.json"))
+            && let Ok(summary) = serde_json::from_str::<Summary>(&text)
+        {
+            out.push(Finished {
+                dir: d.clone(),
+                spec,
+                summary,
+            });
+        }
+        if let Ok(rd) = std::fs::read_dir(&d) {
+            let mut subs: Vec<PathBuf> = rd
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.is_dir())
+                .collect();
+            subs.sort();
+            stack.extend(subs.into_iter().rev());
+        }
+    }
+    out.sort_by(|a, b| a.dir.cmp(&b.dir));
+    out
+}
+
+/// A steady value with its error, combined over seeds.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Val {
+    /// Mean.
+    pub v: f64,
+    /// Standard error.
+    pub e: f64,
+}
+
+fn combine(vals: &[Val]) -> Val {
+    let n = vals.len().max(1) as f64;
+    Val {
+        v: vals.iter().map(|x| x.v).sum::<f64>() / n,
+        e: vals.iter().map(|x| x.e * x.e).sum::<f64>().sqrt() / n,
+    }
+}
+
+/// Steady values of one constant-amplitude point.
+#[derive(Clone, Debug, Default)]
+pub struct Point {
+    /// Amplitude.
+    pub a: f64,
+    /// Window packing fraction.
+    pub phi: Val,
+    /// Mean contact number.
+    pub z: Val,
+    /// Number of arches.
+    pub arches: Val,
+    /// Fraction of grains in arches.
+    pub arch_fraction: Val,
+    /// Mean arch size.
+    pub mean_arch_size: Val,
+    /// Largest arch size per configuration.
+    pub max_arch_size: Val,
+    /// n(s), averaged over seeds.
+    pub n_s: BTreeMap<usize, f64>,
+    /// Whether every seed's phi window was steady.
+    pub steady: bool,
+    /// Latest tap (index) from which phi looked steady, over seeds.
+    pub steady_from: usize,
+    /// Runs behind the point.
+    pub dirs: Vec<PathBuf>,
+}
+
+fn col(s: &Summary, name: &str) -> Val {
+    s.columns.get(name).map_or(
+        Val {
+            v: f64::NAN,
+            e: 0.0,
+        },
+        |c| Val { v: c.mean, e: c.se },
+    )
+}
+
+/// Constant-amplitude curves keyed by (shape, sides, dispersion in thousandths).
+pub type Curves = BTreeMap<(String, Option<u32>, i64), Vec<Point>>;
+
+/// Groups the constant runs into curves of steady values against A.
+pub fn curves(runs: &[Finished]) -> Curves {
+    let mut groups: BTreeMap<(String, Option<u32>, i64, i64), Vec<&Finished>> = BTreeMap::new();
+    for r in runs.iter().filter(|r| r.summary.protocol == "constant") {
+        let key = (
+            r.summary.shape.clone(),
+            r.summary.sides,
+            (r.spec.deposit.dispersion * 1000.0).round() as i64,
+            (r.summary.amplitude * 1e6).round() as i64,
+        );
+        groups.entry(key).or_default().push(r);
+    }
+    let mut out: Curves = BTreeMap::new();
+    for ((shape, sides, disp, _), rs) in groups {
+        let get =
+            |name: &str| combine(&rs.iter().map(|r| col(&r.summary, name)).collect::<Vec<_>>());
+        let mut n_s = BTreeMap::new();
+        for r in &rs {
+            for (&k, &v) in &r.summary.n_s {
+                *n_s.entry(k).or_insert(0.0) += v / rs.len() as f64;
+            }
+        }
+        let phi_cols: Vec<_> = rs
+            .iter()
+            .filter_map(|r| r.summary.columns.get("phi"))
+            .collect();
+        out.entry((shape, sides, disp)).or_default().push(Point {
+            a: rs[0].summary.amplitude,
+            phi: get("phi"),
+            z: get("z"),
+            arches: get("arches"),
+            arch_fraction: get("arch_fraction"),
+            mean_arch_size: get("mean_arch_size"),
+            max_arch_size: get("max_arch_size"),
+            n_s,
+            steady: phi_cols.iter().all(|c| c.steady),
+            steady_from: phi_cols
+                .iter()
+                .filter_map(|c| c.steady_from)
+                .max()
+                .unwrap_or(0),
+            dirs: rs.iter().map(|r| r.dir.clone()).collect(),
+        });
+    }
+    for v in out.values_mut() {
+        v.sort_by(|a, b| a.a.total_cmp(&b.a));
+    }
+    out
+}
+
+fn marker_of(sides: Option<u32>) -> Marker {
+    sides.map_or(Marker::Circle, Marker::Polygon)
+}
+
+fn plural(shape: &str) -> String {
+    if shape.starts_with("polygon:") {
+        format!("{shape} grains")
+    } else {
+        format!("{shape}s")
+    }
+}
+
+fn base_plot(x: &str, y: &str) -> PlotSpec {
+    PlotSpec {
+        title: String::new(),
+        x_label: x.into(),
+        y_label: y.into(),
+        log_y: false,
+        series: Vec::new(),
+        size: (480, 360),
+        legend_low: false,
+    }
+}
+
+fn series_of(
+    label: String,
+    pts: Vec<(f64, f64, f64)>,
+    sides: Option<u32>,
+    filled: bool,
+    line: Line,
+    k: usize,
+) -> SeriesSpec {
+    SeriesSpec {
+        label,
+        points: pts,
+        marker: marker_of(sides),
+        filled,
+        line,
+        color: PALETTE[k % PALETTE.len()],
+    }
+}
+
+fn closest(points: &[Point], a: f64) -> Option<&Point> {
+    points
+        .iter()
+        .min_by(|p, q| (p.a - a).abs().total_cmp(&(q.a - a).abs()))
+}
+
+/// What one figure wrote.
+pub struct Written {
+    /// File name of the SVG.
+    pub svg: String,
+    /// File name of its CSV.
+    pub csv: String,
+    /// One-line description.
+    pub what: String,
+}
+
+struct Out<'a> {
+    dir: &'a Path,
+    written: Vec<Written>,
+}
+
+impl Out<'_> {
+    fn put(&mut self, stem: &str, what: &str, svg_text: &str, csv: &str) -> Result<()> {
+        write_atomic(&self.dir.join(format!("{stem}.svg")), svg_text.as_bytes())?;
+        write_atomic(&self.dir.join(format!("{stem}.csv")), csv.as_bytes())?;
+        self.written.push(Written {
+            svg: format!("{stem}.svg"),
+            csv: format!("{stem}.csv"),
+            what: what.into(),
+        });
+        Ok(())
+    }
+}
+
+fn dispersion_label(d: i64) -> String {
+    format!("{}", d as f64 / 1000.0)
+}
+
+/// Renders every figure the runs allow into `out`; returns what was written.
+pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
+    ensure_dir(out)?;
+    let cv = curves(runs);
+    let mut o = Out {
+        dir: out,
+        written: Vec::new(),
+    };
+    let main_disp = |d: i64| d == 50;
+    let pent = cv
+        .iter()
+        .find(|(k, _)| k.1 == Some(5) && main_disp(k.2))
+        .map(|(_, v)| v.clone())
+        .unwrap_or_default();
+
+    // Fig. 1: phi against tap number for several A (pentagons).
+    if !pent.is_empty() {
+        let mut p = base_plot("tap", "φ");
+        p.legend_low = true;
+        let mut csv = String::from("amplitude,tap,phi\n");
+        for (k, pt) in pent.iter().enumerate() {
+            let series = Series::read(&pt.dirs[0].join("series.csv"))?;
+            let ci = series.columns.iter().position(|c| c == "phi").unwrap_or(2);
+            let pts: Vec<(f64, f64, f64)> =
+                series.rows.iter().map(|r| (r[0], r[ci], 0.0)).collect();
+            for &(t, v, _) in &pts {
+                let _ = writeln!(csv, "{},{},{}", pt.a, t, v);
+            }
+            let mut s = series_of(format!("A = {}", pt.a), pts, None, true, Line::Solid, k);
+            s.marker = Marker::None;
+            p.series.push(s);
+        }
+        o.put(
+            "fig1_phi_vs_taps",
+            "φ against tap number for several A (pentagons)",
+            &svg(&p),
+            &csv,
+        )?;
+    }
+
+    // Fig. 2: part of the bed after the last tap at A = 1.2 and 1.7, arches as segments.
+    if let (Some(lo), Some(hi)) = (closest(&pent, 1.2), closest(&pent, 1.7)) {
+        let mut parts = Vec::new();
+        let mut csv = String::from("panel,amplitude,id,x,y,angle,radius,fixed,arch\n");
+        for (k, pt) in [lo, hi].iter().enumerate() {
+            let snap = Snapshot::read(&pt.dirs[0].join("final.json"))?;
+            let w = snap.die.width.min(20.0);
+            let y0 = snap.observables.base_top;
+            let crop = (0.0, y0, w, y0 + 0.7 * w);
+            let opt = RenderOptions {
+                crop: Some(crop),
+                arches: crate::app::arch_drawings(&snap),
+                scale: Some(24.0),
+            };
+            parts.push((k as f64 * 330.0, 24.0, 320.0, 224.0, bed_svg(&snap, &opt)));
+            let mut arch_of = vec![-1i64; snap.grains.len()];
+            for (a, ids) in snap.arches.iter().enumerate() {
+                for &g in ids {
+                    arch_of[g] = a as i64;
+                }
+            }
+            for g in snap
+                .grains
+                .iter()
+                .filter(|g| g.x <= w && g.y >= y0 && g.y <= y0 + 0.7 * w)
+            {
+                let _ = writeln!(
+                    csv,
+                    "{},{},{},{},{},{},{},{},{}",
+                    ["a", "b"][k],
+                    pt.a,
+                    g.id,
+                    g.x,
+                    g.y,
+                    g.angle,
+                    g.radius,
+                    g.fixed,
+                    arch_of[g.id]
+                );
+            }
+        }
+        let labels = vec![
+            (4.0, 18.0, format!("(a) A = {}", lo.a)),
+            (334.0, 18.0, format!("(b) A = {}", hi.a)),
+        ];
+        o.put(
+            "fig2_snapshots",
+            "part of the pentagon bed after the last tap at A = 1.2 and 1.7, arches as segments",
+            &compose((660, 252), &parts, &labels),
+            &csv,
+        )?;
+    }
+
+    // Fig. 3: steady phi against A, disks and pentagons, with the sequential limit.
+    let mut fig3 = base_plot("A", "φ");
+    let mut csv3 = String::from("shape,amplitude,phi,phi_err\n");
+    let mut k = 0;
+    for ((shape, sides, disp), pts) in cv.iter().filter(|(key, _)| main_disp(key.2)) {
+        let _ = disp;
+        for p in pts {
+            let _ = writeln!(csv3, "{shape},{},{},{}", p.a, p.phi.v, p.phi.e);
+        }
+        fig3.series.push(series_of(
+            plural(shape),
+            pts.iter().map(|p| (p.a, p.phi.v, p.phi.e)).collect(),
+            *sides,
+            true,
+            Line::Solid,
+            k,
+        ));
+        k += 1;
+    }
+    let seq: Vec<&Finished> = runs
+        .iter()
+        .filter(|r| r.summary.protocol == "seqlimit")
+        .collect();
+    let mut seq_vals: BTreeMap<String, (Option<u32>, Vec<Val>)> = BTreeMap::new();
+    for r in &seq {
+        seq_vals
+            .entry(r.summary.shape.clone())
+            .or_insert((r.summary.sides, Vec::new()))
+            .1
+            .push(col(&r.summary, "phi"));
+    }
+    let (amin, amax) = cv
+        .values()
+        .flatten()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.a), b.max(p.a))
+        });
+    for (shape, (sides, vals)) in &seq_vals {
+        let v = combine(vals);
+        let _ = writeln!(csv3, "{shape} (sequential limit),inf,{},{}", v.v, v.e);
+        if amin.is_finite() {
+            let mut s = series_of(
+                format!("{} sequential limit", plural(shape)),
+                vec![(amin, v.v, 0.0), (amax, v.v, 0.0)],
+                *sides,
+                false,
+                Line::Dashed,
+                1,
+            );
+            s.marker = Marker::None;
+            fig3.series.push(s);
+        }
+    }
+    if !fig3.series.is_empty() {
+        fig3.legend_low = true;
+        o.put(
+            "fig3_phi_vs_A",
+            "steady φ against A for disks and pentagons; dashed: the sequential limit",
+            &svg(&fig3),
+            &csv3,
+        )?;
+    }
+
+    // Fig. 4: n(s) at A = 1.2 (filled) and 3.0 (open), log scale.
+    let mut fig4 = base_plot("s", "n(s)");
+    fig4.log_y = true;
+    let mut csv4 = String::from("shape,amplitude,s,n_s\n");
+    for (k, ((shape, sides, _), pts)) in cv.iter().filter(|(key, _)| main_disp(key.2)).enumerate() {
+        for (a, filled) in [(1.2, true), (3.0, false)] {
+            if let Some(p) = closest(pts, a) {
+                for (&s, &n) in &p.n_s {
+                    let _ = writeln!(csv4, "{shape},{},{s},{n}", p.a);
+                }
+                let pts4 = p.n_s.iter().map(|(&s, &n)| (s as f64, n, 0.0)).collect();
+                fig4.series.push(series_of(
+                    format!("{}, A = {}", plural(shape), p.a),
+                    pts4,
+                    *sides,
+                    filled,
+                    Line::None,
+                    k,
+                ));
+            }
+        }
+    }
+    if !fig4.series.is_empty() {
+        o.put(
+            "fig4_arch_size_distribution",
+            "n(s) for disks and pentagons at A = 1.2 (filled) and 3.0 (open)",
+            &svg(&fig4),
+            &csv4,
+        )?;
+    }
+
+    // Fig. 5: a quench, with snapshots before and after as insets.
+    if let Some(q) = runs.iter().find(|r| r.summary.protocol == "quench") {
+        let series = Series::read(&q.dir.join("series.csv"))?;
+        let ci = |n: &str| series.columns.iter().position(|c| c == n).unwrap_or(0);
+        let (cp, ca, cam) = (ci("phi"), ci("arches"), ci("amplitude"));
+        let mut csv = String::from("tap,amplitude,phi,arches\n");
+        for r in &series.rows {
+            let _ = writeln!(csv, "{},{},{},{}", r[0], r[cam], r[cp], r[ca]);
+        }
+        let mut p = base_plot("tap", "φ");
+        let t1 = q.spec.schedule[0].taps as f64;
+        let before: Vec<_> = series
+            .rows
+            .iter()
+            .filter(|r| r[0] <= t1)
+            .map(|r| (r[0], r[cp], 0.0))
+            .collect();
+        let after: Vec<_> = series
+            .rows
+            .iter()
+            .filter(|r| r[0] >= t1)
+            .map(|r| (r[0], r[cp], 0.0))
+            .collect();
+        let a1 = q.spec.schedule[0].amplitude.unwrap_or(0.0);
+        let a2 = q.spec.schedule[1].amplitude.unwrap_or(0.0);
+        let mut s1 = series_of(format!("A = {a1}"), before, None, true, Line::Solid, 0);
+        s1.marker = Marker::None;
+        let mut s2 = series_of(format!("A = {a2}"), after, None, true, Line::Solid, 1);
+        s2.marker = Marker::None;
+        p.series = vec![s1, s2];
+        p.size = (560, 380);
+        p.legend_low = true;
+        let main = svg(&p);
+        let mut parts = vec![(0.0, 0.0, 560.0, 380.0, main)];
+        let snaps: Vec<PathBuf> = q
+            .spec
+            .snapshot_at
+            .iter()
+            .map(|t| q.dir.join("snapshots").join(format!("tap-{t:06}.json")))
+            .collect();
+        for (k, path) in snaps.iter().enumerate() {
+            if let Ok(snap) = Snapshot::read(path) {
+                let w = snap.die.width.min(12.0);
+                let y0 = snap.observables.base_top + 2.0;
+                let opt = RenderOptions {
+                    crop: Some((0.0, y0, w, y0 + 0.6 * w)),
+                    arches: crate::app::arch_drawings(&snap),
+                    scale: Some(12.0),
+                };
+                parts.push((
+                    90.0 + k as f64 * 190.0,
+                    40.0,
+                    150.0,
+                    90.0,
+                    bed_svg(&snap, &opt),
+                ));
+            }
+        }
+        o.put("fig5_quench", "φ through a quench from A = 1.5 to 1.1; insets: the bed before and after, arches as segments", &compose((560, 380), &parts, &[]), &csv)?;
+    }
+
+    // Fig. 6: disks with two dispersions.
+    let mut fig6 = base_plot("A", "φ");
+    let mut csv6 = String::from("dispersion,amplitude,phi,phi_err\n");
+    for (k, ((_, sides, disp), pts)) in cv.iter().filter(|(key, _)| key.1.is_none()).enumerate() {
+        for p in pts {
+            let _ = writeln!(
+                csv6,
+                "{},{},{},{}",
+                dispersion_label(*disp),
+                p.a,
+                p.phi.v,
+                p.phi.e
+            );
+        }
+        fig6.series.push(series_of(
+            format!("disks, dispersion {}", dispersion_label(*disp)),
+            pts.iter().map(|p| (p.a, p.phi.v, p.phi.e)).collect(),
+            *sides,
+            k == 0,
+            Line::Solid,
+            k,
+        ));
+    }
+    if fig6.series.len() >= 2 {
+        o.put(
+            "fig6_dispersion",
+            "steady φ against A for disks with dispersion 0.05 and 0.5",
+            &svg(&fig6),
+            &csv6,
+        )?;
+    }
+
+    // Fig. 7: annealing branches over the constant-A curve.
+    let mut fig7 = base_plot("A", "φ");
+    let mut csv7 = String::from("shape,branch,amplitude,phi,phi_err\n");
+    let mut kk = 0;
+    for r in runs.iter().filter(|r| r.summary.protocol == "anneal") {
+        let segs = &r.summary.segments;
+        let top = segs
+            .iter()
+            .filter_map(|s| s.amplitude)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let peak = segs
+            .iter()
+            .position(|s| s.amplitude == Some(top))
+            .unwrap_or(0);
+        for (branch, range, filled) in
+            [("up", 0..peak + 1, true), ("down", peak..segs.len(), false)]
+        {
+            let pts: Vec<(f64, f64, f64)> = segs[range]
+                .iter()
+                .filter_map(|s| {
+                    s.columns
+                        .get("phi")
+                        .map(|c| (s.amplitude.unwrap_or(f64::NAN), c.mean, c.se))
+                })
+                .collect();
+            for &(a, v, e) in &pts {
+                let _ = writeln!(csv7, "{},{branch},{a},{v},{e}", r.summary.shape);
+            }
+            fig7.series.push(series_of(
+                format!("{} anneal, {branch}", plural(&r.summary.shape)),
+                pts,
+                r.summary.sides,
+                filled,
+                Line::Dashed,
+                kk,
+            ));
+        }
+        if let Some((_, pts)) = cv
+            .iter()
+            .find(|(k, _)| k.1 == r.summary.sides && main_disp(k.2))
+        {
+            for p in pts {
+                let _ = writeln!(
+                    csv7,
+                    "{},constant,{},{},{}",
+                    r.summary.shape, p.a, p.phi.v, p.phi.e
+                );
+            }
+            fig7.series.push(series_of(
+                format!("{} constant A", plural(&r.summary.shape)),
+                pts.iter().map(|p| (p.a, p.phi.v, p.phi.e)).collect(),
+                r.summary.sides,
+                true,
+                Line::Solid,
+                kk + 1,
+            ));
+        }
+        kk += 2;
+    }
+    if !fig7.series.is_empty() {
+        fig7.legend_low = true;
+        o.put(
+            "fig7_anneal",
+            "annealing up and down over the constant-A curve",
+            &svg(&fig7),
+            &csv7,
+        )?;
+    }
+
+    // Fig. 8: <z> and the number of arches against A.
+    let mut pz = base_plot("A", "⟨z⟩");
+    let mut pa = base_plot("A", "arches per configuration");
+    let mut csv8 = String::from("shape,amplitude,z,z_err,arches,arches_err\n");
+    for (k, ((shape, sides, _), pts)) in cv.iter().filter(|(key, _)| main_disp(key.2)).enumerate() {
+        for p in pts {
+            let _ = writeln!(
+                csv8,
+                "{shape},{},{},{},{},{}",
+                p.a, p.z.v, p.z.e, p.arches.v, p.arches.e
+            );
+        }
+        pz.series.push(series_of(
+            plural(shape),
+            pts.iter().map(|p| (p.a, p.z.v, p.z.e)).collect(),
+            *sides,
+            true,
+            Line::Solid,
+            k,
+        ));
+        pa.series.push(series_of(
+            plural(shape),
+            pts.iter().map(|p| (p.a, p.arches.v, p.arches.e)).collect(),
+            *sides,
+            true,
+            Line::Solid,
+            k,
+        ));
+    }
+    if !pz.series.is_empty() {
+        let parts = vec![
+            (0.0, 0.0, 480.0, 360.0, svg(&pz)),
+            (480.0, 0.0, 480.0, 360.0, svg(&pa)),
+        ];
+        o.put(
+            "fig8_z_and_arches_vs_A",
+            "⟨z⟩ (left) and the number of arches (right) against A",
+            &compose((960, 360), &parts, &[]),
+            &csv8,
+        )?;
+    }
+    if o.written.is_empty() {
+        return Err(Error::param(
+            "--from",
+            out.display(),
+            "a directory holding finished runs (run.json and summary.json)",
+        ));
+    }
+    Ok(o.written)
+}
+
+fn fmt(v: Val) -> String {
+    if v.v.is_nan() {
+        return "n/a".into();
+    }
+    let digits = if v.e > 0.0 {
+        (-(v.e.log10().floor()) as i32 + 1).clamp(1, 6) as usize
+    } else {
+        4
+    };
+    format!("{:.*} ± {:.*}", digits, v.v, digits, v.e)
+}
+
+/// Counts the steps of a curve that go against `rising` by more than 2 combined errors, and
+/// those that go with it by more than 2 errors.
+fn trend(pts: &[(f64, Val)], rising: bool) -> (usize, usize) {
+    let (mut against, mut with) = (0, 0);
+    for w in pts.windows(2) {
+        let d = w[1].1.v - w[0].1.v;
+        let e = 2.0 * (w[0].1.e.powi(2) + w[1].1.e.powi(2)).sqrt();
+        let d = if rising { d } else { -d };
+        if d < -e {
+            against += 1;
+        } else if d > e {
+            with += 1;
+        }
+    }
+    (against, with)
+}
+
+fn verdict(ok: Option<bool>) -> &'static str {
+    match ok {
+        Some(true) => "reproduced",
+        Some(false) => "**not reproduced**",
+        None => "not measured",
+    }
+}
+
+/// The table of the paper's ten findings with what our data shows (markdown rows).
+pub fn findings(runs: &[Finished]) -> Vec<(String, String, &'static str)> {
+    let cv = curves(runs);
+    let find = |sides: Option<u32>, disp: i64| {
+        cv.iter()
+            .find(|(k, _)| k.1 == sides && k.2 == disp)
+            .map(|(_, v)| v.clone())
+            .unwrap_or_default()
+    };
+    let pent = find(Some(5), 50);
+    let disks = find(None, 50);
+    let disks5 = find(None, 500);
+    let mut rows = Vec::new();
+    let curve = |pts: &[Point], f: fn(&Point) -> Val| -> String {
+        pts.iter()
+            .map(|p| format!("{}: {}", p.a, fmt(f(p))))
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+
+    // 1.
+    let ok1 = (!pent.is_empty()).then(|| pent.iter().all(|p| p.steady));
+    let steady_from: Vec<String> = pent
+        .iter()
+        .map(|p| format!("A {}: from tap {}", p.a, p.steady_from + 1))
+        .collect();
+    rows.push((
+        "1. Pentagons reach a plateau of φ after a moderate number of taps at every A".into(),
+        format!(
+            "steady windows at every A: {}; MSER-5 steady from: {}",
+            ok1.map_or("n/a", |b| if b { "yes" } else { "no" }),
+            steady_from.join(", ")
+        ),
+        verdict(ok1),
+    ));
+    // 2.
+    let seq: Vec<Val> = runs
+        .iter()
+        .filter(|r| r.summary.protocol == "seqlimit" && r.summary.sides == Some(5))
+        .map(|r| col(&r.summary, "phi"))
+        .collect();
+    let seqv = (!seq.is_empty()).then(|| combine(&seq));
+    let (against, _) = trend(&pent.iter().map(|p| (p.a, p.phi)).collect::<Vec<_>>(), true);
+    let ok2 = (pent.len() >= 3).then(|| {
+        against == 0
+            && seqv.is_none_or(|s| {
+                pent.last()
+                    .is_some_and(|p| p.phi.v <= s.v + 2.0 * (s.e + p.phi.e))
+            })
+    });
+    rows.push((
+        "2. Steady φ of pentagons rises monotonically with A and approaches the sequential limit"
+            .into(),
+        format!(
+            "φ(A) {}; steps against the rise by > 2σ: {against}; sequential limit {}",
+            curve(&pent, |p| p.phi),
+            seqv.map_or("n/a".into(), fmt)
+        ),
+        verdict(ok2),
+    ));
+    // 3.
+    let ok3 = (disks.len() >= 3).then(|| {
+        let (k, m) = disks
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.phi.v.total_cmp(&b.1.phi.v))
+            .unwrap();
+        let (f, l) = (&disks[0], &disks[disks.len() - 1]);
+        k > 0
+            && k < disks.len() - 1
+            && f.phi.v - m.phi.v > 2.0 * (f.phi.e + m.phi.e)
+            && l.phi.v - m.phi.v > 2.0 * (l.phi.e + m.phi.e)
+    });
+    let dmin = disks
+        .iter()
+        .min_by(|a, b| a.phi.v.total_cmp(&b.phi.v))
+        .map_or("n/a".into(), |p| format!("A = {}", p.a));
+    rows.push((
+        "3. Disks: φ is not monotonic in A, with a minimum at intermediate A".into(),
+        format!("φ(A) {}; minimum at {dmin}", curve(&disks, |p| p.phi)),
+        verdict(ok3),
+    ));
+    // 4.
+    let pairs: Vec<(f64, Val, Val)> = pent
+        .iter()
+        .filter_map(|p| {
+            disks
+                .iter()
+                .find(|d| (d.a - p.a).abs() < 1e-9)
+                .map(|d| (p.a, d.phi, p.phi))
+        })
+        .collect();
+    let ok4 = (!pairs.is_empty()).then(|| pairs.iter().all(|(_, d, p)| d.v > p.v));
+    let diffs: Vec<String> = pairs
+        .iter()
+        .map(|(a, d, p)| format!("{a}: {:+.4}", d.v - p.v))
+        .collect();
+    rows.push((
+        "4. Disks pack denser than pentagons at every A".into(),
+        format!("φ(disks) − φ(pentagons) at A {}", diffs.join("; ")),
+        verdict(ok4),
+    ));
+    // 5.
+    let mean_over =
+        |pts: &[Point], f: fn(&Point) -> Val| combine(&pts.iter().map(f).collect::<Vec<_>>());
+    let apts: Vec<(f64, Val, Val, Val, Val)> = pent
+        .iter()
+        .filter_map(|p| {
+            disks
+                .iter()
+                .find(|d| (d.a - p.a).abs() < 1e-9)
+                .map(|d| (p.a, d.arches, p.arches, d.z, p.z))
+        })
+        .collect();
+    let ok5 = (!apts.is_empty()).then(|| {
+        let ra = apts.iter().map(|x| x.2.v / x.1.v).sum::<f64>() / apts.len() as f64;
+        ra < 1.0 && apts.iter().all(|x| x.4.v < x.3.v)
+    });
+    let ratio = if apts.is_empty() {
+        f64::NAN
+    } else {
+        apts.iter().map(|x| x.2.v / x.1.v).sum::<f64>() / apts.len() as f64
+    };
+    rows.push(("5. Pentagons form about 40% fewer arches than disks, yet have a lower ⟨z⟩".into(), format!("arches(pentagons)/arches(disks) averaged over A: {ratio:.2} (paper: about 0.6); ⟨z⟩ disks {} vs pentagons {} (mean over A)", fmt(mean_over(&disks, |p| p.z)), fmt(mean_over(&pent, |p| p.z))), verdict(ok5)));
+    // 6.
+    let biggest = |pts: &[Point], a: f64| {
+        closest(pts, a).map(|p| {
+            (
+                p.a,
+                p.n_s.keys().next_back().copied().unwrap_or(0),
+                p.max_arch_size,
+            )
+        })
+    };
+    let (bp, bd) = (biggest(&pent, 1.2), biggest(&disks, 1.2));
+    let ok6 = match (bp, bd) {
+        (Some(p), Some(d)) => Some(p.1 > d.1 && d.1 < 10),
+        _ => None,
+    };
+    rows.push(("6. Pentagon arches reach ~20 grains at A = 1.2; disk arches stay under 10".into(), format!("largest arch seen at A ≈ 1.2: pentagons {}, disks {} (mean largest per configuration: {} / {})", bp.map_or("n/a".into(), |x| x.1.to_string()), bd.map_or("n/a".into(), |x| x.1.to_string()), bp.map_or("n/a".into(), |x| fmt(x.2)), bd.map_or("n/a".into(), |x| fmt(x.2))), verdict(ok6)));
+    // 7.
+    let (pa_against, _) = trend(
+        &pent.iter().map(|p| (p.a, p.arches)).collect::<Vec<_>>(),
+        false,
+    );
+    let dpeak = disks
+        .iter()
+        .max_by(|a, b| a.arches.v.total_cmp(&b.arches.v))
+        .map(|p| p.a);
+    let dmin_a = disks
+        .iter()
+        .min_by(|a, b| a.phi.v.total_cmp(&b.phi.v))
+        .map(|p| p.a);
+    let ok7 = (pent.len() >= 3 && disks.len() >= 3).then(|| pa_against == 0 && dpeak == dmin_a);
+    rows.push(("7. The number of pentagon arches falls monotonically with A; for disks it peaks where φ is least".into(), format!("pentagon arches {}; steps against the fall by > 2σ: {pa_against}; disk arches peak at A = {} and φ is least at A = {}", curve(&pent, |p| p.arches), dpeak.map_or("n/a".into(), |a| a.to_string()), dmin_a.map_or("n/a".into(), |a| a.to_string())), verdict(ok7)));
+    // 8.
+    let mut devs = Vec::new();
+    for r in runs.iter().filter(|r| r.summary.protocol == "anneal") {
+        let cpts = if r.summary.sides == Some(5) {
+            &pent
+        } else {
+            &disks
+        };
+        for s in &r.summary.segments {
+            if let (Some(a), Some(c)) = (s.amplitude, s.columns.get("phi"))
+                && let Some(p) = cpts.iter().find(|p| (p.a - a).abs() < 1e-9)
+            {
+                devs.push((
+                    a,
+                    (c.mean - p.phi.v) / (c.se.powi(2) + p.phi.e.powi(2)).sqrt().max(1e-12),
+                ));
+            }
+        }
+    }
+    let ok8 = (!devs.is_empty())
+        .then(|| devs.iter().filter(|d| d.1.abs() > 3.0).count() * 10 <= devs.len());
+    let dv: Vec<String> = devs.iter().map(|(a, z)| format!("{a}: {z:+.1}σ")).collect();
+    rows.push((
+        "8. Annealing up and down retraces the constant-A curve: no hysteresis".into(),
+        format!(
+            "anneal − constant, in combined standard errors, at A {}",
+            dv.join("; ")
+        ),
+        verdict(ok8),
+    ));
+    // 9.
+    let q = runs.iter().find(|r| r.summary.protocol == "quench");
+    let ok9 = q.and_then(|q| {
+        let s = &q.summary.segments;
+        (s.len() == 2).then(|| {
+            let (p1, p2) = (s[0].columns.get("phi")?.mean, s[1].columns.get("phi")?.mean);
+            let (a1, a2) = (
+                s[0].columns.get("arches")?.mean,
+                s[1].columns.get("arches")?.mean,
+            );
+            Some((p2 < p1 && a2 > a1, p1, p2, a1, a2))
+        })?
+    });
+    rows.push((
+        "9. A sudden drop from A = 1.5 to 1.1 makes φ fall quickly while arches grow".into(),
+        ok9.map_or("n/a".into(), |(_, p1, p2, a1, a2)| {
+            format!("φ {p1:.4} → {p2:.4}; arches {a1:.1} → {a2:.1}")
+        }),
+        verdict(ok9.map(|x| x.0)),
+    ));
+    // 10.
+    let depth = |pts: &[Point]| -> Option<f64> {
+        let m = pts.iter().map(|p| p.phi.v).fold(f64::INFINITY, f64::min);
+        (pts.len() >= 3).then(|| pts[0].phi.v.min(pts[pts.len() - 1].phi.v) - m)
+    };
+    let (d05, d50) = (depth(&disks), depth(&disks5));
+    let ok10 = match (d05, d50, disks5.len() >= 3) {
+        (Some(a), Some(b), true) => {
+            let (k, _) = disks5
+                .iter()
+                .enumerate()
+                .min_by(|x, y| x.1.phi.v.total_cmp(&y.1.phi.v))
+                .unwrap();
+            Some(k > 0 && k < disks5.len() - 1 && b < a)
+        }
+        _ => None,
+    };
+    rows.push(("10. Disks with 50% dispersion are still non-monotonic, less markedly".into(), format!("depth of the φ minimum below the lower end: dispersion 0.05 {}, 0.5 {}; φ(A) at 0.5: {}", d05.map_or("n/a".into(), |d| format!("{d:.4}")), d50.map_or("n/a".into(), |d| format!("{d:.4}")), curve(&disks5, |p| p.phi)), verdict(ok10)));
+    rows
+}
+
+/// Writes `README.md` in `out`: every figure, the command that made it, and the findings.
+pub fn write_readme(
+    out: &Path,
+    written: &[Written],
+    runs: &[Finished],
+    command: &str,
+) -> Result<()> {
+    let mut s = String::from("# Figures\n\n");
+    let _ = writeln!(
+        s,
+        "Made by `{command}` from {} finished runs. Every figure is an SVG with its data as CSV beside it.\n",
+        runs.len()
+    );
+    if let Some(r) = runs.first() {
+        let d = &r.spec.deposit;
+        let _ = writeln!(
+            s,
+            "Beds: {} grains, width {}, dispersion {} (unless stated), delta {}, last {} taps of each run averaged; errors are standard errors from the integrated autocorrelation time.\n",
+            d.grains, d.width, d.dispersion, r.spec.delta, r.spec.last
+        );
+    }
+    s.push_str("| figure | data | what it shows |\n| --- | --- | --- |\n");
+    for w in written {
+        let _ = writeln!(
+            s,
+            "| [{}]({}) | [{}]({}) | {} |",
+            w.svg, w.svg, w.csv, w.csv, w.what
+        );
+    }
+    s.push_str("\n## The paper's findings and what our data shows\n\nVerdicts are computed from the data by `archtap figures` (trends count only steps larger than two combined standard errors).\n\n| finding | our data | verdict |\n| --- | --- | --- |\n");
+    for (f, d, v) in findings(runs) {
+        let _ = writeln!(s, "| {f} | {d} | {v} |");
+    }
+    write_atomic(&out.join("README.md"), s.as_bytes())
+}
