@@ -120,8 +120,8 @@ pub struct Summary {
     pub shape: String,
     /// Number of sides, `None` for disks.
     pub sides: Option<u32>,
-    /// Tap amplitude of the series' last row.
-    pub amplitude: f64,
+    /// Tap amplitude of the run's last segment (`None`: the sequential limit).
+    pub amplitude: Option<f64>,
     /// Rows of the series.
     pub taps: usize,
     /// Final taps averaged.

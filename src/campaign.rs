@@ -39,6 +39,7 @@ struct Keys {
     contact_tol: Option<f64>,
     delta: Option<f64>,
     max_sweeps: Option<u64>,
+    step_noise: Option<f64>,
     taps: Option<u64>,
     last: Option<usize>,
     seeds: Option<Vec<u64>>,
@@ -96,6 +97,7 @@ pub struct Campaign {
 /// The built-in presets of `archtap figures`.
 pub const PRESETS: &[(&str, &str)] = &[
     ("quick", include_str!("../campaigns/quick.toml")),
+    ("medium", include_str!("../campaigns/medium.toml")),
     ("paper", include_str!("../campaigns/paper.toml")),
 ];
 
@@ -175,6 +177,7 @@ impl Campaign {
                 deposit,
                 delta: k(|x| x.delta, 0.01),
                 max_sweeps: r.keys.max_sweeps.or(file.defaults.max_sweeps).unwrap_or(0),
+                step_noise: k(|x| x.step_noise, 0.0),
                 schedule: Vec::new(),
                 from: None,
                 last: r.keys.last.or(file.defaults.last).unwrap_or(1000),

@@ -212,6 +212,10 @@ pub struct RunArgs {
     /// Sweep cap of one deposition (0: automatic); reaching it is an error.
     #[arg(long, default_value_t = 0)]
     pub max_sweeps: u64,
+    /// PMDM step noise f in [0, 1): each move is at most delta (1 - f u), u uniform;
+    /// 0 is the model's plain PMDM.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub step_noise: f64,
     /// Final taps (of each amplitude) averaged in summary.json.
     #[arg(long, default_value_t = 1000)]
     pub last: usize,
@@ -246,6 +250,7 @@ impl RunArgs {
             deposit: bed.params(),
             delta: self.delta,
             max_sweeps: self.max_sweeps,
+            step_noise: self.step_noise,
             schedule,
             from: self.from.clone(),
             last: self.last,

@@ -116,7 +116,7 @@ pub fn curves(runs: &[Finished]) -> Curves {
             r.summary.shape.clone(),
             r.summary.sides,
             (r.spec.deposit.dispersion * 1000.0).round() as i64,
-            (r.summary.amplitude * 1e6).round() as i64,
+            (r.summary.amplitude.unwrap_or(f64::NAN) * 1e6).round() as i64,
         );
         groups.entry(key).or_default().push(r);
     }
@@ -135,7 +135,7 @@ pub fn curves(runs: &[Finished]) -> Curves {
             .filter_map(|r| r.summary.columns.get("phi"))
             .collect();
         out.entry((shape, sides, disp)).or_default().push(Point {
-            a: rs[0].summary.amplitude,
+            a: rs[0].summary.amplitude.unwrap_or(f64::NAN),
             phi: get("phi"),
             z: get("z"),
             arches: get("arches"),
@@ -334,9 +334,7 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     // Fig. 3: steady phi against A, disks and pentagons, with the sequential limit.
     let mut fig3 = base_plot("A", "φ");
     let mut csv3 = String::from("shape,amplitude,phi,phi_err\n");
-    let mut k = 0;
-    for ((shape, sides, disp), pts) in cv.iter().filter(|(key, _)| main_disp(key.2)) {
-        let _ = disp;
+    for (k, ((shape, sides, _), pts)) in cv.iter().filter(|(key, _)| main_disp(key.2)).enumerate() {
         for p in pts {
             let _ = writeln!(csv3, "{shape},{},{},{}", p.a, p.phi.v, p.phi.e);
         }
@@ -348,7 +346,6 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
             Line::Solid,
             k,
         ));
-        k += 1;
     }
     let seq: Vec<&Finished> = runs
         .iter()

@@ -128,7 +128,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     .map_or("n/a".into(), |c| format!("{:.4} +- {:.4}", c.mean, c.se));
                 println!(
                     "A = {}: phi {phi} over the last {} of {} taps",
-                    s.amplitude,
+                    s.amplitude.unwrap_or(f64::NAN),
                     s.last.min(s.taps),
                     s.taps
                 );

@@ -21,6 +21,8 @@ pub enum Stream {
     Fill = 2,
     /// The wall shake of each tap (index: the tap number).
     Tap = 3,
+    /// The random step lengths of the PMDM (keyed by tap, sweep and grain).
+    Step = 4,
 }
 
 /// The generator for `(seed, stream, index)`.
@@ -28,4 +30,21 @@ pub fn stream(seed: u64, s: Stream, index: u64) -> Rng {
     let mut r = ChaCha8Rng::seed_from_u64(seed);
     r.set_stream(((s as u64) << 48) ^ index);
     r
+}
+
+/// A uniform number in [0, 1) keyed by `(seed, stream, a, b, c)` (SplitMix64 over the key):
+/// draws that do not depend on which other draws were made, for per-grain noise in sweeps.
+pub fn keyed_uniform(seed: u64, s: Stream, a: u64, b: u64, c: u64) -> f64 {
+    let mut x = seed;
+    for k in [s as u64, a, b, c] {
+        x = splitmix(x ^ splitmix(k));
+    }
+    (x >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
 }

@@ -54,6 +54,9 @@ pub struct RunSpec {
     pub delta: f64,
     /// PMDM sweep cap (0: automatic).
     pub max_sweeps: u64,
+    /// PMDM step noise (0: the model's plain PMDM); see [`TapParams::step_noise`].
+    #[serde(default)]
+    pub step_noise: f64,
     /// The taps, in order.
     pub schedule: Vec<Segment>,
     /// Start from this snapshot instead of a fresh deposit.
@@ -86,6 +89,7 @@ impl RunSpec {
                     amplitude: a,
                     delta: self.delta,
                     max_sweeps: self.max_sweeps,
+                    step_noise: self.step_noise,
                 }
                 .validate()?;
             }
@@ -101,6 +105,7 @@ impl RunSpec {
             amplitude: 1.5,
             delta: self.delta,
             max_sweeps: self.max_sweeps,
+            step_noise: self.step_noise,
         }
         .validate()?;
         if self.last == 0 {
@@ -277,6 +282,7 @@ impl ShapeVisitor for Runner<'_> {
                         amplitude: a,
                         delta: spec.delta,
                         max_sweeps: spec.max_sweeps,
+                        step_noise: spec.step_noise,
                     };
                     tap(&mut bed, &p, params.seed, number)?
                 }
@@ -465,7 +471,7 @@ fn execute(
         schema: "archtap.summary.v1".into(),
         shape: snap.shape.clone(),
         sides: snap.sides,
-        amplitude: last.amplitude.unwrap_or(f64::INFINITY),
+        amplitude: last.amplitude,
         taps: series.rows.len(),
         last: spec.last,
         columns: last.columns.clone(),

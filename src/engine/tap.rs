@@ -23,6 +23,11 @@ pub struct TapParams {
     /// Sweep cap of one deposition; 0 = automatic (50 sweeps per delta of the bed's height
     /// after expansion, plus 10 000). Reaching it is an error, never a hang.
     pub max_sweeps: u64,
+    /// Step noise f in [0, 1): each elementary move is at most delta (1 - f u) with u
+    /// uniform on [0, 1) keyed by (seed, tap, sweep, grain). 0 (default) is the model's PMDM,
+    /// in which every grain falls delta per sweep.
+    #[serde(default)]
+    pub step_noise: f64,
 }
 
 impl Default for TapParams {
@@ -31,6 +36,7 @@ impl Default for TapParams {
             amplitude: 1.5,
             delta: 0.01,
             max_sweeps: 0,
+            step_noise: 0.0,
         }
     }
 }
@@ -51,6 +57,13 @@ impl TapParams {
         }
         if !(self.delta.is_finite() && self.delta > 0.0 && self.delta <= 10.0) {
             return Err(Error::param("--delta", self.delta, "a number in (0, 10]"));
+        }
+        if !(self.step_noise.is_finite() && (0.0..1.0).contains(&self.step_noise)) {
+            return Err(Error::param(
+                "--step-noise",
+                self.step_noise,
+                "a number in [0, 1)",
+            ));
         }
         Ok(())
     }
@@ -172,6 +185,27 @@ pub fn shake<G: Grain>(bed: &mut Bed<G>, amplitude: f64, seed: u64, tap: u64) ->
 /// come from: its test is a function of those poses alone, so skipping it changes nothing.
 /// Returns (sweeps, moves).
 pub fn pmdm<G: Grain>(bed: &mut Bed<G>, delta: f64, max_sweeps: u64) -> Result<(u64, u64)> {
+    pmdm_with(bed, delta, max_sweeps, None)
+}
+
+/// Step noise of one deposition: its fraction f and the key of its draws.
+#[derive(Clone, Copy, Debug)]
+pub struct StepNoise {
+    /// Fraction f in [0, 1).
+    pub fraction: f64,
+    /// Seed of the run.
+    pub seed: u64,
+    /// Tap number.
+    pub tap: u64,
+}
+
+/// The PMDM with optional step noise (see [`TapParams::step_noise`]).
+pub fn pmdm_with<G: Grain>(
+    bed: &mut Bed<G>,
+    delta: f64,
+    max_sweeps: u64,
+    noise: Option<StepNoise>,
+) -> Result<(u64, u64)> {
     let cap = if max_sweeps > 0 {
         max_sweeps
     } else {
@@ -192,7 +226,20 @@ pub fn pmdm<G: Grain>(bed: &mut Bed<G>, delta: f64, max_sweeps: u64) -> Result<(
                 continue;
             }
             let before = bed.clock();
-            match bed.step(i, Some(delta))? {
+            let limit = match noise {
+                Some(n) if n.fraction > 0.0 => {
+                    let u = crate::rng::keyed_uniform(
+                        n.seed,
+                        crate::rng::Stream::Step,
+                        n.tap,
+                        sweep,
+                        i as u64,
+                    );
+                    delta * (1.0 - n.fraction * u)
+                }
+                _ => delta,
+            };
+            match bed.step(i, Some(limit))? {
                 Step::Rest | Step::Wedged => rested_at[i] = Some(before),
                 Step::Fell(_) | Step::Rolled(_) => {
                     rested_at[i] = None;
@@ -213,7 +260,12 @@ pub fn pmdm<G: Grain>(bed: &mut Bed<G>, delta: f64, max_sweeps: u64) -> Result<(
 pub fn tap<G: Grain>(bed: &mut Bed<G>, p: &TapParams, seed: u64, tap: u64) -> Result<TapStats> {
     let lifts = expand(bed, p.amplitude);
     let (shake_accepted, shake_tried) = shake(bed, p.amplitude, seed, tap);
-    let (sweeps, moves) = pmdm(bed, p.delta, p.max_sweeps)?;
+    let noise = StepNoise {
+        fraction: p.step_noise,
+        seed,
+        tap,
+    };
+    let (sweeps, moves) = pmdm_with(bed, p.delta, p.max_sweeps, Some(noise))?;
     Ok(TapStats {
         lifts,
         shake_accepted,

@@ -1,0 +1,219 @@
+//! A miniature campaign end to end: runs, figures, findings; campaign validation.
+
+use std::process::Command;
+
+fn archtap(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_archtap"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+const MINI: &str = r#"
+name = "mini"
+[defaults]
+grains = 90
+width = 6
+delta = 0.05
+taps = 6
+last = 4
+seeds = [1]
+checkpoint_every = 3
+
+[[run]]
+name = "pentagon-constant"
+protocol = "constant"
+shape = "pentagon"
+amplitudes = [1.2, 1.7, 3.0]
+
+[[run]]
+name = "disk-constant"
+protocol = "constant"
+shape = "disk"
+amplitudes = [1.2, 1.7, 3.0]
+
+[[run]]
+name = "disk-wide"
+protocol = "constant"
+shape = "disk"
+dispersion = 0.5
+amplitudes = [1.2, 3.0]
+
+[[run]]
+name = "pentagon-seqlimit"
+protocol = "seqlimit"
+shape = "pentagon"
+taps = 2
+
+[[run]]
+name = "pentagon-quench"
+protocol = "quench"
+shape = "pentagon"
+a1 = 1.5
+t1 = 4
+a2 = 1.1
+t2 = 3
+
+[[run]]
+name = "pentagon-anneal"
+protocol = "anneal"
+shape = "pentagon"
+from_amplitude = 1.1
+to_amplitude = 1.7
+step = 0.3
+taps = 3
+"#;
+
+#[test]
+fn a_miniature_campaign_renders_every_figure_with_its_data() {
+    let d = tempfile::tempdir().unwrap();
+    let camp = d.path().join("mini.toml");
+    std::fs::write(&camp, MINI).unwrap();
+    let runs = d.path().join("runs");
+    let out = d.path().join("fig");
+    let plan = archtap(&[
+        "plan",
+        camp.to_str().unwrap(),
+        "--runs",
+        runs.to_str().unwrap(),
+    ]);
+    assert!(plan.status.success());
+    let plan = String::from_utf8_lossy(&plan.stdout).to_string();
+    assert_eq!(plan.lines().count(), 3 + 3 + 2 + 1 + 1 + 1);
+    assert!(
+        plan.lines()
+            .all(|l| l.starts_with("archtap ") && l.contains("--out "))
+    );
+    let o = archtap(&[
+        "figures",
+        "--campaign",
+        camp.to_str().unwrap(),
+        "--runs",
+        runs.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--jobs",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let expect = [
+        ("fig1_phi_vs_taps", vec!["A = 1.2", "A = 3", "tap"]),
+        ("fig2_snapshots", vec!["(a) A = 1.2", "(b) A = 1.7"]),
+        (
+            "fig3_phi_vs_A",
+            vec!["pentagons", "disks", "sequential limit", "φ"],
+        ),
+        (
+            "fig4_arch_size_distribution",
+            vec!["n(s)", "A = 1.2", "A = 3"],
+        ),
+        ("fig5_quench", vec!["A = 1.5", "A = 1.1"]),
+        ("fig6_dispersion", vec!["dispersion 0.05", "dispersion 0.5"]),
+        (
+            "fig7_anneal",
+            vec!["anneal, up", "anneal, down", "constant A"],
+        ),
+        (
+            "fig8_z_and_arches_vs_A",
+            vec!["⟨z⟩", "arches per configuration"],
+        ),
+    ];
+    for (stem, labels) in expect {
+        let text = std::fs::read_to_string(out.join(format!("{stem}.svg")))
+            .unwrap_or_else(|_| panic!("{stem}.svg missing"));
+        let doc = roxmltree::Document::parse(&text)
+            .unwrap_or_else(|e| panic!("{stem}.svg is not valid XML: {e}"));
+        assert_eq!(doc.root_element().tag_name().name(), "svg");
+        for l in labels {
+            assert!(text.contains(l), "{stem}.svg lacks the label '{l}'");
+        }
+        let drawn = doc
+            .descendants()
+            .filter(|n| {
+                ["polyline", "path", "circle", "polygon", "line"].contains(&n.tag_name().name())
+            })
+            .count();
+        assert!(drawn > 5, "{stem}.svg draws almost nothing");
+        let csv = std::fs::read_to_string(out.join(format!("{stem}.csv"))).unwrap();
+        assert!(csv.lines().count() > 1, "{stem}.csv has no data");
+    }
+    let fig3 = std::fs::read_to_string(out.join("fig3_phi_vs_A.csv")).unwrap();
+    assert_eq!(fig3.lines().next().unwrap(), "shape,amplitude,phi,phi_err");
+    assert!(
+        fig3.lines().any(|l| l.starts_with("pentagon,1.7,"))
+            && fig3.lines().any(|l| l.starts_with("disk,3,"))
+    );
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    for k in 1..=10 {
+        assert!(readme.contains(&format!("| {k}. ")), "finding {k} missing");
+    }
+    // Reusing finished runs: a second call runs nothing and writes the same figures.
+    let before = std::fs::read(out.join("fig3_phi_vs_A.svg")).unwrap();
+    let t = std::time::Instant::now();
+    let o = archtap(&[
+        "figures",
+        "--campaign",
+        camp.to_str().unwrap(),
+        "--runs",
+        runs.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert!(t.elapsed().as_secs_f64() < 5.0);
+    assert_eq!(
+        std::fs::read(out.join("fig3_phi_vs_A.svg")).unwrap(),
+        before
+    );
+    // --from assembles what it finds.
+    let out2 = d.path().join("fig2");
+    let o = archtap(&[
+        "figures",
+        "--from",
+        runs.to_str().unwrap(),
+        "--out",
+        out2.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert_eq!(
+        std::fs::read(out2.join("fig3_phi_vs_A.csv")).unwrap(),
+        fig3.as_bytes()
+    );
+}
+
+#[test]
+fn a_bad_campaign_names_the_line() {
+    let d = tempfile::tempdir().unwrap();
+    let check = |text: &str, needle: &str| {
+        let f = d.path().join("c.toml");
+        std::fs::write(&f, text).unwrap();
+        let o = archtap(&["plan", f.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{text}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{err}");
+    };
+    check(
+        "name = \"x\"\n[[run]]\nname = \"a\"\nprotocol = \"constant\"\nshape = \"disk\"\namplitudes = [1.2, 0.9]\n",
+        "line 2",
+    );
+    check(
+        "name = \"x\"\n[defaults]\ngrains = 100\nwidht = 3\n",
+        "line 4",
+    );
+    check(
+        "name = \"x\"\n[[run]]\nname = \"a\"\nprotocol = \"shake\"\nshape = \"disk\"\n",
+        "protocol 'shake'",
+    );
+    check(
+        "name = \"x\"\n[[run]]\nname = \"a\"\nprotocol = \"quench\"\nshape = \"disk\"\na1 = 1.5\n",
+        "'t1' is required",
+    );
+    check(
+        "name = \"x\"\n\n\n[[run]]\nname = \"a\"\nprotocol = \"constant\"\nshape = \"rhombus\"\namplitudes = [1.5]\n",
+        "line 4",
+    );
+    check(
+        "name = \"x\"\n[defaults]\ndispersion = 1.5\n[[run]]\nname = \"a\"\nprotocol = \"seqlimit\"\nshape = \"disk\"\n",
+        "--dispersion",
+    );
+}
