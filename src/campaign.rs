@@ -99,6 +99,8 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("quick", include_str!("../campaigns/quick.toml")),
     ("medium", include_str!("../campaigns/medium.toml")),
     ("paper", include_str!("../campaigns/paper.toml")),
+    ("sides", include_str!("../campaigns/sides.toml")),
+    ("sides-quick", include_str!("../campaigns/sides-quick.toml")),
 ];
 
 fn line_of(text: &str, offset: usize) -> usize {

@@ -194,7 +194,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 }
             };
             let found = archtap::figures::collect(&root);
-            let written = archtap::figures::render(&found, &out)?;
+            let mut written = archtap::figures::render(&found, &out)?;
+            if archtap::figures::has_sides(&found) {
+                written.extend(archtap::figures::render_sides(&found, &out)?);
+            }
             archtap::figures::write_readme(&out, &written, &found, &command)?;
             for w in &written {
                 println!("{}", out.join(&w.svg).display());

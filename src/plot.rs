@@ -61,6 +61,9 @@ pub struct PlotSpec {
     pub size: (u32, u32),
     /// Put the legend in the lower right corner instead of the upper right.
     pub legend_low: bool,
+    /// Label x ticks at or beyond this value "∞" (disks plotted at the right end of an
+    /// axis of polygon orders).
+    pub x_infinity: Option<f64>,
 }
 
 /// Colours of successive series (colour-blind friendly).
@@ -170,9 +173,15 @@ fn draw(root: &DrawingArea<SVGBackend, Shift>, spec: &PlotSpec) -> Result<(), St
         draw_all(&mut chart, spec).map_err(err)?;
     } else {
         let mut chart = cb.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
+        let inf = spec.x_infinity;
+        let fmt_x = move |x: &f64| match inf {
+            Some(i) if *x >= i - 1e-9 => "∞".to_string(),
+            _ => format!("{x}"),
+        };
         chart
             .configure_mesh()
             .disable_mesh()
+            .x_label_formatter(&fmt_x)
             .x_desc(&spec.x_label)
             .y_desc(&spec.y_label)
             .label_style(("sans-serif", 12))

@@ -66,24 +66,29 @@ impl Shape<'_> {
 /// their closest features are a vertex and an edge.
 pub fn sat(a: &Shape, b: &Shape) -> (f64, Vec2) {
     let mut best = (f64::NEG_INFINITY, v2(0.0, 1.0));
-    for k in 0..b.n() {
-        let (p, _, n) = b.edge(k);
-        let s =
-            a.v.iter()
-                .map(|&w| n.dot(&(w - p)))
-                .fold(f64::INFINITY, f64::min);
-        if s > best.0 {
-            best = (s, n);
-        }
-    }
-    for k in 0..a.n() {
-        let (p, _, n) = a.edge(k);
-        let s =
-            b.v.iter()
-                .map(|&w| n.dot(&(w - p)))
-                .fold(f64::INFINITY, f64::min);
-        if s > best.0 {
-            best = (s, -n);
+    for (p, q, sign) in [(b, a, 1.0), (a, b, -1.0)] {
+        // Edge normals of P turn counter-clockwise with k, so the vertex of Q that minimises
+        // n_k . w moves counter-clockwise too: one walk around Q serves every edge.
+        let m = q.n();
+        let val = |k: usize, j: usize| p.n[k].dot(&(q.v[j] - p.v[k]));
+        let mut j = (0..m)
+            .min_by(|&x, &y| val(0, x).total_cmp(&val(0, y)))
+            .unwrap_or(0);
+        for k in 0..p.n() {
+            let mut steps = 0;
+            while steps < m {
+                let next = if j + 1 == m { 0 } else { j + 1 };
+                if val(k, next) < val(k, j) {
+                    j = next;
+                    steps += 1;
+                } else {
+                    break;
+                }
+            }
+            let s = val(k, j);
+            if s > best.0 {
+                best = (s, p.n[k] * sign);
+            }
         }
     }
     best
@@ -164,6 +169,9 @@ pub fn contact(a: &Shape, b: &Shape, tol: f64) -> Option<Contact> {
     let mut found = false;
     for (p, q) in [(a, b), (b, a)] {
         for &w in p.v {
+            if (w - q.c).norm() > q.r + tol {
+                continue;
+            }
             if q.signed_distance(w, tol) <= tol {
                 found = true;
                 let s = t.dot(&w);
@@ -255,13 +263,31 @@ pub fn cast(a: &Shape, b: &Shape, dir: Vec2, max: f64, tol: f64) -> Option<f64> 
     // Vertices of P moving along `d` against the edges of Q (P = A with d = dir, then
     // P = B with d = -dir in A's frame).
     for (p, q, d) in [(a, b, dir), (b, a, -dir)] {
+        // Only vertices whose ray passes within the circumcircle of Q can hit it (a mask
+        // for up to 128 vertices; larger polygons test every vertex).
+        let cull = p.n() <= 128;
+        let mut mask: u128 = 0;
+        if cull {
+            for (i, &w) in p.v.iter().enumerate() {
+                let rel = q.c - w;
+                if cross(d, rel).abs() <= q.r + tol && d.dot(&rel) >= -(q.r + tol) {
+                    mask |= 1u128 << i;
+                }
+            }
+            if mask == 0 {
+                continue;
+            }
+        }
         for k in 0..q.n() {
             let (e0, e1, n) = q.edge(k);
             let rate = n.dot(&d);
             if rate >= 0.0 {
                 continue;
             }
-            for &w in p.v {
+            for (vi, &w) in p.v.iter().enumerate() {
+                if cull && mask & (1u128 << vi) == 0 {
+                    continue;
+                }
                 let d0 = n.dot(&(w - e0));
                 if d0 <= tol {
                     continue;
@@ -346,7 +372,8 @@ pub fn rotate_toi(
             if lever <= tol {
                 continue;
             }
-            if (q.c - pivot).norm() - q.r > lever + tol {
+            let dq = (q.c - pivot).norm();
+            if dq - q.r > lever + tol || lever > dq + q.r + tol {
                 continue;
             }
             for k in 0..q.n() {
