@@ -217,3 +217,59 @@ fn a_bad_campaign_names_the_line() {
         "--dispersion",
     );
 }
+
+#[test]
+fn a_miniature_sides_campaign_plots_observables_against_n() {
+    let mut text = String::from(
+        "name = \"mini-sides\"\n[defaults]\ngrains = 60\nwidth = 5\ndelta = 0.05\ntaps = 4\nlast = 3\n",
+    );
+    for (name, shape) in [
+        ("n03", "polygon:3"),
+        ("n04", "square"),
+        ("n06", "hexagon"),
+        ("disk", "disk"),
+    ] {
+        text.push_str(&format!("\n[[run]]\nname = \"{name}\"\nprotocol = \"constant\"\nshape = \"{shape}\"\namplitudes = [1.5, 3.0]\n"));
+    }
+    let d = tempfile::tempdir().unwrap();
+    let camp = d.path().join("s.toml");
+    std::fs::write(&camp, text).unwrap();
+    let out = d.path().join("fig");
+    let o = archtap(&[
+        "figures",
+        "--campaign",
+        camp.to_str().unwrap(),
+        "--runs",
+        d.path().join("runs").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(out.join("sides_observables_vs_n.svg")).unwrap();
+    roxmltree::Document::parse(&svg).unwrap();
+    for l in [
+        "∞",
+        "⟨z⟩",
+        "mean arch size",
+        "largest arch size",
+        "A = 1.5",
+        "A = 3",
+    ] {
+        assert!(svg.contains(l), "missing '{l}'");
+    }
+    let csv = std::fs::read_to_string(out.join("sides_observables_vs_n.csv")).unwrap();
+    assert!(csv.starts_with("sides,shape,amplitude,phi,phi_err,arches,arches_err,"));
+    assert_eq!(csv.lines().count(), 1 + 8);
+    assert!(
+        csv.lines().any(|l| l.starts_with(",disk,3,")),
+        "disks have an empty sides cell"
+    );
+    assert!(csv.lines().any(|l| l.starts_with("4,square,1.5,")));
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    assert!(readme.contains("How the number of sides changes"));
+    assert!(
+        std::fs::read_to_string(out.join("sides_phi_vs_A.svg"))
+            .unwrap()
+            .contains("n = 6")
+    );
+}
