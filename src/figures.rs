@@ -105,8 +105,11 @@ fn col(s: &Summary, name: &str) -> Val {
     )
 }
 
-/// Constant-amplitude curves keyed by (shape, sides, dispersion in thousandths).
-pub type Curves = BTreeMap<(String, Option<u32>, i64), Vec<Point>>;
+/// Key of a curve: shape name, sides, dispersion in thousandths.
+pub type CurveKey = (String, Option<u32>, i64);
+
+/// Constant-amplitude curves by [`CurveKey`].
+pub type Curves = BTreeMap<CurveKey, Vec<Point>>;
 
 /// Groups the constant runs into curves of steady values against A.
 pub fn curves(runs: &[Finished]) -> Curves {
@@ -961,7 +964,7 @@ pub fn has_sides(runs: &[Finished]) -> bool {
 pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     ensure_dir(out)?;
     let cv = curves(runs);
-    let by_n: Vec<(&(String, Option<u32>, i64), &Vec<Point>)> = {
+    let by_n: Vec<(&CurveKey, &Vec<Point>)> = {
         let mut v: Vec<_> = cv.iter().filter(|(k, _)| k.2 == 50).collect();
         v.sort_by(|a, b| order_of(a.0.1).total_cmp(&order_of(b.0.1)));
         v
