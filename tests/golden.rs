@@ -1,0 +1,32 @@
+//! Regression pin: a small seeded run must reproduce these exact bytes (FNV-1a hashes of its
+//! series and final snapshot), whatever the number of jobs. A change of physics or of output
+//! format changes them on purpose: update the constants in the same commit and say why.
+
+use std::process::Command;
+
+fn fnv(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
+fn run(jobs: &str, dir: &std::path::Path) -> (u64, u64) {
+    let o = Command::new(env!("CARGO_BIN_EXE_archtap"))
+        .args(["sweep", "--shape", "pentagon", "--grains", "90", "--width", "6", "--taps", "3", "--delta", "0.05", "--amplitudes", "1.5", "--jobs", jobs, "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let d = dir.join("A1.500");
+    (fnv(&std::fs::read(d.join("series.csv")).unwrap()), fnv(&std::fs::read(d.join("final.json")).unwrap()))
+}
+
+#[test]
+fn a_seeded_run_is_pinned_at_one_and_two_jobs() {
+    let t = tempfile::tempdir().unwrap();
+    let one = run("1", &t.path().join("one"));
+    let two = run("2", &t.path().join("two"));
+    assert_eq!(one, two);
+    println!("series {:#018x} final {:#018x}", one.0, one.1);
+    assert_eq!(one, (GOLDEN_SERIES, GOLDEN_FINAL));
+}
+
+const GOLDEN_SERIES: u64 = 0x8073_e9b3_fb34_0f01;
+const GOLDEN_FINAL: u64 = 0xb469_7934_ec7c_9f4f;
