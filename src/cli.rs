@@ -141,6 +141,36 @@ pub enum Command {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// Steady state at a ladder of PMDM steps (0.1 down to 0.001; the small ones run shorter):
+    /// phi, arches and z with errors, ms per tap, the delta -> 0 limit and each step's error
+    /// against it; writes converge.csv and converge.svg.
+    Converge {
+        #[command(flatten)]
+        bed: BedArgs,
+        /// Shapes, comma separated.
+        #[arg(
+            long = "shapes",
+            value_delimiter = ',',
+            default_value = "disk,pentagon"
+        )]
+        shapes: Vec<String>,
+        /// Tap amplitude.
+        #[arg(long, default_value_t = 1.5)]
+        amplitude: f64,
+        /// Taps at delta >= 0.01 (smaller steps run proportionally fewer, at least 4).
+        #[arg(long, default_value_t = 100)]
+        taps: u64,
+        /// Steps to run, comma separated.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "0.1,0.05,0.02,0.01,0.005,0.002,0.001"
+        )]
+        deltas: Vec<f64>,
+        /// Output directory.
+        #[arg(long, default_value = "runs/converge")]
+        out: PathBuf,
+    },
     /// Recompute every observable of a snapshot from its geometry and recorded supports.
     Analyze {
         /// The snapshot (snapshot.json or final.json).

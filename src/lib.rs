@@ -9,6 +9,7 @@ pub mod app;
 pub mod arches;
 pub mod bed;
 pub mod campaign;
+pub mod converge;
 pub mod engine;
 pub mod error;
 pub mod figures;

@@ -203,6 +203,47 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 println!("{}", out.join(&w.svg).display());
             }
         }
+        Command::Converge {
+            bed,
+            shapes,
+            amplitude,
+            taps,
+            deltas,
+            out,
+        } => {
+            let mut ladders = Vec::new();
+            println!("{}", archtap::converge::TABLE_HEADER);
+            for shape in &shapes {
+                let spec = ShapeSpec::lookup(shape)?;
+                let mut b = bed.clone();
+                b.shape = shape.clone();
+                let base = archtap::run::RunSpec {
+                    protocol: "constant".into(),
+                    shape: shape.clone(),
+                    deposit: b.params(),
+                    delta: 0.01,
+                    max_sweeps: 0,
+                    step_noise: 0.0,
+                    schedule: vec![Segment {
+                        amplitude: Some(amplitude),
+                        taps,
+                    }],
+                    from: None,
+                    last: 1,
+                    snapshot_at: Vec::new(),
+                    checkpoint_every: 0,
+                };
+                let rungs = archtap::converge::ladder(
+                    &base,
+                    &deltas,
+                    &out.join(shape.replace([':', '/'], "_")),
+                )?;
+                print!("{}", archtap::converge::table(&spec.name, &rungs));
+                ladders.push((spec.name.clone(), spec.sides, rungs));
+            }
+            archtap::converge::write(&out, &ladders)?;
+            println!("{}", out.join("converge.svg").display());
+        }
         Command::Analyze { snapshot, json } => {
             let (snap, obs) = archtap::app::analyze(&snapshot)?;
             if json {

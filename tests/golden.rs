@@ -5,17 +5,40 @@
 use std::process::Command;
 
 fn fnv(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 fn run(jobs: &str, dir: &std::path::Path) -> (u64, u64) {
     let o = Command::new(env!("CARGO_BIN_EXE_archtap"))
-        .args(["sweep", "--shape", "pentagon", "--grains", "90", "--width", "6", "--taps", "3", "--delta", "0.05", "--amplitudes", "1.5", "--jobs", jobs, "--out", dir.to_str().unwrap()])
+        .args([
+            "sweep",
+            "--shape",
+            "pentagon",
+            "--grains",
+            "90",
+            "--width",
+            "6",
+            "--taps",
+            "3",
+            "--delta",
+            "0.05",
+            "--amplitudes",
+            "1.5",
+            "--jobs",
+            jobs,
+            "--out",
+            dir.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let d = dir.join("A1.500");
-    (fnv(&std::fs::read(d.join("series.csv")).unwrap()), fnv(&std::fs::read(d.join("final.json")).unwrap()))
+    (
+        fnv(&std::fs::read(d.join("series.csv")).unwrap()),
+        fnv(&std::fs::read(d.join("final.json")).unwrap()),
+    )
 }
 
 #[test]

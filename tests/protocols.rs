@@ -239,3 +239,44 @@ fn bad_protocol_input_exits_2() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn converge_reports_each_step_against_the_limit() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("conv");
+    let text = ok(&[
+        "converge",
+        "--grains",
+        "70",
+        "--width",
+        "5",
+        "--taps",
+        "6",
+        "--deltas",
+        "0.2,0.1,0.05",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(
+        lines[0],
+        "shape,delta,taps,phi,phi_err,arches,arches_err,z,z_err,ms_per_tap,phi_minus_limit,limit_err"
+    );
+    assert_eq!(lines.iter().filter(|l| l.starts_with("disk,")).count(), 3);
+    assert_eq!(
+        lines.iter().filter(|l| l.starts_with("pentagon,")).count(),
+        3
+    );
+    let csv = std::fs::read_to_string(out.join("converge.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 7);
+    let svg = std::fs::read_to_string(out.join("converge.svg")).unwrap();
+    assert!(svg.contains("ms per tap") && svg.contains("pentagon"));
+    let r = archtap(&[
+        "converge",
+        "--deltas",
+        "0.1,0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+}

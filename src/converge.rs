@@ -1,0 +1,207 @@
+//! Speed against error: steady observables at a ladder of PMDM steps delta, the time each
+//! costs, and an estimate of the delta -> 0 limit (`archtap converge`).
+
+use crate::error::{Error, Result};
+use crate::plot::{Line, Marker, PALETTE, PlotSpec, SeriesSpec, svg};
+use crate::run::{RunSpec, Segment};
+use crate::snapshot::{ensure_dir, write_atomic};
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+/// The ladder of steps (diameters).
+pub const DELTAS: [f64; 7] = [0.1, 0.05, 0.02, 0.01, 0.005, 0.002, 0.001];
+
+/// Taps run at `delta` when `taps` are run at delta >= 0.01 (the small steps run shorter).
+pub fn taps_for(delta: f64, taps: u64) -> u64 {
+    let f = if delta >= 0.01 { 1.0 } else { delta / 0.01 };
+    ((taps as f64 * f).round() as u64).max(4)
+}
+
+/// One rung of the ladder.
+#[derive(Clone, Debug)]
+pub struct Rung {
+    /// Step.
+    pub delta: f64,
+    /// Taps run.
+    pub taps: u64,
+    /// (mean, standard error) of phi, arches and z over the last half of the taps.
+    pub phi: (f64, f64),
+    /// Arches per configuration.
+    pub arches: (f64, f64),
+    /// Mean contact number.
+    pub z: (f64, f64),
+    /// Wall time per tap (milliseconds, this machine, one core).
+    pub ms_per_tap: f64,
+}
+
+/// The delta -> 0 limit of phi: a weighted straight-line fit phi = phi0 + c delta through the
+/// three smallest steps. Returns (phi0, its standard error).
+pub fn limit(rungs: &[Rung]) -> (f64, f64) {
+    let mut r: Vec<&Rung> = rungs.iter().collect();
+    r.sort_by(|a, b| a.delta.total_cmp(&b.delta));
+    let r = &r[..r.len().min(3)];
+    if r.len() < 2 {
+        return r.first().map_or((f64::NAN, f64::NAN), |x| x.phi);
+    }
+    let w: Vec<f64> = r.iter().map(|x| 1.0 / x.phi.1.max(1e-9).powi(2)).collect();
+    let sw: f64 = w.iter().sum();
+    let sx: f64 = r.iter().zip(&w).map(|(x, w)| w * x.delta).sum();
+    let sy: f64 = r.iter().zip(&w).map(|(x, w)| w * x.phi.0).sum();
+    let sxx: f64 = r.iter().zip(&w).map(|(x, w)| w * x.delta * x.delta).sum();
+    let sxy: f64 = r.iter().zip(&w).map(|(x, w)| w * x.delta * x.phi.0).sum();
+    let det = sw * sxx - sx * sx;
+    if det.abs() < 1e-300 {
+        return r[0].phi;
+    }
+    let a = (sxx * sy - sx * sxy) / det;
+    (a, (sxx / det).sqrt())
+}
+
+/// Runs the ladder for `base` (its schedule's amplitude and taps) into `out/d<delta>/`, one
+/// run at a time so that the timings are honest. Returns the rungs.
+pub fn ladder(base: &RunSpec, deltas: &[f64], out: &Path) -> Result<Vec<Rung>> {
+    ensure_dir(out)?;
+    let a = base
+        .schedule
+        .first()
+        .and_then(|s| s.amplitude)
+        .ok_or_else(|| Error::param("--amplitude", "none", "a number > 1"))?;
+    let taps = base.total_taps();
+    for &d in deltas {
+        let mut s = base.clone();
+        s.delta = d;
+        s.validate()?;
+    }
+    let mut rungs = Vec::new();
+    for &d in deltas {
+        let mut s = base.clone();
+        s.delta = d;
+        let t = taps_for(d, taps);
+        s.schedule = vec![Segment {
+            amplitude: Some(a),
+            taps: t,
+        }];
+        s.last = (t as usize / 2).max(2);
+        s.validate()?;
+        let dir = out.join(format!("d{d:.3}"));
+        let clock = Instant::now();
+        let sum = crate::run::run(&s, &dir, false)?;
+        let ms = clock.elapsed().as_secs_f64() * 1e3 / t as f64;
+        let get = |n: &str| {
+            sum.columns
+                .get(n)
+                .map_or((f64::NAN, f64::NAN), |c| (c.mean, c.se))
+        };
+        rungs.push(Rung {
+            delta: d,
+            taps: t,
+            phi: get("phi"),
+            arches: get("arches"),
+            z: get("z"),
+            ms_per_tap: ms,
+        });
+    }
+    Ok(rungs)
+}
+
+/// The table (CSV) of a ladder with each step's error against the limit.
+pub fn table(shape: &str, rungs: &[Rung]) -> String {
+    let (l, le) = limit(rungs);
+    let mut s = String::new();
+    for r in rungs {
+        let _ = writeln!(
+            s,
+            "{shape},{},{},{},{},{},{},{},{},{:.3},{},{}",
+            r.delta,
+            r.taps,
+            r.phi.0,
+            r.phi.1,
+            r.arches.0,
+            r.arches.1,
+            r.z.0,
+            r.z.1,
+            r.ms_per_tap,
+            r.phi.0 - l,
+            le
+        );
+    }
+    s
+}
+
+/// Header of [`table`].
+pub const TABLE_HEADER: &str =
+    "shape,delta,taps,phi,phi_err,arches,arches_err,z,z_err,ms_per_tap,phi_minus_limit,limit_err";
+
+/// Error against time per tap, one curve per shape (log-log would hide zero errors, so the
+/// y axis is |phi - phi0| with its error bar).
+pub fn figure(ladders: &[(String, Option<u32>, Vec<Rung>)]) -> String {
+    let mut p = PlotSpec {
+        title: String::new(),
+        x_label: "ms per tap".into(),
+        y_label: "|φ(δ) − φ(δ→0)|".into(),
+        log_y: false,
+        series: Vec::new(),
+        size: (480, 360),
+        legend_low: false,
+        x_infinity: None,
+    };
+    for (k, (shape, sides, rungs)) in ladders.iter().enumerate() {
+        let (l, le) = limit(rungs);
+        let pts = rungs
+            .iter()
+            .map(|r| {
+                (
+                    r.ms_per_tap,
+                    (r.phi.0 - l).abs(),
+                    (r.phi.1 * r.phi.1 + le * le).sqrt(),
+                )
+            })
+            .collect();
+        p.series.push(SeriesSpec {
+            label: shape.clone(),
+            points: pts,
+            marker: sides.map_or(Marker::Circle, Marker::Polygon),
+            filled: true,
+            line: Line::Solid,
+            color: PALETTE[k % PALETTE.len()],
+        });
+    }
+    svg(&p)
+}
+
+/// Writes `converge.csv` and `converge.svg` in `out`.
+pub fn write(out: &Path, ladders: &[(String, Option<u32>, Vec<Rung>)]) -> Result<()> {
+    let mut csv = format!("{TABLE_HEADER}\n");
+    for (shape, _, r) in ladders {
+        csv.push_str(&table(shape, r));
+    }
+    write_atomic(&out.join("converge.csv"), csv.as_bytes())?;
+    write_atomic(&out.join("converge.svg"), figure(ladders).as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rung(delta: f64, phi: f64) -> Rung {
+        Rung {
+            delta,
+            taps: 10,
+            phi: (phi, 0.001),
+            arches: (0.0, 0.0),
+            z: (0.0, 0.0),
+            ms_per_tap: 1.0,
+        }
+    }
+
+    #[test]
+    fn the_limit_of_a_linear_ladder_is_its_intercept() {
+        let r: Vec<Rung> = DELTAS.iter().map(|&d| rung(d, 0.8 - 0.5 * d)).collect();
+        let (l, e) = limit(&r);
+        assert!((l - 0.8).abs() < 1e-12, "{l}");
+        assert!(e > 0.0 && e < 0.01);
+        assert_eq!(taps_for(0.001, 100), 10);
+        assert_eq!(taps_for(0.05, 100), 100);
+    }
+}
