@@ -11,6 +11,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// Below this standard deviation of phi over the averaged taps a run counts as frozen.
+pub const FROZEN_STD: f64 = 1e-9;
+
 /// A finished run found on disk.
 #[derive(Clone, Debug)]
 pub struct Finished {
@@ -91,6 +94,8 @@ pub struct Point {
     pub steady: bool,
     /// Latest tap (index) from which phi looked steady, over seeds.
     pub steady_from: usize,
+    /// Largest standard deviation of phi over the averaged taps, over seeds.
+    pub phi_std: f64,
     /// Runs behind the point.
     pub dirs: Vec<PathBuf>,
 }
@@ -152,6 +157,7 @@ pub fn curves(runs: &[Finished]) -> Curves {
                 .filter_map(|c| c.steady_from)
                 .max()
                 .unwrap_or(0),
+            phi_std: phi_cols.iter().map(|c| c.std).fold(0.0, f64::max),
             dirs: rs.iter().map(|r| r.dir.clone()).collect(),
         });
     }
@@ -934,6 +940,30 @@ pub fn write_readme(
     s.push_str("\n## The paper's findings and what our data shows\n\nVerdicts are computed from the data by `archtap figures` (trends count only steps larger than two combined standard errors).\n\n| finding | our data | verdict |\n| --- | --- | --- |\n");
     for (f, d, v) in findings(runs) {
         let _ = writeln!(s, "| {f} | {d} | {v} |");
+    }
+    let frozen: Vec<String> = curves(runs)
+        .iter()
+        .flat_map(|((shape, _, disp), pts)| {
+            pts.iter().filter(|p| p.phi_std < FROZEN_STD).map(move |p| {
+                format!(
+                    "{} (dispersion {}) at A = {}",
+                    plural(shape),
+                    dispersion_label(*disp),
+                    p.a
+                )
+            })
+        })
+        .collect();
+    if !frozen.is_empty() {
+        let _ = write!(
+            s,
+            "\n## Frozen configurations\n\nIn these runs φ did not change over the averaged taps (standard deviation below {FROZEN_STD:e}): the bed returned to the same configuration tap after tap, a fixed point of the tap. With the model's plain PMDM every grain falls delta per sweep, so an expanded bed contracts back in lockstep and each grain lands where it was; only the wall shake can change the structure, and shaken grains often roll back into their own pocket. Their error bars are therefore not a statistical uncertainty. `--step-noise` (random step lengths) breaks the lockstep.\n\n{}\n",
+            frozen
+                .iter()
+                .map(|f| format!("- {f}"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        );
     }
     if has_sides(runs) {
         s.push('\n');
