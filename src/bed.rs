@@ -277,28 +277,6 @@ impl<G: Grain> Bed<G> {
         out
     }
 
-    /// A lower bound on the gap between grain `i` and every other grain and the floor, capped
-    /// at `cap` (diameters): exact gaps for grains whose circumcircles come within `cap`.
-    pub fn clearance(&mut self, i: usize, cap: f64) -> f64 {
-        let g = &self.grains[i];
-        let (x0, x1) = g.x_extent();
-        let (y0, y1) = g.y_extent();
-        let reach = cap + self.grid.cell();
-        let near = self.near(x0 - reach, y0 - reach, x1 + reach, y1 + reach, i);
-        let g = &self.grains[i];
-        let c = g.pose().centre();
-        let mut m = cap.min(y0);
-        for &j in &near {
-            let o = &self.grains[j];
-            let bound = (o.pose().centre() - c).norm() - g.radius() - o.radius();
-            if bound < m {
-                m = m.min(g.gap(o));
-            }
-        }
-        self.near_buf = near;
-        m
-    }
-
     /// True when grain `i` overlaps another grain or a boundary by more than the tolerance.
     pub fn overlaps_anything(&mut self, i: usize) -> bool {
         self.min_gap(i) < -self.tol
@@ -532,29 +510,6 @@ impl<G: Grain> Bed<G> {
             let p = g.pose();
             self.grid.holds(i, p.x, p.y)
         })
-    }
-
-    /// Largest ratio, over grains, of the farthest point's distance from a roll's pivot to
-    /// the centre's: (arm + r) / arm with arm at least the inradius for a polygon (pivot on
-    /// its boundary) and r_i + r_min for a disk (pivot at the supporter's centre).
-    pub fn max_lever_ratio(&self) -> f64 {
-        let rmin = self
-            .grains
-            .iter()
-            .map(|g| g.radius())
-            .fold(f64::INFINITY, f64::min);
-        let sides = G::sides(&self.kind);
-        self.grains
-            .iter()
-            .map(|g| {
-                let r = g.radius();
-                let arm = match sides {
-                    Some(n) => r * (std::f64::consts::PI / n as f64).cos(),
-                    None => r + rmin,
-                };
-                (arm + r) / arm
-            })
-            .fold(1.0, f64::max)
     }
 
     /// Highest point of any grain (diameters above the floor); 0 for an empty bed.

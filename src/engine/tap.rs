@@ -84,9 +84,6 @@ pub struct TapStats {
     pub moves: u64,
 }
 
-/// Longest run of sweeps a free-falling grain makes without tests.
-pub const MAX_FREE_SWEEPS: u32 = 64;
-
 /// Ids of the mobile grains sorted by centre height (ties by id).
 fn by_height<G: Grain>(bed: &Bed<G>, order: &mut Vec<usize>) {
     if order.is_empty() {
@@ -217,15 +214,6 @@ pub fn pmdm_with<G: Grain>(
     let n = bed.len();
     // Clock reading at which each grain was last found at rest (None: must be tested).
     let mut rested_at: Vec<Option<u64>> = vec![None; n];
-    // Free fall needs no tests while nothing can reach the grain: every body moves at most
-    // `reach_factor` delta per sweep (a roll moves points up to (arm + r) / arm times its
-    // centre's arc), the grain itself delta. A grain with clearance G falls exactly delta for
-    // the next floor((G - 2 tol) / ((1 + reach_factor) delta)) sweeps, as the plain sweep
-    // would find: those moves are made without tests.
-    let reach_factor = bed.max_lever_ratio().max(1.0);
-    let per_sweep = (1.0 + reach_factor) * delta;
-    let clear_cap = per_sweep * MAX_FREE_SWEEPS as f64;
-    let mut free_for: Vec<u32> = vec![0; n];
     let mut order = Vec::new();
     let mut moves = 0u64;
     for sweep in 1..=cap {
@@ -250,14 +238,6 @@ pub fn pmdm_with<G: Grain>(
                 }
                 _ => delta,
             };
-            if free_for[i] > 0 {
-                free_for[i] -= 1;
-                let p = bed.grain(i).pose();
-                bed.set_pose(i, p.translated(v2(0.0, -limit)));
-                moved_any = true;
-                moves += 1;
-                continue;
-            }
             let before = bed.clock();
             match bed.step(i, Some(limit))? {
                 Step::Rest | Step::Wedged => rested_at[i] = Some(before),
@@ -266,7 +246,7 @@ pub fn pmdm_with<G: Grain>(
                     moved_any = true;
                     moves += 1;
                     if t == limit {
-                        let g = bed.clearance(i, clear_cap) - 2.0 * bed.tol();
+                        let g = bed.clearance(i, clear_cap, per_sweep + 2.0 * bed.tol()) - 2.0 * bed.tol();
                         free_for[i] =
                             (g / per_sweep).floor().clamp(0.0, MAX_FREE_SWEEPS as f64) as u32;
                     }
