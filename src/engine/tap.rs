@@ -241,17 +241,7 @@ pub fn pmdm_with<G: Grain>(
             let before = bed.clock();
             match bed.step(i, Some(limit))? {
                 Step::Rest | Step::Wedged => rested_at[i] = Some(before),
-                Step::Fell(t) => {
-                    rested_at[i] = None;
-                    moved_any = true;
-                    moves += 1;
-                    if t == limit {
-                        let g = bed.clearance(i, clear_cap, per_sweep + 2.0 * bed.tol()) - 2.0 * bed.tol();
-                        free_for[i] =
-                            (g / per_sweep).floor().clamp(0.0, MAX_FREE_SWEEPS as f64) as u32;
-                    }
-                }
-                Step::Rolled(_) => {
+                Step::Fell(_) | Step::Rolled(_) => {
                     rested_at[i] = None;
                     moved_any = true;
                     moves += 1;
