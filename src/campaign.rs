@@ -25,7 +25,7 @@
 
 use crate::engine::DepositParams;
 use crate::error::{Error, Result};
-use crate::run::{RunSpec, Segment, amplitude_dir, anneal_amplitudes};
+use crate::run::{RunSpec, Segment, amplitude_dir};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -205,16 +205,7 @@ impl Campaign {
                         return Err(fail("'amplitudes' is empty".into()));
                     }
                     amps.iter()
-                        .map(|&a| {
-                            (
-                                Some(a),
-                                vec![Segment {
-                                    amplitude: Some(a),
-                                    taps,
-                                }],
-                                Vec::new(),
-                            )
-                        })
+                        .map(|&a| (Some(a), Segment::constant(a, taps), Vec::new()))
                         .collect()
                 }
                 "quench" => {
@@ -224,20 +215,7 @@ impl Campaign {
                         need(r.a2, "a2")?,
                         needt(r.t2, "t2")?,
                     );
-                    vec![(
-                        None,
-                        vec![
-                            Segment {
-                                amplitude: Some(a1),
-                                taps: t1,
-                            },
-                            Segment {
-                                amplitude: Some(a2),
-                                taps: t2,
-                            },
-                        ],
-                        vec![t1, t1 + t2],
-                    )]
+                    vec![(None, Segment::quench(a1, t1, a2, t2), vec![t1, t1 + t2])]
                 }
                 "anneal" => {
                     let (f, t, s) = (
@@ -250,23 +228,9 @@ impl Campaign {
                             "'step' must be > 0 and 'to_amplitude' >= 'from_amplitude'".into(),
                         ));
                     }
-                    let segs = anneal_amplitudes(f, t, s)
-                        .into_iter()
-                        .map(|a| Segment {
-                            amplitude: Some(a),
-                            taps,
-                        })
-                        .collect();
-                    vec![(None, segs, Vec::new())]
+                    vec![(None, Segment::anneal(f, t, s, taps), Vec::new())]
                 }
-                "seqlimit" => vec![(
-                    None,
-                    vec![Segment {
-                        amplitude: None,
-                        taps,
-                    }],
-                    Vec::new(),
-                )],
+                "seqlimit" => vec![(None, Segment::seqlimit(taps), Vec::new())],
                 other => {
                     return Err(fail(format!(
                         "protocol '{other}': must be constant, anneal, quench or seqlimit"

@@ -22,10 +22,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             taps,
             run,
         } => {
-            let seg = vec![Segment {
-                amplitude: Some(amplitude),
-                taps,
-            }];
+            let seg = Segment::constant(amplitude, taps);
             protocol(&run, run.spec("constant", &bed, seg))?
         }
         Command::Anneal {
@@ -47,13 +44,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 )
                 .into());
             }
-            let seg = archtap::run::anneal_amplitudes(from_amplitude, to_amplitude, step)
-                .into_iter()
-                .map(|a| Segment {
-                    amplitude: Some(a),
-                    taps,
-                })
-                .collect();
+            let seg = Segment::anneal(from_amplitude, to_amplitude, step, taps);
             protocol(&run, run.spec("anneal", &bed, seg))?
         }
         Command::Quench {
@@ -64,23 +55,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             t2,
             run,
         } => {
-            let seg = vec![
-                Segment {
-                    amplitude: Some(a1),
-                    taps: t1,
-                },
-                Segment {
-                    amplitude: Some(a2),
-                    taps: t2,
-                },
-            ];
+            let seg = Segment::quench(a1, t1, a2, t2);
             protocol(&run, run.spec("quench", &bed, seg))?
         }
         Command::Seqlimit { bed, taps, run } => {
-            let seg = vec![Segment {
-                amplitude: None,
-                taps,
-            }];
+            let seg = Segment::seqlimit(taps);
             protocol(&run, run.spec("seqlimit", &bed, seg))?
         }
         Command::Sweep {
@@ -114,10 +93,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 }
                 archtap::run::run_many(&specs, jobs, true)?
             } else {
-                let seg = vec![Segment {
-                    amplitude: Some(1.5),
-                    taps,
-                }];
+                let seg = Segment::constant(1.5, taps);
                 let base = run.spec("constant", &bed, seg);
                 archtap::run::sweep(&base, &amplitudes, &dir, jobs, false)?
             };
@@ -224,10 +200,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     delta: 0.01,
                     max_sweeps: 0,
                     step_noise: 0.0,
-                    schedule: vec![Segment {
-                        amplitude: Some(amplitude),
-                        taps,
-                    }],
+                    schedule: Segment::constant(amplitude, taps),
                     from: None,
                     last: 1,
                     snapshot_at: Vec::new(),

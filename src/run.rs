@@ -40,6 +40,49 @@ pub struct Segment {
     pub taps: u64,
 }
 
+impl Segment {
+    /// The constant protocol: `taps` taps at `a`.
+    pub fn constant(a: f64, taps: u64) -> Vec<Segment> {
+        vec![Segment {
+            amplitude: Some(a),
+            taps,
+        }]
+    }
+
+    /// A quench: `t1` taps at `a1`, then `t2` at `a2`.
+    pub fn quench(a1: f64, t1: u64, a2: f64, t2: u64) -> Vec<Segment> {
+        vec![
+            Segment {
+                amplitude: Some(a1),
+                taps: t1,
+            },
+            Segment {
+                amplitude: Some(a2),
+                taps: t2,
+            },
+        ]
+    }
+
+    /// Annealing: `taps` taps at each amplitude of [`anneal_amplitudes`].
+    pub fn anneal(from: f64, to: f64, step: f64, taps: u64) -> Vec<Segment> {
+        anneal_amplitudes(from, to, step)
+            .into_iter()
+            .map(|a| Segment {
+                amplitude: Some(a),
+                taps,
+            })
+            .collect()
+    }
+
+    /// The sequential limit, repeated `taps` times.
+    pub fn seqlimit(taps: u64) -> Vec<Segment> {
+        vec![Segment {
+            amplitude: None,
+            taps,
+        }]
+    }
+}
+
 /// Everything a run needs (written to `run.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
