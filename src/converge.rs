@@ -143,7 +143,7 @@ pub fn figure(ladders: &[(String, Option<u32>, Vec<Rung>)]) -> String {
         log_y: false,
         series: Vec::new(),
         size: (480, 360),
-        legend_low: false,
+        legend: crate::plot::Legend::Upper,
         x_infinity: None,
     };
     for (k, (shape, sides, rungs)) in ladders.iter().enumerate() {

@@ -3,7 +3,7 @@
 
 use crate::app::{Series, Summary};
 use crate::error::{Error, Result};
-use crate::plot::{Line, Marker, PALETTE, PlotSpec, SeriesSpec, compose, svg};
+use crate::plot::{Legend, Line, Marker, PALETTE, PlotSpec, SeriesSpec, compose, svg};
 use crate::render::{RenderOptions, svg as bed_svg};
 use crate::run::{RunSpec, read_spec};
 use crate::snapshot::{Snapshot, ensure_dir, write_atomic};
@@ -187,7 +187,7 @@ fn base_plot(x: &str, y: &str) -> PlotSpec {
         log_y: false,
         series: Vec::new(),
         size: (480, 360),
-        legend_low: false,
+        legend: Legend::Upper,
         x_infinity: None,
     }
 }
@@ -266,7 +266,7 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     // Fig. 1: phi against tap number for several A (pentagons).
     if !pent.is_empty() {
         let mut p = base_plot("tap", "φ");
-        p.legend_low = true;
+        p.legend = Legend::Lower;
         let mut csv = String::from("amplitude,tap,phi\n");
         for (k, pt) in pent.iter().enumerate() {
             let series = Series::read(&pt.dirs[0].join("series.csv"))?;
@@ -392,7 +392,7 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
         }
     }
     if !fig3.series.is_empty() {
-        fig3.legend_low = true;
+        fig3.legend = Legend::Middle;
         o.put(
             "fig3_phi_vs_A",
             "steady φ against A for disks and pentagons; dashed: the sequential limit",
@@ -463,7 +463,7 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
         s2.marker = Marker::None;
         p.series = vec![s1, s2];
         p.size = (560, 380);
-        p.legend_low = true;
+        p.legend = Legend::Lower;
         let main = svg(&p);
         let mut parts = vec![(0.0, 0.0, 560.0, 380.0, main)];
         let snaps: Vec<PathBuf> = q
@@ -585,7 +585,7 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
         kk += 2;
     }
     if !fig7.series.is_empty() {
-        fig7.legend_low = true;
+        fig7.legend = Legend::Lower;
         o.put(
             "fig7_anneal",
             "annealing up and down over the constant-A curve",
@@ -797,7 +797,7 @@ pub fn findings(runs: &[Finished]) -> Vec<(String, String, &'static str)> {
         })
         .collect();
     let ok5 = (!apts.is_empty()).then(|| {
-        let ra = apts.iter().map(|x| x.2.v / x.1.v).sum::<f64>() / apts.len() as f64;
+        let ra = apts.iter().map(|x| x.2.v).sum::<f64>() / apts.iter().map(|x| x.1.v).sum::<f64>();
         ra < 1.0 && apts.iter().all(|x| x.4.v < x.3.v)
     });
     let ratio = if apts.is_empty() {
@@ -805,7 +805,7 @@ pub fn findings(runs: &[Finished]) -> Vec<(String, String, &'static str)> {
     } else {
         apts.iter().map(|x| x.2.v / x.1.v).sum::<f64>() / apts.len() as f64
     };
-    rows.push(("5. Pentagons form about 40% fewer arches than disks, yet have a lower ⟨z⟩".into(), format!("arches(pentagons)/arches(disks) averaged over A: {ratio:.2} (paper: about 0.6); ⟨z⟩ disks {} vs pentagons {} (mean over A)", fmt(mean_over(&disks, |p| p.z)), fmt(mean_over(&pent, |p| p.z))), verdict(ok5)));
+    rows.push(("5. Pentagons form about 40% fewer arches than disks, yet have a lower ⟨z⟩".into(), format!("arches of pentagons over arches of disks, summed over A: {} (paper: about 0.6); ⟨z⟩ disks {} vs pentagons {} (mean over A)", if ratio.is_finite() { format!("{ratio:.2}") } else { "undefined, the disks formed no arch".into() }, fmt(mean_over(&disks, |p| p.z)), fmt(mean_over(&pent, |p| p.z))), verdict(ok5)));
     // 6.
     let biggest = |pts: &[Point], a: f64| {
         closest(pts, a).map(|p| {

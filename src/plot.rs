@@ -27,6 +27,25 @@ pub enum Line {
     Dashed,
 }
 
+/// Where a plot's legend goes (always on the right).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Legend {
+    /// Upper right.
+    #[default]
+    Upper,
+    /// Middle right.
+    Middle,
+    /// Lower right.
+    Lower,
+}
+
+/// A tick label: at most three decimals, trailing zeros dropped.
+fn tick(x: f64) -> String {
+    let s = format!("{x:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.to_string() }
+}
+
 /// One data series.
 #[derive(Clone, Debug)]
 pub struct SeriesSpec {
@@ -59,8 +78,8 @@ pub struct PlotSpec {
     pub series: Vec<SeriesSpec>,
     /// Size in pixels.
     pub size: (u32, u32),
-    /// Put the legend in the lower right corner instead of the upper right.
-    pub legend_low: bool,
+    /// Where the legend goes.
+    pub legend: Legend,
     /// Label x ticks at or beyond this value "∞" (disks plotted at the right end of an
     /// axis of polygon orders).
     pub x_infinity: Option<f64>,
@@ -164,6 +183,7 @@ fn draw(root: &DrawingArea<SVGBackend, Shift>, spec: &PlotSpec) -> Result<(), St
         chart
             .configure_mesh()
             .disable_mesh()
+            .x_label_formatter(&|x: &f64| tick(*x))
             .x_desc(&spec.x_label)
             .y_desc(&spec.y_label)
             .label_style(("sans-serif", 12))
@@ -176,12 +196,13 @@ fn draw(root: &DrawingArea<SVGBackend, Shift>, spec: &PlotSpec) -> Result<(), St
         let inf = spec.x_infinity;
         let fmt_x = move |x: &f64| match inf {
             Some(i) if *x >= i - 1e-9 => "∞".to_string(),
-            _ => format!("{x}"),
+            _ => tick(*x),
         };
         chart
             .configure_mesh()
             .disable_mesh()
             .x_label_formatter(&fmt_x)
+            .y_label_formatter(&|y: &f64| tick(*y))
             .x_desc(&spec.x_label)
             .y_desc(&spec.y_label)
             .label_style(("sans-serif", 12))
@@ -308,10 +329,10 @@ where
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 11))
-            .position(if spec.legend_low {
-                SeriesLabelPosition::LowerRight
-            } else {
-                SeriesLabelPosition::UpperRight
+            .position(match spec.legend {
+                Legend::Upper => SeriesLabelPosition::UpperRight,
+                Legend::Middle => SeriesLabelPosition::MiddleRight,
+                Legend::Lower => SeriesLabelPosition::LowerRight,
             })
             .draw()
             .map_err(err)?;
