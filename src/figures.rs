@@ -969,6 +969,22 @@ pub fn write_readme(
         s.push('\n');
         s.push_str(&sides_account(runs));
     }
+    // Point to figure sets kept in subdirectories (for example figures/sides/).
+    let mut subs: Vec<String> = std::fs::read_dir(out)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .filter(|e| e.path().join("README.md").exists())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    subs.sort();
+    if !subs.is_empty() {
+        s.push_str("\n## More figure sets\n\n");
+        for d in subs {
+            let _ = writeln!(s, "- [{d}/]({d}/README.md)");
+        }
+    }
     write_atomic(&out.join("README.md"), s.as_bytes())
 }
 
