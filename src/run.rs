@@ -604,16 +604,27 @@ pub fn run_many(
                 format!("a thread count this machine can start ({e})"),
             )
         })?;
-    pool.install(|| {
+    // Progress over runs on a terminal (each run's own bar would interleave).
+    let pb = crate::app::progress_bar(specs.len() as u64, true);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} runs  elapsed {elapsed}  ETA {eta}",
+    ) {
+        pb.set_style(style);
+    }
+    let out = pool.install(|| {
         specs
             .par_iter()
             .map(|(s, dir)| {
-                if resume_existing && read_spec(dir).is_ok_and(|old| &old == s) {
+                let r = if resume_existing && read_spec(dir).is_ok_and(|old| &old == s) {
                     resume(dir, false)
                 } else {
                     run(s, dir, false)
-                }
+                };
+                pb.inc(1);
+                r
             })
             .collect()
-    })
+    });
+    pb.finish_and_clear();
+    out
 }
