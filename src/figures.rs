@@ -957,7 +957,7 @@ pub fn write_readme(
     if !frozen.is_empty() {
         let _ = write!(
             s,
-            "\n## Frozen configurations\n\nIn these runs φ did not change over the averaged taps (standard deviation below {FROZEN_STD:e}): the bed returned to the same configuration tap after tap, a fixed point of the tap. With the model's plain PMDM every grain falls delta per sweep, so an expanded bed contracts back in lockstep and each grain lands where it was; only the wall shake can change the structure, and shaken grains often roll back into their own pocket. Their error bars are therefore not a statistical uncertainty. `--step-noise` (random step lengths) breaks the lockstep.\n\n{}\n",
+            "\n## Frozen configurations\n\nIn these runs φ did not change over the averaged taps (standard deviation below {FROZEN_STD:e}): the bed returned to the same configuration tap after tap, a fixed point of the tap. An expanded bed falls back in order: a grain's supporters are below it and land first, so it lands on them where it was. Only the wall shake can change the structure, and shaken grains often roll back into their own pocket. Their error bars are therefore not a statistical uncertainty. Random step lengths (`--step-noise`) do not prevent it: the supporters still land first.\n\n{}\n",
             frozen
                 .iter()
                 .map(|f| format!("- {f}"))
