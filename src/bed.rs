@@ -504,6 +504,33 @@ impl<G: Grain> Bed<G> {
         !moved
     }
 
+    /// True when `pred` holds for every grain a fall of grain `i` by at most `limit` could
+    /// meet or whose contacts it could have (the region [`Bed::step`] searches).
+    pub fn all_in_fall_region(
+        &mut self,
+        i: usize,
+        limit: f64,
+        pred: impl Fn(usize) -> bool,
+    ) -> bool {
+        let g = &self.grains[i];
+        let (x0, x1) = g.x_extent();
+        let (y0, y1) = g.y_extent();
+        let reach = self.grid.cell();
+        let mut ok = true;
+        self.grid.for_each_in(
+            x0 - reach,
+            y0 - limit - reach,
+            x1 + reach,
+            y1 + reach,
+            |j| {
+                if j != i && ok && !pred(j) {
+                    ok = false;
+                }
+            },
+        );
+        ok
+    }
+
     /// True when the neighbour grid bins every grain in the cell of its centre.
     pub fn grid_is_consistent(&self) -> bool {
         self.grains.iter().enumerate().all(|(i, g)| {

@@ -180,6 +180,7 @@ impl Campaign {
                 delta: k(|x| x.delta, 0.01),
                 max_sweeps: r.keys.max_sweeps.or(file.defaults.max_sweeps).unwrap_or(0),
                 step_noise: k(|x| x.step_noise, 0.0),
+                engine: Default::default(),
                 schedule: Vec::new(),
                 from: None,
                 last: r.keys.last.or(file.defaults.last).unwrap_or(1000),

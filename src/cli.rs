@@ -233,6 +233,15 @@ fn parse_crop(s: &str) -> Result<(f64, f64, f64, f64), String> {
     }
 }
 
+/// The deposition engines, as the command line names them.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EngineArg {
+    /// The plain sweep.
+    Reference,
+    /// Lockstep free falls without tests.
+    Fast,
+}
+
 /// Options shared by every run: PMDM, outputs, checkpoints.
 #[derive(Args, Debug, Clone)]
 pub struct RunArgs {
@@ -246,6 +255,10 @@ pub struct RunArgs {
     /// 0 is the model's plain PMDM.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub step_noise: f64,
+    /// Deposition engine: reference (the plain sweep) or fast (skips the tests of grains
+    /// falling in lockstep with everything around them; equal up to round-off).
+    #[arg(long, value_enum, default_value = "reference")]
+    pub engine: EngineArg,
     /// Final taps (of each amplitude) averaged in summary.json.
     #[arg(long, default_value_t = 1000)]
     pub last: usize,
@@ -281,6 +294,10 @@ impl RunArgs {
             delta: self.delta,
             max_sweeps: self.max_sweeps,
             step_noise: self.step_noise,
+            engine: match self.engine {
+                EngineArg::Reference => archtap::engine::tap::Engine::Reference,
+                EngineArg::Fast => archtap::engine::tap::Engine::Fast,
+            },
             schedule,
             from: self.from.clone(),
             last: self.last,

@@ -100,6 +100,9 @@ pub struct RunSpec {
     /// PMDM step noise (0: the model's plain PMDM); see [`TapParams::step_noise`].
     #[serde(default)]
     pub step_noise: f64,
+    /// Deposition engine; see [`crate::engine::tap::Engine`].
+    #[serde(default)]
+    pub engine: crate::engine::tap::Engine,
     /// The taps, in order.
     pub schedule: Vec<Segment>,
     /// Start from this snapshot instead of a fresh deposit.
@@ -133,6 +136,7 @@ impl RunSpec {
                     delta: self.delta,
                     max_sweeps: self.max_sweeps,
                     step_noise: self.step_noise,
+                    engine: self.engine,
                 }
                 .validate()?;
             }
@@ -149,6 +153,7 @@ impl RunSpec {
             delta: self.delta,
             max_sweeps: self.max_sweeps,
             step_noise: self.step_noise,
+            engine: self.engine,
         }
         .validate()?;
         if self.last == 0 {
@@ -326,6 +331,7 @@ impl ShapeVisitor for Runner<'_> {
                         delta: spec.delta,
                         max_sweeps: spec.max_sweeps,
                         step_noise: spec.step_noise,
+                        engine: spec.engine,
                     };
                     tap(&mut bed, &p, params.seed, number)?
                 }

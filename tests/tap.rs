@@ -196,3 +196,36 @@ fn steady_phi_converges_as_delta_halves() {
         "phi {a} {b} {c}: the change does not shrink"
     );
 }
+
+#[test]
+fn the_fast_engine_reproduces_the_reference() {
+    use archtap::engine::tap::Engine;
+    fn both<G: Grain>(bed: Bed<G>, a: f64) {
+        let run = |engine: Engine| {
+            let mut b = bed.clone();
+            let p = TapParams {
+                amplitude: a,
+                delta: 0.02,
+                engine,
+                ..Default::default()
+            };
+            let stats: Vec<_> = (1..=4).map(|k| tap(&mut b, &p, 6, k).unwrap()).collect();
+            (b, stats)
+        };
+        let (r, rs) = run(Engine::Reference);
+        let (f, fs) = run(Engine::Fast);
+        assert_eq!(rs, fs, "tap statistics differ");
+        for i in 0..r.len() {
+            let (p, q) = (r.grain(i).pose(), f.grain(i).pose());
+            assert!(
+                (p.x - q.x).abs() < 1e-9 && (p.y - q.y).abs() < 1e-9,
+                "grain {i}: {p:?} vs {q:?}"
+            );
+            assert_eq!(r.supports(i), f.supports(i), "grain {i}");
+        }
+    }
+    let p = small();
+    both(deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap(), 1.5);
+    both(polygon_bed(5, &p), 3.0);
+    both(polygon_bed(3, &p), 1.2);
+}

@@ -28,6 +28,24 @@ pub struct TapParams {
     /// in which every grain falls delta per sweep.
     #[serde(default)]
     pub step_noise: f64,
+    /// Deposition engine (default: the plain sweep).
+    #[serde(default)]
+    pub engine: Engine,
+}
+
+/// How the PMDM is computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Engine {
+    /// The plain sweep: every grain tested every sweep (resting grains only when something
+    /// moved near them, which gives the same result).
+    #[default]
+    Reference,
+    /// As the reference, but a grain falling freely in lockstep with everything around it
+    /// (every grain in its search region has been falling a full delta at every visit since
+    /// the grain was last tested) falls without tests: its surroundings are the same,
+    /// translated. Equal to the reference up to round-off.
+    Fast,
 }
 
 impl Default for TapParams {
@@ -37,6 +55,7 @@ impl Default for TapParams {
             delta: 0.01,
             max_sweeps: 0,
             step_noise: 0.0,
+            engine: Engine::Reference,
         }
     }
 }
@@ -185,7 +204,7 @@ pub fn shake<G: Grain>(bed: &mut Bed<G>, amplitude: f64, seed: u64, tap: u64) ->
 /// come from: its test is a function of those poses alone, so skipping it changes nothing.
 /// Returns (sweeps, moves).
 pub fn pmdm<G: Grain>(bed: &mut Bed<G>, delta: f64, max_sweeps: u64) -> Result<(u64, u64)> {
-    pmdm_with(bed, delta, max_sweeps, None)
+    pmdm_with(bed, delta, max_sweeps, None, Engine::Reference)
 }
 
 /// Step noise of one deposition: its fraction f and the key of its draws.
@@ -205,6 +224,7 @@ pub fn pmdm_with<G: Grain>(
     delta: f64,
     max_sweeps: u64,
     noise: Option<StepNoise>,
+    engine: Engine,
 ) -> Result<(u64, u64)> {
     let cap = if max_sweeps > 0 {
         max_sweeps
@@ -216,14 +236,33 @@ pub fn pmdm_with<G: Grain>(
     let mut rested_at: Vec<Option<u64>> = vec![None; n];
     let mut order = Vec::new();
     let mut moves = 0u64;
+    // Fast engine: logical time of each visit; since when each grain has been falling a
+    // full delta at every visit (None: it is not); when it was last tested.
+    let lockstep = engine == Engine::Fast && noise.is_none_or(|n| n.fraction == 0.0);
+    let mut now = 0u64;
+    let mut streak: Vec<Option<u64>> = vec![None; n];
+    let mut tested_at: Vec<u64> = vec![0; n];
     for sweep in 1..=cap {
         by_height(bed, &mut order);
         let mut moved_any = false;
         for &i in &order {
+            now += 1;
             if let Some(t) = rested_at[i]
                 && !bed.moved_near_since(i, t)
             {
                 continue;
+            }
+            if lockstep && let Some(since) = streak[i] {
+                let t0 = tested_at[i];
+                if since <= t0
+                    && bed.all_in_fall_region(i, delta, |j| streak[j].is_some_and(|s| s <= t0))
+                {
+                    let p = bed.grain(i).pose();
+                    bed.set_pose(i, p.translated(v2(0.0, -delta)));
+                    moved_any = true;
+                    moves += 1;
+                    continue;
+                }
             }
             let limit = match noise {
                 Some(n) if n.fraction > 0.0 => {
@@ -239,7 +278,16 @@ pub fn pmdm_with<G: Grain>(
                 _ => delta,
             };
             let before = bed.clock();
-            match bed.step(i, Some(limit))? {
+            let step = bed.step(i, Some(limit))?;
+            if lockstep {
+                tested_at[i] = now;
+                if step == Step::Fell(limit) {
+                    streak[i].get_or_insert(now);
+                } else {
+                    streak[i] = None;
+                }
+            }
+            match step {
                 Step::Rest | Step::Wedged => rested_at[i] = Some(before),
                 Step::Fell(_) | Step::Rolled(_) => {
                     rested_at[i] = None;
@@ -265,7 +313,7 @@ pub fn tap<G: Grain>(bed: &mut Bed<G>, p: &TapParams, seed: u64, tap: u64) -> Re
         seed,
         tap,
     };
-    let (sweeps, moves) = pmdm_with(bed, p.delta, p.max_sweeps, Some(noise))?;
+    let (sweeps, moves) = pmdm_with(bed, p.delta, p.max_sweeps, Some(noise), p.engine)?;
     Ok(TapStats {
         lifts,
         shake_accepted,
