@@ -2,6 +2,7 @@
 //! `cargo bench --bench tap`; the setup prints the elementary moves per tap.
 
 use archtap::bed::Bed;
+use archtap::engine::tap::Engine;
 use archtap::engine::{DepositParams, TapParams, deposit, tap};
 use archtap::grain::{Disk, Grain, Polygon, PolygonKind};
 use archtap::shape::ShapeSpec;

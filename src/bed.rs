@@ -504,6 +504,23 @@ impl<G: Grain> Bed<G> {
         !moved
     }
 
+    /// Writes into `out` every grain whose circumcircle comes within the tolerance of grain
+    /// `i`'s, with its pose: the only grains that can be in contact with it.
+    pub fn near_poses(&mut self, i: usize, out: &mut Vec<(u32, Pose)>) {
+        out.clear();
+        let near = self.neighbours(i);
+        let g = &self.grains[i];
+        let c = g.pose().centre();
+        for &j in &near {
+            let o = &self.grains[j];
+            let p = o.pose();
+            if (p.centre() - c).norm() - g.radius() - o.radius() <= self.tol {
+                out.push((j as u32, p));
+            }
+        }
+        self.near_buf = near;
+    }
+
     /// True when `pred` holds for every grain a fall of grain `i` by at most `limit` could
     /// meet or whose contacts it could have (the region [`Bed::step`] searches).
     pub fn all_in_fall_region(

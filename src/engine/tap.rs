@@ -234,6 +234,9 @@ pub fn pmdm_with<G: Grain>(
     let n = bed.len();
     // Clock reading at which each grain was last found at rest (None: must be tested).
     let mut rested_at: Vec<Option<u64>> = vec![None; n];
+    // The grains that could touch each resting grain, with their poses, when last tested.
+    let mut rest_near: Vec<Vec<(u32, crate::geom::Pose)>> = vec![Vec::new(); n];
+    let mut scratch = Vec::new();
     let mut order = Vec::new();
     let mut moves = 0u64;
     // Fast engine: logical time of each visit; since when each grain has been falling a
@@ -247,10 +250,18 @@ pub fn pmdm_with<G: Grain>(
         let mut moved_any = false;
         for &i in &order {
             now += 1;
-            if let Some(t) = rested_at[i]
-                && !bed.moved_near_since(i, t)
-            {
-                continue;
+            if let Some(t) = rested_at[i] {
+                if !bed.moved_near_since(i, t) {
+                    continue;
+                }
+                // Something moved in the cells around: the test of a resting grain depends
+                // only on its contacts, so if no grain that could touch it moved, nothing
+                // changed.
+                bed.near_poses(i, &mut scratch);
+                if scratch == rest_near[i] {
+                    rested_at[i] = Some(bed.clock());
+                    continue;
+                }
             }
             if lockstep && let Some(since) = streak[i] {
                 let t0 = tested_at[i];
@@ -288,7 +299,10 @@ pub fn pmdm_with<G: Grain>(
                 }
             }
             match step {
-                Step::Rest | Step::Wedged => rested_at[i] = Some(before),
+                Step::Rest | Step::Wedged => {
+                    rested_at[i] = Some(before);
+                    bed.near_poses(i, &mut rest_near[i]);
+                }
                 Step::Fell(_) | Step::Rolled(_) => {
                     rested_at[i] = None;
                     moved_any = true;
