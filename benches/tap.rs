@@ -1,4 +1,4 @@
-//! One tap of a 1000-grain bed at A = 1.5, delta = 0.01, from a tapped bed.
+//! One tap of a 1000-grain bed at delta = 0.01, from a tapped bed, for both engines.
 //! `cargo bench --bench tap`; the setup prints the elementary moves per tap.
 
 use archtap::bed::Bed;
@@ -28,26 +28,37 @@ fn bench_tap(c: &mut Criterion) {
         delta: 0.01,
         ..Default::default()
     };
-    let mut g = c.benchmark_group("tap 1000 A=1.5 delta=0.01");
-    g.sample_size(10);
     let disks = tapped::<Disk>(&ShapeSpec::disk(), (), &p);
-    g.bench_function("disks", |b| {
-        b.iter_batched(
-            || disks.clone(),
-            |mut bed| tap(&mut bed, &p, 1, 6).unwrap(),
-            BatchSize::LargeInput,
-        )
-    });
     let spec = ShapeSpec::polygon(5).unwrap();
     let pent = tapped::<Polygon>(&spec, PolygonKind::new(5).unwrap(), &p);
-    g.bench_function("pentagons", |b| {
-        b.iter_batched(
-            || pent.clone(),
-            |mut bed| tap(&mut bed, &p, 1, 6).unwrap(),
-            BatchSize::LargeInput,
-        )
-    });
-    g.finish();
+    for (name, engine, a) in [
+        ("reference", Engine::Reference, 1.5),
+        ("fast", Engine::Fast, 1.5),
+        ("fast A=3", Engine::Fast, 3.0),
+    ] {
+        let q = TapParams {
+            engine,
+            amplitude: a,
+            ..p.clone()
+        };
+        let mut g = c.benchmark_group(format!("tap 1000 delta=0.01 {name}"));
+        g.sample_size(10);
+        g.bench_function("disks", |b| {
+            b.iter_batched(
+                || disks.clone(),
+                |mut bed| tap(&mut bed, &q, 1, 6).unwrap(),
+                BatchSize::LargeInput,
+            )
+        });
+        g.bench_function("pentagons", |b| {
+            b.iter_batched(
+                || pent.clone(),
+                |mut bed| tap(&mut bed, &q, 1, 6).unwrap(),
+                BatchSize::LargeInput,
+            )
+        });
+        g.finish();
+    }
 }
 
 criterion_group!(benches, bench_tap);
