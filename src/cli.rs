@@ -257,7 +257,7 @@ pub struct RunArgs {
     pub step_noise: f64,
     /// Deposition engine: reference (the plain sweep) or fast (skips the tests of grains
     /// falling in lockstep with everything around them; equal up to round-off).
-    #[arg(long, value_enum, default_value = "reference")]
+    #[arg(long, value_enum, default_value = "fast")]
     pub engine: EngineArg,
     /// Final taps (of each amplitude) averaged in summary.json.
     #[arg(long, default_value_t = 1000)]

@@ -200,7 +200,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     delta: 0.01,
                     max_sweeps: 0,
                     step_noise: 0.0,
-                    engine: archtap::engine::tap::Engine::Reference,
+                    engine: archtap::engine::tap::Engine::Fast,
                     schedule: Segment::constant(amplitude, taps),
                     from: None,
                     last: 1,

@@ -129,8 +129,24 @@ fn sequential_limit_matches<G: Grain>(mut start: Bed<G>, delta: f64) {
     for &i in &order {
         seq.settle(i).unwrap();
     }
+    let mut fast = start.clone();
+    archtap::engine::tap::pmdm_with(
+        &mut fast,
+        delta,
+        0,
+        None,
+        archtap::engine::tap::Engine::Fast,
+    )
+    .unwrap();
     let mut pm = start;
     pmdm(&mut pm, delta, 0).unwrap();
+    for i in 0..pm.len() {
+        assert_eq!(
+            pm.grain(i).pose(),
+            fast.grain(i).pose(),
+            "fast engine, grain {i}"
+        );
+    }
     for i in 0..pm.len() {
         let (a, b) = (pm.grain(i).pose(), seq.grain(i).pose());
         assert!(

@@ -28,7 +28,7 @@ pub struct TapParams {
     /// in which every grain falls delta per sweep.
     #[serde(default)]
     pub step_noise: f64,
-    /// Deposition engine (default: the plain sweep).
+    /// Deposition engine (default: fast).
     #[serde(default)]
     pub engine: Engine,
 }
@@ -37,14 +37,15 @@ pub struct TapParams {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Engine {
-    /// The plain sweep: every grain tested every sweep (resting grains only when something
-    /// moved near them, which gives the same result).
-    #[default]
+    /// The plain sweep: every grain tested every sweep (resting grains only when a grain
+    /// that could touch them moved, which gives the same result).
     Reference,
     /// As the reference, but a grain falling freely in lockstep with everything around it
     /// (every grain in its search region has been falling a full delta at every visit since
     /// the grain was last tested) falls without tests: its surroundings are the same,
-    /// translated. Equal to the reference up to round-off.
+    /// translated. Equal to the reference up to round-off (identical on every seeded run
+    /// tested). The default.
+    #[default]
     Fast,
 }
 
@@ -55,7 +56,7 @@ impl Default for TapParams {
             delta: 0.01,
             max_sweeps: 0,
             step_noise: 0.0,
-            engine: Engine::Reference,
+            engine: Engine::Fast,
         }
     }
 }
