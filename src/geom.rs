@@ -114,6 +114,10 @@ pub fn entering_root(alpha: f64, beta: f64, gamma: f64) -> Option<f64> {
     // alpha cos t + beta sin t = rho cos(t - phi0), with phi0 = atan2(beta, alpha).
     // rho cos(t - phi0) = -gamma; derivative -rho sin(t - phi0) < 0 needs sin(t - phi0) > 0,
     // so t - phi0 = +acos(-gamma / rho).
+    // Cheap rejection first: no crossing when gamma^2 >= alpha^2 + beta^2.
+    if gamma * gamma >= alpha * alpha + beta * beta {
+        return None;
+    }
     let rho = alpha.hypot(beta);
     if rho <= 0.0 || gamma.abs() >= rho {
         return None;

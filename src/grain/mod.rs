@@ -68,6 +68,24 @@ pub struct Cone {
 /// slides along the other body and is not blocked.
 pub const CONE_ANGLE_TOL: f64 = 1e-8;
 
+/// A number that increases with the angle atan2(s, c) over (-pi, pi], without trigonometry
+/// (the "diamond angle" scaled to [-2, 2]).
+#[inline]
+fn pseudo_angle(s: f64, c: f64) -> f64 {
+    let d = s.abs() + c.abs();
+    if d == 0.0 {
+        return 0.0;
+    }
+    let t = s / d;
+    if c >= 0.0 {
+        t
+    } else if s >= 0.0 {
+        2.0 - t
+    } else {
+        -2.0 - t
+    }
+}
+
 /// Speed (diameters per unit of motion) below which a contact point counts as not moving:
 /// in a rotation at unit angular speed, points closer than this to the pivot.
 pub const STILL_SPEED: f64 = 1e-9;
@@ -87,7 +105,7 @@ impl Cone {
         let mut lo = (f64::INFINITY, dirs[0]);
         let mut hi = (f64::NEG_INFINITY, dirs[0]);
         for &d in dirs {
-            let psi = cross(r, d).atan2(r.dot(&d));
+            let psi = pseudo_angle(cross(r, d), r.dot(&d));
             if psi < lo.0 {
                 lo = (psi, d);
             }

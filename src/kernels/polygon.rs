@@ -378,6 +378,11 @@ pub fn rotate_toi(
             }
             for k in 0..q.n() {
                 let (e0, e1, n) = q.edge(k);
+                // A circle about the pivot that encloses the whole edge never meets it.
+                let far = (e0 - pivot).norm_squared().max((e1 - pivot).norm_squared());
+                if lever * lever > far + 2.0 * tol * lever + tol * tol {
+                    continue;
+                }
                 if let Some(t) = turning_point_root(w, pivot, sp, e0, n, tol)
                     && t <= best
                     && on_segment(pivot + rotate(u, sp * t), e0, e1)
