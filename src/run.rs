@@ -14,9 +14,7 @@
 
 use crate::app::{SERIES_COLUMNS, Series, Summary, series_row};
 use crate::bed::Bed;
-use crate::engine::{
-    DepositParams, ShapeVisitor, TapParams, deposit, dispatch, fill_sequentially, tap,
-};
+use crate::engine::{DepositParams, ShapeVisitor, TapParams, deposit, dispatch, tap};
 use crate::error::{Error, Result};
 use crate::geom::Pose;
 use crate::grain::Grain;
@@ -219,7 +217,6 @@ pub fn sequential_limit<G: Grain>(bed: &mut Bed<G>) -> Result<()> {
     for &i in &order {
         bed.settle(i)?;
     }
-    let _ = fill_sequentially::<G>;
     Ok(())
 }
 

@@ -25,6 +25,7 @@ struct ShapeFile {
     name: String,
     kind: String,
     sides: Option<u32>,
+    /// Accepted for people reading the file; not used by the program.
     #[allow(dead_code)]
     description: Option<String>,
 }
