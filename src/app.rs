@@ -159,7 +159,8 @@ impl Series {
 
     /// Parses the text of a series file.
     pub fn parse(text: &str, path: &Path) -> Result<Series> {
-        let bad = |line: usize, msg: String| Error::Snapshot {
+        let bad = |line: usize, msg: String| Error::RunFile {
+            what: "series",
             path: path.to_path_buf(),
             msg: format!("line {line}: {msg}"),
         };

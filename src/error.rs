@@ -43,6 +43,16 @@ pub enum Error {
         /// What is wrong.
         msg: String,
     },
+    /// A run file (series.csv, run.json, summary.json, checkpoint.json) that is not valid.
+    #[error("{what} {path}: {msg}")]
+    RunFile {
+        /// Which file it is ("series", "run specification", ...).
+        what: &'static str,
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        msg: String,
+    },
     /// A snapshot that cannot be read or is not valid.
     #[error("snapshot {path}: {msg}")]
     Snapshot {

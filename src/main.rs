@@ -69,11 +69,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             jobs,
             run,
         } => {
-            let jobs =
-                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            if jobs == 0 {
-                return Err(Error::param("--jobs", jobs, "an integer >= 1").into());
-            }
+            let jobs = jobs_or_cores(jobs)?;
             let dir = run.dir();
             let resume = run.resume.is_some();
             let summaries = if resume {
@@ -124,11 +120,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             jobs,
         } => {
-            let jobs =
-                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            if jobs == 0 {
-                return Err(Error::param("--jobs", jobs, "an integer >= 1").into());
-            }
+            let jobs = jobs_or_cores(jobs)?;
             let (root, command) = match from {
                 Some(dir) => {
                     let cmd = format!(
@@ -250,6 +242,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// `--jobs`: the given count (at least 1), or the number of cores.
+fn jobs_or_cores(jobs: Option<usize>) -> Result<usize, Error> {
+    match jobs {
+        Some(0) => Err(Error::param("--jobs", 0, "an integer >= 1")),
+        Some(j) => Ok(j),
+        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+    }
 }
 
 fn protocol(run: &cli::RunArgs, spec: archtap::run::RunSpec) -> anyhow::Result<()> {

@@ -422,7 +422,8 @@ pub fn run(spec: &RunSpec, out: &Path, progress: bool) -> Result<Summary> {
 pub fn read_spec(dir: &Path) -> Result<RunSpec> {
     let path = dir.join("run.json");
     let text = std::fs::read_to_string(&path).map_err(io_err("cannot read --resume run", &path))?;
-    serde_json::from_str(&text).map_err(|e| Error::Snapshot {
+    serde_json::from_str(&text).map_err(|e| Error::RunFile {
+        what: "run specification",
         path: path.clone(),
         msg: e.to_string(),
     })
@@ -443,7 +444,8 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary> {
     if is_complete(dir) {
         let path = dir.join("summary.json");
         let text = std::fs::read_to_string(&path).map_err(io_err("cannot read", &path))?;
-        return serde_json::from_str(&text).map_err(|e| Error::Snapshot {
+        return serde_json::from_str(&text).map_err(|e| Error::RunFile {
+            what: "summary",
             path,
             msg: e.to_string(),
         });
@@ -451,12 +453,14 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary> {
     let cp_path = dir.join("checkpoint.json");
     let cp = match std::fs::read_to_string(&cp_path) {
         Ok(text) => {
-            let cp: Checkpoint = serde_json::from_str(&text).map_err(|e| Error::Snapshot {
+            let cp: Checkpoint = serde_json::from_str(&text).map_err(|e| Error::RunFile {
+                what: "checkpoint",
                 path: cp_path.clone(),
                 msg: e.to_string(),
             })?;
             if cp.schema != CHECKPOINT_SCHEMA {
-                return Err(Error::Snapshot {
+                return Err(Error::RunFile {
+                    what: "checkpoint",
                     path: cp_path,
                     msg: format!("schema is '{}', expected '{CHECKPOINT_SCHEMA}'", cp.schema),
                 });

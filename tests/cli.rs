@@ -1,14 +1,9 @@
 //! The command line: outputs, reproducibility and bad input (exit status 2, no partial file).
 
 use std::path::Path;
-use std::process::Command;
 
-fn archtap(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_archtap"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+mod common;
+use common::archtap;
 
 fn tmp() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()

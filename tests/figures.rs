@@ -1,13 +1,7 @@
 //! A miniature campaign end to end: runs, figures, findings; campaign validation.
 
-use std::process::Command;
-
-fn archtap(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_archtap"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+mod common;
+use common::archtap;
 
 const MINI: &str = r#"
 name = "mini"
@@ -149,7 +143,11 @@ fn a_miniature_campaign_renders_every_figure_with_its_data() {
     }
     // Reusing finished runs: a second call runs nothing and writes the same figures.
     let before = std::fs::read(out.join("fig3_phi_vs_A.svg")).unwrap();
-    let t = std::time::Instant::now();
+    let run_file = runs
+        .join("pentagon-constant")
+        .join("A1.700-s1")
+        .join("final.json");
+    let stamp = std::fs::metadata(&run_file).unwrap().modified().unwrap();
     let o = archtap(&[
         "figures",
         "--campaign",
@@ -160,7 +158,11 @@ fn a_miniature_campaign_renders_every_figure_with_its_data() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success());
-    assert!(t.elapsed().as_secs_f64() < 5.0);
+    assert_eq!(
+        std::fs::metadata(&run_file).unwrap().modified().unwrap(),
+        stamp,
+        "a finished run was run again"
+    );
     assert_eq!(
         std::fs::read(out.join("fig3_phi_vs_A.svg")).unwrap(),
         before

@@ -3,24 +3,10 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
+
+mod common;
+use common::{archtap, archtap_ok};
 use std::time::{Duration, Instant};
-
-fn archtap(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_archtap"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = archtap(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 /// Every file below `dir`, by relative path.
 fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
@@ -69,7 +55,7 @@ fn a_run_killed_at_random_moments_and_resumed_ends_byte_identical() {
     let mut args = RUN.to_vec();
     args.extend_from_slice(&["--out", whole.to_str().unwrap()]);
     let t0 = Instant::now();
-    ok(&args);
+    archtap_ok(&args);
     let full = t0.elapsed();
     let reference = files(&whole);
     assert!(
@@ -89,7 +75,7 @@ fn a_run_killed_at_random_moments_and_resumed_ends_byte_identical() {
         std::thread::sleep(Duration::from_secs_f64(full.as_secs_f64() * frac));
         let _ = child.kill();
         let _ = child.wait();
-        ok(&["tap", "--resume", dir.to_str().unwrap()]);
+        archtap_ok(&["tap", "--resume", dir.to_str().unwrap()]);
         let got = files(&dir);
         assert_eq!(
             got.keys().collect::<Vec<_>>(),
@@ -104,7 +90,7 @@ fn a_run_killed_at_random_moments_and_resumed_ends_byte_identical() {
         }
     }
     // Resuming a finished run changes nothing.
-    ok(&["tap", "--resume", whole.to_str().unwrap()]);
+    archtap_ok(&["tap", "--resume", whole.to_str().unwrap()]);
     assert_eq!(files(&whole), reference);
 }
 
@@ -113,7 +99,7 @@ fn sweeps_do_not_depend_on_the_number_of_jobs() {
     let d = tempfile::tempdir().unwrap();
     let run = |name: &str, jobs: &str| {
         let out = d.path().join(name);
-        ok(&[
+        archtap_ok(&[
             "sweep",
             "--shape",
             "disk",
@@ -160,7 +146,7 @@ fn anneal_quench_and_sequential_limit_schedules() {
     ];
     args.extend_from_slice(&base);
     args.extend_from_slice(&["--out", an.to_str().unwrap()]);
-    ok(&args);
+    archtap_ok(&args);
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(an.join("summary.json")).unwrap()).unwrap();
     let amps: Vec<f64> = s["segments"]
@@ -191,7 +177,7 @@ fn anneal_quench_and_sequential_limit_schedules() {
     ];
     args.extend_from_slice(&base);
     args.extend_from_slice(&["--out", q.to_str().unwrap()]);
-    ok(&args);
+    archtap_ok(&args);
     assert!(
         q.join("snapshots/tap-000004.json").exists()
             && q.join("snapshots/tap-000007.json").exists()
@@ -205,7 +191,7 @@ fn anneal_quench_and_sequential_limit_schedules() {
     let mut args = vec!["seqlimit", "--taps", "3"];
     args.extend_from_slice(&base);
     args.extend_from_slice(&["--out", sl.to_str().unwrap()]);
-    ok(&args);
+    archtap_ok(&args);
     let series = std::fs::read_to_string(sl.join("series.csv")).unwrap();
     for row in series.lines().skip(1) {
         let f: Vec<&str> = row.split(',').collect();
@@ -244,7 +230,7 @@ fn bad_protocol_input_exits_2() {
 fn converge_reports_each_step_against_the_limit() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("conv");
-    let text = ok(&[
+    let text = archtap_ok(&[
         "converge",
         "--grains",
         "70",

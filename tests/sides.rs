@@ -6,7 +6,6 @@ use archtap::geom::{Vec2, v2};
 use archtap::grain::Grain;
 use common::*;
 use std::f64::consts::PI;
-use std::process::Command;
 
 #[test]
 fn many_sided_kernels_converge_to_the_disks_like_one_over_n_squared() {
@@ -57,27 +56,23 @@ fn many_sided_kernels_converge_to_the_disks_like_one_over_n_squared() {
 
 fn steady_phi(shape: &str, dir: &std::path::Path) -> (f64, f64) {
     let out = dir.join(shape.replace(':', "_"));
-    let o = Command::new(env!("CARGO_BIN_EXE_archtap"))
-        .args([
-            "tap",
-            "--shape",
-            shape,
-            "--grains",
-            "150",
-            "--width",
-            "8",
-            "--taps",
-            "30",
-            "--delta",
-            "0.05",
-            "--last",
-            "20",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    archtap_ok(&[
+        "tap",
+        "--shape",
+        shape,
+        "--grains",
+        "150",
+        "--width",
+        "8",
+        "--taps",
+        "30",
+        "--delta",
+        "0.05",
+        "--last",
+        "20",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     (

@@ -3,7 +3,8 @@
 
 mod common;
 
-use archtap::bed::{Bed, Owner};
+use archtap::arches::{find_arches, grain_supports};
+use archtap::bed::Bed;
 use archtap::engine::tap::{expand, pmdm};
 use archtap::engine::{DepositParams, TapParams, deposit, tap};
 use archtap::geom::Pose;
@@ -21,18 +22,7 @@ fn small() -> DepositParams {
 }
 
 fn mutual_pairs<G: Grain>(bed: &Bed<G>) -> usize {
-    let mut n = 0;
-    for i in 0..bed.len() {
-        for o in bed.supports(i) {
-            if let Owner::Grain(j) = *o
-                && j > i
-                && bed.supports(j).contains(&Owner::Grain(i))
-            {
-                n += 1;
-            }
-        }
-    }
-    n
+    find_arches(&grain_supports(bed)).pairs.len()
 }
 
 fn tap_and_check<G: Grain>(mut bed: Bed<G>, a: f64, delta: f64, taps: u64) -> Bed<G> {

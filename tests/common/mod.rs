@@ -8,6 +8,25 @@ use archtap::shape::ShapeSpec;
 
 pub const TOL: f64 = 1e-9;
 
+/// Runs the archtap binary with `args`.
+pub fn archtap(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_archtap"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// Runs the archtap binary, asserts success, returns its standard output.
+pub fn archtap_ok(args: &[&str]) -> String {
+    let o = archtap(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
 pub fn poly(n: u32, r: f64, x: f64, y: f64, angle: f64) -> Polygon {
     Polygon::make(&PolygonKind::new(n).unwrap(), r, Pose::new(x, y, angle))
 }
