@@ -180,6 +180,59 @@ impl<G: Grain> Bed<G> {
             .relocate(i, (old.x, old.y), (pose.x, pose.y), self.clock);
     }
 
+    /// Takes grain `i` out of the neighbour grid: no query sees it until [`Bed::attach`].
+    /// Used by the fast PMDM for grains falling with a rigid free-falling group, which
+    /// nothing in the grid can touch (their clearance is kept above every move's reach).
+    pub fn detach(&mut self, i: usize) {
+        let p = self.grains[i].pose();
+        self.grid.remove(i, p.x, p.y);
+    }
+
+    /// Puts detached grain `i` back into the neighbour grid at `pose`.
+    pub fn attach(&mut self, i: usize, pose: Pose) {
+        self.grains[i].set_pose(pose);
+        self.clock += 1;
+        self.grid.insert(i, pose.x, pose.y);
+    }
+
+    /// Sets the pose of detached grain `i` (the grid is not touched).
+    pub fn set_detached_pose(&mut self, i: usize, pose: Pose) {
+        self.grains[i].set_pose(pose);
+    }
+
+    /// Calls `f(j, gap)` with the exact gap (diameters) to grain `i` of every grain `j` in
+    /// the grid whose circumcircle comes within `radius` of grain `i`'s (grain `i` itself
+    /// need not be in the grid). Returns the gap to the floor. Walls are not considered.
+    pub fn gaps_within(&self, i: usize, radius: f64, mut f: impl FnMut(usize, f64)) -> f64 {
+        let g = &self.grains[i];
+        let c = g.pose().centre();
+        let reach = radius + self.grid.cell();
+        self.grid
+            .for_each_in(c.x - reach, c.y - reach, c.x + reach, c.y + reach, |j| {
+                if j == i {
+                    return;
+                }
+                let o = &self.grains[j];
+                if (o.pose().centre() - c).norm() - g.radius() - o.radius() < radius {
+                    f(j, g.gap(o));
+                }
+            });
+        -g.boundary_overlap(Boundary::Floor)
+    }
+
+    /// Calls `f(j)` for every grain in the grid whose centre lies in the cells around (and
+    /// including) the cell of `(x, y)`: every grain that can touch a grain centred there.
+    pub fn for_each_around(&self, x: f64, y: f64, f: impl FnMut(usize)) {
+        let h = self.grid.cell();
+        self.grid.for_each_in(x - h, y - h, x + h, y + h, f);
+    }
+
+    /// Side of the neighbour grid's cells (diameters): at least the largest grain diameter
+    /// plus twice the contact tolerance.
+    pub fn cell(&self) -> f64 {
+        self.grid.cell()
+    }
+
     /// The move clock: incremented by every change of pose.
     pub fn clock(&self) -> u64 {
         self.clock
@@ -519,33 +572,6 @@ impl<G: Grain> Bed<G> {
             }
         }
         self.near_buf = near;
-    }
-
-    /// True when `pred` holds for every grain a fall of grain `i` by at most `limit` could
-    /// meet or whose contacts it could have (the region [`Bed::step`] searches).
-    pub fn all_in_fall_region(
-        &mut self,
-        i: usize,
-        limit: f64,
-        pred: impl Fn(usize) -> bool,
-    ) -> bool {
-        let g = &self.grains[i];
-        let (x0, x1) = g.x_extent();
-        let (y0, y1) = g.y_extent();
-        let reach = self.grid.cell();
-        let mut ok = true;
-        self.grid.for_each_in(
-            x0 - reach,
-            y0 - limit - reach,
-            x1 + reach,
-            y1 + reach,
-            |j| {
-                if j != i && ok && !pred(j) {
-                    ok = false;
-                }
-            },
-        );
-        ok
     }
 
     /// True when the neighbour grid bins every grain in the cell of its centre.

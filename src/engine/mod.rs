@@ -1,6 +1,7 @@
 //! Building beds: the die's base (stage a) and sequential deposition (stage b).
 
 mod base;
+pub mod event;
 mod sequential;
 pub mod tap;
 

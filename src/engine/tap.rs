@@ -40,11 +40,10 @@ pub enum Engine {
     /// The plain sweep: every grain tested every sweep (resting grains only when a grain
     /// that could touch them moved, which gives the same result).
     Reference,
-    /// As the reference, but a grain falling freely in lockstep with everything around it
-    /// (every grain in its search region has been falling a full delta at every visit since
-    /// the grain was last tested) falls without tests: its surroundings are the same,
-    /// translated. Equal to the reference up to round-off (identical on every seeded run
-    /// tested). The default.
+    /// As the reference, but grains falling freely together are moved as a rigid group
+    /// that is not visited, and only grains near a change are tested (see
+    /// [`crate::engine::event`]). Gives the reference's configurations (identical on every
+    /// seeded run tested). With step noise the reference sweep is used. The default.
     #[default]
     Fast,
 }
@@ -232,6 +231,9 @@ pub fn pmdm_with<G: Grain>(
     } else {
         10_000 + (50.0 * bed.top() / delta).ceil() as u64
     };
+    if engine == Engine::Fast && noise.is_none_or(|n| n.fraction == 0.0) {
+        return super::event::pmdm_fast(bed, delta, cap);
+    }
     let n = bed.len();
     // Clock reading at which each grain was last found at rest (None: must be tested).
     let mut rested_at: Vec<Option<u64>> = vec![None; n];
@@ -240,17 +242,10 @@ pub fn pmdm_with<G: Grain>(
     let mut scratch = Vec::new();
     let mut order = Vec::new();
     let mut moves = 0u64;
-    // Fast engine: logical time of each visit; since when each grain has been falling a
-    // full delta at every visit (None: it is not); when it was last tested.
-    let lockstep = engine == Engine::Fast && noise.is_none_or(|n| n.fraction == 0.0);
-    let mut now = 0u64;
-    let mut streak: Vec<Option<u64>> = vec![None; n];
-    let mut tested_at: Vec<u64> = vec![0; n];
     for sweep in 1..=cap {
         by_height(bed, &mut order);
         let mut moved_any = false;
         for &i in &order {
-            now += 1;
             if let Some(t) = rested_at[i] {
                 if !bed.moved_near_since(i, t) {
                     continue;
@@ -261,18 +256,6 @@ pub fn pmdm_with<G: Grain>(
                 bed.near_poses(i, &mut scratch);
                 if scratch == rest_near[i] {
                     rested_at[i] = Some(bed.clock());
-                    continue;
-                }
-            }
-            if lockstep && let Some(since) = streak[i] {
-                let t0 = tested_at[i];
-                if since <= t0
-                    && bed.all_in_fall_region(i, delta, |j| streak[j].is_some_and(|s| s <= t0))
-                {
-                    let p = bed.grain(i).pose();
-                    bed.set_pose(i, p.translated(v2(0.0, -delta)));
-                    moved_any = true;
-                    moves += 1;
                     continue;
                 }
             }
@@ -291,14 +274,6 @@ pub fn pmdm_with<G: Grain>(
             };
             let before = bed.clock();
             let step = bed.step(i, Some(limit))?;
-            if lockstep {
-                tested_at[i] = now;
-                if step == Step::Fell(limit) {
-                    streak[i].get_or_insert(now);
-                } else {
-                    streak[i] = None;
-                }
-            }
             match step {
                 Step::Rest | Step::Wedged => {
                     rested_at[i] = Some(before);

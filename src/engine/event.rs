@@ -1,0 +1,379 @@
+//! The fast PMDM: the reference sweep, with free fall computed lazily.
+//!
+//! In the plain PMDM every mobile grain is visited every sweep, but most visits are grains
+//! falling freely together: a free grain whose every neighbour also falls a full `delta`
+//! keeps its surroundings, translated. This engine keeps such grains in a rigid
+//! free-falling *group* that is not visited at all:
+//!
+//! - At the end of a sweep, the grains that have just fallen a full `delta` join the group,
+//!   provided their gap to every grain outside it (and to the floor) is at least
+//!   [`Margins::join`]. Touching grains join together or not at all.
+//! - A group member's pose is only computed when it is checked: its centre is lowered by
+//!   `delta` once per sweep, by the same floating-point operation as the reference.
+//! - Grains outside the group move at most `2 delta` per sweep (a rolling polygon's farthest
+//!   point) and the group `delta`, so a member whose clearance was `c` keeps at least
+//!   [`Margins::keep`] for `(c - keep) / (3 delta)` sweeps; it is checked again then. When a
+//!   member leaves, the members near it are rescheduled by their distance to it.
+//! - A member whose clearance has dropped below [`Margins::keep`] leaves the group at the
+//!   start of a sweep and is visited by the reference rules from then on. Below that margin
+//!   nothing in the group can meet any move a visited grain makes in one sweep, so hiding
+//!   the group from the neighbour grid changes no test.
+//! - Resting grains are visited only after a grain moved in the cells around them (and then
+//!   skipped if no grain that could touch them moved), as in the reference.
+//!
+//! Visited grains are visited in the reference's order (centre height at the sweep's start,
+//! then id), and each visit calls the same [`Bed::step`]. The result equals the reference
+//! sweep's; a grain whose supporter has the higher centre (visited later in the reference)
+//! is never part of the group, because its own fall is not a full `delta`.
+
+use crate::bed::{Bed, Step};
+use crate::error::{Error, Result};
+use crate::geom::{Pose, v2};
+use crate::grain::Grain;
+use crate::grid::Grid;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// The clearances (diameters) that govern the free-falling group, for a step `delta` and a
+/// contact tolerance `tol`.
+#[derive(Clone, Copy, Debug)]
+pub struct Margins {
+    /// A member whose gap to everything outside the group falls below this leaves it:
+    /// `4 delta + 4 tol` (one sweep's relative motion, `3 delta`, plus a move's reach).
+    pub keep: f64,
+    /// A grain joins only with at least this gap: `keep + 3 delta`.
+    pub join: f64,
+    /// Radius of the clearance searches: `keep + 1`. A member sleeps at most
+    /// `1 / (3 delta)` sweeps between checks.
+    pub search: f64,
+    /// Largest relative approach per sweep between a member and any other body: `3 delta`.
+    pub speed: f64,
+}
+
+impl Margins {
+    /// The margins for a step `delta` and a contact tolerance `tol`.
+    pub fn new(delta: f64, tol: f64) -> Self {
+        let keep = 4.0 * delta + 4.0 * tol + 1e-9;
+        Margins {
+            keep,
+            join: keep + 3.0 * delta,
+            search: keep + 1.0,
+            speed: 3.0 * delta,
+        }
+    }
+
+    /// Sweeps after which a member with clearance `c >= keep` must be checked again.
+    fn sleep(&self, c: f64) -> u64 {
+        let k = ((c.min(self.search) - self.keep) / self.speed).floor();
+        if k.is_finite() && k > 0.0 {
+            k as u64 + 1
+        } else {
+            1
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum State {
+    Fixed,
+    /// Visited every sweep.
+    Awake,
+    /// At rest; visited only after something moved near it.
+    Resting,
+    /// A member of the free-falling group (detached from the bed's grid).
+    Falling,
+}
+
+/// An order key for the heights: ascending keys are ascending `f64::total_cmp`.
+fn height_key(y: f64) -> u64 {
+    let b = y.to_bits();
+    if b >> 63 == 1 { !b } else { b | (1 << 63) }
+}
+
+/// Group bookkeeping: a member's pose was `pose` at the start of sweep `since`; its position
+/// in the group's own grid is `(x, y + delta * since)`.
+struct Group {
+    grid: Grid,
+    pose: Vec<Pose>,
+    since: Vec<u64>,
+    frame_y: Vec<f64>,
+    wake: Vec<u64>,
+    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    members: usize,
+}
+
+impl Group {
+    fn schedule(&mut self, i: usize, at: u64) {
+        self.wake[i] = at;
+        self.heap.push(Reverse((at, i as u32)));
+    }
+
+    /// Pose of member `i` at the start of sweep `s`: lowered by `delta` once per sweep, the
+    /// reference's own operation.
+    fn pose_at(&mut self, i: usize, s: u64, delta: f64) -> Pose {
+        let mut p = self.pose[i];
+        for _ in self.since[i]..s {
+            p = p.translated(v2(0.0, -delta));
+        }
+        self.pose[i] = p;
+        self.since[i] = s;
+        p
+    }
+}
+
+/// The fast PMDM (see the module's documentation). Returns (sweeps, moves), the moves
+/// counting each member's fall in each sweep, as the reference counts them.
+pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u64, u64)> {
+    let n = bed.len();
+    let m = Margins::new(delta, bed.tol());
+    let mut state: Vec<State> = (0..n)
+        .map(|i| {
+            if bed.is_fixed(i) {
+                State::Fixed
+            } else {
+                State::Awake
+            }
+        })
+        .collect();
+    let mut group = Group {
+        grid: Grid::new(bed.width(), bed.cell()),
+        pose: vec![Pose::new(0.0, 0.0, 0.0); n],
+        since: vec![0; n],
+        frame_y: vec![0.0; n],
+        wake: vec![0; n],
+        heap: BinaryHeap::new(),
+        members: 0,
+    };
+    let mut rest_near: Vec<Vec<(u32, Pose)>> = vec![Vec::new(); n];
+    let mut scratch = Vec::new();
+    let mut awake: Vec<usize> = (0..n).filter(|&i| !bed.is_fixed(i)).collect();
+    let mut next_awake: Vec<usize> = Vec::new();
+    let mut dirty: Vec<usize> = Vec::new();
+    // The sweep in which each grain was last queued, visited, or marked dirty.
+    let mut queued = vec![0u64; n];
+    let mut visited = vec![0u64; n];
+    let mut marked = vec![0u64; n];
+    let mut queue: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
+    let mut candidates: Vec<usize> = Vec::new();
+    let mut check: Vec<usize> = Vec::new();
+    let mut moves = 0u64;
+    let mut is_candidate = vec![false; n];
+    let mut rejected = vec![false; n];
+    let mut clear = vec![0.0f64; n];
+    let mut edges: Vec<(u32, f64)> = Vec::new();
+    let mut span = vec![(0usize, 0usize); n];
+    let mut spread: Vec<usize> = Vec::new();
+    let mut touched: Vec<usize> = Vec::new();
+
+    for s in 1..=cap {
+        // A. Members due for a check, at the sweep's start.
+        while let Some(&Reverse((at, i))) = group.heap.peek() {
+            if at > s {
+                break;
+            }
+            group.heap.pop();
+            let i = i as usize;
+            if state[i] == State::Falling && group.wake[i] == at {
+                check.push(i);
+            }
+        }
+        while let Some(i) = check.pop() {
+            if state[i] != State::Falling {
+                continue;
+            }
+            let pose = group.pose_at(i, s, delta);
+            bed.set_detached_pose(i, pose);
+            let c = lab_clearance(bed, i, &m);
+            if c >= m.keep {
+                group.schedule(i, s + m.sleep(c));
+                continue;
+            }
+            // Leave the group: back into the bed's grid, visited from this sweep on.
+            group.grid.remove(i, pose.x, group.frame_y[i]);
+            group.members -= 1;
+            bed.attach(i, pose);
+            state[i] = State::Awake;
+            awake.push(i);
+            // Members near it no longer move with it: reschedule them by their distance.
+            let (fx, fy) = (pose.x, group.frame_y[i]);
+            let ri = bed.grain(i).radius();
+            let reach = m.search + bed.cell();
+            group
+                .grid
+                .for_each_in(fx - reach, fy - reach, fx + reach, fy + reach, |j| {
+                    touched.push(j)
+                });
+            for j in touched.drain(..) {
+                if state[j] != State::Falling {
+                    continue;
+                }
+                let d = ((pose.x - group.pose[j].x).powi(2) + (fy - group.frame_y[j]).powi(2))
+                    .sqrt()
+                    - ri
+                    - bed.grain(j).radius()
+                    - 1e-9;
+                if d < m.keep {
+                    check.push(j);
+                } else {
+                    let at = s + m.sleep(d);
+                    if at < group.wake[j] {
+                        group.schedule(j, at);
+                    }
+                }
+            }
+        }
+        let falling = group.members as u64;
+
+        // B. The sweep over the visited grains, in increasing height at the sweep's start.
+        queue.clear();
+        for &i in awake.iter().chain(dirty.iter()) {
+            if queued[i] != s && state[i] != State::Falling {
+                queued[i] = s;
+                queue.push(Reverse((height_key(bed.grain(i).pose().y), i as u32)));
+            }
+        }
+        dirty.clear();
+        awake.clear();
+        let mut moved_any = falling > 0;
+        while let Some(Reverse((key, i))) = queue.pop() {
+            let i = i as usize;
+            if visited[i] == s {
+                continue;
+            }
+            visited[i] = s;
+            if state[i] == State::Resting {
+                bed.near_poses(i, &mut scratch);
+                if scratch == rest_near[i] {
+                    continue;
+                }
+            }
+            let old = bed.grain(i).pose();
+            let step = bed.step(i, Some(delta))?;
+            match step {
+                Step::Rest | Step::Wedged => {
+                    state[i] = State::Resting;
+                    bed.near_poses(i, &mut rest_near[i]);
+                }
+                Step::Fell(_) | Step::Rolled(_) => {
+                    moved_any = true;
+                    moves += 1;
+                    state[i] = State::Awake;
+                    next_awake.push(i);
+                    if step == Step::Fell(delta) {
+                        candidates.push(i);
+                    }
+                    // Resting grains that may touch it, before or after: visited later in
+                    // this sweep if they come after it in the order, else in the next.
+                    let new = bed.grain(i).pose();
+                    for p in [old, new] {
+                        bed.for_each_around(p.x, p.y, |j| touched.push(j));
+                    }
+                    for j in touched.drain(..) {
+                        if state[j] != State::Resting {
+                            continue;
+                        }
+                        let kj = (height_key(bed.grain(j).pose().y), j as u32);
+                        if kj > (key, i as u32) {
+                            if queued[j] != s {
+                                queued[j] = s;
+                                queue.push(Reverse(kj));
+                            }
+                        } else if marked[j] != s {
+                            marked[j] = s;
+                            dirty.push(j);
+                        }
+                    }
+                }
+            }
+        }
+        moves += falling;
+        if !moved_any {
+            return Ok((s, moves));
+        }
+
+        // C. Grains that fell a full delta join the group if they are clear of everything
+        // outside it; touching grains join together or not at all.
+        for &i in &candidates {
+            is_candidate[i] = true;
+            rejected[i] = false;
+        }
+        edges.clear();
+        for &i in &candidates {
+            let mut c = f64::INFINITY;
+            let first = edges.len();
+            let floor = bed.gaps_within(i, m.search, |j, gap| {
+                if is_candidate[j] {
+                    if gap < m.search {
+                        edges.push((j as u32, gap));
+                    }
+                } else {
+                    c = c.min(gap);
+                }
+            });
+            span[i] = (first, edges.len());
+            clear[i] = c.min(floor).min(m.search);
+            if clear[i] < m.join {
+                rejected[i] = true;
+            }
+        }
+        // Rejection spreads along pairs closer than the joining margin (the pair relation
+        // is symmetric: each candidate lists the others near it).
+        spread.clear();
+        spread.extend(candidates.iter().copied().filter(|&i| rejected[i]));
+        while let Some(r) = spread.pop() {
+            let (a, b) = span[r];
+            for &(q, gap) in &edges[a..b] {
+                let q = q as usize;
+                if gap < m.join && !rejected[q] {
+                    rejected[q] = true;
+                    spread.push(q);
+                }
+            }
+        }
+        for &i in &candidates {
+            if rejected[i] {
+                continue;
+            }
+            let (a, b) = span[i];
+            for &(q, gap) in &edges[a..b] {
+                if rejected[q as usize] {
+                    clear[i] = clear[i].min(gap);
+                }
+            }
+        }
+        for &i in &candidates {
+            is_candidate[i] = false;
+            if rejected[i] {
+                continue;
+            }
+            let pose = bed.grain(i).pose();
+            bed.detach(i);
+            state[i] = State::Falling;
+            group.members += 1;
+            group.pose[i] = pose;
+            group.since[i] = s + 1;
+            group.frame_y[i] = pose.y + delta * (s + 1) as f64;
+            group.grid.insert(i, pose.x, group.frame_y[i]);
+            group.schedule(i, s + 1 + m.sleep(clear[i]));
+        }
+        candidates.clear();
+        std::mem::swap(&mut awake, &mut next_awake);
+        awake.retain(|&i| state[i] == State::Awake);
+        next_awake.clear();
+    }
+    // Leave no grain detached, even on an error.
+    for (i, st) in state.iter().enumerate() {
+        if *st == State::Falling {
+            let pose = group.pose_at(i, cap + 1, delta);
+            bed.attach(i, pose);
+        }
+    }
+    Err(Error::SweepCap { sweeps: cap })
+}
+
+/// Clearance of detached grain `i` to every grain in the bed's grid and to the floor.
+fn lab_clearance<G: Grain>(bed: &Bed<G>, i: usize, m: &Margins) -> f64 {
+    let mut c = m.search;
+    let floor = bed.gaps_within(i, m.search, |_, gap| c = c.min(gap));
+    c.min(floor)
+}
