@@ -200,10 +200,12 @@ impl<G: Grain> Bed<G> {
         self.grains[i].set_pose(pose);
     }
 
-    /// Calls `f(j, gap)` with the exact gap (diameters) to grain `i` of every grain `j` in
-    /// the grid whose circumcircle comes within `radius` of grain `i`'s (grain `i` itself
-    /// need not be in the grid). Returns the gap to the floor. Walls are not considered.
-    pub fn gaps_within(&self, i: usize, radius: f64, mut f: impl FnMut(usize, f64)) -> f64 {
+    /// Writes into `out`, nearest first, every grain `j` in the grid whose circumcircle
+    /// comes within `radius` of grain `i`'s, with that circle distance: a lower bound on
+    /// their gap (diameters). Grain `i` itself need not be in the grid. Returns the gap of
+    /// grain `i` to the floor. Walls are not considered.
+    pub fn near_bounds(&self, i: usize, radius: f64, out: &mut Vec<(f64, u32)>) -> f64 {
+        out.clear();
         let g = &self.grains[i];
         let c = g.pose().centre();
         let reach = radius + self.grid.cell();
@@ -213,10 +215,12 @@ impl<G: Grain> Bed<G> {
                     return;
                 }
                 let o = &self.grains[j];
-                if (o.pose().centre() - c).norm() - g.radius() - o.radius() < radius {
-                    f(j, g.gap(o));
+                let lb = (o.pose().centre() - c).norm() - g.radius() - o.radius();
+                if lb < radius {
+                    out.push((lb, j as u32));
                 }
             });
+        out.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         -g.boundary_overlap(Boundary::Floor)
     }
 
@@ -284,6 +288,15 @@ impl<G: Grain> Bed<G> {
             }
         }
         out
+    }
+
+    /// Writes into `out` the grains among the contacts the last [`Bed::step`] found.
+    pub fn last_contact_grains(&self, out: &mut Vec<u32>) {
+        out.clear();
+        out.extend(self.contacts_buf.iter().filter_map(|(o, _)| match o {
+            Owner::Grain(j) => Some(*j as u32),
+            _ => None,
+        }));
     }
 
     /// Number of grains touching grain `i` (walls and the floor not counted; a face contact

@@ -125,7 +125,8 @@ impl Group {
 /// counting each member's fall in each sweep, as the reference counts them.
 pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u64, u64)> {
     let n = bed.len();
-    let m = Margins::new(delta, bed.tol());
+    let tol = bed.tol();
+    let m = Margins::new(delta, tol);
     let mut state: Vec<State> = (0..n)
         .map(|i| {
             if bed.is_fixed(i) {
@@ -144,8 +145,8 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         heap: BinaryHeap::new(),
         members: 0,
     };
-    let mut rest_near: Vec<Vec<(u32, Pose)>> = vec![Vec::new(); n];
-    let mut scratch = Vec::new();
+    // The grains touching each resting grain when it was last tested.
+    let mut rest_touch: Vec<Vec<u32>> = vec![Vec::new(); n];
     let mut awake: Vec<usize> = (0..n).filter(|&i| !bed.is_fixed(i)).collect();
     let mut next_awake: Vec<usize> = Vec::new();
     let mut dirty: Vec<usize> = Vec::new();
@@ -163,6 +164,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     let mut edges: Vec<(u32, f64)> = Vec::new();
     let mut span = vec![(0usize, 0usize); n];
     let mut spread: Vec<usize> = Vec::new();
+    let mut bounds: Vec<(f64, u32)> = Vec::new();
     let mut touched: Vec<usize> = Vec::new();
 
     for s in 1..=cap {
@@ -183,7 +185,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             }
             let pose = group.pose_at(i, s, delta);
             bed.set_detached_pose(i, pose);
-            let c = lab_clearance(bed, i, &m);
+            let c = lab_clearance(bed, i, &m, &mut bounds);
             if c >= m.keep {
                 group.schedule(i, s + m.sleep(c));
                 continue;
@@ -241,18 +243,12 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 continue;
             }
             visited[i] = s;
-            if state[i] == State::Resting {
-                bed.near_poses(i, &mut scratch);
-                if scratch == rest_near[i] {
-                    continue;
-                }
-            }
             let old = bed.grain(i).pose();
             let step = bed.step(i, Some(delta))?;
             match step {
                 Step::Rest | Step::Wedged => {
                     state[i] = State::Resting;
-                    bed.near_poses(i, &mut rest_near[i]);
+                    bed.last_contact_grains(&mut rest_touch[i]);
                 }
                 Step::Fell(_) | Step::Rolled(_) => {
                     moved_any = true;
@@ -262,8 +258,9 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     if step == Step::Fell(delta) {
                         candidates.push(i);
                     }
-                    // Resting grains that may touch it, before or after: visited later in
-                    // this sweep if they come after it in the order, else in the next.
+                    // Resting grains it touched before or touches now: their test depends
+                    // on their contacts alone. Visited later in this sweep if they come
+                    // after it in the order, else in the next.
                     let new = bed.grain(i).pose();
                     for p in [old, new] {
                         bed.for_each_around(p.x, p.y, |j| touched.push(j));
@@ -273,12 +270,18 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                             continue;
                         }
                         let kj = (height_key(bed.grain(j).pose().y), j as u32);
-                        if kj > (key, i as u32) {
-                            if queued[j] != s {
-                                queued[j] = s;
-                                queue.push(Reverse(kj));
-                            }
-                        } else if marked[j] != s {
+                        let later = kj > (key, i as u32);
+                        if (later && queued[j] == s)
+                            || (!later && marked[j] == s)
+                            || !(rest_touch[j].contains(&(i as u32))
+                                || bed.grain(j).touches(bed.grain(i), tol))
+                        {
+                            continue;
+                        }
+                        if later {
+                            queued[j] = s;
+                            queue.push(Reverse(kj));
+                        } else {
                             marked[j] = s;
                             dirty.push(j);
                         }
@@ -299,19 +302,23 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         }
         edges.clear();
         for &i in &candidates {
-            let mut c = f64::INFINITY;
             let first = edges.len();
-            let floor = bed.gaps_within(i, m.search, |j, gap| {
-                if is_candidate[j] {
-                    if gap < m.search {
-                        edges.push((j as u32, gap));
-                    }
-                } else {
-                    c = c.min(gap);
+            let mut c = bed.near_bounds(i, m.search, &mut bounds).min(m.search);
+            for &(lb, j) in bounds.iter() {
+                if is_candidate[j as usize] {
+                    // Pairs of candidates: exact gaps only where they decide a rejection.
+                    let gap = if lb < m.join {
+                        bed.grain(i).gap(bed.grain(j as usize))
+                    } else {
+                        lb
+                    };
+                    edges.push((j, gap));
+                } else if lb < c {
+                    c = c.min(bed.grain(i).gap(bed.grain(j as usize)));
                 }
-            });
+            }
             span[i] = (first, edges.len());
-            clear[i] = c.min(floor).min(m.search);
+            clear[i] = c;
             if clear[i] < m.join {
                 rejected[i] = true;
             }
@@ -371,9 +378,20 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     Err(Error::SweepCap { sweeps: cap })
 }
 
-/// Clearance of detached grain `i` to every grain in the bed's grid and to the floor.
-fn lab_clearance<G: Grain>(bed: &Bed<G>, i: usize, m: &Margins) -> f64 {
-    let mut c = m.search;
-    let floor = bed.gaps_within(i, m.search, |_, gap| c = c.min(gap));
-    c.min(floor)
+/// Clearance of detached grain `i` to every grain in the bed's grid and to the floor, at
+/// most `m.search`. Exact gaps are computed nearest circle first, while they can matter.
+fn lab_clearance<G: Grain>(
+    bed: &Bed<G>,
+    i: usize,
+    m: &Margins,
+    bounds: &mut Vec<(f64, u32)>,
+) -> f64 {
+    let mut c = bed.near_bounds(i, m.search, bounds).min(m.search);
+    for &(lb, j) in bounds.iter() {
+        if lb >= c {
+            break;
+        }
+        c = c.min(bed.grain(i).gap(bed.grain(j as usize)));
+    }
+    c
 }

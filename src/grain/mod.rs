@@ -258,6 +258,11 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     fn gap(&self, other: &Self) -> f64;
     /// The contact with `other` when their gap is at most `tol`.
     fn contact(&self, other: &Self, tol: f64) -> Option<Contact>;
+    /// True exactly when [`Grain::contact`] with the same arguments is `Some`, without
+    /// building the contact.
+    fn touches(&self, other: &Self, tol: f64) -> bool {
+        self.contact(other, tol).is_some()
+    }
     /// The contact with a boundary when within `tol` of it.
     fn contact_boundary(&self, b: Boundary, tol: f64) -> Option<Contact>;
     /// Penetration into a boundary (positive when the grain crosses it).

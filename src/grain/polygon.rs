@@ -153,6 +153,10 @@ impl Grain for Polygon {
         k::contact(&self.shape(), &other.shape(), tol)
     }
 
+    fn touches(&self, other: &Self, tol: f64) -> bool {
+        k::touches(&self.shape(), &other.shape(), tol)
+    }
+
     fn contact_boundary(&self, b: Boundary, tol: f64) -> Option<Contact> {
         k::contact_boundary(&self.shape(), b, tol)
     }

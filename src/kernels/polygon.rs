@@ -152,17 +152,7 @@ pub fn tangent_dirs(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
 /// normal is the reversed cone axis (for a vertex on an edge: the edge's normal; for vertex on
 /// vertex: the bisector of the blocked cone, our documented choice).
 pub fn contact(a: &Shape, b: &Shape, tol: f64) -> Option<Contact> {
-    if (a.c - b.c).norm() > a.r + b.r + tol {
-        return None;
-    }
-    let (sep, m) = sat(a, b);
-    if sep > tol {
-        return None;
-    }
-    let g = if sep <= 0.0 { sep } else { gap(a, b) };
-    if g > tol {
-        return None;
-    }
+    let (g, m) = touching_gap(a, b, tol)?;
     let t = perp(m);
     let mut lo = (f64::INFINITY, Vec2::zeros());
     let mut hi = (f64::NEG_INFINITY, Vec2::zeros());
@@ -205,6 +195,25 @@ pub fn contact(a: &Shape, b: &Shape, tol: f64) -> Option<Contact> {
         gap: g,
         points: ContactPoints::Point { at, cone },
     })
+}
+
+/// The gap of A to B and the separating axis when the gap is at most `tol`: the test that
+/// decides whether [`contact`] reports a contact.
+fn touching_gap(a: &Shape, b: &Shape, tol: f64) -> Option<(f64, Vec2)> {
+    if (a.c - b.c).norm() > a.r + b.r + tol {
+        return None;
+    }
+    let (sep, m) = sat(a, b);
+    if sep > tol {
+        return None;
+    }
+    let g = if sep <= 0.0 { sep } else { gap(a, b) };
+    (g <= tol).then_some((g, m))
+}
+
+/// True exactly when [`contact`] reports a contact of A with B.
+pub fn touches(a: &Shape, b: &Shape, tol: f64) -> bool {
+    touching_gap(a, b, tol).is_some()
 }
 
 /// The contact of A with a boundary when within `tol` of it.
@@ -360,6 +369,11 @@ pub fn rotate_toi(
     if dist - b.r > rho + a.r + tol || dist + b.r < rho - a.r - tol {
         return None;
     }
+    // Cull: no point of A travels further than (rho + r_A) max, so B must come that close.
+    let reach = (rho + a.r) * max.min(std::f64::consts::PI) + tol;
+    if (b.c - a.c).norm() - a.r - b.r > reach {
+        return None;
+    }
     let s = sense.sign();
     let mut best = max;
     let mut hit = false;
@@ -374,6 +388,10 @@ pub fn rotate_toi(
             }
             let dq = (q.c - pivot).norm();
             if dq - q.r > lever + tol || lever > dq + q.r + tol {
+                continue;
+            }
+            // Relative to the other body every point travels at most its lever times max.
+            if (w - q.c).norm() - q.r > lever * max.min(std::f64::consts::PI) + tol {
                 continue;
             }
             for k in 0..q.n() {
