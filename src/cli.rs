@@ -157,7 +157,7 @@ pub enum Command {
         /// Tap amplitude.
         #[arg(long, default_value_t = 1.5)]
         amplitude: f64,
-        /// Taps at delta >= 0.01 (smaller steps run proportionally fewer, at least 4).
+        /// Taps at delta >= 0.01 (a smaller step runs taps sqrt(delta / 0.01), at least 4).
         #[arg(long, default_value_t = 100)]
         taps: u64,
         /// Steps to run, comma separated.

@@ -12,9 +12,15 @@ use std::time::Instant;
 /// The ladder of steps (diameters).
 pub const DELTAS: [f64; 7] = [0.1, 0.05, 0.02, 0.01, 0.005, 0.002, 0.001];
 
-/// Taps run at `delta` when `taps` are run at delta >= 0.01 (the small steps run shorter).
+/// Taps run at `delta` when `taps` are run at delta >= 0.01: the small steps run
+/// `taps sqrt(delta / 0.01)` (a tap's cost grows about as 1 / sqrt(delta) with the fast
+/// engine, whose free falls cost nothing), at least 4.
 pub fn taps_for(delta: f64, taps: u64) -> u64 {
-    let f = if delta >= 0.01 { 1.0 } else { delta / 0.01 };
+    let f = if delta >= 0.01 {
+        1.0
+    } else {
+        (delta / 0.01).sqrt()
+    };
     ((taps as f64 * f).round() as u64).max(4)
 }
 
@@ -201,7 +207,7 @@ mod tests {
         let (l, e) = limit(&r);
         assert!((l - 0.8).abs() < 1e-12, "{l}");
         assert!(e > 0.0 && e < 0.01);
-        assert_eq!(taps_for(0.001, 100), 10);
+        assert_eq!(taps_for(0.001, 100), 32);
         assert_eq!(taps_for(0.05, 100), 100);
     }
 }

@@ -65,7 +65,18 @@ impl Shape<'_> {
 /// (unit, from B into A). The separation is the exact gap when the polygons overlap or when
 /// their closest features are a vertex and an edge.
 pub fn sat(a: &Shape, b: &Shape) -> (f64, Vec2) {
-    let mut best = (f64::NEG_INFINITY, v2(0.0, 1.0));
+    let (s, m, _) = sat_features(a, b);
+    (s, m)
+}
+
+/// The witness of a separating-axis result: the edge (start, end) whose normal gives the
+/// separation, and the vertex of the other polygon nearest that edge's line.
+type Witness = (Vec2, Vec2, Vec2);
+
+/// [`sat`] with its witness.
+fn sat_features(a: &Shape, b: &Shape) -> (f64, Vec2, Witness) {
+    let z = Vec2::zeros();
+    let mut best = (f64::NEG_INFINITY, v2(0.0, 1.0), (z, z, z));
     for (p, q, sign) in [(b, a, 1.0), (a, b, -1.0)] {
         // Edge normals of P turn counter-clockwise with k, so the vertex of Q that minimises
         // n_k . w moves counter-clockwise too: one walk around Q serves every edge.
@@ -87,7 +98,8 @@ pub fn sat(a: &Shape, b: &Shape) -> (f64, Vec2) {
             }
             let s = val(k, j);
             if s > best.0 {
-                best = (s, p.n[k] * sign);
+                let (e0, e1, _) = p.edge(k);
+                best = (s, p.n[k] * sign, (e0, e1, q.v[j]));
             }
         }
     }
@@ -96,8 +108,15 @@ pub fn sat(a: &Shape, b: &Shape) -> (f64, Vec2) {
 
 /// Exact signed gap between two convex polygons.
 pub fn gap(a: &Shape, b: &Shape) -> f64 {
-    let (sep, _) = sat(a, b);
+    let (sep, _, (e0, e1, w)) = sat_features(a, b);
     if sep <= 0.0 {
+        return sep;
+    }
+    // The witness vertex projects inside the witness edge: the separation is attained by
+    // that vertex-edge pair, and no pair of points is closer than the separation.
+    let e = e1 - e0;
+    let t = (w - e0).dot(&e);
+    if t >= 0.0 && t <= e.norm_squared() {
         return sep;
     }
     // Apart: the distance is attained between a vertex and an edge (or two vertices).
