@@ -65,7 +65,7 @@ impl Shape<'_> {
 /// (unit, from B into A). The separation is the exact gap when the polygons overlap or when
 /// their closest features are a vertex and an edge.
 pub fn sat(a: &Shape, b: &Shape) -> (f64, Vec2) {
-    let (s, m, _) = sat_features(a, b);
+    let (s, m, _) = sat_features(a, b, f64::INFINITY);
     (s, m)
 }
 
@@ -73,8 +73,9 @@ pub fn sat(a: &Shape, b: &Shape) -> (f64, Vec2) {
 /// separation, and the vertex of the other polygon nearest that edge's line.
 type Witness = (Vec2, Vec2, Vec2);
 
-/// [`sat`] with its witness.
-fn sat_features(a: &Shape, b: &Shape) -> (f64, Vec2, Witness) {
+/// [`sat`] with its witness; returns early, with some separation above `stop`, once one is
+/// found.
+fn sat_features(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
     let z = Vec2::zeros();
     let mut best = (f64::NEG_INFINITY, v2(0.0, 1.0), (z, z, z));
     for (p, q, sign) in [(b, a, 1.0), (a, b, -1.0)] {
@@ -100,6 +101,9 @@ fn sat_features(a: &Shape, b: &Shape) -> (f64, Vec2, Witness) {
             if s > best.0 {
                 let (e0, e1, _) = p.edge(k);
                 best = (s, p.n[k] * sign, (e0, e1, q.v[j]));
+                if s > stop {
+                    return best;
+                }
             }
         }
     }
@@ -108,7 +112,12 @@ fn sat_features(a: &Shape, b: &Shape) -> (f64, Vec2, Witness) {
 
 /// Exact signed gap between two convex polygons.
 pub fn gap(a: &Shape, b: &Shape) -> f64 {
-    let (sep, _, (e0, e1, w)) = sat_features(a, b);
+    let (sep, _, w) = sat_features(a, b, f64::INFINITY);
+    gap_after_sat(a, b, sep, w)
+}
+
+/// The gap from a complete separating-axis result `(sep, witness)` of A and B.
+fn gap_after_sat(a: &Shape, b: &Shape, sep: f64, (e0, e1, w): Witness) -> f64 {
     if sep <= 0.0 {
         return sep;
     }
@@ -222,11 +231,11 @@ fn touching_gap(a: &Shape, b: &Shape, tol: f64) -> Option<(f64, Vec2)> {
     if (a.c - b.c).norm() > a.r + b.r + tol {
         return None;
     }
-    let (sep, m) = sat(a, b);
+    let (sep, m, w) = sat_features(a, b, tol);
     if sep > tol {
         return None;
     }
-    let g = if sep <= 0.0 { sep } else { gap(a, b) };
+    let g = gap_after_sat(a, b, sep, w);
     (g <= tol).then_some((g, m))
 }
 
