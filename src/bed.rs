@@ -290,11 +290,12 @@ impl<G: Grain> Bed<G> {
         out
     }
 
-    /// Writes into `out` the grains among the contacts the last [`Bed::step`] found.
-    pub fn last_contact_grains(&self, out: &mut Vec<u32>) {
+    /// Writes into `out` the grains among the contacts the last [`Bed::step`] found; with
+    /// `supporting`, only those whose contacts give support points ([`Contact::supports`]).
+    pub fn last_contact_grains(&self, out: &mut Vec<u32>, supporting: bool) {
         out.clear();
-        out.extend(self.contacts_buf.iter().filter_map(|(o, _)| match o {
-            Owner::Grain(j) => Some(*j as u32),
+        out.extend(self.contacts_buf.iter().filter_map(|(o, ct)| match o {
+            Owner::Grain(j) if !supporting || ct.supports() => Some(*j as u32),
             _ => None,
         }));
     }

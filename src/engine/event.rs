@@ -38,33 +38,40 @@ use std::collections::BinaryHeap;
 /// contact tolerance `tol`.
 #[derive(Clone, Copy, Debug)]
 pub struct Margins {
-    /// A member whose gap to everything outside the group falls below this leaves it:
-    /// `4 delta + 4 tol` (one sweep's relative motion, `3 delta`, plus a move's reach).
+    /// A member whose gap to anything outside the group falls below this leaves it:
+    /// `3 delta + 2 tol` (a member falls `delta` and a visited grain's points move at most
+    /// `2 delta` in a sweep; what is farther cannot meet either's move), plus 1e-9.
     pub keep: f64,
     /// A grain joins only with at least this gap: `keep + 3 delta`.
     pub join: f64,
     /// Radius of the clearance searches: `keep + 1`. A member sleeps at most
     /// `1 / (3 delta)` sweeps between checks.
     pub search: f64,
-    /// Largest relative approach per sweep between a member and any other body: `3 delta`.
-    pub speed: f64,
+    /// PMDM step.
+    pub delta: f64,
 }
 
 impl Margins {
     /// The margins for a step `delta` and a contact tolerance `tol`.
     pub fn new(delta: f64, tol: f64) -> Self {
-        let keep = 4.0 * delta + 4.0 * tol + 1e-9;
+        let keep = 3.0 * delta + 2.0 * tol + 1e-9;
         Margins {
             keep,
             join: keep + 3.0 * delta,
             search: keep + 1.0,
-            speed: 3.0 * delta,
+            delta,
         }
     }
 
-    /// Sweeps after which a member with clearance `c >= keep` must be checked again.
-    fn sleep(&self, c: f64) -> u64 {
-        let k = ((c.min(self.search) - self.keep) / self.speed).floor();
+    /// Sweeps after which a member must be checked again, from its clearances (at least
+    /// `keep`) to resting bodies and the floor, `fixed`, which it approaches by `delta` per
+    /// sweep, and to moving ones, `moving`, which approach by at most `3 delta`. Anything
+    /// beyond the search radius may be moving.
+    fn sleep(&self, fixed: f64, moving: f64) -> u64 {
+        let d = self.delta;
+        let k = ((fixed.min(self.search) - self.keep) / d)
+            .min((moving.min(self.search) - self.keep) / (3.0 * d))
+            .floor();
         if k.is_finite() && k > 0.0 {
             k as u64 + 1
         } else {
@@ -108,6 +115,33 @@ impl Group {
         self.heap.push(Reverse((at, i as u32)));
     }
 
+    /// Writes into `out` every member whose circumcircle comes within `m.search` of that of
+    /// grain `i` (not a member) at frame position `(x, fy)`, with that circle distance less
+    /// `slack` diameters.
+    fn near<G: Grain>(
+        &self,
+        bed: &Bed<G>,
+        i: usize,
+        x: f64,
+        fy: f64,
+        m: &Margins,
+        out: &mut Vec<(usize, f64)>,
+    ) {
+        out.clear();
+        let ri = bed.grain(i).radius();
+        let reach = m.search + bed.cell();
+        self.grid
+            .for_each_in(x - reach, fy - reach, x + reach, fy + reach, |j| {
+                let d = ((x - self.pose[j].x).powi(2) + (fy - self.frame_y[j]).powi(2)).sqrt()
+                    - ri
+                    - bed.grain(j).radius()
+                    - 1e-9;
+                if d < m.search {
+                    out.push((j, d));
+                }
+            });
+    }
+
     /// Pose of member `i` at the start of sweep `s`: lowered by `delta` once per sweep, the
     /// reference's own operation.
     fn pose_at(&mut self, i: usize, s: u64, delta: f64) -> Pose {
@@ -145,8 +179,10 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         heap: BinaryHeap::new(),
         members: 0,
     };
-    // The grains touching each resting grain when it was last tested.
+    // The grains touching each resting grain when it was last tested (for a stable grain,
+    // those that support it).
     let mut rest_touch: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut stable = vec![false; n];
     let mut awake: Vec<usize> = (0..n).filter(|&i| !bed.is_fixed(i)).collect();
     let mut next_awake: Vec<usize> = Vec::new();
     let mut dirty: Vec<usize> = Vec::new();
@@ -160,12 +196,17 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     let mut moves = 0u64;
     let mut is_candidate = vec![false; n];
     let mut rejected = vec![false; n];
-    let mut clear = vec![0.0f64; n];
+    // Each candidate's clearance to everything outside the group (and to resting bodies
+    // and the floor alone) when last evaluated, and the sweep of that evaluation.
+    let mut clear = vec![f64::INFINITY; n];
+    let mut clear_fixed = vec![0.0f64; n];
+    let mut evaluated = vec![0u64; n];
     let mut edges: Vec<(u32, f64)> = Vec::new();
     let mut span = vec![(0usize, 0usize); n];
     let mut spread: Vec<usize> = Vec::new();
     let mut bounds: Vec<(f64, u32)> = Vec::new();
-    let mut touched: Vec<usize> = Vec::new();
+    let mut touched: Vec<(usize, f64)> = Vec::new();
+    let mut around: Vec<usize> = Vec::new();
 
     for s in 1..=cap {
         // A. Members due for a check, at the sweep's start.
@@ -185,11 +226,12 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             }
             let pose = group.pose_at(i, s, delta);
             bed.set_detached_pose(i, pose);
-            let c = lab_clearance(bed, i, &m, &mut bounds);
-            if c >= m.keep {
-                group.schedule(i, s + m.sleep(c));
+            let (cf, cm) = lab_clearance(bed, i, &m, &mut bounds, &state);
+            if cf.min(cm) >= m.keep {
+                group.schedule(i, s + m.sleep(cf, cm));
                 continue;
             }
+
             // Leave the group: back into the bed's grid, visited from this sweep on.
             group.grid.remove(i, pose.x, group.frame_y[i]);
             group.members -= 1;
@@ -197,27 +239,12 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             state[i] = State::Awake;
             awake.push(i);
             // Members near it no longer move with it: reschedule them by their distance.
-            let (fx, fy) = (pose.x, group.frame_y[i]);
-            let ri = bed.grain(i).radius();
-            let reach = m.search + bed.cell();
-            group
-                .grid
-                .for_each_in(fx - reach, fy - reach, fx + reach, fy + reach, |j| {
-                    touched.push(j)
-                });
-            for j in touched.drain(..) {
-                if state[j] != State::Falling {
-                    continue;
-                }
-                let d = ((pose.x - group.pose[j].x).powi(2) + (fy - group.frame_y[j]).powi(2))
-                    .sqrt()
-                    - ri
-                    - bed.grain(j).radius()
-                    - 1e-9;
+            group.near(bed, i, pose.x, group.frame_y[i], &m, &mut touched);
+            for &(j, d) in &touched {
                 if d < m.keep {
                     check.push(j);
                 } else {
-                    let at = s + m.sleep(d);
+                    let at = s + m.sleep(d, d);
                     if at < group.wake[j] {
                         group.schedule(j, at);
                     }
@@ -244,28 +271,51 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             }
             visited[i] = s;
             let old = bed.grain(i).pose();
+            let was_resting = state[i] == State::Resting;
             let step = bed.step(i, Some(delta))?;
             match step {
                 Step::Rest | Step::Wedged => {
+                    // A stable grain's test depends on its supporting contacts alone; a
+                    // wedged grain's rolls on all of them.
                     state[i] = State::Resting;
-                    bed.last_contact_grains(&mut rest_touch[i]);
+                    stable[i] = step == Step::Rest;
+                    bed.last_contact_grains(&mut rest_touch[i], stable[i]);
                 }
                 Step::Fell(_) | Step::Rolled(_) => {
                     moved_any = true;
                     moves += 1;
                     state[i] = State::Awake;
                     next_awake.push(i);
-                    if step == Step::Fell(delta) {
+                    // A candidate for the group, unless it cannot have come clear of
+                    // everything since it was last found too close.
+                    if step == Step::Fell(delta)
+                        && clear[i] + 3.0 * delta * (s - evaluated[i]) as f64 >= m.join
+                    {
                         candidates.push(i);
+                    }
+                    // Members near a resting grain that starts moving must expect it to
+                    // approach at 3 delta from the next sweep on.
+                    if was_resting {
+                        // Its frame position; members may have fallen this sweep already
+                        // (delta), and both move until the sweep ends (3 delta).
+                        let fy = old.y + delta * s as f64;
+                        group.near(bed, i, old.x, fy, &m, &mut touched);
+                        for &(j, d) in &touched {
+                            let d = d - 4.0 * delta;
+                            let at = s + 1 + m.sleep(d, d);
+                            if at < group.wake[j] {
+                                group.schedule(j, at);
+                            }
+                        }
                     }
                     // Resting grains it touched before or touches now: their test depends
                     // on their contacts alone. Visited later in this sweep if they come
                     // after it in the order, else in the next.
                     let new = bed.grain(i).pose();
                     for p in [old, new] {
-                        bed.for_each_around(p.x, p.y, |j| touched.push(j));
+                        bed.for_each_around(p.x, p.y, |j| around.push(j));
                     }
-                    for j in touched.drain(..) {
+                    for j in around.drain(..) {
                         if state[j] != State::Resting {
                             continue;
                         }
@@ -274,7 +324,12 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                         if (later && queued[j] == s)
                             || (!later && marked[j] == s)
                             || !(rest_touch[j].contains(&(i as u32))
-                                || bed.grain(j).touches(bed.grain(i), tol))
+                                || bed.grain(j).touches(bed.grain(i), tol)
+                                    && (!stable[j]
+                                        || bed
+                                            .grain(j)
+                                            .contact(bed.grain(i), tol)
+                                            .is_some_and(|c| c.supports())))
                         {
                             continue;
                         }
@@ -303,22 +358,33 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         edges.clear();
         for &i in &candidates {
             let first = edges.len();
-            let mut c = bed.near_bounds(i, m.search, &mut bounds).min(m.search);
+            evaluated[i] = s;
+            let floor = bed.near_bounds(i, m.search, &mut bounds);
+            let (mut cf, mut cm) = (floor.min(m.search), m.search);
             for &(lb, j) in bounds.iter() {
-                if is_candidate[j as usize] {
+                let j = j as usize;
+                if is_candidate[j] {
                     // Pairs of candidates: exact gaps only where they decide a rejection.
                     let gap = if lb < m.join {
-                        bed.grain(i).gap(bed.grain(j as usize))
+                        bed.grain(i).gap(bed.grain(j))
                     } else {
                         lb
                     };
-                    edges.push((j, gap));
-                } else if lb < c {
-                    c = c.min(bed.grain(i).gap(bed.grain(j as usize)));
+                    edges.push((j as u32, gap));
+                } else {
+                    let c = if state[j] == State::Awake {
+                        &mut cm
+                    } else {
+                        &mut cf
+                    };
+                    if lb < *c {
+                        *c = c.min(bed.grain(i).gap(bed.grain(j)));
+                    }
                 }
             }
             span[i] = (first, edges.len());
-            clear[i] = c;
+            clear[i] = cf.min(cm);
+            clear_fixed[i] = cf;
             if clear[i] < m.join {
                 rejected[i] = true;
             }
@@ -361,7 +427,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             group.since[i] = s + 1;
             group.frame_y[i] = pose.y + delta * (s + 1) as f64;
             group.grid.insert(i, pose.x, group.frame_y[i]);
-            group.schedule(i, s + 1 + m.sleep(clear[i]));
+            group.schedule(i, s + 1 + m.sleep(clear_fixed[i], clear[i]));
         }
         candidates.clear();
         std::mem::swap(&mut awake, &mut next_awake);
@@ -378,20 +444,31 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     Err(Error::SweepCap { sweeps: cap })
 }
 
-/// Clearance of detached grain `i` to every grain in the bed's grid and to the floor, at
-/// most `m.search`. Exact gaps are computed nearest circle first, while they can matter.
+/// Clearances of detached grain `i`, at most `m.search`: to resting and base grains and the
+/// floor, and to moving grains. Exact gaps are computed nearest circle first, while they can
+/// matter.
 fn lab_clearance<G: Grain>(
     bed: &Bed<G>,
     i: usize,
     m: &Margins,
     bounds: &mut Vec<(f64, u32)>,
-) -> f64 {
-    let mut c = bed.near_bounds(i, m.search, bounds).min(m.search);
+    state: &[State],
+) -> (f64, f64) {
+    let floor = bed.near_bounds(i, m.search, bounds);
+    let (mut cf, mut cm) = (floor.min(m.search), m.search);
     for &(lb, j) in bounds.iter() {
-        if lb >= c {
+        if lb >= cf.max(cm) {
             break;
         }
-        c = c.min(bed.grain(i).gap(bed.grain(j as usize)));
+        let j = j as usize;
+        let c = if state[j] == State::Awake {
+            &mut cm
+        } else {
+            &mut cf
+        };
+        if lb < *c {
+            *c = c.min(bed.grain(i).gap(bed.grain(j)));
+        }
     }
-    c
+    (cf, cm)
 }
