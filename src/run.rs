@@ -441,6 +441,8 @@ pub fn is_complete(dir: &Path) -> bool {
 pub fn resume(dir: &Path, progress: bool) -> Result<Summary> {
     let spec = read_spec(dir)?;
     spec.validate()?;
+    // A killed run may have left a half-written temporary file.
+    crate::snapshot::remove_stale_temps(dir);
     if is_complete(dir) {
         let path = dir.join("summary.json");
         let text = std::fs::read_to_string(&path).map_err(io_err("cannot read", &path))?;

@@ -89,7 +89,10 @@ fn a_run_killed_at_random_moments_and_resumed_ends_byte_identical() {
             );
         }
     }
-    // Resuming a finished run changes nothing.
+    // Resuming a finished run changes nothing, and removes the temporary files that a kill
+    // in the middle of a write leaves.
+    std::fs::write(whole.join(".final.json.tmp-999"), "{").unwrap();
+    std::fs::write(whole.join("snapshots/.tap-000016.json.tmp-7"), "").unwrap();
     archtap_ok(&["tap", "--resume", whole.to_str().unwrap()]);
     assert_eq!(files(&whole), reference);
 }
