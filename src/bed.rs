@@ -492,7 +492,16 @@ impl<G: Grain> Bed<G> {
             Sense::Cw => (phi + FRAC_PI_2).rem_euclid(TAU),
             Sense::Ccw => (-FRAC_PI_2 - phi).rem_euclid(TAU),
         };
-        let mut max = g.release_angle(p, sense, other, self.tol).min(cap);
+        let at = match (other, contacts.iter().find(|(o, _)| *o == owner)) {
+            (Some(o), Some((_, ct))) => Some((o, ct)),
+            _ => None,
+        };
+        let mut max = if other.is_some() && at.is_none() {
+            g.release_angle(p, sense, other, self.tol)
+        } else {
+            g.release_angle_at(p, sense, at, self.tol)
+        }
+        .min(cap);
         if let Some(d) = limit {
             max = max.min(d / arm);
         }

@@ -300,4 +300,15 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     /// (`None`: the floor) no longer blocks a straight fall: the release. Infinite when turning
     /// never releases it.
     fn release_angle(&self, pivot: Vec2, sense: Sense, other: Option<&Self>, tol: f64) -> f64;
+    /// [`Grain::release_angle`] given the contact with `other` that [`Grain::contact`]
+    /// reports now (`None` for the floor), which saves computing it again.
+    fn release_angle_at(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        other: Option<(&Self, &Contact)>,
+        tol: f64,
+    ) -> f64 {
+        self.release_angle(pivot, sense, other.map(|(o, _)| o), tol)
+    }
 }

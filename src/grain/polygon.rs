@@ -203,17 +203,26 @@ impl Grain for Polygon {
     }
 
     fn release_angle(&self, pivot: Vec2, sense: Sense, other: Option<&Self>, tol: f64) -> f64 {
-        let me = self.shape();
+        match other {
+            Some(o) => match k::contact(&self.shape(), &o.shape(), tol) {
+                Some(c) => self.release_angle_at(pivot, sense, Some((o, &c)), tol),
+                None => 0.0,
+            },
+            None => self.release_angle_at(pivot, sense, None, tol),
+        }
+    }
+
+    fn release_angle_at(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        other: Option<(&Self, &Contact)>,
+        tol: f64,
+    ) -> f64 {
         let (b_dirs, m) = match other {
-            Some(o) => {
-                let os = o.shape();
-                let Some(c) = k::contact(&me, &os, tol) else {
-                    return 0.0;
-                };
-                (k::tangent_dirs(&os, pivot, tol), c.normal)
-            }
+            Some((o, c)) => (k::tangent_dirs(&o.shape(), pivot, tol), c.normal),
             None => ([v2(1.0, 0.0), v2(-1.0, 0.0)], v2(0.0, 1.0)),
         };
-        k::release_angle(&me, pivot, sense, b_dirs, m, tol)
+        k::release_angle(&self.shape(), pivot, sense, b_dirs, m, tol)
     }
 }
