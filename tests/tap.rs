@@ -203,35 +203,138 @@ fn steady_phi_converges_as_delta_halves() {
     );
 }
 
+/// Runs `taps` taps with each engine from `bed`; asserts identical tap statistics, poses (to
+/// 1e-9), supports and observables; returns the reference bed.
+fn engines_agree<G: Grain>(bed: &Bed<G>, a: f64, delta: f64, taps: u64) -> Bed<G> {
+    use archtap::engine::tap::Engine;
+    let run = |engine: Engine| {
+        let mut b = bed.clone();
+        let p = TapParams {
+            amplitude: a,
+            delta,
+            engine,
+            ..Default::default()
+        };
+        let stats: Vec<_> = (1..=taps).map(|k| tap(&mut b, &p, 6, k).unwrap()).collect();
+        (b, stats)
+    };
+    let (mut r, rs) = run(Engine::Reference);
+    let (mut f, fs) = run(Engine::Fast);
+    assert_eq!(rs, fs, "tap statistics differ at A = {a}");
+    for i in 0..r.len() {
+        let (p, q) = (r.grain(i).pose(), f.grain(i).pose());
+        assert!(
+            (p.x - q.x).abs() < 1e-9 && (p.y - q.y).abs() < 1e-9,
+            "A = {a}, grain {i}: {p:?} vs {q:?}"
+        );
+        assert_eq!(r.supports(i), f.supports(i), "A = {a}, grain {i}");
+    }
+    let (mr, mf) = (measure(&mut r, 1.0), measure(&mut f, 1.0));
+    assert_eq!(mr.phi, mf.phi);
+    assert_eq!(mr.z, mf.z);
+    assert_eq!(mr.arches, mf.arches);
+    assert!(f.grid_is_consistent());
+    r
+}
+
 #[test]
 fn the_fast_engine_reproduces_the_reference() {
-    use archtap::engine::tap::Engine;
-    fn both<G: Grain>(bed: Bed<G>, a: f64) {
-        let run = |engine: Engine| {
-            let mut b = bed.clone();
-            let p = TapParams {
-                amplitude: a,
-                delta: 0.02,
-                engine,
-                ..Default::default()
-            };
-            let stats: Vec<_> = (1..=4).map(|k| tap(&mut b, &p, 6, k).unwrap()).collect();
-            (b, stats)
-        };
-        let (r, rs) = run(Engine::Reference);
-        let (f, fs) = run(Engine::Fast);
-        assert_eq!(rs, fs, "tap statistics differ");
-        for i in 0..r.len() {
-            let (p, q) = (r.grain(i).pose(), f.grain(i).pose());
-            assert!(
-                (p.x - q.x).abs() < 1e-9 && (p.y - q.y).abs() < 1e-9,
-                "grain {i}: {p:?} vs {q:?}"
-            );
-            assert_eq!(r.supports(i), f.supports(i), "grain {i}");
-        }
-    }
+    // Three amplitudes for disks and pentagons (the fast engine's free-falling group forms
+    // and dissolves differently at each), and triangles.
     let p = small();
-    both(deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap(), 1.5);
-    both(polygon_bed(5, &p), 3.0);
-    both(polygon_bed(3, &p), 1.2);
+    let disks = deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap();
+    let pentagons = polygon_bed(5, &p);
+    for a in [1.2, 1.5, 3.0] {
+        engines_agree(&disks, a, 0.02, 3);
+        engines_agree(&pentagons, a, 0.02, 3);
+    }
+    engines_agree(&polygon_bed(3, &p), 1.2, 0.02, 3);
+    // The default step and a large one.
+    engines_agree(&pentagons, 1.5, 0.01, 2);
+    engines_agree(&pentagons, 1.5, 0.3, 3);
+}
+
+#[test]
+fn the_fast_engine_reproduces_the_reference_on_hand_built_scenes() {
+    use archtap::grain::Disk as D;
+    use common::{bed_of, disk, poly};
+    let pent = || ShapeSpec::polygon(5).unwrap();
+    let k5 = || PolygonKind::new(5).unwrap();
+    let h = 0.5 * std::f64::consts::PI / 5.0;
+    let inr = 0.5 * (std::f64::consts::PI / 5.0).cos() + 1e-12;
+    // Pentagons: one high above a face, a touching side-by-side pair falling together onto
+    // a vertex, a stacked pair (a lifted contact) falling onto the floor, one against the
+    // wall over a neighbour.
+    // Orientation h puts a face down (and a vertex up); 0 puts a vertical face on the left.
+    let scenes: Vec<Vec<Polygon>> = vec![
+        vec![poly(5, 0.5, 3.0, inr, h), poly(5, 0.5, 3.0, 6.0, h)],
+        vec![
+            poly(5, 0.5, 3.0, 0.5, 0.3),
+            poly(5, 0.5, 2.55, 4.0, 0.0),
+            poly(5, 0.5, 2.55 + 0.5 + inr + 1e-10, 4.0, 0.0),
+        ],
+        vec![
+            poly(5, 0.5, 1.0, inr, h),
+            poly(5, 0.5, 3.0, 5.0, h),
+            poly(5, 0.5, 3.05, 5.0 + 0.5 + inr + 1e-10, h),
+        ],
+        vec![poly(5, 0.5, 0.6, 0.46, 0.1), poly(5, 0.5, 0.5, 3.0, 0.7)],
+    ];
+    for (k, grains) in scenes.into_iter().enumerate() {
+        let mut bed = bed_of(pent(), k5(), 6.0, grains, 1);
+        for i in 0..bed.len() {
+            assert!(
+                bed.min_gap(i) >= 0.0,
+                "scene {k}: grain {i} overlaps at the start"
+            );
+        }
+        let mut done = bed.clone();
+        archtap::engine::tap::pmdm(&mut done, 0.01, 0).unwrap();
+        assert_resting_bed(&mut done);
+        fast_equals_reference(&bed, 0.01, k);
+        fast_equals_reference(&bed, 0.001, k);
+    }
+    // Disks: a disk over a two-disk pocket, a column of three touching disks, a disk
+    // falling beside the wall past a resting one.
+    let scenes: Vec<Vec<D>> = vec![
+        vec![
+            disk(0.5, 2.0, 0.5),
+            disk(0.5, 3.0, 0.5),
+            disk(0.5, 2.5, 5.0),
+        ],
+        vec![
+            disk(0.5, 2.0, 0.5),
+            disk(0.5, 2.3, 4.0),
+            disk(0.5, 2.3, 5.0),
+            disk(0.5, 2.3, 6.0),
+        ],
+        vec![
+            disk(0.5, 1.5, 0.5),
+            disk(0.5, 0.5, 2.0),
+            disk(0.5, 0.52, 6.0),
+        ],
+    ];
+    for (k, grains) in scenes.into_iter().enumerate() {
+        let bed = bed_of(ShapeSpec::disk(), (), 6.0, grains, 1);
+        fast_equals_reference(&bed, 0.01, 10 + k);
+    }
+}
+
+/// One PMDM deposition by each engine from `bed`: identical poses and supports.
+fn fast_equals_reference<G: Grain>(bed: &Bed<G>, delta: f64, scene: usize) {
+    use archtap::engine::tap::{Engine, pmdm_with};
+    let mut r = bed.clone();
+    let mut f = bed.clone();
+    let a = pmdm_with(&mut r, delta, 0, None, Engine::Reference).unwrap();
+    let b = pmdm_with(&mut f, delta, 0, None, Engine::Fast).unwrap();
+    assert_eq!(a, b, "scene {scene}: sweeps and moves");
+    for i in 0..r.len() {
+        assert_eq!(
+            r.grain(i).pose(),
+            f.grain(i).pose(),
+            "scene {scene}, grain {i}"
+        );
+        assert_eq!(r.supports(i), f.supports(i), "scene {scene}, grain {i}");
+    }
+    assert!(f.grid_is_consistent());
 }

@@ -231,7 +231,6 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 group.schedule(i, s + m.sleep(cf, cm));
                 continue;
             }
-
             // Leave the group: back into the bed's grid, visited from this sweep on.
             group.grid.remove(i, pose.x, group.frame_y[i]);
             group.members -= 1;
