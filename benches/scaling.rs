@@ -1,6 +1,6 @@
 //! Cost against bed size: one sequential deposit and one tap (A = 1.5, delta = 0.01, from a
-//! tapped bed) for disks and pentagons, N from 250 to 16000 (taps up to 4000: a 16000-grain
-//! tap of the plain sweep takes tens of seconds). `cargo bench --bench scaling`.
+//! tapped bed, default fast engine) for disks and pentagons, N from 250 to 16000, the die
+//! width growing as sqrt(N) (so the bed height does too). `cargo bench --bench scaling`.
 
 use archtap::bed::Bed;
 use archtap::engine::{DepositParams, TapParams, deposit, tap};
@@ -46,7 +46,7 @@ fn scaling(c: &mut Criterion) {
     };
     let mut g = c.benchmark_group("tap");
     g.sample_size(10);
-    for n in [250usize, 1000, 4000] {
+    for n in [250usize, 1000, 4000, 16000] {
         let disks = tapped::<Disk>(&ShapeSpec::disk(), (), n, &p);
         g.bench_with_input(BenchmarkId::new("disks", n), &n, |b, _| {
             b.iter_batched(
