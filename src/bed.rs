@@ -597,6 +597,37 @@ impl<G: Grain> Bed<G> {
         self.near_buf = near;
     }
 
+    /// True when a fall of grain `i` by `limit` cannot reach the floor and `pred` holds for
+    /// every grain in the grid that such a fall could meet or whose contacts it could have
+    /// (the region [`Bed::step`] searches).
+    pub fn fall_region_all(
+        &self,
+        i: usize,
+        limit: f64,
+        mut pred: impl FnMut(usize) -> bool,
+    ) -> bool {
+        let g = &self.grains[i];
+        let (x0, x1) = g.x_extent();
+        let (y0, y1) = g.y_extent();
+        if y0 - limit <= 1e3 * self.tol {
+            return false;
+        }
+        let reach = self.grid.cell();
+        let mut ok = true;
+        self.grid.for_each_in(
+            x0 - reach,
+            y0 - limit - reach,
+            x1 + reach,
+            y1 + reach,
+            |j| {
+                if ok && j != i && !pred(j) {
+                    ok = false;
+                }
+            },
+        );
+        ok
+    }
+
     /// True when the neighbour grid bins every grain in the cell of its centre.
     pub fn grid_is_consistent(&self) -> bool {
         self.grains.iter().enumerate().all(|(i, g)| {

@@ -18,8 +18,13 @@
 //!   start of a sweep and is visited by the reference rules from then on. Below that margin
 //!   nothing in the group can meet any move a visited grain makes in one sweep, so hiding
 //!   the group from the neighbour grid changes no test.
-//! - Resting grains are visited only after a grain moved in the cells around them (and then
-//!   skipped if no grain that could touch them moved), as in the reference.
+//! - Resting grains are re-tested only when a grain that touched them moves or a move makes
+//!   a new contact (for a stable grain: a supporting one); their test depends on their
+//!   contacts alone.
+//! - A visited grain that, like every grain its test could involve, has fallen a full
+//!   `delta` at every visit since its last test falls `delta` without a test: its
+//!   surroundings are those of that test, translated (the group's margins are too wide for
+//!   the closely packed layers of a gentle tap, A near 1).
 //!
 //! Visited grains are visited in the reference's order (centre height at the sweep's start,
 //! then id), and each visit calls the same [`Bed::step`]. The result equals the reference
@@ -90,6 +95,9 @@ enum State {
     /// A member of the free-falling group (detached from the bed's grid).
     Falling,
 }
+
+/// No visit: the grain is not falling in lockstep.
+const NEVER: u64 = u64::MAX;
 
 /// An order key for the heights: ascending keys are ascending `f64::total_cmp`.
 fn height_key(y: f64) -> u64 {
@@ -194,6 +202,11 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     let mut candidates: Vec<usize> = Vec::new();
     let mut check: Vec<usize> = Vec::new();
     let mut moves = 0u64;
+    // Visit clock; for each grain the visit since which it has fallen a full delta at every
+    // visit (NEVER: it has not), and the visit of its last test.
+    let mut now = 0u64;
+    let mut streak = vec![NEVER; n];
+    let mut tested_at = vec![0u64; n];
     let mut is_candidate = vec![false; n];
     let mut rejected = vec![false; n];
     // Each candidate's clearance to everything outside the group (and to resting bodies
@@ -235,6 +248,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             group.grid.remove(i, pose.x, group.frame_y[i]);
             group.members -= 1;
             bed.attach(i, pose);
+            streak[i] = NEVER;
             state[i] = State::Awake;
             awake.push(i);
             // Members near it no longer move with it: reschedule them by their distance.
@@ -269,9 +283,32 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 continue;
             }
             visited[i] = s;
+            now += 1;
             let old = bed.grain(i).pose();
             let was_resting = state[i] == State::Resting;
+            // Lockstep: when it and every grain its test could involve have fallen a full
+            // delta at every visit since its last test, its surroundings are those of that
+            // test translated, and so is the result.
+            let t0 = tested_at[i];
+            if streak[i] <= t0 && bed.fall_region_all(i, delta, |j| streak[j] <= t0) {
+                bed.set_pose(i, old.translated(v2(0.0, -delta)));
+                moved_any = true;
+                moves += 1;
+                next_awake.push(i);
+                if clear[i] + 3.0 * delta * (s - evaluated[i]) as f64 >= m.join {
+                    candidates.push(i);
+                }
+                continue;
+            }
+            tested_at[i] = now;
             let step = bed.step(i, Some(delta))?;
+            if step == Step::Fell(delta) {
+                if streak[i] == NEVER {
+                    streak[i] = now;
+                }
+            } else {
+                streak[i] = NEVER;
+            }
             match step {
                 Step::Rest | Step::Wedged => {
                     // A stable grain's test depends on its supporting contacts alone; a
