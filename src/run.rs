@@ -595,14 +595,14 @@ pub fn sweep(
     run_many(&specs, jobs, resume_existing)
 }
 
-/// Runs independent runs `jobs` at a time; each resumes when `resume_existing` and its
-/// directory holds a run with the same specification.
+/// Runs independent runs `jobs` at a time, longest first (taps times grains); each resumes
+/// when `resume_existing` and its directory holds a run with the same specification.
+/// Results come in the order of `specs`, and each run's output is the same whatever `jobs`.
 pub fn run_many(
     specs: &[(RunSpec, PathBuf)],
     jobs: usize,
     resume_existing: bool,
 ) -> Result<Vec<Summary>> {
-    use rayon::prelude::*;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()
@@ -620,20 +620,41 @@ pub fn run_many(
     ) {
         pb.set_style(style);
     }
-    let out = pool.install(|| {
-        specs
-            .par_iter()
-            .map(|(s, dir)| {
-                let r = if resume_existing && read_spec(dir).is_ok_and(|old| &old == s) {
-                    resume(dir, false)
-                } else {
-                    run(s, dir, false)
-                };
-                pb.inc(1);
-                r
-            })
-            .collect()
+    // Longest runs first (taps times grains), so that one long run does not start last.
+    let mut order: Vec<usize> = (0..specs.len()).collect();
+    order.sort_by_key(|&k| {
+        let s = &specs[k].0;
+        std::cmp::Reverse(s.total_taps().saturating_mul(s.deposit.grains as u64))
     });
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<std::sync::Mutex<Option<Result<Summary>>>> =
+        specs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    pool.scope(|scope| {
+        for _ in 0..jobs.max(1) {
+            scope.spawn(|_| {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(&idx) = order.get(k) else { break };
+                    let (s, dir) = &specs[idx];
+                    let r = if resume_existing && read_spec(dir).is_ok_and(|old| &old == s) {
+                        resume(dir, false)
+                    } else {
+                        run(s, dir, false)
+                    };
+                    pb.inc(1);
+                    *results[idx].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+                }
+            });
+        }
+    });
+    let out = results
+        .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .unwrap_or_else(|| Err(Error::param("--jobs", jobs, "at least 1")))
+        })
+        .collect::<Result<Vec<_>>>();
     pb.finish_and_clear();
     out
 }
