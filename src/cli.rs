@@ -167,6 +167,11 @@ pub enum Command {
             default_value = "0.1,0.05,0.02,0.01,0.005,0.002,0.001"
         )]
         deltas: Vec<f64>,
+        /// Independent runs per step, seeds --seed, --seed + 1, ...; with 2 or more the
+        /// errors are the seed-to-seed standard errors (a single run's error ignores the
+        /// variation between beds).
+        #[arg(long, default_value_t = 1)]
+        seeds: u64,
         /// Output directory.
         #[arg(long, default_value = "runs/converge")]
         out: PathBuf,

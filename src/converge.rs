@@ -64,9 +64,21 @@ pub fn limit(rungs: &[Rung]) -> (f64, f64) {
     (a, (sxx / det).sqrt())
 }
 
-/// Runs the ladder for `base` (its schedule's amplitude and taps) into `out/d<delta>/`, one
-/// run at a time so that the timings are honest. Returns the rungs.
-pub fn ladder(base: &RunSpec, deltas: &[f64], out: &Path) -> Result<Vec<Rung>> {
+/// Largest number of seeds per step.
+pub const MAX_SEEDS: u64 = 1000;
+
+/// Runs the ladder for `base` (its schedule's amplitude and taps) into `out/d<delta>/` (with
+/// several seeds, `out/d<delta>-seed<k>/`), one run at a time so that the timings are
+/// honest. With `seeds` >= 2 each step's values are the mean over the seeds and their errors
+/// the seed-to-seed standard errors. Returns the rungs.
+pub fn ladder(base: &RunSpec, deltas: &[f64], seeds: u64, out: &Path) -> Result<Vec<Rung>> {
+    if !(1..=MAX_SEEDS).contains(&seeds) {
+        return Err(Error::param(
+            "--seeds",
+            seeds,
+            format!("an integer in [1, {MAX_SEEDS}]"),
+        ));
+    }
     ensure_dir(out)?;
     let a = base
         .schedule
@@ -81,34 +93,65 @@ pub fn ladder(base: &RunSpec, deltas: &[f64], out: &Path) -> Result<Vec<Rung>> {
     }
     let mut rungs = Vec::new();
     for &d in deltas {
-        let mut s = base.clone();
-        s.delta = d;
         let t = taps_for(d, taps);
-        s.schedule = vec![Segment {
-            amplitude: Some(a),
-            taps: t,
-        }];
-        s.last = (t as usize / 2).max(2);
-        s.validate()?;
-        let dir = out.join(format!("d{d:.3}"));
-        let clock = Instant::now();
-        let sum = crate::run::run(&s, &dir, false)?;
-        let ms = clock.elapsed().as_secs_f64() * 1e3 / t as f64;
-        let get = |n: &str| {
-            sum.columns
-                .get(n)
-                .map_or((f64::NAN, f64::NAN), |c| (c.mean, c.se))
-        };
-        rungs.push(Rung {
-            delta: d,
-            taps: t,
-            phi: get("phi"),
-            arches: get("arches"),
-            z: get("z"),
-            ms_per_tap: ms,
-        });
+        let mut runs = Vec::new();
+        for k in 0..seeds {
+            let mut s = base.clone();
+            s.delta = d;
+            s.deposit.seed = base.deposit.seed.wrapping_add(k);
+            s.schedule = vec![Segment {
+                amplitude: Some(a),
+                taps: t,
+            }];
+            s.last = (t as usize / 2).max(2);
+            s.validate()?;
+            let dir = if seeds == 1 {
+                out.join(format!("d{d:.3}"))
+            } else {
+                out.join(format!("d{d:.3}-seed{}", s.deposit.seed))
+            };
+            let clock = Instant::now();
+            let sum = crate::run::run(&s, &dir, false)?;
+            let ms = clock.elapsed().as_secs_f64() * 1e3 / t as f64;
+            let get = |n: &str| {
+                sum.columns
+                    .get(n)
+                    .map_or((f64::NAN, f64::NAN), |c| (c.mean, c.se))
+            };
+            runs.push(Rung {
+                delta: d,
+                taps: t,
+                phi: get("phi"),
+                arches: get("arches"),
+                z: get("z"),
+                ms_per_tap: ms,
+            });
+        }
+        rungs.push(combine(&runs));
     }
     Ok(rungs)
+}
+
+/// One rung from runs of the same step with different seeds: means, and the seed-to-seed
+/// standard error of each mean (a single run keeps its own errors).
+pub fn combine(runs: &[Rung]) -> Rung {
+    if runs.len() == 1 {
+        return runs[0].clone();
+    }
+    let n = runs.len() as f64;
+    let stat = |f: &dyn Fn(&Rung) -> f64| {
+        let m = runs.iter().map(f).sum::<f64>() / n;
+        let var = runs.iter().map(|r| (f(r) - m).powi(2)).sum::<f64>() / (n - 1.0);
+        (m, (var / n).sqrt())
+    };
+    Rung {
+        delta: runs[0].delta,
+        taps: runs[0].taps,
+        phi: stat(&|r| r.phi.0),
+        arches: stat(&|r| r.arches.0),
+        z: stat(&|r| r.z.0),
+        ms_per_tap: runs.iter().map(|r| r.ms_per_tap).sum::<f64>() / n,
+    }
 }
 
 /// The table (CSV) of a ladder with each step's error against the limit.
@@ -209,5 +252,14 @@ mod tests {
         assert!(e > 0.0 && e < 0.01);
         assert_eq!(taps_for(0.001, 100), 32);
         assert_eq!(taps_for(0.05, 100), 100);
+    }
+
+    #[test]
+    fn seeds_combine_into_means_with_their_standard_error() {
+        let r = combine(&[rung(0.01, 0.70), rung(0.01, 0.72), rung(0.01, 0.74)]);
+        assert!((r.phi.0 - 0.72).abs() < 1e-12);
+        // Sample standard deviation 0.02 over three seeds.
+        assert!((r.phi.1 - 0.02 / 3f64.sqrt()).abs() < 1e-12, "{}", r.phi.1);
+        assert_eq!(combine(&[rung(0.01, 0.7)]).phi, (0.7, 0.001));
     }
 }

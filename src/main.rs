@@ -177,6 +177,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             amplitude,
             taps,
             deltas,
+            seeds,
             out,
         } => {
             let mut ladders = Vec::new();
@@ -202,6 +203,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 let rungs = archtap::converge::ladder(
                     &base,
                     &deltas,
+                    seeds,
                     &out.join(shape.replace([':', '/'], "_")),
                 )?;
                 print!("{}", archtap::converge::table(&spec.name, &rungs));

@@ -268,4 +268,39 @@ fn converge_reports_each_step_against_the_limit() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(r.status.code(), Some(2));
+    let r = archtap(&["converge", "--seeds", "0", "--out", out.to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--seeds"));
+    // Several seeds: one run per seed and step, the mean of the seeds' values.
+    let two = d.path().join("two");
+    let text = archtap_ok(&[
+        "converge",
+        "--shapes",
+        "disk",
+        "--grains",
+        "70",
+        "--width",
+        "5",
+        "--taps",
+        "6",
+        "--deltas",
+        "0.2",
+        "--seeds",
+        "2",
+        "--seed",
+        "4",
+        "--out",
+        two.to_str().unwrap(),
+    ]);
+    let phi = |dir: &str| -> f64 {
+        let s = std::fs::read_to_string(two.join("disk").join(dir).join("summary.json")).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&s).unwrap();
+        v["segments"][0]["columns"]["phi"]["mean"].as_f64().unwrap()
+    };
+    let mean = 0.5 * (phi("d0.200-seed4") + phi("d0.200-seed5"));
+    let row: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+    assert!(
+        (row[3].parse::<f64>().unwrap() - mean).abs() < 1e-12,
+        "{row:?}"
+    );
 }
