@@ -162,12 +162,25 @@ impl Snapshot {
             path: path.to_path_buf(),
             msg,
         };
+        // The neighbour grid of the deposit this snapshot came from (the same cells, so the
+        // same order of neighbours, and so the same results when a run resumes), unless
+        // the snapshot's grains do not fit it.
         let max_r = self.grains.iter().map(|g| g.radius).fold(0.0, f64::max);
+        let grid_r = if max_r <= self.params.max_radius() {
+            self.params.max_radius()
+        } else {
+            max_r
+        };
+        let grid_w = if self.die.width <= self.params.width + 1.0 {
+            self.params.width
+        } else {
+            self.die.width
+        };
         let mut bed = Bed::<G>::new(
             self.shape_spec()?,
             kind,
-            self.die.width + 2.0,
-            max_r,
+            grid_w + 2.0,
+            grid_r,
             self.params.contact_tol,
         );
         bed.set_width(self.die.width);

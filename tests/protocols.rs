@@ -33,17 +33,17 @@ const RUN: &[&str] = &[
     "--shape",
     "pentagon",
     "--grains",
-    "150",
+    "300",
     "--width",
-    "8",
+    "12",
     "--taps",
-    "16",
+    "40",
     "--delta",
-    "0.04",
+    "0.02",
     "--checkpoint-every",
     "2",
     "--snapshot-at",
-    "5,16",
+    "5,40",
     "--last",
     "10",
 ];
@@ -60,6 +60,7 @@ fn a_run_killed_at_random_moments_and_resumed_ends_byte_identical() {
     let reference = files(&whole);
     assert!(
         reference.contains_key("snapshots/tap-000005.json")
+            && reference.contains_key("snapshots/tap-000040.json")
             && reference.contains_key("summary.json")
     );
     assert!(!reference.contains_key("checkpoint.json"));
@@ -72,6 +73,11 @@ fn a_run_killed_at_random_moments_and_resumed_ends_byte_identical() {
             .args(&args)
             .spawn()
             .unwrap();
+        // Kill once the run has started (its run.json is written before the first tap).
+        let started = Instant::now();
+        while !dir.join("run.json").exists() && started.elapsed() < Duration::from_secs(20) {
+            std::thread::sleep(Duration::from_millis(1));
+        }
         std::thread::sleep(Duration::from_secs_f64(full.as_secs_f64() * frac));
         let _ = child.kill();
         let _ = child.wait();
@@ -92,7 +98,7 @@ fn a_run_killed_at_random_moments_and_resumed_ends_byte_identical() {
     // Resuming a finished run changes nothing, and removes the temporary files that a kill
     // in the middle of a write leaves.
     std::fs::write(whole.join(".final.json.tmp-999"), "{").unwrap();
-    std::fs::write(whole.join("snapshots/.tap-000016.json.tmp-7"), "").unwrap();
+    std::fs::write(whole.join("snapshots/.tap-000040.json.tmp-7"), "").unwrap();
     archtap_ok(&["tap", "--resume", whole.to_str().unwrap()]);
     assert_eq!(files(&whole), reference);
 }
