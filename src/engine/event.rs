@@ -47,7 +47,8 @@ pub struct Margins {
     /// `3 delta + 2 tol` (a member falls `delta` and a visited grain's points move at most
     /// `2 delta` in a sweep; what is farther cannot meet either's move), plus 1e-9.
     pub keep: f64,
-    /// A grain joins only with at least this gap: `keep + 3 delta`.
+    /// A grain joins only with at least this gap: `keep` (its clearance is measured when
+    /// the sweep is over, so it holds at the next sweep's start).
     pub join: f64,
     /// Radius of the clearance searches: `keep + 1`. A member sleeps at most
     /// `1 / (3 delta)` sweeps between checks.
@@ -62,7 +63,7 @@ impl Margins {
         let keep = 3.0 * delta + 2.0 * tol + 1e-9;
         Margins {
             keep,
-            join: keep + 3.0 * delta,
+            join: keep,
             search: keep + 1.0,
             delta,
         }
@@ -439,10 +440,9 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 }
             }
         }
+        // Every candidate's clearance counts the rejected candidates near it too (for a
+        // rejected one, this is what keeps it from being evaluated again too soon).
         for &i in &candidates {
-            if rejected[i] {
-                continue;
-            }
             let (a, b) = span[i];
             for &(q, gap) in &edges[a..b] {
                 if rejected[q as usize] {
