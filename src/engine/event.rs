@@ -124,9 +124,10 @@ impl Group {
         self.heap.push(Reverse((at, i as u32)));
     }
 
-    /// Writes into `out` every member whose circumcircle comes within `m.search` of that of
-    /// grain `i` (not a member) at frame position `(x, fy)`, with that circle distance less
-    /// `slack` diameters.
+    /// Writes into `out` every member whose circumcircle comes within `m.search + 5 delta`
+    /// of that of grain `i` (not a member) at frame position `(x, fy)`, with that circle
+    /// distance (less 1e-9). Members farther away are checked before anything moving could
+    /// reach them; the 5 delta cover the callers' uncertainty about positions mid-sweep.
     fn near<G: Grain>(
         &self,
         bed: &Bed<G>,
@@ -138,14 +139,15 @@ impl Group {
     ) {
         out.clear();
         let ri = bed.grain(i).radius();
-        let reach = m.search + bed.cell();
+        let radius = m.search + 5.0 * m.delta;
+        let reach = radius + bed.cell();
         self.grid
             .for_each_in(x - reach, fy - reach, x + reach, fy + reach, |j| {
                 let d = ((x - self.pose[j].x).powi(2) + (fy - self.frame_y[j]).powi(2)).sqrt()
                     - ri
                     - bed.grain(j).radius()
                     - 1e-9;
-                if d < m.search {
+                if d < radius {
                     out.push((j, d));
                 }
             });
