@@ -203,7 +203,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     let mut marked = vec![0u64; n];
     let mut queue: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
     let mut candidates: Vec<usize> = Vec::new();
-    let mut check: Vec<usize> = Vec::new();
+    let mut check: Vec<(usize, bool)> = Vec::new();
     let mut moves = 0u64;
     // Visit clock; for each grain the visit since which it has fallen a full delta at every
     // visit (NEVER: it has not), and the visit of its last test.
@@ -233,16 +233,23 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             group.heap.pop();
             let i = i as usize;
             if state[i] == State::Falling && group.wake[i] == at {
-                check.push(i);
+                check.push((i, true));
             }
         }
-        while let Some(i) = check.pop() {
+        while let Some((i, scheduled)) = check.pop() {
             if state[i] != State::Falling {
                 continue;
             }
             let pose = group.pose_at(i, s, delta);
             bed.set_detached_pose(i, pose);
             let (cf, cm) = lab_clearance(bed, i, &m, &mut bounds, &state);
+            // A scheduled member had at least `keep` at the last sweep's start, and nothing
+            // moves faster. (One checked because a neighbour left may touch it.)
+            debug_assert!(
+                !scheduled || cf.min(cm) >= m.keep - 3.0 * delta - 1e-9,
+                "member {i} was checked too late: clearance {} at sweep {s}",
+                cf.min(cm)
+            );
             if cf.min(cm) >= m.keep {
                 group.schedule(i, s + m.sleep(cf, cm));
                 continue;
@@ -258,7 +265,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             group.near(bed, i, pose.x, group.frame_y[i], &m, &mut touched);
             for &(j, d) in &touched {
                 if d < m.keep {
-                    check.push(j);
+                    check.push((j, false));
                 } else {
                     let at = s + m.sleep(d, d);
                     if at < group.wake[j] {
@@ -268,6 +275,22 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             }
         }
         let falling = group.members as u64;
+        // Debug builds audit a rotating sample of members: each must be at least `keep`
+        // from everything outside the group at the sweep's start.
+        #[cfg(debug_assertions)]
+        for k in 0..16u64 {
+            let i = ((s * 16 + k) % n as u64) as usize;
+            if state[i] == State::Falling {
+                let pose = group.pose_at(i, s, delta);
+                bed.set_detached_pose(i, pose);
+                let (cf, cm) = lab_clearance(bed, i, &m, &mut bounds, &state);
+                assert!(
+                    cf.min(cm) >= m.keep - 1e-9,
+                    "member {i} is {} from the bed at sweep {s}",
+                    cf.min(cm)
+                );
+            }
+        }
 
         // B. The sweep over the visited grains, in increasing height at the sweep's start.
         queue.clear();
@@ -340,8 +363,13 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                         let fy = old.y + delta * s as f64;
                         group.near(bed, i, old.x, fy, &m, &mut touched);
                         for &(j, d) in &touched {
+                            // Its clearance at the next sweep's start is at least d.
                             let d = d - 4.0 * delta;
-                            let at = s + 1 + m.sleep(d, d);
+                            let at = if d < m.keep {
+                                s + 1
+                            } else {
+                                s + 1 + m.sleep(d, d)
+                            };
                             if at < group.wake[j] {
                                 group.schedule(j, at);
                             }
