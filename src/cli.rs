@@ -243,7 +243,7 @@ fn parse_crop(s: &str) -> Result<(f64, f64, f64, f64), String> {
 pub enum EngineArg {
     /// The plain sweep.
     Reference,
-    /// Lockstep free falls without tests.
+    /// Free-falling grains move as a group that is not visited; same results.
     Fast,
 }
 
@@ -260,8 +260,9 @@ pub struct RunArgs {
     /// 0 is the model's plain PMDM.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub step_noise: f64,
-    /// Deposition engine: reference (the plain sweep) or fast (skips the tests of grains
-    /// falling in lockstep with everything around them; equal up to round-off).
+    /// Deposition engine: reference (the plain sweep) or fast (grains falling freely
+    /// together move as one group that is not visited, and only grains near a change are
+    /// tested; identical results).
     #[arg(long, value_enum, default_value = "fast")]
     pub engine: EngineArg,
     /// Final taps (of each amplitude) averaged in summary.json.
