@@ -63,11 +63,21 @@ pub struct Val {
     pub e: f64,
 }
 
+/// Mean over seeds. Its error is the larger of the runs' own errors propagated and, with two
+/// seeds or more, the seed-to-seed standard error: each run's error (from its
+/// autocorrelation) misses the variation from one bed to another, which can be larger.
 fn combine(vals: &[Val]) -> Val {
     let n = vals.len().max(1) as f64;
+    let v = vals.iter().map(|x| x.v).sum::<f64>() / n;
+    let own = vals.iter().map(|x| x.e * x.e).sum::<f64>().sqrt() / n;
+    let between = if vals.len() >= 2 {
+        (vals.iter().map(|x| (x.v - v).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt()
+    } else {
+        0.0
+    };
     Val {
-        v: vals.iter().map(|x| x.v).sum::<f64>() / n,
-        e: vals.iter().map(|x| x.e * x.e).sum::<f64>().sqrt() / n,
+        v,
+        e: own.max(between),
     }
 }
 
@@ -925,7 +935,7 @@ pub fn write_readme(
         let d = &r.spec.deposit;
         let _ = writeln!(
             s,
-            "Beds: {} grains, width {}, dispersion {} (unless stated), delta {}, last {} taps of each run averaged; errors are standard errors from the integrated autocorrelation time.\n",
+            "Beds: {} grains, width {}, dispersion {} (unless stated), delta {}, last {} taps of each run averaged; errors are standard errors from the integrated autocorrelation time (with several seeds, at least the seed-to-seed standard error).\n",
             d.grains, d.width, d.dispersion, r.spec.delta, r.spec.last
         );
     }
@@ -1202,4 +1212,23 @@ pub fn sides_account(runs: &[Finished]) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeds_combine_with_the_larger_of_their_errors_and_their_spread() {
+        let v = |v, e| Val { v, e };
+        // Three seeds far apart with tiny errors: the spread decides.
+        let c = combine(&[v(0.70, 0.001), v(0.72, 0.001), v(0.74, 0.001)]);
+        assert!((c.v - 0.72).abs() < 1e-12);
+        assert!((c.e - 0.02 / 3f64.sqrt()).abs() < 1e-12, "{}", c.e);
+        // Two seeds that agree: their own errors decide.
+        let c = combine(&[v(0.7, 0.01), v(0.7, 0.01)]);
+        assert!((c.e - 0.01 / 2f64.sqrt()).abs() < 1e-12, "{}", c.e);
+        // One seed keeps its error.
+        assert_eq!(combine(&[v(0.7, 0.003)]).e, 0.003);
+    }
 }
