@@ -382,6 +382,9 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     for p in [old, new] {
                         bed.for_each_around(p.x, p.y, |j| around.push(j));
                     }
+                    // Old and new places share most neighbours: test each once.
+                    around.sort_unstable();
+                    around.dedup();
                     for j in around.drain(..) {
                         if state[j] != State::Resting {
                             continue;
