@@ -140,9 +140,7 @@ pub fn combine(runs: &[Rung]) -> Rung {
     }
     let n = runs.len() as f64;
     let stat = |f: &dyn Fn(&Rung) -> f64| {
-        let m = runs.iter().map(f).sum::<f64>() / n;
-        let var = runs.iter().map(|r| (f(r) - m).powi(2)).sum::<f64>() / (n - 1.0);
-        (m, (var / n).sqrt())
+        crate::stats::mean_over_seeds(&runs.iter().map(f).collect::<Vec<_>>())
     };
     Rung {
         delta: runs[0].delta,

@@ -68,13 +68,8 @@ pub struct Val {
 /// autocorrelation) misses the variation from one bed to another, which can be larger.
 fn combine(vals: &[Val]) -> Val {
     let n = vals.len().max(1) as f64;
-    let v = vals.iter().map(|x| x.v).sum::<f64>() / n;
+    let (v, between) = crate::stats::mean_over_seeds(&vals.iter().map(|x| x.v).collect::<Vec<_>>());
     let own = vals.iter().map(|x| x.e * x.e).sum::<f64>().sqrt() / n;
-    let between = if vals.len() >= 2 {
-        (vals.iter().map(|x| (x.v - v).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt()
-    } else {
-        0.0
-    };
     Val {
         v,
         e: own.max(between),

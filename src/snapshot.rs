@@ -162,24 +162,18 @@ impl Snapshot {
             path: path.to_path_buf(),
             msg,
         };
-        // The neighbour grid of the deposit this snapshot came from (the same cells, so the
-        // same order of neighbours, and so the same results when a run resumes), unless
-        // the snapshot's grains do not fit it.
+        // The neighbour grid of the deposit this snapshot came from, unless its grains do
+        // not fit it (an edited snapshot).
+        let (mut grid_w, mut grid_r) = self.params.grid_extent();
         let max_r = self.grains.iter().map(|g| g.radius).fold(0.0, f64::max);
-        let grid_r = if max_r <= self.params.max_radius() {
-            self.params.max_radius()
-        } else {
-            max_r
-        };
-        let grid_w = if self.die.width <= self.params.width + 1.0 {
-            self.params.width
-        } else {
-            self.die.width
-        };
+        grid_r = grid_r.max(max_r);
+        if self.die.width + 2.0 > grid_w + 1.0 {
+            grid_w = self.die.width + 2.0;
+        }
         let mut bed = Bed::<G>::new(
             self.shape_spec()?,
             kind,
-            grid_w + 2.0,
+            grid_w,
             grid_r,
             self.params.contact_tol,
         );

@@ -198,6 +198,18 @@ pub fn steady_stats(x: &[f64], last: usize) -> Option<SteadyStats> {
     })
 }
 
+/// Mean of independent estimates (one per seed) and its standard error from their spread,
+/// `sd / sqrt(n)`; the error is 0 for fewer than two values.
+pub fn mean_over_seeds(values: &[f64]) -> (f64, f64) {
+    let n = values.len().max(1) as f64;
+    let m = values.iter().sum::<f64>() / n;
+    if values.len() < 2 {
+        return (m, 0.0);
+    }
+    let var = values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0);
+    (m, (var / n).sqrt())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 mod common;
-use common::archtap;
+use common::{archtap, archtap_ok};
 
 fn tmp() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()
@@ -13,7 +13,7 @@ fn tmp() -> tempfile::TempDir {
 fn deposit_writes_a_snapshot_and_a_drawing() {
     let d = tmp();
     let out = d.path().join("run");
-    let o = archtap(&[
+    let o = archtap_ok(&[
         "deposit",
         "--shape",
         "hexagon",
@@ -24,8 +24,7 @@ fn deposit_writes_a_snapshot_and_a_drawing() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let line = String::from_utf8_lossy(&o.stdout);
+    let line = o.as_str();
     assert!(
         line.contains("300 grains of hexagon") && line.contains("phi"),
         "{line}"
@@ -67,7 +66,7 @@ fn deposit_writes_a_snapshot_and_a_drawing() {
     assert_eq!(svg.matches("<polygon").count(), 300);
     // Disks are drawn as circles and have no vertices.
     let out2 = d.path().join("disks");
-    let o = archtap(&[
+    archtap_ok(&[
         "deposit",
         "--shape",
         "disk",
@@ -78,7 +77,6 @@ fn deposit_writes_a_snapshot_and_a_drawing() {
         "--out",
         out2.to_str().unwrap(),
     ]);
-    assert!(o.status.success());
     let snap: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out2.join("snapshot.json")).unwrap())
             .unwrap();
@@ -98,7 +96,7 @@ fn the_same_seed_gives_byte_identical_files() {
     let d = tmp();
     let run = |name: &str, seed: &str| {
         let out = d.path().join(name);
-        let o = archtap(&[
+        archtap_ok(&[
             "deposit",
             "--grains",
             "250",
@@ -109,7 +107,6 @@ fn the_same_seed_gives_byte_identical_files() {
             "--out",
             out.to_str().unwrap(),
         ]);
-        assert!(o.status.success());
         std::fs::read(out.join("snapshot.json")).unwrap()
     };
     assert_eq!(run("a", "7"), run("b", "7"));
@@ -131,7 +128,7 @@ fn shapes_by_name_by_order_and_by_path() {
         (file.to_str().unwrap(), "my-triangle"),
     ] {
         let out = d.path().join(name.replace(':', "_"));
-        let o = archtap(&[
+        archtap_ok(&[
             "deposit",
             "--shape",
             shape,
@@ -142,11 +139,6 @@ fn shapes_by_name_by_order_and_by_path() {
             "--out",
             out.to_str().unwrap(),
         ]);
-        assert!(
-            o.status.success(),
-            "{shape}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
         let snap: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("snapshot.json")).unwrap())
                 .unwrap();
@@ -265,7 +257,7 @@ fn tap_writes_a_series_and_a_final_snapshot_reproducibly() {
     assert!(out.join("final.svg").exists());
     // Continuing from the final snapshot numbers the taps on.
     let more = d.path().join("more");
-    let o = archtap(&[
+    archtap_ok(&[
         "tap",
         "--from",
         out.join("final.json").to_str().unwrap(),
@@ -276,7 +268,6 @@ fn tap_writes_a_series_and_a_final_snapshot_reproducibly() {
         "--out",
         more.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = std::fs::read_to_string(more.join("series.csv")).unwrap();
     assert!(s.lines().nth(1).unwrap().starts_with("5,"), "{s}");
     let (_, f3, _) = run("c", &["--seed", "2"]);
@@ -329,7 +320,7 @@ fn bad_tap_input_exits_2() {
 fn analyze_render_export_and_stats_of_a_tap_run() {
     let d = tmp();
     let out = d.path().join("run");
-    let o = archtap(&[
+    archtap_ok(&[
         "tap",
         "--shape",
         "disk",
@@ -346,12 +337,10 @@ fn analyze_render_export_and_stats_of_a_tap_run() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let fin = out.join("final.json");
     // analyze recomputes exactly what tap wrote.
-    let o = archtap(&["analyze", fin.to_str().unwrap(), "--json"]);
-    assert!(o.status.success());
-    let recomputed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let o = archtap_ok(&["analyze", fin.to_str().unwrap(), "--json"]);
+    let recomputed: serde_json::Value = serde_json::from_str(&o).unwrap();
     let snap: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&fin).unwrap()).unwrap();
     assert_eq!(recomputed, snap["observables"]);
@@ -366,7 +355,7 @@ fn analyze_render_export_and_stats_of_a_tap_run() {
     );
     // render with arches and a crop.
     let svg = d.path().join("a.svg");
-    let o = archtap(&[
+    archtap_ok(&[
         "render",
         fin.to_str().unwrap(),
         "-o",
@@ -375,7 +364,6 @@ fn analyze_render_export_and_stats_of_a_tap_run() {
         "--crop",
         "0,0,10,8",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg") && text.contains("viewBox=\"0 -8 10 8\""));
     let pairs: usize = snap["arches"]
@@ -396,7 +384,7 @@ fn analyze_render_export_and_stats_of_a_tap_run() {
     assert_eq!(o.status.code(), Some(2));
     // export to extended XYZ.
     let xyz = d.path().join("bed.xyz");
-    let o = archtap(&[
+    archtap_ok(&[
         "export",
         fin.to_str().unwrap(),
         "--format",
@@ -404,7 +392,6 @@ fn analyze_render_export_and_stats_of_a_tap_run() {
         "-o",
         xyz.to_str().unwrap(),
     ]);
-    assert!(o.status.success());
     let text = std::fs::read_to_string(&xyz).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines[0], "200");
@@ -435,14 +422,13 @@ fn analyze_render_export_and_stats_of_a_tap_run() {
         Some(2)
     );
     // stats over the series, and the summary tap wrote.
-    let o = archtap(&[
+    let o = archtap_ok(&[
         "stats",
         out.join("series.csv").to_str().unwrap(),
         "--last",
         "8",
     ]);
-    assert!(o.status.success());
-    let table = String::from_utf8_lossy(&o.stdout);
+    let table = o.as_str();
     for col in ["phi", "z", "arches", "moves"] {
         assert!(
             table.lines().any(|l| l.starts_with(col)),

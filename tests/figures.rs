@@ -1,7 +1,7 @@
 //! A miniature campaign end to end: runs, figures, findings; campaign validation.
 
 mod common;
-use common::archtap;
+use common::{archtap, archtap_ok};
 
 const MINI: &str = r#"
 name = "mini"
@@ -65,20 +65,19 @@ fn a_miniature_campaign_renders_every_figure_with_its_data() {
     std::fs::write(&camp, MINI).unwrap();
     let runs = d.path().join("runs");
     let out = d.path().join("fig");
-    let plan = archtap(&[
+    let plan = archtap_ok(&[
         "plan",
         camp.to_str().unwrap(),
         "--runs",
         runs.to_str().unwrap(),
     ]);
-    assert!(plan.status.success());
-    let plan = String::from_utf8_lossy(&plan.stdout).to_string();
+    let plan = plan.clone();
     assert_eq!(plan.lines().count(), 3 + 3 + 2 + 1 + 1 + 1);
     assert!(
         plan.lines()
             .all(|l| l.starts_with("archtap ") && l.contains("--out "))
     );
-    let o = archtap(&[
+    archtap_ok(&[
         "figures",
         "--campaign",
         camp.to_str().unwrap(),
@@ -89,7 +88,6 @@ fn a_miniature_campaign_renders_every_figure_with_its_data() {
         "--jobs",
         "2",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let expect = [
         ("fig1_phi_vs_taps", vec!["A = 1.2", "A = 3", "tap"]),
         ("fig2_snapshots", vec!["(a) A = 1.2", "(b) A = 1.7"]),
@@ -148,7 +146,7 @@ fn a_miniature_campaign_renders_every_figure_with_its_data() {
         .join("A1.700-s1")
         .join("final.json");
     let stamp = std::fs::metadata(&run_file).unwrap().modified().unwrap();
-    let o = archtap(&[
+    archtap_ok(&[
         "figures",
         "--campaign",
         camp.to_str().unwrap(),
@@ -157,7 +155,6 @@ fn a_miniature_campaign_renders_every_figure_with_its_data() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success());
     assert_eq!(
         std::fs::metadata(&run_file).unwrap().modified().unwrap(),
         stamp,
@@ -169,14 +166,13 @@ fn a_miniature_campaign_renders_every_figure_with_its_data() {
     );
     // --from assembles what it finds.
     let out2 = d.path().join("fig2");
-    let o = archtap(&[
+    archtap_ok(&[
         "figures",
         "--from",
         runs.to_str().unwrap(),
         "--out",
         out2.to_str().unwrap(),
     ]);
-    assert!(o.status.success());
     assert_eq!(
         std::fs::read(out2.join("fig3_phi_vs_A.csv")).unwrap(),
         fig3.as_bytes()
@@ -237,7 +233,7 @@ fn a_miniature_sides_campaign_plots_observables_against_n() {
     let camp = d.path().join("s.toml");
     std::fs::write(&camp, text).unwrap();
     let out = d.path().join("fig");
-    let o = archtap(&[
+    archtap_ok(&[
         "figures",
         "--campaign",
         camp.to_str().unwrap(),
@@ -246,7 +242,6 @@ fn a_miniature_sides_campaign_plots_observables_against_n() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let svg = std::fs::read_to_string(out.join("sides_observables_vs_n.svg")).unwrap();
     roxmltree::Document::parse(&svg).unwrap();
     for l in [

@@ -7,7 +7,7 @@
 //!
 //! - At the end of a sweep, the grains that have just fallen a full `delta` join the group,
 //!   provided their gap to every grain outside it (and to the floor) is at least
-//!   [`Margins::join`]. Touching grains join together or not at all.
+//!   [`Margins::keep`]. Touching grains join together or not at all.
 //! - A group member's pose is only computed when it is checked: its centre is lowered by
 //!   `delta` once per sweep, by the same floating-point operation as the reference.
 //! - Grains outside the group move at most `2 delta` per sweep (a rolling polygon's farthest
@@ -45,11 +45,10 @@ use std::collections::BinaryHeap;
 pub struct Margins {
     /// A member whose gap to anything outside the group falls below this leaves it:
     /// `3 delta + 2 tol` (a member falls `delta` and a visited grain's points move at most
-    /// `2 delta` in a sweep; what is farther cannot meet either's move), plus 1e-9.
+    /// `2 delta` in a sweep; what is farther cannot meet either's move), plus 1e-9. A grain
+    /// joins with at least this gap too (measured when the sweep is over, so it holds at
+    /// the next sweep's start).
     pub keep: f64,
-    /// A grain joins only with at least this gap: `keep` (its clearance is measured when
-    /// the sweep is over, so it holds at the next sweep's start).
-    pub join: f64,
     /// Radius of the clearance searches: `keep + 1`. A member sleeps at most
     /// `1 / (3 delta)` sweeps between checks.
     pub search: f64,
@@ -63,10 +62,16 @@ impl Margins {
         let keep = 3.0 * delta + 2.0 * tol + 1e-9;
         Margins {
             keep,
-            join: keep,
             search: keep + 1.0,
             delta,
         }
+    }
+
+    /// False when a grain whose clearance was `clear` at sweep `then` cannot have come
+    /// `keep` clear of everything by sweep `now` (clearances grow by at most 3 delta per
+    /// sweep): its candidacy for the group need not be evaluated.
+    fn could_join(&self, clear: f64, then: u64, now: u64) -> bool {
+        clear + 3.0 * self.delta * (now - then) as f64 >= self.keep
     }
 
     /// Sweeps after which a member must be checked again, from its clearances (at least
@@ -242,7 +247,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             }
             let pose = group.pose_at(i, s, delta);
             bed.set_detached_pose(i, pose);
-            let (cf, cm) = lab_clearance(bed, i, &m, &mut bounds, &state);
+            let (cf, cm) = clearances(bed, i, &m, &mut bounds, &state, |_, _| false);
             // A scheduled member had at least `keep` at the last sweep's start, and nothing
             // moves faster. (One checked because a neighbour left may touch it.)
             debug_assert!(
@@ -283,7 +288,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             if state[i] == State::Falling {
                 let pose = group.pose_at(i, s, delta);
                 bed.set_detached_pose(i, pose);
-                let (cf, cm) = lab_clearance(bed, i, &m, &mut bounds, &state);
+                let (cf, cm) = clearances(bed, i, &m, &mut bounds, &state, |_, _| false);
                 assert!(
                     cf.min(cm) >= m.keep - 1e-9,
                     "member {i} is {} from the bed at sweep {s}",
@@ -321,7 +326,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 moved_any = true;
                 moves += 1;
                 next_awake.push(i);
-                if clear[i] + 3.0 * delta * (s - evaluated[i]) as f64 >= m.join {
+                if m.could_join(clear[i], evaluated[i], s) {
                     candidates.push(i);
                 }
                 continue;
@@ -350,9 +355,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     next_awake.push(i);
                     // A candidate for the group, unless it cannot have come clear of
                     // everything since it was last found too close.
-                    if step == Step::Fell(delta)
-                        && clear[i] + 3.0 * delta * (s - evaluated[i]) as f64 >= m.join
-                    {
+                    if step == Step::Fell(delta) && m.could_join(clear[i], evaluated[i], s) {
                         candidates.push(i);
                     }
                     // Members near a resting grain that starts moving must expect it to
@@ -429,33 +432,23 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         for &i in &candidates {
             let first = edges.len();
             evaluated[i] = s;
-            let floor = bed.near_bounds(i, m.search, &mut bounds);
-            let (mut cf, mut cm) = (floor.min(m.search), m.search);
-            for &(lb, j) in bounds.iter() {
-                let j = j as usize;
-                if is_candidate[j] {
-                    // Pairs of candidates: exact gaps only where they decide a rejection.
-                    let gap = if lb < m.join {
-                        bed.grain(i).gap(bed.grain(j))
-                    } else {
-                        lb
-                    };
-                    edges.push((j as u32, gap));
-                } else {
-                    let c = if state[j] == State::Awake {
-                        &mut cm
-                    } else {
-                        &mut cf
-                    };
-                    if lb < *c {
-                        *c = c.min(bed.grain(i).gap(bed.grain(j)));
-                    }
+            let (cf, cm) = clearances(bed, i, &m, &mut bounds, &state, |j, lb| {
+                if !is_candidate[j] {
+                    return false;
                 }
-            }
+                // Pairs of candidates: exact gaps only where they decide a rejection.
+                let gap = if lb < m.keep {
+                    bed.grain(i).gap(bed.grain(j))
+                } else {
+                    lb
+                };
+                edges.push((j as u32, gap));
+                true
+            });
             span[i] = (first, edges.len());
             clear[i] = cf.min(cm);
             clear_fixed[i] = cf;
-            if clear[i] < m.join {
+            if clear[i] < m.keep {
                 rejected[i] = true;
             }
         }
@@ -467,7 +460,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             let (a, b) = span[r];
             for &(q, gap) in &edges[a..b] {
                 let q = q as usize;
-                if gap < m.join && !rejected[q] {
+                if gap < m.keep && !rejected[q] {
                     rejected[q] = true;
                     spread.push(q);
                 }
@@ -513,23 +506,25 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     Err(Error::SweepCap { sweeps: cap })
 }
 
-/// Clearances of detached grain `i`, at most `m.search`: to resting and base grains and the
-/// floor, and to moving grains. Exact gaps are computed nearest circle first, while they can
-/// matter.
-fn lab_clearance<G: Grain>(
+/// Clearances of grain `i` (not in the bed's grid), at most `m.search`: to resting and base
+/// grains and the floor, and to moving grains. Every grain near it goes first to `other`
+/// (with its circle distance), which returns true when it takes that grain out of the
+/// count. Exact gaps are computed nearest circle first, while they can matter.
+fn clearances<G: Grain>(
     bed: &Bed<G>,
     i: usize,
     m: &Margins,
     bounds: &mut Vec<(f64, u32)>,
     state: &[State],
+    mut other: impl FnMut(usize, f64) -> bool,
 ) -> (f64, f64) {
     let floor = bed.near_bounds(i, m.search, bounds);
     let (mut cf, mut cm) = (floor.min(m.search), m.search);
     for &(lb, j) in bounds.iter() {
-        if lb >= cf.max(cm) {
-            break;
-        }
         let j = j as usize;
+        if other(j, lb) {
+            continue;
+        }
         let c = if state[j] == State::Awake {
             &mut cm
         } else {

@@ -94,6 +94,15 @@ impl DepositParams {
     pub fn max_radius(&self) -> f64 {
         0.5 * (1.0 + self.dispersion)
     }
+
+    /// Width and largest grain radius the neighbour grid of a bed made with these
+    /// parameters is built for (the target width plus one cell each side: the base may
+    /// overshoot it). Every bed of a run, deposited or restored from a snapshot, must use
+    /// the same grid: its cells set the order in which contacts are found, and so
+    /// tie-breaks between supports.
+    pub fn grid_extent(&self) -> (f64, f64) {
+        (self.width + 2.0, self.max_radius())
+    }
 }
 
 /// Code generic over the grain type, run for the type a [`ShapeSpec`] names.

@@ -19,14 +19,8 @@ pub const RELEASE_CLEARANCE: f64 = 0.5;
 /// descent until stable.
 pub fn deposit<G: Grain>(spec: &ShapeSpec, kind: G::Kind, p: &DepositParams) -> Result<Bed<G>> {
     p.validate()?;
-    // The grid spans the target width plus one cell: the base may overshoot it slightly.
-    let mut bed = Bed::<G>::new(
-        spec.clone(),
-        kind,
-        p.width + 2.0,
-        p.max_radius(),
-        p.contact_tol,
-    );
+    let (grid_w, grid_r) = p.grid_extent();
+    let mut bed = Bed::<G>::new(spec.clone(), kind, grid_w, grid_r, p.contact_tol);
     let base = build_base(&mut bed, p);
     if p.grains <= base {
         return Err(Error::param(
