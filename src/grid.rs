@@ -5,12 +5,17 @@
 //! the bed grows upwards; centres below the floor or outside the walls are clamped into the
 //! edge cells.
 
+use smallvec::SmallVec;
+
+/// Ids of one cell, inline up to four (a dense bed holds one or two per cell).
+type Cell = SmallVec<[u32; 4]>;
+
 /// Grain ids binned by the cell of their centre.
 #[derive(Clone, Debug)]
 pub struct Grid {
     cell: f64,
     cols: usize,
-    cells: Vec<Vec<u32>>,
+    cells: Vec<Cell>,
     /// Per cell, the move clock of the last move into or out of it.
     stamps: Vec<u64>,
 }
@@ -58,7 +63,7 @@ impl Grid {
         if k >= self.cells.len() {
             // Whole rows only: queries count rows as len / cols.
             self.cells
-                .resize_with((self.row(y) + 1) * self.cols, Vec::new);
+                .resize_with((self.row(y) + 1) * self.cols, Cell::new);
             self.stamps.resize(self.cells.len(), 0);
         }
         // Ids stay sorted within a cell: iteration order is canonical, whatever the history.
