@@ -88,6 +88,12 @@ pub struct Bed<G: Grain> {
     contacts_buf: Vec<(Owner, Contact)>,
     near_buf: Vec<usize>,
     clock: u64,
+    /// Per grain, the clock of its last change of pose.
+    moved_at: Vec<u64>,
+    /// Per grain, the clock when [`Bed::contacts`] last ran for it (0: never), and what it
+    /// found: a pair neither of whose grains moved since has the same contact, or none.
+    contacts_at: Vec<u64>,
+    last_contacts: Vec<Vec<(Owner, Contact)>>,
 }
 
 impl<G: Grain> Bed<G> {
@@ -106,6 +112,9 @@ impl<G: Grain> Bed<G> {
             contacts_buf: Vec::new(),
             near_buf: Vec::new(),
             clock: 0,
+            moved_at: Vec::new(),
+            contacts_at: Vec::new(),
+            last_contacts: Vec::new(),
         }
     }
 
@@ -118,6 +127,10 @@ impl<G: Grain> Bed<G> {
         self.grains.push(g);
         self.fixed.push(fixed);
         self.supports.push(Vec::new());
+        self.clock += 1;
+        self.moved_at.push(self.clock);
+        self.contacts_at.push(0);
+        self.last_contacts.push(Vec::new());
         id
     }
 
@@ -129,6 +142,8 @@ impl<G: Grain> Bed<G> {
     /// Sets the die width (used once the base is complete).
     pub fn set_width(&mut self, w: f64) {
         self.width = w;
+        // Wall contacts change with it.
+        self.contacts_at.fill(0);
     }
 
     /// Contact tolerance (diameters).
@@ -176,6 +191,7 @@ impl<G: Grain> Bed<G> {
         let old = self.grains[i].pose();
         self.grains[i].set_pose(pose);
         self.clock += 1;
+        self.moved_at[i] = self.clock;
         self.grid
             .relocate(i, (old.x, old.y), (pose.x, pose.y), self.clock);
     }
@@ -192,12 +208,15 @@ impl<G: Grain> Bed<G> {
     pub fn attach(&mut self, i: usize, pose: Pose) {
         self.grains[i].set_pose(pose);
         self.clock += 1;
+        self.moved_at[i] = self.clock;
         self.grid.insert(i, pose.x, pose.y);
     }
 
     /// Sets the pose of detached grain `i` (the grid is not touched).
     pub fn set_detached_pose(&mut self, i: usize, pose: Pose) {
         self.grains[i].set_pose(pose);
+        self.clock += 1;
+        self.moved_at[i] = self.clock;
     }
 
     /// Writes into `out`, nearest first, every grain `j` in the grid whose circumcircle
@@ -276,17 +295,34 @@ impl<G: Grain> Bed<G> {
         out.clear();
         let near = self.neighbours(i);
         let g = &self.grains[i];
+        // Contacts are functions of the two poses: while grain i has not moved since the
+        // last call, a neighbour that has not moved either has the contact found then.
+        let then = self.contacts_at[i];
+        let still = then != 0 && self.moved_at[i] <= then;
+        let last = &self.last_contacts[i];
         for &j in &near {
-            if let Some(c) = g.contact(&self.grains[j], self.tol) {
+            if still && self.moved_at[j] <= then {
+                if let Some(c) = last.iter().find(|(o, _)| *o == Owner::Grain(j)) {
+                    out.push(*c);
+                }
+            } else if let Some(c) = g.contact(&self.grains[j], self.tol) {
                 out.push((Owner::Grain(j), c));
             }
         }
         self.near_buf = near;
-        for o in [Owner::Floor, Owner::Left, Owner::Right] {
-            if let Some(c) = g.contact_boundary(o.boundary(self.width).unwrap(), self.tol) {
-                out.push((o, c));
+        if still {
+            out.extend(last.iter().filter(|(o, _)| !matches!(o, Owner::Grain(_))));
+        } else {
+            for o in [Owner::Floor, Owner::Left, Owner::Right] {
+                if let Some(c) = g.contact_boundary(o.boundary(self.width).unwrap(), self.tol) {
+                    out.push((o, c));
+                }
             }
         }
+        self.contacts_at[i] = self.clock;
+        let keep = &mut self.last_contacts[i];
+        keep.clear();
+        keep.extend_from_slice(&out);
         out
     }
 
