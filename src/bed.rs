@@ -250,6 +250,12 @@ impl<G: Grain> Bed<G> {
         self.grid.for_each_in(x - h, y - h, x + h, y + h, f);
     }
 
+    /// Calls `f(j)` for every grain in the grid whose centre's cell meets the rectangle
+    /// `[x0, x1] x [y0, y1]` (diameters), each once.
+    pub fn for_each_in(&self, x0: f64, y0: f64, x1: f64, y1: f64, f: impl FnMut(usize)) {
+        self.grid.for_each_in(x0, y0, x1, y1, f);
+    }
+
     /// Side of the neighbour grid's cells (diameters): at least the largest grain diameter
     /// plus twice the contact tolerance.
     pub fn cell(&self) -> f64 {

@@ -381,13 +381,16 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     // Resting grains it touched before or touches now: their test depends
                     // on their contacts alone. Visited later in this sweep if they come
                     // after it in the order, else in the next.
+                    // One query covers the grains around both places, each once.
                     let new = bed.grain(i).pose();
-                    for p in [old, new] {
-                        bed.for_each_around(p.x, p.y, |j| around.push(j));
-                    }
-                    // Old and new places share most neighbours: test each once.
-                    around.sort_unstable();
-                    around.dedup();
+                    let h = bed.cell();
+                    bed.for_each_in(
+                        old.x.min(new.x) - h,
+                        old.y.min(new.y) - h,
+                        old.x.max(new.x) + h,
+                        old.y.max(new.y) + h,
+                        |j| around.push(j),
+                    );
                     for j in around.drain(..) {
                         if state[j] != State::Resting {
                             continue;
