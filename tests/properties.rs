@@ -54,6 +54,31 @@ proptest! {
         prop_assert!((g - a2.gap(&b2)).abs() <= 1e-9, "{} vs {}", g, a2.gap(&b2));
     }
 
+    /// The gap's direction is its gradient, and (convexity) the gap after any translation
+    /// stays above the tangent line: what lets a free-falling group member sleep beside a
+    /// resting grain.
+    #[test]
+    fn gap_direction_bounds_the_gap_along_a_translation((a, b) in pair(), ang in 0.0..7.0f64, t in 0.0..2.0f64) {
+        let (g, u) = a.gap_dir(&b);
+        prop_assume!(g > 1e-3);
+        prop_assert!((g - a.gap(&b)).abs() <= 1e-12, "{} vs {}", g, a.gap(&b));
+        prop_assert!((u.norm() - 1.0).abs() <= 1e-12);
+        let v = v2(ang.cos(), ang.sin());
+        let h = 1e-7;
+        let slope = (moved(&a, 0.0, v * h).gap(&b) - g) / h;
+        prop_assert!((slope - u.dot(&v)).abs() <= 1e-5, "slope {} against {}", slope, u.dot(&v));
+        let later = moved(&a, 0.0, v * t).gap(&b);
+        prop_assert!(later >= g + t * u.dot(&v) - 1e-12, "{} below {}", later, g + t * u.dot(&v));
+        // The same for disks.
+        let (pa, pb) = (a.pose(), b.pose());
+        let (da, db) = (disk(0.5, pa.x, pa.y), disk(0.25, pb.x, pb.y));
+        let (dg, du) = da.gap_dir(&db);
+        if dg > 1e-3 {
+            let later = moved(&da, 0.0, v * t).gap(&db);
+            prop_assert!(later >= dg + t * du.dot(&v) - 1e-12);
+        }
+    }
+
     #[test]
     fn polygon_gap_agrees_with_parry_away_from_contact((a, b) in pair()) {
         let g = a.gap(&b);

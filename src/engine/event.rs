@@ -11,9 +11,13 @@
 //! - A group member's pose is only computed when it is checked: its centre is lowered by
 //!   `delta` once per sweep, by the same floating-point operation as the reference.
 //! - Grains outside the group move at most `2 delta` per sweep (a rolling polygon's farthest
-//!   point) and the group `delta`, so a member whose clearance was `c` keeps at least
-//!   [`Margins::keep`] for `(c - keep) / (3 delta)` sweeps; it is checked again then. When a
-//!   member leaves, the members near it are rescheduled by their distance to it.
+//!   point) and the group `delta`, so a member whose clearance to moving grains was `c`
+//!   keeps at least [`Margins::keep`] from them for `(c - keep) / (3 delta)` sweeps. From a
+//!   resting grain or the floor, its gap shrinks at most at the rate its direction gives
+//!   (the gap is convex along the fall), so a member falling beside a resting grain keeps
+//!   its clearance. It is checked again when the first of these runs out. When a member
+//!   leaves, or a resting grain starts moving, the members near it are rescheduled by their
+//!   distance to it.
 //! - A member whose clearance has dropped below [`Margins::keep`] leaves the group at the
 //!   start of a sweep and is visited by the reference rules from then on. Below that margin
 //!   nothing in the group can meet any move a visited grain makes in one sweep, so hiding
@@ -247,16 +251,15 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             }
             let pose = group.pose_at(i, s, delta);
             bed.set_detached_pose(i, pose);
-            let (cf, cm) = clearances(bed, i, &m, &mut bounds, &state, |_, _| false);
+            let (clear, sleep) = member_check(bed, i, &m, &mut bounds, &state);
             // A scheduled member had at least `keep` at the last sweep's start, and nothing
             // moves faster. (One checked because a neighbour left may touch it.)
             debug_assert!(
-                !scheduled || cf.min(cm) >= m.keep - 3.0 * delta - 1e-9,
-                "member {i} was checked too late: clearance {} at sweep {s}",
-                cf.min(cm)
+                !scheduled || clear >= m.keep - 3.0 * delta - 1e-9,
+                "member {i} was checked too late: clearance {clear} at sweep {s}"
             );
-            if cf.min(cm) >= m.keep {
-                group.schedule(i, s + m.sleep(cf, cm));
+            if let Some(k) = sleep {
+                group.schedule(i, s + k);
                 continue;
             }
             // Leave the group: back into the bed's grid, visited from this sweep on.
@@ -507,6 +510,57 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         }
     }
     Err(Error::SweepCap { sweeps: cap })
+}
+
+/// A member's check: its clearance to everything outside the group (at most `m.search`),
+/// and the sweeps after which it must be checked again (`None`: it must leave, its
+/// clearance is below `m.keep`).
+///
+/// A member falls straight down by `delta` per sweep. Its gap to a resting body or the
+/// floor, which stay where they are, shrinks at first at the rate `u_y` of the gap's
+/// direction ([`Grain::gap_dir`]); the gap of two convex bodies is a convex function of the
+/// translation, so it stays above that tangent line: a member passing beside a resting
+/// grain keeps its clearance. Moving bodies, and anything beyond the search radius, may
+/// approach at `3 delta` per sweep. (A resting body that starts moving reschedules the
+/// members near it.)
+fn member_check<G: Grain>(
+    bed: &Bed<G>,
+    i: usize,
+    m: &Margins,
+    bounds: &mut Vec<(f64, u32)>,
+    state: &[State],
+) -> (f64, Option<u64>) {
+    let d = m.delta;
+    let floor = bed.near_bounds(i, m.search, bounds);
+    let mut clear = floor.min(m.search);
+    // Sweeps during which every body is known to stay `keep` away.
+    let mut sweeps = ((m.search - m.keep) / (3.0 * d)).min((floor - m.keep) / d);
+    for &(lb, j) in bounds.iter() {
+        let j = j as usize;
+        let moving = state[j] == State::Awake;
+        let fastest = if moving { 3.0 * d } else { d };
+        // Its gap, at least lb, approaches at most at `fastest`: it can neither make the
+        // member leave nor shorten its sleep.
+        if lb >= m.keep && (lb - m.keep) / fastest >= sweeps {
+            continue;
+        }
+        let (g, u) = bed.grain(i).gap_dir(bed.grain(j));
+        clear = clear.min(g);
+        let rate = if moving { 3.0 * d } else { d * u.y.max(0.0) };
+        if rate > 0.0 {
+            sweeps = sweeps.min((g - m.keep) / rate);
+        }
+    }
+    if clear < m.keep {
+        return (clear, None);
+    }
+    let k = sweeps.floor();
+    let k = if k.is_finite() && k > 0.0 {
+        k as u64 + 1
+    } else {
+        1
+    };
+    (clear, Some(k))
 }
 
 /// Clearances of grain `i` (not in the bed's grid), at most `m.search`: to resting and base

@@ -85,6 +85,13 @@ impl Grain for Disk {
         (self.c() - other.c()).norm() - self.r - other.r
     }
 
+    fn gap_dir(&self, other: &Self) -> (f64, Vec2) {
+        let d = self.c() - other.c();
+        let dist = d.norm();
+        let u = if dist > 0.0 { d / dist } else { v2(0.0, 1.0) };
+        (dist - self.r - other.r, u)
+    }
+
     fn contact(&self, other: &Self, tol: f64) -> Option<Contact> {
         let d = self.c() - other.c();
         let dist = d.norm();

@@ -256,6 +256,11 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
 
     /// Signed gap to `other` (exact).
     fn gap(&self, other: &Self) -> f64;
+    /// The gap to `other` when they do not overlap, and the unit direction from `other`'s
+    /// closest point to this grain's: translating this grain along a unit `v` changes the
+    /// gap at the rate `u . v` at first, and (both being convex) the gap after a translation
+    /// `t v` is at least `gap + t u . v`.
+    fn gap_dir(&self, other: &Self) -> (f64, Vec2);
     /// The contact with `other` when their gap is at most `tol`.
     fn contact(&self, other: &Self, tol: f64) -> Option<Contact>;
     /// True exactly when [`Grain::contact`] with the same arguments is `Some`, without

@@ -149,6 +149,10 @@ impl Grain for Polygon {
         k::gap(&self.shape(), &other.shape())
     }
 
+    fn gap_dir(&self, other: &Self) -> (f64, Vec2) {
+        k::gap_dir(&self.shape(), &other.shape())
+    }
+
     fn contact(&self, other: &Self, tol: f64) -> Option<Contact> {
         k::contact(&self.shape(), &other.shape(), tol)
     }

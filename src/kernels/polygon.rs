@@ -116,6 +116,51 @@ pub fn gap(a: &Shape, b: &Shape) -> f64 {
     gap_after_sat(a, b, sep, w)
 }
 
+/// The gap of two polygons that do not overlap, and the unit direction from B's closest
+/// point to A's: the rate at which the gap grows as A translates along a unit vector `v` is
+/// `u . v`. When they overlap, the (negative) separation and its axis.
+pub fn gap_dir(a: &Shape, b: &Shape) -> (f64, Vec2) {
+    let (sep, m, (e0, e1, w)) = sat_features(a, b, f64::INFINITY);
+    if sep <= 0.0 {
+        return (sep, m);
+    }
+    let e = e1 - e0;
+    let t = (w - e0).dot(&e);
+    if t >= 0.0 && t <= e.norm_squared() {
+        return (sep, m);
+    }
+    // The closest pair is a vertex and a point of an edge of the other polygon.
+    let mut best = (f64::INFINITY, m);
+    for (p, q, sign) in [(a, b, 1.0), (b, a, -1.0)] {
+        for &w in p.v {
+            if (w - q.c).norm() - q.r > best.0 {
+                continue;
+            }
+            for k in 0..q.n() {
+                let (e0, e1, _) = q.edge(k);
+                let c = closest_on_segment(w, e0, e1);
+                let d = (w - c).norm();
+                if d < best.0 && d > 0.0 {
+                    best = (d, (w - c) * (sign / d));
+                }
+            }
+        }
+    }
+    best
+}
+
+/// The point of segment `[e0, e1]` nearest `p`.
+fn closest_on_segment(p: Vec2, e0: Vec2, e1: Vec2) -> Vec2 {
+    let e = e1 - e0;
+    let l2 = e.norm_squared();
+    let t = if l2 > 0.0 {
+        ((p - e0).dot(&e) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    e0 + e * t
+}
+
 /// The gap from a complete separating-axis result `(sep, witness)` of A and B.
 fn gap_after_sat(a: &Shape, b: &Shape, sep: f64, (e0, e1, w): Witness) -> f64 {
     if sep <= 0.0 {
