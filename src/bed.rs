@@ -332,14 +332,13 @@ impl<G: Grain> Bed<G> {
         out
     }
 
-    /// Writes into `out` the grains among the contacts the last [`Bed::step`] found; with
+    /// The grains among the contacts the last [`Bed::step`] found; with
     /// `supporting`, only those whose contacts give support points ([`Contact::supports`]).
-    pub fn last_contact_grains(&self, out: &mut Vec<u32>, supporting: bool) {
-        out.clear();
-        out.extend(self.contacts_buf.iter().filter_map(|(o, ct)| match o {
+    pub fn last_contact_grains(&self, supporting: bool) -> impl Iterator<Item = u32> + '_ {
+        self.contacts_buf.iter().filter_map(move |(o, ct)| match o {
             Owner::Grain(j) if !supporting || ct.supports() => Some(*j as u32),
             _ => None,
-        }));
+        })
     }
 
     /// Number of grains touching grain `i` (walls and the floor not counted; a face contact

@@ -40,6 +40,7 @@ use crate::error::{Error, Result};
 use crate::geom::{Pose, v2};
 use crate::grain::Grain;
 use crate::grid::Grid;
+use smallvec::SmallVec;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -201,7 +202,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     };
     // The grains touching each resting grain when it was last tested (for a stable grain,
     // those that support it).
-    let mut rest_touch: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut rest_touch: Vec<SmallVec<[u32; 6]>> = vec![SmallVec::new(); n];
     let mut stable = vec![false; n];
     let mut awake: Vec<usize> = (0..n).filter(|&i| !bed.is_fixed(i)).collect();
     let mut next_awake: Vec<usize> = Vec::new();
@@ -349,7 +350,8 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     // wedged grain's rolls on all of them.
                     state[i] = State::Resting;
                     stable[i] = step == Step::Rest;
-                    bed.last_contact_grains(&mut rest_touch[i], stable[i]);
+                    rest_touch[i].clear();
+                    rest_touch[i].extend(bed.last_contact_grains(stable[i]));
                 }
                 Step::Fell(_) | Step::Rolled(_) => {
                     moved_any = true;
