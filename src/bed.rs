@@ -224,9 +224,16 @@ impl<G: Grain> Bed<G> {
     /// their gap (diameters). Grain `i` itself need not be in the grid. Returns the gap of
     /// grain `i` to the floor. Walls are not considered.
     pub fn near_bounds(&self, i: usize, radius: f64, out: &mut Vec<(f64, u32)>) -> f64 {
-        out.clear();
         let g = &self.grains[i];
-        let c = g.pose().centre();
+        self.near_circles(i, g.pose().centre(), radius, out);
+        -g.boundary_overlap(Boundary::Floor)
+    }
+
+    /// [`Bed::near_bounds`] for grain `i` centred at `c` (whatever its pose says), without
+    /// the floor.
+    pub fn near_circles(&self, i: usize, c: Vec2, radius: f64, out: &mut Vec<(f64, u32)>) {
+        out.clear();
+        let ri = self.grains[i].radius();
         let reach = radius + self.grid.cell();
         self.grid
             .for_each_in(c.x - reach, c.y - reach, c.x + reach, c.y + reach, |j| {
@@ -234,13 +241,12 @@ impl<G: Grain> Bed<G> {
                     return;
                 }
                 let o = &self.grains[j];
-                let lb = (o.pose().centre() - c).norm() - g.radius() - o.radius();
+                let lb = (o.pose().centre() - c).norm() - ri - o.radius();
                 if lb < radius {
                     out.push((lb, j as u32));
                 }
             });
         out.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        -g.boundary_overlap(Boundary::Floor)
     }
 
     /// Calls `f(j)` for every grain in the grid whose centre lies in the cells around (and

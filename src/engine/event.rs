@@ -38,7 +38,7 @@
 use crate::bed::{Bed, Step};
 use crate::error::{Error, Result};
 use crate::geom::{Pose, v2};
-use crate::grain::Grain;
+use crate::grain::{Boundary, Grain};
 use crate::grid::Grid;
 use smallvec::SmallVec;
 use std::cmp::Reverse;
@@ -251,8 +251,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 continue;
             }
             let pose = group.pose_at(i, s, delta);
-            bed.set_detached_pose(i, pose);
-            let (clear, sleep) = member_check(bed, i, &m, &mut bounds, &state);
+            let (clear, sleep) = member_check(bed, i, pose, &m, &mut bounds, &state);
             // A scheduled member had at least `keep` at the last sweep's start, and nothing
             // moves faster. (One checked because a neighbour left may touch it.)
             debug_assert!(
@@ -525,18 +524,29 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
 /// grain keeps its clearance. Moving bodies, and anything beyond the search radius, may
 /// approach at `3 delta` per sweep. (A resting body that starts moving reschedules the
 /// members near it.)
+///
+/// The member's pose in the bed is set to `pose` only when something is within the search
+/// radius (its circumcircle tells the rest).
 fn member_check<G: Grain>(
-    bed: &Bed<G>,
+    bed: &mut Bed<G>,
     i: usize,
+    pose: Pose,
     m: &Margins,
     bounds: &mut Vec<(f64, u32)>,
     state: &[State],
 ) -> (f64, Option<u64>) {
     let d = m.delta;
-    let floor = bed.near_bounds(i, m.search, bounds);
+    // Anything beyond the search radius may approach at 3 delta per sweep.
+    let mut sweeps = (m.search - m.keep) / (3.0 * d);
+    bed.near_circles(i, pose.centre(), m.search, bounds);
+    let floor = if bounds.is_empty() && pose.y - bed.grain(i).radius() >= m.search {
+        m.search
+    } else {
+        bed.set_detached_pose(i, pose);
+        -bed.grain(i).boundary_overlap(Boundary::Floor)
+    };
     let mut clear = floor.min(m.search);
-    // Sweeps during which every body is known to stay `keep` away.
-    let mut sweeps = ((m.search - m.keep) / (3.0 * d)).min((floor - m.keep) / d);
+    sweeps = sweeps.min((floor - m.keep) / d);
     for &(lb, j) in bounds.iter() {
         let j = j as usize;
         let moving = state[j] == State::Awake;
