@@ -306,3 +306,51 @@ fn disk_kernels_match_their_closed_forms() {
     );
     let _ = Pose::new(0.0, 0.0, 0.0);
 }
+
+/// A roll about a pivot on the grain's own face moves its far vertex by more than twice the
+/// centre's arc: up to `roll_reach` (3 for triangles), which the fast PMDM's margins use.
+#[test]
+fn a_roll_on_a_face_moves_points_up_to_the_roll_reach() {
+    use archtap::grain::PolygonKind;
+    let delta = 0.01;
+    for n in [3u32, 4, 5] {
+        let r = 0.5;
+        let inr = r * (PI / n as f64).cos();
+        // A fixed polygon with a vertex up; above it one with a face down, touching that
+        // vertex a little right of the face's middle, so that it rolls clockwise.
+        let up = PI / 2.0;
+        let down = -PI / 2.0 - PI / n as f64;
+        let base = poly(n, r, 3.0, 1.0, up);
+        let top = poly(n, r, 3.02, 1.0 + r + inr + 0.25 * TOL, down);
+        let mut bed = bed_of(
+            ShapeSpec::polygon(n).unwrap(),
+            PolygonKind::new(n).unwrap(),
+            6.0,
+            vec![base, top],
+            1,
+        );
+        let before = bed.grain(1).vertices().to_vec();
+        let c0 = bed.grain(1).pose().centre();
+        let step = bed.step(1, Some(delta)).unwrap();
+        assert!(matches!(step, Step::Rolled(_)), "n = {n}: {step:?}");
+        let c1 = bed.grain(1).pose().centre();
+        assert!(
+            (c1 - c0).norm() <= delta * (1.0 + 1e-9),
+            "n = {n}: the centre moved too far"
+        );
+        let far = before
+            .iter()
+            .zip(bed.grain(1).vertices())
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        let reach = bed.grain(1).roll_reach();
+        assert!(
+            far <= reach * delta * (1.0 + 1e-9),
+            "n = {n}: {far} beyond {reach} delta"
+        );
+        assert!(
+            far > 2.0 * delta,
+            "n = {n}: the far vertex moved only {far}"
+        );
+    }
+}

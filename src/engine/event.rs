@@ -10,9 +10,11 @@
 //!   [`Margins::keep`]. Touching grains join together or not at all.
 //! - A group member's pose is only computed when it is checked: its centre is lowered by
 //!   `delta` once per sweep, by the same floating-point operation as the reference.
-//! - Grains outside the group move at most `2 delta` per sweep (a rolling polygon's farthest
-//!   point) and the group `delta`, so a member whose clearance to moving grains was `c`
-//!   keeps at least [`Margins::keep`] from them for `(c - keep) / (3 delta)` sweeps. From a
+//! - No point of a grain outside the group moves more than `reach delta` per sweep
+//!   ([`Grain::roll_reach`]: 2 for disks, 2.24 for pentagons, 3 for triangles, reached by a
+//!   roll about a pivot on the grain's own face) and the group falls `delta`, so a member
+//!   whose clearance to moving grains was `c` keeps at least [`Margins::keep`] from them for
+//!   `(c - keep) / ((1 + reach) delta)` sweeps. From a
 //!   resting grain or the floor, its gap shrinks at most at the rate its direction gives
 //!   (the gap is convex along the fall), so a member falling beside a resting grain keeps
 //!   its clearance. It is checked again when the first of these runs out. When a member
@@ -44,49 +46,55 @@ use smallvec::SmallVec;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-/// The clearances (diameters) that govern the free-falling group, for a step `delta` and a
-/// contact tolerance `tol`.
+/// The clearances (diameters) that govern the free-falling group, for a step `delta`, a
+/// contact tolerance `tol` and grains none of whose points moves more than `reach delta` in
+/// one elementary move ([`Grain::roll_reach`]).
 #[derive(Clone, Copy, Debug)]
 pub struct Margins {
     /// A member whose gap to anything outside the group falls below this leaves it:
-    /// `3 delta + 2 tol` (a member falls `delta` and a visited grain's points move at most
-    /// `2 delta` in a sweep; what is farther cannot meet either's move), plus 1e-9. A grain
-    /// joins with at least this gap too (measured when the sweep is over, so it holds at
-    /// the next sweep's start).
+    /// `approach + 2 tol` (what is farther cannot meet a member's fall or a visited grain's
+    /// move in one sweep), plus 1e-9. A grain joins with at least this gap too (measured
+    /// when the sweep is over, so it holds at the next sweep's start).
     pub keep: f64,
     /// Radius of the clearance searches: `keep + 1`. A member sleeps at most
-    /// `1 / (3 delta)` sweeps between checks.
+    /// `1 / approach` sweeps between checks.
     pub search: f64,
+    /// The most a member and a moving grain outside the group approach each other in one
+    /// sweep: `(1 + reach) delta` (the member falls `delta`).
+    pub approach: f64,
     /// PMDM step.
     pub delta: f64,
 }
 
 impl Margins {
-    /// The margins for a step `delta` and a contact tolerance `tol`.
-    pub fn new(delta: f64, tol: f64) -> Self {
-        let keep = 3.0 * delta + 2.0 * tol + 1e-9;
+    /// The margins for a step `delta`, a contact tolerance `tol` and a point reach `reach`
+    /// (at least 1).
+    pub fn new(delta: f64, tol: f64, reach: f64) -> Self {
+        let approach = (1.0 + reach) * delta;
+        let keep = approach + 2.0 * tol + 1e-9;
         Margins {
             keep,
             search: keep + 1.0,
+            approach,
             delta,
         }
     }
 
     /// False when a grain whose clearance was `clear` at sweep `then` cannot have come
-    /// `keep` clear of everything by sweep `now` (clearances grow by at most 3 delta per
+    /// `keep` clear of everything by sweep `now` (clearances grow by at most `approach` per
     /// sweep): its candidacy for the group need not be evaluated.
     fn could_join(&self, clear: f64, then: u64, now: u64) -> bool {
-        clear + 3.0 * self.delta * (now - then) as f64 >= self.keep
+        clear + self.approach * (now - then) as f64 >= self.keep
     }
 
     /// Sweeps after which a member must be checked again, from its clearances (at least
     /// `keep`) to resting bodies and the floor, `fixed`, which it approaches by `delta` per
-    /// sweep, and to moving ones, `moving`, which approach by at most `3 delta`. Anything
+    /// sweep, and to moving ones, `moving`, which approach by at most `approach`. Anything
     /// beyond the search radius may be moving.
     fn sleep(&self, fixed: f64, moving: f64) -> u64 {
         let d = self.delta;
         let k = ((fixed.min(self.search) - self.keep) / d)
-            .min((moving.min(self.search) - self.keep) / (3.0 * d))
+            .min((moving.min(self.search) - self.keep) / self.approach)
             .floor();
         if k.is_finite() && k > 0.0 {
             k as u64 + 1
@@ -134,10 +142,11 @@ impl Group {
         self.heap.push(Reverse((at, i as u32)));
     }
 
-    /// Writes into `out` every member whose circumcircle comes within `m.search + 5 delta`
-    /// of that of grain `i` (not a member) at frame position `(x, fy)`, with that circle
-    /// distance (less 1e-9). Members farther away are checked before anything moving could
-    /// reach them; the 5 delta cover the callers' uncertainty about positions mid-sweep.
+    /// Writes into `out` every member whose circumcircle comes within
+    /// `m.search + m.approach + 2 delta` of that of grain `i` (not a member) at frame
+    /// position `(x, fy)`, with that circle distance (less 1e-9). Members farther away are
+    /// checked before anything moving could reach them; the `approach + 2 delta` cover the
+    /// callers' uncertainty about positions mid-sweep.
     fn near<G: Grain>(
         &self,
         bed: &Bed<G>,
@@ -149,7 +158,7 @@ impl Group {
     ) {
         out.clear();
         let ri = bed.grain(i).radius();
-        let radius = m.search + 5.0 * m.delta;
+        let radius = m.search + m.approach + 2.0 * m.delta;
         let reach = radius + bed.cell();
         self.grid
             .for_each_in(x - reach, fy - reach, x + reach, fy + reach, |j| {
@@ -181,7 +190,12 @@ impl Group {
 pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u64, u64)> {
     let n = bed.len();
     let tol = bed.tol();
-    let m = Margins::new(delta, tol);
+    let reach = bed
+        .grains()
+        .iter()
+        .map(|g| g.roll_reach())
+        .fold(1.0, f64::max);
+    let m = Margins::new(delta, tol, reach);
     let mut state: Vec<State> = (0..n)
         .map(|i| {
             if bed.is_fixed(i) {
@@ -255,7 +269,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             // A scheduled member had at least `keep` at the last sweep's start, and nothing
             // moves faster. (One checked because a neighbour left may touch it.)
             debug_assert!(
-                !scheduled || clear >= m.keep - 3.0 * delta - 1e-9,
+                !scheduled || clear >= m.keep - m.approach - 1e-9,
                 "member {i} was checked too late: clearance {clear} at sweep {s}"
             );
             if let Some(k) = sleep {
@@ -363,15 +377,15 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                         candidates.push(i);
                     }
                     // Members near a resting grain that starts moving must expect it to
-                    // approach at 3 delta from the next sweep on.
+                    // approach at `approach` from the next sweep on.
                     if was_resting {
                         // Its frame position; members may have fallen this sweep already
-                        // (delta), and both move until the sweep ends (3 delta).
+                        // (delta), and both move until the sweep ends (approach).
                         let fy = old.y + delta * s as f64;
                         group.near(bed, i, old.x, fy, &m, &mut touched);
                         for &(j, d) in &touched {
                             // Its clearance at the next sweep's start is at least d.
-                            let d = d - 4.0 * delta;
+                            let d = d - delta - m.approach;
                             let at = if d < m.keep {
                                 s + 1
                             } else {
@@ -522,7 +536,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
 /// direction ([`Grain::gap_dir`]); the gap of two convex bodies is a convex function of the
 /// translation, so it stays above that tangent line: a member passing beside a resting
 /// grain keeps its clearance. Moving bodies, and anything beyond the search radius, may
-/// approach at `3 delta` per sweep. (A resting body that starts moving reschedules the
+/// approach at `m.approach` per sweep. (A resting body that starts moving reschedules the
 /// members near it.)
 ///
 /// The member's pose in the bed is set to `pose` only when something is within the search
@@ -536,8 +550,8 @@ fn member_check<G: Grain>(
     state: &[State],
 ) -> (f64, Option<u64>) {
     let d = m.delta;
-    // Anything beyond the search radius may approach at 3 delta per sweep.
-    let mut sweeps = (m.search - m.keep) / (3.0 * d);
+    // Anything beyond the search radius may approach at `approach` per sweep.
+    let mut sweeps = (m.search - m.keep) / m.approach;
     bed.near_circles(i, pose.centre(), m.search, bounds);
     let floor = if bounds.is_empty() && pose.y - bed.grain(i).radius() >= m.search {
         m.search
@@ -550,7 +564,7 @@ fn member_check<G: Grain>(
     for &(lb, j) in bounds.iter() {
         let j = j as usize;
         let moving = state[j] == State::Awake;
-        let fastest = if moving { 3.0 * d } else { d };
+        let fastest = if moving { m.approach } else { d };
         // Its gap, at least lb, approaches at most at `fastest`: it can neither make the
         // member leave nor shorten its sleep.
         if lb >= m.keep && (lb - m.keep) / fastest >= sweeps {
@@ -558,7 +572,7 @@ fn member_check<G: Grain>(
         }
         let (g, u) = bed.grain(i).gap_dir(bed.grain(j));
         clear = clear.min(g);
-        let rate = if moving { 3.0 * d } else { d * u.y.max(0.0) };
+        let rate = if moving { m.approach } else { d * u.y.max(0.0) };
         if rate > 0.0 {
             sweeps = sweeps.min((g - m.keep) / rate);
         }

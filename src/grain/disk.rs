@@ -146,6 +146,11 @@ impl Grain for Disk {
         (t <= max).then_some(t)
     }
 
+    fn roll_reach(&self) -> f64 {
+        // The pivot is a supporter's centre (at least r away) or a point of the rim.
+        2.0
+    }
+
     fn pivot(&self, at: Vec2, other: Option<&Self>) -> Vec2 {
         other.map_or(at, |o| o.c())
     }

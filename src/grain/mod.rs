@@ -279,6 +279,11 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     /// The same against a boundary.
     fn cast_boundary(&self, b: Boundary, dir: Vec2, max: f64, tol: f64) -> Option<f64>;
 
+    /// An upper bound on how far any point of the grain moves in a roll that carries its
+    /// centre along an arc of length 1: `1 + R / a`, with `R` the circumradius and `a` the
+    /// least distance from the centre to a pivot ([`Grain::pivot`]). A roll is limited to a
+    /// centre arc of `delta`, so no point moves more than `reach delta` in one move.
+    fn roll_reach(&self) -> f64;
     /// The point a roll on a contact at `at` with `other` (`None`: the floor) turns about: the
     /// contact point for a polygon, the supporter's centre for a disk.
     fn pivot(&self, at: Vec2, other: Option<&Self>) -> Vec2;

@@ -180,6 +180,12 @@ impl Grain for Polygon {
         k::cast_boundary(&self.shape(), b, dir, max, tol)
     }
 
+    fn roll_reach(&self) -> f64 {
+        // The pivot is a point of the boundary, at least the inradius R cos(pi / n) from
+        // the centre (a neighbour's vertex on one of this grain's faces).
+        1.0 + 1.0 / (std::f64::consts::PI / self.kind.n as f64).cos()
+    }
+
     fn pivot(&self, at: Vec2, _other: Option<&Self>) -> Vec2 {
         at
     }
