@@ -37,15 +37,17 @@ impl Grid {
         self.cell
     }
 
+    // Casting a float to usize truncates towards zero and saturates (negative and NaN
+    // give 0): the floor for the non-negative values that matter, without a libm call.
     #[inline]
     fn col(&self, x: f64) -> usize {
-        ((x / self.cell).floor().max(0.0) as usize).min(self.cols - 1)
+        ((x / self.cell) as usize).min(self.cols - 1)
     }
 
     #[inline]
     fn row(&self, y: f64) -> usize {
-        let r = (y / self.cell).floor();
-        if r.is_finite() && r > 0.0 {
+        let r = y / self.cell;
+        if r.is_finite() && r >= 1.0 {
             (r as usize).min(1 << 24)
         } else {
             0
