@@ -21,6 +21,10 @@ use std::f64::consts::{FRAC_PI_2, TAU};
 /// that the gap it leaves lies in (0, contact_tol].
 pub const STOP_SHORT: f64 = 0.25;
 
+/// Margin (diameters) by which a gap's lower bound must exceed a move's reach before the
+/// move's time-of-impact test with that grain is skipped: far above rounding.
+const GAP_SLACK: f64 = 1e-9;
+
 /// Length (diameters) of the trial move [`Bed::is_at_rest`] makes and undoes.
 const PROBE_MOVE: f64 = 1e-12;
 
@@ -94,6 +98,12 @@ pub struct Bed<G: Grain> {
     /// found: a pair neither of whose grains moved since has the same contact, or none.
     contacts_at: Vec<u64>,
     last_contacts: Vec<Vec<(Owner, Contact)>>,
+    /// Lower bounds on the gaps of grain `apart_of` to the neighbours its last contact
+    /// query found apart (minus infinity elsewhere), listed in `apart_ids`: the moves that
+    /// follow skip time-of-impact tests with grains the move cannot reach.
+    apart: Vec<f64>,
+    apart_ids: Vec<u32>,
+    apart_of: usize,
 }
 
 impl<G: Grain> Bed<G> {
@@ -115,6 +125,9 @@ impl<G: Grain> Bed<G> {
             moved_at: Vec::new(),
             contacts_at: Vec::new(),
             last_contacts: Vec::new(),
+            apart: Vec::new(),
+            apart_ids: Vec::new(),
+            apart_of: usize::MAX,
         }
     }
 
@@ -131,6 +144,7 @@ impl<G: Grain> Bed<G> {
         self.moved_at.push(self.clock);
         self.contacts_at.push(0);
         self.last_contacts.push(Vec::new());
+        self.apart.push(f64::NEG_INFINITY);
         id
     }
 
@@ -192,6 +206,8 @@ impl<G: Grain> Bed<G> {
         self.grains[i].set_pose(pose);
         self.clock += 1;
         self.moved_at[i] = self.clock;
+        // Any move may close a gap bounded before it.
+        self.apart_of = usize::MAX;
         self.grid
             .relocate(i, (old.x, old.y), (pose.x, pose.y), self.clock);
     }
@@ -209,6 +225,8 @@ impl<G: Grain> Bed<G> {
         self.grains[i].set_pose(pose);
         self.clock += 1;
         self.moved_at[i] = self.clock;
+        // Any move may close a gap bounded before it.
+        self.apart_of = usize::MAX;
         self.grid.insert(i, pose.x, pose.y);
     }
 
@@ -217,6 +235,8 @@ impl<G: Grain> Bed<G> {
         self.grains[i].set_pose(pose);
         self.clock += 1;
         self.moved_at[i] = self.clock;
+        // Any move may close a gap bounded before it.
+        self.apart_of = usize::MAX;
     }
 
     /// Writes into `out`, nearest first, every grain `j` in the grid whose circumcircle
@@ -306,6 +326,10 @@ impl<G: Grain> Bed<G> {
         let mut out = std::mem::take(&mut self.contacts_buf);
         out.clear();
         let near = self.neighbours(i);
+        for j in self.apart_ids.drain(..) {
+            self.apart[j as usize] = f64::NEG_INFINITY;
+        }
+        self.apart_of = i;
         let g = &self.grains[i];
         // Contacts are functions of the two poses: while grain i has not moved since the
         // last call, a neighbour that has not moved either has the contact found then.
@@ -317,8 +341,14 @@ impl<G: Grain> Bed<G> {
                 if let Some(c) = last.iter().find(|(o, _)| *o == Owner::Grain(j)) {
                     out.push(*c);
                 }
-            } else if let Some(c) = g.contact(&self.grains[j], self.tol) {
-                out.push((Owner::Grain(j), c));
+                continue;
+            }
+            match g.contact_bounded(&self.grains[j], self.tol) {
+                (Some(c), _) => out.push((Owner::Grain(j), c)),
+                (None, lb) => {
+                    self.apart[j] = lb;
+                    self.apart_ids.push(j as u32);
+                }
             }
         }
         self.near_buf = near;
@@ -487,9 +517,14 @@ impl<G: Grain> Bed<G> {
             i,
         );
         let g = &self.grains[i];
+        let apart = self.apart_of == i;
         let mut best = g.cast_boundary(Boundary::Floor, down, max, self.tol);
         for &j in &near {
             let cap = best.unwrap_or(max);
+            // A grain farther than the cast's length cannot be met.
+            if apart && self.apart[j] > cap + self.tol + GAP_SLACK {
+                continue;
+            }
             if let Some(t) = g.cast(&self.grains[j], down, cap, self.tol)
                 && best.is_none_or(|b| t < b)
             {
@@ -581,8 +616,14 @@ impl<G: Grain> Bed<G> {
                 best = Some(t);
             }
         }
+        let apart = self.apart_of == i;
         for &j in &near {
-            if let Some(t) = g.rotate_toi(p, sense, &self.grains[j], best.unwrap_or(max), self.tol)
+            let cap = best.unwrap_or(max);
+            // No point turns farther than the cap times the lever.
+            if apart && self.apart[j] > cap * lever + self.tol + GAP_SLACK {
+                continue;
+            }
+            if let Some(t) = g.rotate_toi(p, sense, &self.grains[j], cap, self.tol)
                 && best.is_none_or(|x| t < x)
             {
                 best = Some(t);

@@ -79,6 +79,22 @@ proptest! {
         }
     }
 
+    /// The bounded contact test reports the same contact and a true lower bound on the gap
+    /// (the bed skips time-of-impact tests with it).
+    #[test]
+    fn bounded_contacts_agree_and_bound_the_gap((a, b) in pair(), near in 0.0..1.0f64) {
+        // Pull B towards A so that many pairs touch or nearly do.
+        let pb = b.pose();
+        let c = a.pose().centre() + (pb.centre() - a.pose().centre()) * near;
+        let b = poly(b.vertices().len() as u32, b.radius(), c.x, c.y, pb.angle);
+        let (ct, lb) = a.contact_bounded(&b, TOL);
+        prop_assert_eq!(ct, a.contact(&b, TOL));
+        if ct.is_none() {
+            prop_assert!(lb > TOL);
+            prop_assert!(lb <= a.gap(&b) + 1e-12, "bound {} above the gap {}", lb, a.gap(&b));
+        }
+    }
+
     #[test]
     fn polygon_gap_agrees_with_parry_away_from_contact((a, b) in pair()) {
         let g = a.gap(&b);

@@ -85,6 +85,10 @@ impl Grain for Disk {
         (self.c() - other.c()).norm() - self.r - other.r
     }
 
+    fn contact_bounded(&self, other: &Self, tol: f64) -> (Option<Contact>, f64) {
+        (self.contact(other, tol), self.gap(other))
+    }
+
     fn gap_dir(&self, other: &Self) -> (f64, Vec2) {
         let d = self.c() - other.c();
         let dist = d.norm();

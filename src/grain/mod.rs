@@ -268,6 +268,15 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     fn touches(&self, other: &Self, tol: f64) -> bool {
         self.contact(other, tol).is_some()
     }
+    /// [`Grain::contact`], with a lower bound (diameters) on the gap, above `tol` when there
+    /// is no contact. Shapes return what their test met on the way (a circumcircle distance,
+    /// a separating axis); the default returns `tol`.
+    fn contact_bounded(&self, other: &Self, tol: f64) -> (Option<Contact>, f64) {
+        match self.contact(other, tol) {
+            Some(c) => (Some(c), f64::NEG_INFINITY),
+            None => (None, tol),
+        }
+    }
     /// The contact with a boundary when within `tol` of it.
     fn contact_boundary(&self, b: Boundary, tol: f64) -> Option<Contact>;
     /// Penetration into a boundary (positive when the grain crosses it).

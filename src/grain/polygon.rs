@@ -12,6 +12,11 @@ use crate::kernels::polygon as k;
 use std::f64::consts::TAU;
 use std::sync::Arc;
 
+/// Separation (diameters) up to which a contact test measures the gap of polygons it finds
+/// apart: the bed skips the same step's time-of-impact tests for pairs farther apart than
+/// the move can bring them.
+const BOUND_SKIN: f64 = 0.05;
+
 /// The shared description of a regular n-gon: its order and its unit vertex table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PolygonKind {
@@ -147,6 +152,10 @@ impl Grain for Polygon {
 
     fn gap(&self, other: &Self) -> f64 {
         k::gap(&self.shape(), &other.shape())
+    }
+
+    fn contact_bounded(&self, other: &Self, tol: f64) -> (Option<Contact>, f64) {
+        k::contact_bounded(&self.shape(), &other.shape(), tol, BOUND_SKIN)
     }
 
     fn gap_dir(&self, other: &Self) -> (f64, Vec2) {

@@ -226,6 +226,30 @@ pub fn tangent_dirs(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
 /// vertex: the bisector of the blocked cone, our documented choice).
 pub fn contact(a: &Shape, b: &Shape, tol: f64) -> Option<Contact> {
     let (g, m) = touching_gap(a, b, tol)?;
+    Some(contact_at(a, b, tol, g, m))
+}
+
+/// [`contact`], with a lower bound on the gap: the circumcircles' distance when they are
+/// apart, else the exact gap when the separation is at most `skin`, else a separation above
+/// `skin`. The contact is [`contact`]'s (the same decisions in the same operations).
+pub fn contact_bounded(a: &Shape, b: &Shape, tol: f64, skin: f64) -> (Option<Contact>, f64) {
+    let dist = (a.c - b.c).norm();
+    if dist > a.r + b.r + tol {
+        return (None, dist - a.r - b.r);
+    }
+    let (sep, m, w) = sat_features(a, b, skin.max(tol));
+    if sep > tol {
+        return (None, sep);
+    }
+    let g = gap_after_sat(a, b, sep, w);
+    if g > tol {
+        return (None, g);
+    }
+    (Some(contact_at(a, b, tol, g, m)), g)
+}
+
+/// The contact of A with B, touching with gap `g` along the separating axis `m`.
+fn contact_at(a: &Shape, b: &Shape, tol: f64, g: f64, m: Vec2) -> Contact {
     let t = perp(m);
     let mut lo = (f64::INFINITY, Vec2::zeros());
     let mut hi = (f64::NEG_INFINITY, Vec2::zeros());
@@ -250,24 +274,24 @@ pub fn contact(a: &Shape, b: &Shape, tol: f64) -> Option<Contact> {
     if !found {
         // The closest features of touching polygons always include a vertex; reaching here
         // means the overlap is deep. Report the separating axis at the midpoint of the centres.
-        return Some(Contact::point(0.5 * (a.c + b.c), m, g));
+        return Contact::point(0.5 * (a.c + b.c), m, g);
     }
     if hi.0 - lo.0 > tol {
-        return Some(Contact {
+        return Contact {
             normal: m,
             gap: g,
             points: ContactPoints::Face { a: lo.1, b: hi.1 },
-        });
+        };
     }
     let at = 0.5 * (lo.1 + hi.1);
     let [b0, b1] = tangent_dirs(b, at, tol);
     let [a0, a1] = tangent_dirs(a, at, tol);
     let cone = Cone::spanning(&[b0, b1, -a0, -a1], m);
-    Some(Contact {
+    Contact {
         normal: -cone.axis(),
         gap: g,
         points: ContactPoints::Point { at, cone },
-    })
+    }
 }
 
 /// The gap of A to B and the separating axis when the gap is at most `tol`: the test that
