@@ -261,9 +261,14 @@ impl<G: Grain> Bed<G> {
                     return;
                 }
                 let o = &self.grains[j];
-                let lb = (o.pose().centre() - c).norm() - ri - o.radius();
-                if lb < radius {
-                    out.push((lb, j as u32));
+                let d2 = (o.pose().centre() - c).norm_squared();
+                let far = radius + ri + o.radius();
+                // Most grains of the box are out of reach: no square root for them.
+                if d2 < far * far * (1.0 + 1e-12) {
+                    let lb = d2.sqrt() - ri - o.radius();
+                    if lb < radius {
+                        out.push((lb, j as u32));
+                    }
                 }
             });
         out.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
