@@ -615,7 +615,12 @@ impl<G: Grain> Bed<G> {
             Boundary::LeftWall,
             Boundary::RightWall(self.width),
         ] {
-            if let Some(t) = g.rotate_toi_boundary(p, sense, b, best.unwrap_or(max), self.tol)
+            let cap = best.unwrap_or(max);
+            // Out of the turn's reach.
+            if b.distance(c) - r > cap * lever + self.tol + GAP_SLACK {
+                continue;
+            }
+            if let Some(t) = g.rotate_toi_boundary(p, sense, b, cap, self.tol)
                 && best.is_none_or(|x| t < x)
             {
                 best = Some(t);
