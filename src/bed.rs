@@ -360,8 +360,14 @@ impl<G: Grain> Bed<G> {
         if still {
             out.extend(last.iter().filter(|(o, _)| !matches!(o, Owner::Grain(_))));
         } else {
+            let (c, r) = (g.pose().centre(), g.radius());
             for o in [Owner::Floor, Owner::Left, Owner::Right] {
-                if let Some(c) = g.contact_boundary(o.boundary(self.width).unwrap(), self.tol) {
+                let b = o.boundary(self.width).unwrap();
+                // Its circle out of reach: no contact.
+                if b.distance(c) - r > self.tol + GAP_SLACK {
+                    continue;
+                }
+                if let Some(c) = g.contact_boundary(b, self.tol) {
                     out.push((o, c));
                 }
             }
@@ -523,7 +529,13 @@ impl<G: Grain> Bed<G> {
         );
         let g = &self.grains[i];
         let apart = self.apart_of == i;
-        let mut best = g.cast_boundary(Boundary::Floor, down, max, self.tol);
+        // The floor, unless out of the fall's reach.
+        let floor_gap = Boundary::Floor.distance(g.pose().centre()) - g.radius();
+        let mut best = if floor_gap > max + self.tol + GAP_SLACK {
+            None
+        } else {
+            g.cast_boundary(Boundary::Floor, down, max, self.tol)
+        };
         for &j in &near {
             let cap = best.unwrap_or(max);
             // A grain farther than the cast's length cannot be met.
