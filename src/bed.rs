@@ -204,10 +204,7 @@ impl<G: Grain> Bed<G> {
     pub fn set_pose(&mut self, i: usize, pose: Pose) {
         let old = self.grains[i].pose();
         self.grains[i].set_pose(pose);
-        self.clock += 1;
-        self.moved_at[i] = self.clock;
-        // Any move may close a gap bounded before it.
-        self.apart_of = usize::MAX;
+        self.moved(i);
         self.grid
             .relocate(i, (old.x, old.y), (pose.x, pose.y), self.clock);
     }
@@ -223,16 +220,18 @@ impl<G: Grain> Bed<G> {
     /// Puts detached grain `i` back into the neighbour grid at `pose`.
     pub fn attach(&mut self, i: usize, pose: Pose) {
         self.grains[i].set_pose(pose);
-        self.clock += 1;
-        self.moved_at[i] = self.clock;
-        // Any move may close a gap bounded before it.
-        self.apart_of = usize::MAX;
+        self.moved(i);
         self.grid.insert(i, pose.x, pose.y);
     }
 
     /// Sets the pose of detached grain `i` (the grid is not touched).
     pub fn set_detached_pose(&mut self, i: usize, pose: Pose) {
         self.grains[i].set_pose(pose);
+        self.moved(i);
+    }
+
+    /// Bookkeeping after grain `i` changed pose: the move clock advances and stamps it.
+    fn moved(&mut self, i: usize) {
         self.clock += 1;
         self.moved_at[i] = self.clock;
         // Any move may close a gap bounded before it.

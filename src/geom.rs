@@ -130,6 +130,11 @@ pub fn entering_root(alpha: f64, beta: f64, gamma: f64) -> Option<f64> {
 /// Distance from point `p` to the segment `[a, b]`.
 #[inline]
 pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    (p - closest_on_segment(p, a, b)).norm()
+}
+
+/// The point of segment `[a, b]` nearest `p` (`a` when the segment is a point).
+pub fn closest_on_segment(p: Vec2, a: Vec2, b: Vec2) -> Vec2 {
     let ab = b - a;
     let l2 = ab.norm_squared();
     let t = if l2 > 0.0 {
@@ -137,7 +142,7 @@ pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
     } else {
         0.0
     };
-    (p - (a + ab * t)).norm()
+    a + ab * t
 }
 
 /// Area of the part of a disk of radius `r` lying below the height `h` measured from its

@@ -4,7 +4,9 @@
 //! is positive apart and negative overlapping. Edge k runs from vertex k to vertex k + 1, and
 //! its outward normal is the edge direction turned by -90 degrees.
 
-use crate::geom::{Sense, Vec2, cross, entering_root, perp, point_segment_distance, rotate, v2};
+use crate::geom::{
+    Sense, Vec2, closest_on_segment, cross, entering_root, perp, point_segment_distance, rotate, v2,
+};
 use crate::grain::{Boundary, Cone, Contact, ContactPoints};
 use std::f64::consts::TAU;
 
@@ -147,18 +149,6 @@ pub fn gap_dir(a: &Shape, b: &Shape) -> (f64, Vec2) {
         }
     }
     best
-}
-
-/// The point of segment `[e0, e1]` nearest `p`.
-fn closest_on_segment(p: Vec2, e0: Vec2, e1: Vec2) -> Vec2 {
-    let e = e1 - e0;
-    let l2 = e.norm_squared();
-    let t = if l2 > 0.0 {
-        ((p - e0).dot(&e) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    e0 + e * t
 }
 
 /// The gap from a complete separating-axis result `(sep, witness)` of A and B.
