@@ -273,13 +273,6 @@ impl<G: Grain> Bed<G> {
         out.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     }
 
-    /// Calls `f(j)` for every grain in the grid whose centre lies in the cells around (and
-    /// including) the cell of `(x, y)`: every grain that can touch a grain centred there.
-    pub fn for_each_around(&self, x: f64, y: f64, f: impl FnMut(usize)) {
-        let h = self.grid.cell();
-        self.grid.for_each_in(x - h, y - h, x + h, y + h, f);
-    }
-
     /// Calls `f(j)` for every grain in the grid whose centre's cell meets the rectangle
     /// `[x0, x1] x [y0, y1]` (diameters), each once.
     pub fn for_each_in(&self, x0: f64, y0: f64, x1: f64, y1: f64, f: impl FnMut(usize)) {
