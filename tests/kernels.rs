@@ -354,3 +354,27 @@ fn a_roll_on_a_face_moves_points_up_to_the_roll_reach() {
         );
     }
 }
+
+/// A member of the fast PMDM's free-falling group touching a grain that had just left it, as
+/// met in a 1000-pentagon run at A = 1.1: the gap with its direction must still be the gap
+/// (it once skipped the zero distance and reported the next one, 0.28).
+#[test]
+fn gap_direction_of_touching_pentagons_is_the_gap() {
+    let a = poly(
+        5,
+        0.5085796406505088,
+        31.724379775716123,
+        21.405575963578606,
+        2.5067635142130007e-15,
+    );
+    let b = poly(
+        5,
+        0.5146264219500831,
+        30.896588682324765,
+        21.087795104992107,
+        0.6283185307179564,
+    );
+    let (g, _) = a.gap_dir(&b);
+    assert!((g - a.gap(&b)).abs() <= 1e-12, "{g} vs {}", a.gap(&b));
+    assert!(g <= TOL, "{g}");
+}

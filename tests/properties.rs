@@ -60,8 +60,16 @@ proptest! {
     #[test]
     fn gap_direction_bounds_the_gap_along_a_translation((a, b) in pair(), ang in 0.0..7.0f64, t in 0.0..2.0f64) {
         let (g, u) = a.gap_dir(&b);
-        prop_assume!(g > 1e-3);
+        // The same gap as Grain::gap everywhere, touching and overlapping included.
         prop_assert!((g - a.gap(&b)).abs() <= 1e-12, "{} vs {}", g, a.gap(&b));
+        // Touching: a vertex of B exactly on an edge of A.
+        let (e0, e1) = (a.vertices()[0], a.vertices()[1]);
+        let mid = (e0 + e1) * 0.5;
+        let w = b.vertices()[0];
+        let touch = moved(&b, 0.0, mid - w);
+        let (tg, _) = a.gap_dir(&touch);
+        prop_assert!((tg - a.gap(&touch)).abs() <= 1e-12, "touching: {} vs {}", tg, a.gap(&touch));
+        prop_assume!(g > 1e-3);
         prop_assert!((u.norm() - 1.0).abs() <= 1e-12);
         let v = v2(ang.cos(), ang.sin());
         let h = 1e-7;

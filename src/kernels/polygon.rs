@@ -142,8 +142,10 @@ pub fn gap_dir(a: &Shape, b: &Shape) -> (f64, Vec2) {
                 let (e0, e1, _) = q.edge(k);
                 let c = closest_on_segment(w, e0, e1);
                 let d = (w - c).norm();
-                if d < best.0 && d > 0.0 {
-                    best = (d, (w - c) * (sign / d));
+                if d < best.0 {
+                    // Touching (d = 0): no direction; the separating axis stands in.
+                    let u = if d > 0.0 { (w - c) * (sign / d) } else { m };
+                    best = (d, u);
                 }
             }
         }
