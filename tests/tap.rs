@@ -338,3 +338,34 @@ fn fast_equals_reference<G: Grain>(bed: &Bed<G>, delta: f64, scene: usize) {
     }
     assert!(f.grid_is_consistent());
 }
+
+/// Opt-in (about a minute in release: `cargo test --release --test tap -- --ignored`): the
+/// fast engine against the reference over 90 taps of the default 1000-pentagon bed at
+/// A = 1.1, tapped as `archtap tap` taps it. A bug in the gap direction once made the fast
+/// engine leave the reference here from tap 87 on, which the short comparisons above missed.
+#[test]
+#[ignore = "opt-in: a long run, about a minute in release"]
+fn the_fast_engine_reproduces_the_reference_over_a_long_gentle_run() {
+    use archtap::engine::tap::Engine;
+    let dp = DepositParams::default();
+    let bed = polygon_bed(5, &dp);
+    let params = |engine| TapParams {
+        amplitude: 1.1,
+        delta: 0.01,
+        engine,
+        ..Default::default()
+    };
+    let (pr, pf) = (params(Engine::Reference), params(Engine::Fast));
+    let (mut r, mut f) = (bed.clone(), bed);
+    for k in 1..=90 {
+        let (sr, sf) = (
+            tap(&mut r, &pr, dp.seed, k).unwrap(),
+            tap(&mut f, &pf, dp.seed, k).unwrap(),
+        );
+        assert_eq!(sr, sf, "tap {k}");
+    }
+    for i in 0..r.len() {
+        assert_eq!(r.grain(i).pose(), f.grain(i).pose(), "grain {i}");
+        assert_eq!(r.supports(i), f.supports(i), "grain {i}");
+    }
+}
