@@ -352,11 +352,11 @@ impl<G: Grain> Bed<G> {
         if still {
             out.extend(last.iter().filter(|(o, _)| !matches!(o, Owner::Grain(_))));
         } else {
-            let (c, r) = (g.pose().centre(), g.radius());
+            let (centre, r) = (g.pose().centre(), g.radius());
             for o in [Owner::Floor, Owner::Left, Owner::Right] {
                 let b = o.boundary(self.width).unwrap();
                 // Its circle out of reach: no contact.
-                if b.distance(c) - r > self.tol + GAP_SLACK {
+                if b.distance(centre) - r > self.tol + GAP_SLACK {
                     continue;
                 }
                 if let Some(c) = g.contact_boundary(b, self.tol) {

@@ -93,14 +93,21 @@ impl Margins {
     /// beyond the search radius may be moving.
     fn sleep(&self, fixed: f64, moving: f64) -> u64 {
         let d = self.delta;
-        let k = ((fixed.min(self.search) - self.keep) / d)
-            .min((moving.min(self.search) - self.keep) / self.approach)
-            .floor();
-        if k.is_finite() && k > 0.0 {
-            k as u64 + 1
-        } else {
-            1
-        }
+        sleep_for(
+            ((fixed.min(self.search) - self.keep) / d)
+                .min((moving.min(self.search) - self.keep) / self.approach),
+        )
+    }
+}
+
+/// Sweeps until the next check of a member that keeps its margin for `sweeps` more sweep
+/// starts (the whole part of it; at least one).
+fn sleep_for(sweeps: f64) -> u64 {
+    let k = sweeps.floor();
+    if k.is_finite() && k > 0.0 {
+        k as u64 + 1
+    } else {
+        1
     }
 }
 
@@ -580,13 +587,7 @@ fn member_check<G: Grain>(
     if clear < m.keep {
         return (clear, None);
     }
-    let k = sweeps.floor();
-    let k = if k.is_finite() && k > 0.0 {
-        k as u64 + 1
-    } else {
-        1
-    };
-    (clear, Some(k))
+    (clear, Some(sleep_for(sweeps)))
 }
 
 /// Clearances of grain `i` (not in the bed's grid), at most `m.search`: to resting and base

@@ -86,7 +86,9 @@ impl Grain for Disk {
     }
 
     fn contact_bounded(&self, other: &Self, tol: f64) -> (Option<Contact>, f64) {
-        (self.contact(other, tol), self.gap(other))
+        let (gap, n) = self.gap_dir(other);
+        let c = (gap <= tol).then(|| Contact::point(other.c() + n * other.r, n, gap));
+        (c, gap)
     }
 
     fn gap_dir(&self, other: &Self) -> (f64, Vec2) {
@@ -97,14 +99,8 @@ impl Grain for Disk {
     }
 
     fn contact(&self, other: &Self, tol: f64) -> Option<Contact> {
-        let d = self.c() - other.c();
-        let dist = d.norm();
-        let gap = dist - self.r - other.r;
-        if gap > tol {
-            return None;
-        }
-        let n = if dist > 0.0 { d / dist } else { v2(0.0, 1.0) };
-        Some(Contact::point(other.c() + n * other.r, n, gap))
+        let (gap, n) = self.gap_dir(other);
+        (gap <= tol).then(|| Contact::point(other.c() + n * other.r, n, gap))
     }
 
     fn contact_boundary(&self, b: Boundary, tol: f64) -> Option<Contact> {
