@@ -15,6 +15,9 @@ use std::f64::consts::TAU;
 const SEGMENT_EPS: f64 = 1e-12;
 /// Angle (radians) within which a rotational root is taken for the contact present now.
 const ROOT_ANGLE_EPS: f64 = 1e-9;
+/// Slack (diameters) on the distance culls of the times of impact, far above rounding: a
+/// pair is skipped only when it is farther apart than its travel by more than this.
+const CULL_SLACK: f64 = 1e-9;
 
 /// A polygon as the kernels see it: vertices, centre and circumradius (for culling).
 #[derive(Clone, Copy, Debug)]
@@ -483,8 +486,14 @@ pub fn rotate_toi(
             if (w - q.c).norm() - q.r > lever * max.min(std::f64::consts::PI) + tol {
                 continue;
             }
+            // A point turning by at most `max` travels at most `lever max` (arc >= chord).
+            let travel = lever * max + tol + CULL_SLACK;
             for k in 0..q.n() {
                 let (e0, e1, n) = q.edge(k);
+                // Farther from the edge's line than it travels: it cannot cross that line.
+                if n.dot(&(w - e0)).abs() > travel {
+                    continue;
+                }
                 // A circle about the pivot that encloses the whole edge never meets it.
                 let far = (e0 - pivot).norm_squared().max((e1 - pivot).norm_squared());
                 if lever * lever > far + 2.0 * tol * lever + tol * tol {
@@ -517,7 +526,12 @@ pub fn rotate_toi_boundary(
     let s = sense.sign();
     let mut best: Option<f64> = None;
     for &w in a.v {
-        if (w - pivot).norm() <= tol {
+        let lever = (w - pivot).norm();
+        if lever <= tol {
+            continue;
+        }
+        // Farther from the boundary than it can travel.
+        if n.dot(&(w - e0)).abs() > lever * max + tol + CULL_SLACK {
             continue;
         }
         if let Some(t) = turning_point_root(w, pivot, s, e0, n, tol)
