@@ -24,6 +24,8 @@ pub struct PolygonKind {
     unit: Arc<[Vec2]>,
     /// Unit outward normals of the edges at orientation 0 (edge k at angle pi (2k + 1) / n).
     normals: Arc<[Vec2]>,
+    /// Inradius of the unit polygon, cos(pi / n), a little less (a bound for the kernels).
+    inradius: f64,
 }
 
 impl PolygonKind {
@@ -44,7 +46,14 @@ impl PolygonKind {
                 v2(a.cos(), a.sin())
             })
             .collect();
-        Some(PolygonKind { n, unit, normals })
+        // Rounding may put an edge's line a little nearer than cos(pi / n).
+        let inradius = (std::f64::consts::PI / n as f64).cos() * (1.0 - 1e-12);
+        Some(PolygonKind {
+            n,
+            unit,
+            normals,
+            inradius,
+        })
     }
 
     /// Number of sides.
@@ -72,6 +81,7 @@ impl Polygon {
             n: &self.normals,
             c: self.pose.centre(),
             r: self.r,
+            a: self.r * self.kind.inradius,
         }
     }
 }

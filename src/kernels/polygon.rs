@@ -30,6 +30,8 @@ pub struct Shape<'a> {
     pub c: Vec2,
     /// Circumradius.
     pub r: f64,
+    /// A lower bound on the distance from the centre to every edge's line (the inradius).
+    pub a: f64,
 }
 
 impl Shape<'_> {
@@ -81,6 +83,74 @@ type Witness = (Vec2, Vec2, Vec2);
 /// [`sat`] with its witness; returns early, with some separation above `stop`, once one is
 /// found.
 fn sat_features(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
+    if a.n() <= BOUNDED_SAT_MAX && b.n() <= BOUNDED_SAT_MAX {
+        sat_bounded(a, b, stop)
+    } else {
+        sat_walk(a, b, stop)
+    }
+}
+
+/// Largest number of sides for which [`sat_bounded`] keeps its bounds on the stack.
+const BOUNDED_SAT_MAX: usize = 16;
+
+/// [`sat_features`] by bounds: along the normal `n` of an edge of P from its vertex `p`, the
+/// separation of Q is `n . (c_Q - p)` less Q's extent towards P, which lies between Q's
+/// inradius and its circumradius. The largest lower bound is a floor for the result; only
+/// the edges whose upper bound reaches it are evaluated (every vertex of Q), in the order
+/// and with the tie rule of [`sat_walk`], so the result is the same.
+fn sat_bounded(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
+    let mut ub = [[0.0f64; BOUNDED_SAT_MAX]; 2];
+    let mut floor = f64::NEG_INFINITY;
+    for ((p, q), ub) in [(b, a), (a, b)].into_iter().zip(ub.iter_mut()) {
+        for ((n, v), u) in p.n.iter().zip(p.v).zip(ub.iter_mut()) {
+            *u = n.dot(&(q.c - v)) - q.a;
+            floor = floor.max(*u - (q.r - q.a));
+        }
+    }
+    let floor = floor - CULL_SLACK;
+    let z = Vec2::zeros();
+    let mut best = (f64::NEG_INFINITY, v2(0.0, 1.0), (z, z, z));
+    for ((p, q, sign), ub) in [(b, a, 1.0), (a, b, -1.0)].into_iter().zip(ub) {
+        for (k, &u) in ub.iter().enumerate().take(p.n()) {
+            if u < floor || u + CULL_SLACK <= best.0 {
+                continue;
+            }
+            let n = p.n[k];
+            let pk = p.v[k];
+            // The nearest vertex of Q, with the walk's choice between two at the same
+            // distance: the first by index for edge 0 (where the walk starts), else the
+            // first met going counter-clockwise (the last vertex before vertex 0).
+            let mut j = 0;
+            let mut s = n.dot(&(q.v[0] - pk));
+            for (x, w) in q.v.iter().enumerate().skip(1) {
+                let v = n.dot(&(w - pk));
+                if if k == 0 {
+                    v.total_cmp(&s).is_lt()
+                } else {
+                    v < s
+                } {
+                    s = v;
+                    j = x;
+                }
+            }
+            let last = q.n() - 1;
+            if k > 0 && j == 0 && n.dot(&(q.v[last] - pk)) == s {
+                j = last;
+            }
+            if s > best.0 {
+                let (e0, e1, _) = p.edge(k);
+                best = (s, n * sign, (e0, e1, q.v[j]));
+                if s > stop {
+                    return best;
+                }
+            }
+        }
+    }
+    best
+}
+
+/// [`sat_features`] by walking: one walk around Q serves every edge of P.
+fn sat_walk(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
     let z = Vec2::zeros();
     let mut best = (f64::NEG_INFINITY, v2(0.0, 1.0), (z, z, z));
     for (p, q, sign) in [(b, a, 1.0), (a, b, -1.0)] {
@@ -603,4 +673,65 @@ pub fn top_in_slab(v: &[Vec2], x0: f64, x1: f64) -> Option<f64> {
         }
     }
     top
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::Pose;
+    use crate::grain::{Grain, Polygon, PolygonKind};
+    use rand::{RngExt, SeedableRng};
+
+    /// The bounded separating-axis test gives the walk's result: the same separation, axis
+    /// and witness (a witness may differ only between two vertices at the same distance from
+    /// the edge's line), and an early stop above the same threshold.
+    #[test]
+    fn bounded_sat_equals_the_walk() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for n in 3..=BOUNDED_SAT_MAX as u32 {
+            let kind = PolygonKind::new(n).unwrap();
+            for case in 0..3000 {
+                let ra = rng.random_range(0.25..0.75);
+                let rb = rng.random_range(0.25..0.75);
+                let a = Polygon::make(&kind, ra, Pose::new(0.0, 0.0, rng.random_range(0.0..7.0)));
+                let ang: f64 = rng.random_range(0.0..7.0);
+                let dir = v2(ang.cos(), ang.sin());
+                let tb = match case % 3 {
+                    // Parallel faces: B turned so that one of its edges faces one of A's.
+                    0 => {
+                        a.pose().angle
+                            + std::f64::consts::PI * rng.random_range(0..2 * n) as f64 / n as f64
+                    }
+                    _ => rng.random_range(0.0..7.0),
+                };
+                let mut b = Polygon::make(&kind, rb, Pose::new(dir.x * 2.0, dir.y * 2.0, tb));
+                // Slide B onto A (touching, or a little apart or overlapping).
+                let (sa, sb) = (a.shape(), b.shape());
+                let g = gap(&sa, &sb);
+                let off = match case % 4 {
+                    0 => 0.0,
+                    1 => 1e-10,
+                    2 => -1e-3,
+                    _ => rng.random_range(-0.2..0.2),
+                };
+                let c = b.pose().centre() - dir * (g - off);
+                b = Polygon::make(&kind, rb, Pose::new(c.x, c.y, tb));
+                let (sa, sb) = (a.shape(), b.shape());
+                for (p, q) in [(&sa, &sb), (&sb, &sa)] {
+                    let w = sat_walk(p, q, f64::INFINITY);
+                    let f = sat_bounded(p, q, f64::INFINITY);
+                    assert_eq!(f.0, w.0, "n = {n}, case {case}");
+                    assert_eq!(f.1, w.1, "n = {n}, case {case}");
+                    assert_eq!(f.2, w.2, "n = {n}, case {case}");
+                    for stop in [1e-9, 0.05] {
+                        let (ws, fs) = (sat_walk(p, q, stop).0, sat_bounded(p, q, stop).0);
+                        assert_eq!(ws > stop, fs > stop);
+                        if ws <= stop {
+                            assert_eq!(ws, fs);
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
