@@ -104,6 +104,9 @@ pub struct Bed<G: Grain> {
     apart: Vec<f64>,
     apart_ids: Vec<u32>,
     apart_of: usize,
+    /// The grain whose own move was the last change of pose, when its contact query came
+    /// just before it: `apart` then bounds its gaps before that move.
+    apart_before: usize,
 }
 
 impl<G: Grain> Bed<G> {
@@ -128,6 +131,7 @@ impl<G: Grain> Bed<G> {
             apart: Vec::new(),
             apart_ids: Vec::new(),
             apart_of: usize::MAX,
+            apart_before: usize::MAX,
         }
     }
 
@@ -235,6 +239,7 @@ impl<G: Grain> Bed<G> {
         self.clock += 1;
         self.moved_at[i] = self.clock;
         // Any move may close a gap bounded before it.
+        self.apart_before = if self.apart_of == i { i } else { usize::MAX };
         self.apart_of = usize::MAX;
     }
 
@@ -277,6 +282,18 @@ impl<G: Grain> Bed<G> {
     /// `[x0, x1] x [y0, y1]` (diameters), each once.
     pub fn for_each_in(&self, x0: f64, y0: f64, x1: f64, y1: f64, f: impl FnMut(usize)) {
         self.grid.for_each_in(x0, y0, x1, y1, f);
+    }
+
+    /// A lower bound on the gap between grains `i` and `j` before the last change of pose,
+    /// when that was a move of grain `i` by [`Bed::step`] (minus infinity otherwise, and for
+    /// the grains its contact query did not find apart). The gap now is at least this less
+    /// the farthest any point of grain `i` travelled in that move.
+    pub fn gap_before_move(&self, i: usize, j: usize) -> f64 {
+        if self.apart_before == i {
+            self.apart[j]
+        } else {
+            f64::NEG_INFINITY
+        }
     }
 
     /// Side of the neighbour grid's cells (diameters): at least the largest grain diameter
@@ -327,6 +344,7 @@ impl<G: Grain> Bed<G> {
             self.apart[j as usize] = f64::NEG_INFINITY;
         }
         self.apart_of = i;
+        self.apart_before = usize::MAX;
         let g = &self.grains[i];
         // Contacts are functions of the two poses: while grain i has not moved since the
         // last call, a neighbour that has not moved either has the contact found then.

@@ -409,6 +409,9 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     // One query covers the grains around both places, each once.
                     let new = bed.grain(i).pose();
                     let h = bed.cell();
+                    // Farther apart before the move than it can close (no point moves more
+                    // than `reach delta`): no contact now.
+                    let travel = reach * delta + tol + 1e-9;
                     bed.for_each_in(
                         old.x.min(new.x) - h,
                         old.y.min(new.y) - h,
@@ -425,7 +428,8 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                         if (later && queued[j] == s)
                             || (!later && marked[j] == s)
                             || !(rest_touch[j].contains(&(i as u32))
-                                || bed.grain(j).touches(bed.grain(i), tol)
+                                || bed.gap_before_move(i, j) <= travel
+                                    && bed.grain(j).touches(bed.grain(i), tol)
                                     && (!stable[j]
                                         || bed
                                             .grain(j)
