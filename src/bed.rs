@@ -429,14 +429,13 @@ impl<G: Grain> Bed<G> {
         m
     }
 
-    /// Grains near grain `i` and their gaps to it, for those closer than the tolerance.
+    /// Grains near grain `i` overlapping it by more than the tolerance, and their gaps.
     pub fn overlapping(&mut self, i: usize) -> Vec<(usize, f64)> {
         let near = self.neighbours(i);
         let g = &self.grains[i];
         let out = near
             .iter()
-            .map(|&j| (j, g.gap(&self.grains[j])))
-            .filter(|&(_, gap)| gap <= self.tol)
+            .filter_map(|&j| Some((j, g.gap_below(&self.grains[j], -self.tol)?)))
             .collect();
         self.near_buf = near;
         out

@@ -103,6 +103,18 @@ proptest! {
         }
     }
 
+    /// The bounded gap is the gap, exactly, when below the limit (the tap's expansion finds
+    /// overlaps with it).
+    #[test]
+    fn gap_below_a_limit_is_the_gap((a, b) in pair(), near in 0.0..1.0f64, limit in -0.3..0.3f64) {
+        let pb = b.pose();
+        let c = a.pose().centre() + (pb.centre() - a.pose().centre()) * near;
+        let b = poly(b.vertices().len() as u32, b.radius(), c.x, c.y, pb.angle);
+        let g = a.gap(&b);
+        prop_assert_eq!(a.gap_below(&b, limit), (g < limit).then_some(g));
+        prop_assert_eq!(a.gap_below(&b, -TOL), (g < -TOL).then_some(g));
+    }
+
     #[test]
     fn polygon_gap_agrees_with_parry_away_from_contact((a, b) in pair()) {
         let g = a.gap(&b);

@@ -138,7 +138,7 @@ pub fn expand<G: Grain>(bed: &mut Bed<G>, amplitude: f64) -> u64 {
             let worst = bed
                 .overlapping(i)
                 .into_iter()
-                .filter(|&(j, gap)| visited[j] && gap < -tol)
+                .filter(|&(j, _)| visited[j])
                 .map(|(j, _)| j)
                 .min();
             let Some(j) = worst else { break };

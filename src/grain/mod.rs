@@ -256,6 +256,12 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
 
     /// Signed gap to `other` (exact).
     fn gap(&self, other: &Self) -> f64;
+    /// [`Grain::gap`] when it is below `limit` (diameters), else `None`; shapes skip the
+    /// exact computation for pairs their bounds put farther apart.
+    fn gap_below(&self, other: &Self, limit: f64) -> Option<f64> {
+        let g = self.gap(other);
+        (g < limit).then_some(g)
+    }
     /// The gap to `other` when they do not overlap, and the unit direction from `other`'s
     /// closest point to this grain's: translating this grain along a unit `v` changes the
     /// gap at the rate `u . v` at first, and (both being convex) the gap after a translation

@@ -164,6 +164,10 @@ impl Grain for Polygon {
         k::gap(&self.shape(), &other.shape())
     }
 
+    fn gap_below(&self, other: &Self, limit: f64) -> Option<f64> {
+        k::gap_below(&self.shape(), &other.shape(), limit)
+    }
+
     fn contact_bounded(&self, other: &Self, tol: f64) -> (Option<Contact>, f64) {
         k::contact_bounded(&self.shape(), &other.shape(), tol, BOUND_SKIN)
     }

@@ -191,6 +191,19 @@ pub fn gap(a: &Shape, b: &Shape) -> f64 {
     gap_after_sat(a, b, sep, w)
 }
 
+/// [`gap`] when it is below `limit` (the same value), else `None`.
+pub fn gap_below(a: &Shape, b: &Shape, limit: f64) -> Option<f64> {
+    if (a.c - b.c).norm() - a.r - b.r >= limit {
+        return None;
+    }
+    let (sep, _, w) = sat_features(a, b, limit);
+    if sep >= limit {
+        return None;
+    }
+    let g = gap_after_sat(a, b, sep, w);
+    (g < limit).then_some(g)
+}
+
 /// The gap of two polygons that do not overlap, and the unit direction from B's closest
 /// point to A's: the rate at which the gap grows as A translates along a unit vector `v` is
 /// `u . v`. When they overlap, the (negative) separation and its axis.
