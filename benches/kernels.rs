@@ -27,6 +27,10 @@ fn kernels(c: &mut Criterion) {
     c.bench_function("pentagon rotation toi", |bn| {
         bn.iter(|| black_box(&a).rotate_toi(pivot, Sense::Cw, black_box(&b), 3.0, TOL))
     });
+    // One PMDM roll step: an arc of 0.01 at a lever of about 0.5.
+    c.bench_function("pentagon rotation toi, one step", |bn| {
+        bn.iter(|| black_box(&a).rotate_toi(pivot, Sense::Cw, black_box(&b), 0.02, TOL))
+    });
     let da = Disk::make(&(), 0.5, Pose::new(0.31, 1.2, 0.0));
     let db = Disk::make(&(), 0.48, Pose::new(0.0, 0.0, 0.0));
     c.bench_function("disk contact", |bn| {
