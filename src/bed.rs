@@ -527,7 +527,9 @@ impl<G: Grain> Bed<G> {
         let g = &self.grains[i];
         let (x0, x1) = g.x_extent();
         let (y0, y1) = g.y_extent();
-        let reach = self.grid.cell();
+        // A grain the fall can meet has its extent within `tol` of the swept box, so its
+        // centre within its radius more: half a cell.
+        let reach = self.grid.cell() * 0.5;
         let max = limit.unwrap_or(f64::INFINITY);
         let near = self.near(
             x0 - reach,
