@@ -271,12 +271,15 @@ fn gap_after_sat(a: &Shape, b: &Shape, sep: f64, (e0, e1, w): Witness) -> f64 {
 /// `tol` of) a vertex, both ways along the edge otherwise.
 pub fn tangent_dirs(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
     let n = s.n();
-    let (kv, dv) =
+    // Nearest vertex by squared distance (the same vertex whenever it lies within `tol`:
+    // no two do), then its distance.
+    let kv =
         s.v.iter()
             .enumerate()
-            .map(|(k, &w)| (k, (w - p).norm()))
-            .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
-    if dv <= tol {
+            .map(|(k, &w)| (k, (w - p).norm_squared()))
+            .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
+            .0;
+    if (s.v[kv] - p).norm() <= tol {
         let prev = s.v[(kv + n - 1) % n];
         let next = s.v[(kv + 1) % n];
         let w = s.v[kv];
@@ -285,7 +288,7 @@ pub fn tangent_dirs(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
     let ke = (0..n)
         .map(|k| {
             let (a, b, _) = s.edge(k);
-            (k, point_segment_distance(p, a, b))
+            (k, (p - closest_on_segment(p, a, b)).norm_squared())
         })
         .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
         .0;
