@@ -70,6 +70,9 @@ pub struct Polygon {
     pose: Pose,
     verts: Vec<Vec2>,
     normals: Vec<Vec2>,
+    /// The orientation the normals were built for, and its sine and cosine (a translation
+    /// keeps them).
+    trig: (f64, f64, f64),
 }
 
 impl Polygon {
@@ -96,6 +99,7 @@ impl Grain for Polygon {
             pose,
             verts: vec![Vec2::zeros(); kind.n as usize],
             normals: vec![Vec2::zeros(); kind.n as usize],
+            trig: (f64::NAN, 0.0, 1.0),
         };
         p.set_pose(pose);
         p
@@ -113,13 +117,20 @@ impl Grain for Polygon {
         let sym = TAU / self.kind.n as f64;
         self.pose = Pose::new(pose.x, pose.y, pose.angle.rem_euclid(sym));
         let c = self.pose.centre();
-        let (s, co) = self.pose.angle.sin_cos();
+        let turned = self.trig.0 != self.pose.angle;
+        if turned {
+            let (s, co) = self.pose.angle.sin_cos();
+            self.trig = (self.pose.angle, s, co);
+        }
+        let (_, s, co) = self.trig;
         let turn = |u: &Vec2| v2(co * u.x - s * u.y, s * u.x + co * u.y);
         for (v, u) in self.verts.iter_mut().zip(self.kind.unit.iter()) {
             *v = c + turn(u) * self.r;
         }
-        for (m, u) in self.normals.iter_mut().zip(self.kind.normals.iter()) {
-            *m = turn(u);
+        if turned {
+            for (m, u) in self.normals.iter_mut().zip(self.kind.normals.iter()) {
+                *m = turn(u);
+            }
         }
     }
 
