@@ -597,11 +597,6 @@ impl<G: Grain> Bed<G> {
             return Err(Some(*o));
         }
         let arm = (c - p).norm();
-        let phi = (c.y - p.y).atan2(c.x - p.x);
-        let cap = match sense {
-            Sense::Cw => (phi + FRAC_PI_2).rem_euclid(TAU),
-            Sense::Ccw => (-FRAC_PI_2 - phi).rem_euclid(TAU),
-        };
         let at = match (other, contacts.iter().find(|(o, _)| *o == owner)) {
             (Some(o), Some((_, ct))) => Some((o, ct)),
             _ => None,
@@ -610,10 +605,20 @@ impl<G: Grain> Bed<G> {
             g.release_angle(p, sense, other, self.tol)
         } else {
             g.release_angle_at(p, sense, at, self.tol)
-        }
-        .min(cap);
+        };
         if let Some(d) = limit {
             max = max.min(d / arm);
+        }
+        // At most the turn that brings the centre straight below the pivot: at least a
+        // quarter turn while the centre is not below the pivot's level, so it matters only
+        // when the rest allow more than 1.5 rad.
+        if c.y < p.y || max >= 1.5 {
+            let phi = (c.y - p.y).atan2(c.x - p.x);
+            let cap = match sense {
+                Sense::Cw => (phi + FRAC_PI_2).rem_euclid(TAU),
+                Sense::Ccw => (-FRAC_PI_2 - phi).rem_euclid(TAU),
+            };
+            max = max.min(cap);
         }
         if max <= 0.0 {
             return Err(None);
@@ -718,14 +723,15 @@ impl<G: Grain> Bed<G> {
         self.near_buf = near;
     }
 
-    /// True when a fall of grain `i` by `limit` cannot reach the floor and `pred` holds for
-    /// every grain in the grid that such a fall could meet or whose contacts it could have
-    /// (the region [`Bed::step`] searches).
+    /// True when a fall of grain `i` by `limit` cannot reach the floor and `pred(j, d)`
+    /// holds for every grain `j` in the grid that such a fall could meet or whose contacts
+    /// it could have (the region [`Bed::step`] searches), `d` being the distance of their
+    /// circumcircles (a lower bound on their gap, diameters).
     pub fn fall_region_all(
         &self,
         i: usize,
         limit: f64,
-        mut pred: impl FnMut(usize) -> bool,
+        mut pred: impl FnMut(usize, f64) -> bool,
     ) -> bool {
         let g = &self.grains[i];
         let (x0, x1) = g.x_extent();
@@ -741,8 +747,12 @@ impl<G: Grain> Bed<G> {
             x1 + reach,
             y1 + reach,
             |j| {
-                if ok && j != i && !pred(j) {
-                    ok = false;
+                if ok && j != i {
+                    let o = &self.grains[j];
+                    let d = (o.pose().centre() - g.pose().centre()).norm() - g.radius() - o.radius();
+                    if !pred(j, d) {
+                        ok = false;
+                    }
                 }
             },
         );

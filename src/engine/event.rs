@@ -254,6 +254,9 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     let mut bounds: Vec<(f64, u32)> = Vec::new();
     let mut touched: Vec<(usize, f64)> = Vec::new();
     let mut around: Vec<usize> = Vec::new();
+    // A grain farther than this from a grain about to fall can neither touch it nor meet
+    // its fall.
+    let out_of_reach = delta + tol + 1e-9;
 
     for s in 1..=cap {
         // A. Members due for a check, at the sweep's start.
@@ -345,7 +348,9 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             // delta at every visit since its last test, its surroundings are those of that
             // test translated, and so is the result.
             let t0 = tested_at[i];
-            if streak[i] <= t0 && bed.fall_region_all(i, delta, |j| streak[j] <= t0) {
+            if streak[i] <= t0
+                && bed.fall_region_all(i, delta, |j, d| streak[j] <= t0 || d > out_of_reach)
+            {
                 bed.set_pose(i, old.translated(v2(0.0, -delta)));
                 moved_any = true;
                 moves += 1;
