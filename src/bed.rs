@@ -749,7 +749,8 @@ impl<G: Grain> Bed<G> {
             |j| {
                 if ok && j != i {
                     let o = &self.grains[j];
-                    let d = (o.pose().centre() - g.pose().centre()).norm() - g.radius() - o.radius();
+                    let d =
+                        (o.pose().centre() - g.pose().centre()).norm() - g.radius() - o.radius();
                     if !pred(j, d) {
                         ok = false;
                     }
