@@ -30,7 +30,9 @@
 //! - A visited grain that, like every grain its test could involve, has fallen a full
 //!   `delta` at every visit since its last test falls `delta` without a test: its
 //!   surroundings are those of that test, translated (the group's margins are too wide for
-//!   the closely packed layers of a gentle tap, A near 1).
+//!   the closely packed layers of a gentle tap, A near 1). Grains whose circumcircles are
+//!   farther than `delta + tol` from it do not count: they can neither touch it nor meet
+//!   its fall, so its test's result is that of the grains that do.
 //!
 //! Visited grains are visited in the reference's order (centre height at the sweep's start,
 //! then id), and each visit calls the same [`Bed::step`]. The result equals the reference
@@ -346,7 +348,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             let was_resting = state[i] == State::Resting;
             // Lockstep: when it and every grain its test could involve have fallen a full
             // delta at every visit since its last test, its surroundings are those of that
-            // test translated, and so is the result.
+            // test translated, and so is the result (grains out of reach do not count).
             let t0 = tested_at[i];
             if streak[i] <= t0
                 && bed.fall_region_all(i, delta, |j, d| streak[j] <= t0 || d > out_of_reach)
