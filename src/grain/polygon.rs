@@ -117,7 +117,8 @@ impl Grain for Polygon {
         let sym = TAU / self.kind.n as f64;
         self.pose = Pose::new(pose.x, pose.y, pose.angle.rem_euclid(sym));
         let c = self.pose.centre();
-        let turned = self.trig.0 != self.pose.angle;
+        // Bitwise: 0 and -0 have sines of different signs.
+        let turned = self.trig.0.to_bits() != self.pose.angle.to_bits();
         if turned {
             let (s, co) = self.pose.angle.sin_cos();
             self.trig = (self.pose.angle, s, co);

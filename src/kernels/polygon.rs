@@ -699,8 +699,8 @@ mod tests {
     use rand::{RngExt, SeedableRng};
 
     /// The bounded separating-axis test gives the walk's result: the same separation, axis
-    /// and witness (a witness may differ only between two vertices at the same distance from
-    /// the edge's line), and an early stop above the same threshold.
+    /// and witness (also between two vertices at the same distance from an edge's line, as
+    /// parallel faces give), and an early stop above the same threshold.
     #[test]
     fn bounded_sat_equals_the_walk() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
