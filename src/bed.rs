@@ -296,6 +296,13 @@ impl<G: Grain> Bed<G> {
         }
     }
 
+    /// Distance (diameters) between the circumcircles of grains `i` and `j`: a lower bound on
+    /// their gap.
+    pub fn circle_gap(&self, i: usize, j: usize) -> f64 {
+        let (a, b) = (&self.grains[i], &self.grains[j]);
+        (a.pose().centre() - b.pose().centre()).norm() - a.radius() - b.radius()
+    }
+
     /// Side of the neighbour grid's cells (diameters): at least the largest grain diameter
     /// plus twice the contact tolerance.
     pub fn cell(&self) -> f64 {
@@ -723,15 +730,14 @@ impl<G: Grain> Bed<G> {
         self.near_buf = near;
     }
 
-    /// True when a fall of grain `i` by `limit` cannot reach the floor and `pred(j, d)`
-    /// holds for every grain `j` in the grid that such a fall could meet or whose contacts
-    /// it could have (the region [`Bed::step`] searches), `d` being the distance of their
-    /// circumcircles (a lower bound on their gap, diameters).
+    /// True when a fall of grain `i` by `limit` cannot reach the floor and `pred` holds for
+    /// every grain in the grid that such a fall could meet or whose contacts it could have
+    /// (the region [`Bed::step`] searches).
     pub fn fall_region_all(
         &self,
         i: usize,
         limit: f64,
-        mut pred: impl FnMut(usize, f64) -> bool,
+        mut pred: impl FnMut(usize) -> bool,
     ) -> bool {
         let g = &self.grains[i];
         let (x0, x1) = g.x_extent();
@@ -747,13 +753,8 @@ impl<G: Grain> Bed<G> {
             x1 + reach,
             y1 + reach,
             |j| {
-                if ok && j != i {
-                    let o = &self.grains[j];
-                    let d =
-                        (o.pose().centre() - g.pose().centre()).norm() - g.radius() - o.radius();
-                    if !pred(j, d) {
-                        ok = false;
-                    }
+                if ok && j != i && !pred(j) {
+                    ok = false;
                 }
             },
         );

@@ -259,6 +259,9 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     // A grain farther than this from a grain about to fall can neither touch it nor meet
     // its fall.
     let out_of_reach = delta + tol + 1e-9;
+    // A grain farther than this from a moving one before its move cannot touch it after:
+    // no point moves more than `reach delta`.
+    let closable = reach * delta + tol + 1e-9;
 
     for s in 1..=cap {
         // A. Members due for a check, at the sweep's start.
@@ -351,7 +354,9 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             // test translated, and so is the result (grains out of reach do not count).
             let t0 = tested_at[i];
             if streak[i] <= t0
-                && bed.fall_region_all(i, delta, |j, d| streak[j] <= t0 || d > out_of_reach)
+                && bed.fall_region_all(i, delta, |j| {
+                    streak[j] <= t0 || bed.circle_gap(i, j) > out_of_reach
+                })
             {
                 bed.set_pose(i, old.translated(v2(0.0, -delta)));
                 moved_any = true;
@@ -416,9 +421,6 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     // One query covers the grains around both places, each once.
                     let new = bed.grain(i).pose();
                     let h = bed.cell();
-                    // Farther apart before the move than it can close (no point moves more
-                    // than `reach delta`): no contact now.
-                    let travel = reach * delta + tol + 1e-9;
                     bed.for_each_in(
                         old.x.min(new.x) - h,
                         old.y.min(new.y) - h,
@@ -435,7 +437,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                         if (later && queued[j] == s)
                             || (!later && marked[j] == s)
                             || !(rest_touch[j].contains(&(i as u32))
-                                || bed.gap_before_move(i, j) <= travel
+                                || bed.gap_before_move(i, j) <= closable
                                     && bed.grain(j).touches(bed.grain(i), tol)
                                     && (!stable[j]
                                         || bed

@@ -274,9 +274,9 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     fn touches(&self, other: &Self, tol: f64) -> bool {
         self.contact(other, tol).is_some()
     }
-    /// [`Grain::contact`], with a lower bound (diameters) on the gap, above `tol` when there
-    /// is no contact. Shapes return what their test met on the way (a circumcircle distance,
-    /// a separating axis); the default returns `tol`.
+    /// [`Grain::contact`], with a lower bound (diameters) on the gap, at least `tol` when
+    /// there is no contact. Shapes return what their test met on the way (a circumcircle
+    /// distance, a separating axis); the default returns `tol`.
     fn contact_bounded(&self, other: &Self, tol: f64) -> (Option<Contact>, f64) {
         match self.contact(other, tol) {
             Some(c) => (Some(c), f64::NEG_INFINITY),

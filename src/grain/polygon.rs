@@ -12,9 +12,10 @@ use crate::kernels::polygon as k;
 use std::f64::consts::TAU;
 use std::sync::Arc;
 
-/// Separation (diameters) up to which a contact test measures the gap of polygons it finds
-/// apart: the bed skips the same step's time-of-impact tests for pairs farther apart than
-/// the move can bring them.
+/// Separation (diameters) up to which a contact test finds the largest separation of
+/// polygons it finds apart (beyond, it stops at the first axis past it): a lower bound on
+/// their gap, with which the bed skips the same step's time-of-impact tests for pairs
+/// farther apart than the move can bring them.
 const BOUND_SKIN: f64 = 0.05;
 
 /// The shared description of a regular n-gon: its order and its unit vertex table.

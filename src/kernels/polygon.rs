@@ -193,15 +193,9 @@ pub fn gap(a: &Shape, b: &Shape) -> f64 {
 
 /// [`gap`] when it is below `limit` (the same value), else `None`.
 pub fn gap_below(a: &Shape, b: &Shape, limit: f64) -> Option<f64> {
-    if (a.c - b.c).norm() - a.r - b.r >= limit {
-        return None;
-    }
-    let (sep, _, w) = sat_features(a, b, limit);
-    if sep >= limit {
-        return None;
-    }
-    let g = gap_after_sat(a, b, sep, w);
-    (g < limit).then_some(g)
+    gap_up_to(a, b, limit)
+        .map(|(g, _)| g)
+        .filter(|&g| g < limit)
 }
 
 /// The gap of two polygons that do not overlap, and the unit direction from B's closest
@@ -311,8 +305,9 @@ pub fn contact(a: &Shape, b: &Shape, tol: f64) -> Option<Contact> {
 }
 
 /// [`contact`], with a lower bound on the gap: the circumcircles' distance when they are
-/// apart, else the exact gap when the separation is at most `skin`, else a separation above
-/// `skin`. The contact is [`contact`]'s (the same decisions in the same operations).
+/// apart, else the largest separation along the edge normals when it is at most `skin`
+/// (the exact gap when they touch), else some separation above `skin`. The contact is
+/// [`contact`]'s (the same decisions in the same operations).
 pub fn contact_bounded(a: &Shape, b: &Shape, tol: f64, skin: f64) -> (Option<Contact>, f64) {
     let dist = (a.c - b.c).norm();
     if dist > a.r + b.r + tol {
@@ -378,15 +373,21 @@ fn contact_at(a: &Shape, b: &Shape, tol: f64, g: f64, m: Vec2) -> Contact {
 /// The gap of A to B and the separating axis when the gap is at most `tol`: the test that
 /// decides whether [`contact`] reports a contact.
 fn touching_gap(a: &Shape, b: &Shape, tol: f64) -> Option<(f64, Vec2)> {
-    if (a.c - b.c).norm() > a.r + b.r + tol {
+    gap_up_to(a, b, tol)
+}
+
+/// The exact gap of A and B and their separating axis when the gap is at most `limit`; the
+/// circumcircles and the separating axes rule out the pairs farther apart first.
+fn gap_up_to(a: &Shape, b: &Shape, limit: f64) -> Option<(f64, Vec2)> {
+    if (a.c - b.c).norm() > a.r + b.r + limit {
         return None;
     }
-    let (sep, m, w) = sat_features(a, b, tol);
-    if sep > tol {
+    let (sep, m, w) = sat_features(a, b, limit);
+    if sep > limit {
         return None;
     }
     let g = gap_after_sat(a, b, sep, w);
-    (g <= tol).then_some((g, m))
+    (g <= limit).then_some((g, m))
 }
 
 /// True exactly when [`contact`] reports a contact of A with B.
