@@ -555,9 +555,11 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
 /// floor, which stay where they are, shrinks at first at the rate `u_y` of the gap's
 /// direction ([`Grain::gap_dir`]); the gap of two convex bodies is a convex function of the
 /// translation, so it stays above that tangent line: a member passing beside a resting
-/// grain keeps its clearance. Moving bodies, and anything beyond the search radius, may
-/// approach at `m.approach` per sweep. (A resting body that starts moving reschedules the
-/// members near it.)
+/// grain keeps its clearance. A moving body's points move at most `m.approach - delta`
+/// per sweep and the gap is 1-Lipschitz in each body's points, so a gap to a moving body
+/// shrinks at most at `delta u_y + m.approach - delta` per sweep.
+/// Anything beyond the search radius may approach at `m.approach` per sweep. (A resting
+/// body that starts moving reschedules the members near it.)
 ///
 /// The member's pose in the bed is set to `pose` only when something is within the search
 /// radius (its circumcircle tells the rest).
@@ -592,7 +594,10 @@ fn member_check<G: Grain>(
         }
         let (g, u) = bed.grain(i).gap_dir(bed.grain(j));
         clear = clear.min(g);
-        let rate = if moving { m.approach } else { d * u.y.max(0.0) };
+        // The member's own fall closes the gap at most at `d u_y` (it stays above the
+        // tangent line of a convex function); the moving grain's points move at most
+        // `approach - d` more.
+        let rate = d * u.y.max(0.0) + if moving { m.approach - d } else { 0.0 };
         if rate > 0.0 {
             sweeps = sweeps.min((g - m.keep) / rate);
         }
