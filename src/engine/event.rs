@@ -438,12 +438,15 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                             || (!later && marked[j] == s)
                             || !(rest_touch[j].contains(&(i as u32))
                                 || bed.gap_before_move(i, j) <= closable
-                                    && bed.grain(j).touches(bed.grain(i), tol)
-                                    && (!stable[j]
-                                        || bed
-                                            .grain(j)
+                                    && if stable[j] {
+                                        // A new contact matters to a stable grain only
+                                        // when it supports it.
+                                        bed.grain(j)
                                             .contact(bed.grain(i), tol)
-                                            .is_some_and(|c| c.supports())))
+                                            .is_some_and(|c| c.supports())
+                                    } else {
+                                        bed.grain(j).touches(bed.grain(i), tol)
+                                    })
                         {
                             continue;
                         }
