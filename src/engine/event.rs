@@ -124,6 +124,10 @@ enum State {
     Falling,
 }
 
+/// A candidate rejected k times in a row is not evaluated again before the next sweep that is
+/// a multiple of `4 * 2^min(k, MAX_BACKOFF)` (8 after its first rejection, at most 1024).
+const MAX_BACKOFF: u32 = 8;
+
 /// No visit: the grain is not falling in lockstep.
 const NEVER: u64 = u64::MAX;
 
@@ -250,6 +254,11 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     let mut clear = vec![f64::INFINITY; n];
     let mut clear_fixed = vec![0.0f64; n];
     let mut evaluated = vec![0u64; n];
+    // Rejected candidates wait before their next evaluation, twice as long after each
+    // rejection in a row: most would be rejected again (they are near the landing front),
+    // and joining later changes no result, only the cost.
+    let mut rejections = vec![0u32; n];
+    let mut retry = vec![0u64; n];
     let mut edges: Vec<(u32, f64)> = Vec::new();
     let mut span = vec![(0usize, 0usize); n];
     let mut spread: Vec<usize> = Vec::new();
@@ -362,7 +371,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 moved_any = true;
                 moves += 1;
                 next_awake.push(i);
-                if m.could_join(clear[i], evaluated[i], s) {
+                if s >= retry[i] && m.could_join(clear[i], evaluated[i], s) {
                     candidates.push(i);
                 }
                 continue;
@@ -392,7 +401,10 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     next_awake.push(i);
                     // A candidate for the group, unless it cannot have come clear of
                     // everything since it was last found too close.
-                    if step == Step::Fell(delta) && m.could_join(clear[i], evaluated[i], s) {
+                    if step == Step::Fell(delta)
+                        && s >= retry[i]
+                        && m.could_join(clear[i], evaluated[i], s)
+                    {
                         candidates.push(i);
                     }
                     // Members near a resting grain that starts moving must expect it to
@@ -523,8 +535,14 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         for &i in &candidates {
             is_candidate[i] = false;
             if rejected[i] {
+                rejections[i] = (rejections[i] + 1).min(MAX_BACKOFF);
+                // The next multiple of the wait: touching grains, which join together or
+                // not at all, come up together again however their waits differ.
+                let wait = 4 << rejections[i];
+                retry[i] = (s / wait + 1) * wait;
                 continue;
             }
+            rejections[i] = 0;
             let pose = bed.grain(i).pose();
             bed.detach(i);
             state[i] = State::Falling;
