@@ -608,14 +608,12 @@ impl<G: Grain> Bed<G> {
             (Some(o), Some((_, ct))) => Some((o, ct)),
             _ => None,
         };
+        let step = limit.map_or(f64::INFINITY, |d| d / arm);
         let mut max = if other.is_some() && at.is_none() {
-            g.release_angle(p, sense, other, self.tol)
+            g.release_angle(p, sense, other, self.tol).min(step)
         } else {
-            g.release_angle_at(p, sense, at, self.tol)
+            g.release_angle_capped(p, sense, at, self.tol, step)
         };
-        if let Some(d) = limit {
-            max = max.min(d / arm);
-        }
         // At most the turn that brings the centre straight below the pivot: at least a
         // quarter turn while the centre is not below the pivot's level, so it matters only
         // when the rest allow more than 1.5 rad.

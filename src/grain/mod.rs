@@ -71,7 +71,7 @@ pub const CONE_ANGLE_TOL: f64 = 1e-8;
 /// A number that increases with the angle atan2(s, c) over (-pi, pi], without trigonometry
 /// (the "diamond angle" scaled to [-2, 2]).
 #[inline]
-fn pseudo_angle(s: f64, c: f64) -> f64 {
+pub(crate) fn pseudo_angle(s: f64, c: f64) -> f64 {
     let d = s.abs() + c.abs();
     if d == 0.0 {
         return 0.0;
@@ -335,5 +335,17 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
         tol: f64,
     ) -> f64 {
         self.release_angle(pivot, sense, other.map(|(o, _)| o), tol)
+    }
+    /// `release_angle_at(..).min(cap)`, the same value bit for bit (radians); shapes may
+    /// skip the exact release when it surely lies beyond `cap` (a PMDM step's angle).
+    fn release_angle_capped(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        other: Option<(&Self, &Contact)>,
+        tol: f64,
+        cap: f64,
+    ) -> f64 {
+        self.release_angle_at(pivot, sense, other, tol).min(cap)
     }
 }

@@ -271,4 +271,23 @@ impl Grain for Polygon {
         };
         k::release_angle(&self.shape(), pivot, sense, b_dirs, m, tol)
     }
+
+    fn release_angle_capped(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        other: Option<(&Self, &Contact)>,
+        tol: f64,
+        cap: f64,
+    ) -> f64 {
+        let (m, o) = match other {
+            Some((o, c)) => (c.normal, Some(o)),
+            None => (v2(0.0, 1.0), None),
+        };
+        let b_dirs = || match o {
+            Some(o) => k::tangent_dirs(&o.shape(), pivot, tol),
+            None => [v2(1.0, 0.0), v2(-1.0, 0.0)],
+        };
+        k::release_angle_capped(&self.shape(), pivot, sense, b_dirs, m, tol, cap)
+    }
 }

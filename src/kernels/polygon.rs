@@ -646,10 +646,78 @@ pub fn release_angle(
     m: Vec2,
     tol: f64,
 ) -> f64 {
+    release_from(tangent_dirs(a, pivot, tol), sense, b_dirs, m)
+}
+
+/// Largest cap for which [`release_angle_capped`] tries its shortcut (radians, below pi).
+const RELEASE_SHORTCUT_MAX: f64 = 3.0;
+/// Angle (radians) by which the shortcut of [`release_angle_capped`] wants the release to
+/// exceed the cap: far above the rounding of either computation (about 1e-15).
+const RELEASE_SHORTCUT_MARGIN: f64 = 1e-9;
+
+/// `release_angle(..).min(cap)`, the same value, without the other body's directions (asked
+/// of `b_dirs` only when needed) or any `atan2` when A's own directions at the pivot show
+/// that the release lies more than `cap` away.
+///
+/// The release is at least `cap` when, measured counter-clockwise from the contact's
+/// reversed normal, one of A's reversed directions lies `cap` beyond straight down in the
+/// turning sense (beyond for a clockwise turn, before for a counter-clockwise one): the turn
+/// must bring it back to straight down first. Straight down turned by `cap` plus a margin is
+/// compared with A's directions by a monotone pseudo-angle.
+pub fn release_angle_capped(
+    a: &Shape,
+    pivot: Vec2,
+    sense: Sense,
+    b_dirs: impl FnOnce() -> [Vec2; 2],
+    m: Vec2,
+    tol: f64,
+    cap: f64,
+) -> f64 {
+    let a_dirs = tangent_dirs(a, pivot, tol);
+    if releases_beyond(a_dirs, sense, m, cap) {
+        return cap;
+    }
+    release_from(a_dirs, sense, b_dirs(), m).min(cap)
+}
+
+/// True when the release from A's boundary directions `a_dirs` at the pivot surely lies
+/// beyond `angle` (in `(0, RELEASE_SHORTCUT_MAX)`; false is always safe): straight down,
+/// turned against the turn by `angle` plus [`RELEASE_SHORTCUT_MARGIN`], still lies short of
+/// one of A's reversed directions, by a monotone pseudo-angle from the contact's reversed
+/// normal.
+fn releases_beyond(a_dirs: [Vec2; 2], sense: Sense, m: Vec2, angle: f64) -> bool {
+    if !(angle > 0.0 && angle < RELEASE_SHORTCUT_MAX) {
+        return false;
+    }
+    let r = -m;
+    let key = |d: Vec2| crate::grain::pseudo_angle(cross(r, d), r.dot(&d));
+    let down = v2(0.0, -1.0);
+    let ahead = match sense {
+        Sense::Cw => 1.0,
+        Sense::Ccw => -1.0,
+    };
+    let w = rotate(down, ahead * (angle + RELEASE_SHORTCUT_MARGIN));
+    let (kd, kw) = (key(down), key(w));
+    match sense {
+        // No wrap past the half-turn: the turned direction still lies after `down`. A key of
+        // exactly 2 is the half-turn, where `atan2` may say -pi (a -0 sine): no shortcut.
+        Sense::Cw => {
+            kw > kd
+                && a_dirs.iter().any(|&d| {
+                    let k = key(-d);
+                    k >= kw && k < 2.0
+                })
+        }
+        Sense::Ccw => kw < kd && a_dirs.iter().any(|&d| key(-d) <= kw),
+    }
+}
+
+/// [`release_angle`] from A's boundary directions at the pivot.
+fn release_from(a_dirs: [Vec2; 2], sense: Sense, b_dirs: [Vec2; 2], m: Vec2) -> f64 {
     let r = -m;
     let psi = |d: Vec2| cross(r, d).atan2(r.dot(&d));
     let down = psi(v2(0.0, -1.0));
-    let [a0, a1] = tangent_dirs(a, pivot, tol);
+    let [a0, a1] = a_dirs;
     let (pa0, pa1) = (psi(-a0), psi(-a1));
     let (pb0, pb1) = (psi(b_dirs[0]), psi(b_dirs[1]));
     let eps = crate::grain::CONE_ANGLE_TOL;
@@ -750,5 +818,82 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The capped release angle is the exact one capped, bit for bit, for caps on both sides
+    /// of the release and within rounding of it, in both senses, at vertex-on-edge and
+    /// vertex-on-vertex contacts of n = 3 to 12.
+    #[test]
+    fn capped_release_angle_is_the_release_capped() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let tol = 1e-9;
+        let (mut below, mut above, mut shortcuts) = (0, 0, 0);
+        for n in 3..=12u32 {
+            let kind = PolygonKind::new(n).unwrap();
+            for case in 0..1500 {
+                let ra = rng.random_range(0.25..0.75);
+                let rb = rng.random_range(0.25..0.75);
+                let a = Polygon::make(&kind, ra, Pose::new(0.0, 0.0, rng.random_range(0.0..7.0)));
+                let ang: f64 = rng.random_range(0.0..7.0);
+                let dir = v2(ang.cos(), ang.sin());
+                let tb = rng.random_range(0.0..7.0);
+                let b = Polygon::make(&kind, rb, Pose::new(dir.x * 2.0, dir.y * 2.0, tb));
+                // B moved straight towards A until they touch.
+                let t = b.cast(&a, -dir, 4.0, tol).expect("B meets A");
+                let c = b.pose().centre() - dir * t;
+                let b = Polygon::make(&kind, rb, Pose::new(c.x, c.y, tb));
+                let (sa, sb) = (a.shape(), b.shape());
+                let ct = contact(&sa, &sb, tol).expect("touching");
+                let pivot = match ct.points {
+                    ContactPoints::Point { at, .. } => at,
+                    ContactPoints::Face { a, b } => {
+                        if case % 2 == 0 {
+                            a
+                        } else {
+                            b
+                        }
+                    }
+                };
+                let b_dirs = tangent_dirs(&sb, pivot, tol);
+                for sense in [Sense::Cw, Sense::Ccw] {
+                    let exact = release_angle(&sa, pivot, sense, b_dirs, ct.normal, tol);
+                    let mut caps = vec![0.02, 1e-12, rng.random_range(0.0..3.5)];
+                    if exact.is_finite() {
+                        for k in [-2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0] {
+                            caps.push(exact + k * RELEASE_SHORTCUT_MARGIN);
+                            caps.push(exact * (1.0 + k * 1e-12));
+                        }
+                        caps.push(exact - 1e-6);
+                    }
+                    let a_dirs = tangent_dirs(&sa, pivot, tol);
+                    if exact.is_finite() && exact > 1e-3 && exact < 2.9 {
+                        // Taken whenever the release is clearly beyond the cap.
+                        let short = 0.999 * exact - 1e-6;
+                        assert!(releases_beyond(a_dirs, sense, ct.normal, short));
+                        shortcuts += 1;
+                    }
+                    for cap in caps {
+                        let capped =
+                            release_angle_capped(&sa, pivot, sense, || b_dirs, ct.normal, tol, cap);
+                        assert_eq!(
+                            capped.to_bits(),
+                            exact.min(cap).to_bits(),
+                            "n = {n}, case {case}, {sense:?}: release {exact}, cap {cap}"
+                        );
+                        if exact < cap {
+                            below += 1;
+                        } else {
+                            above += 1;
+                        }
+                    }
+                }
+            }
+        }
+        // Both sides of the cap were met often.
+        assert!(
+            below > 10_000 && above > 10_000,
+            "{below} below, {above} above"
+        );
+        assert!(shortcuts > 1_000, "{shortcuts} shortcuts");
     }
 }
