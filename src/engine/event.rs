@@ -7,17 +7,23 @@
 //!
 //! - At the end of a sweep, the grains that have just fallen a full `delta` join the group,
 //!   provided their gap to every grain outside it (and to the floor) is at least
-//!   [`Margins::keep`]. Touching grains join together or not at all.
+//!   [`Margins::keep`]. Touching grains join together or not at all. A grain refused is
+//!   not considered again before the next sweep that is a multiple of 8, after a second
+//!   refusal in a row of 16, and so on up to 1024 (`MAX_BACKOFF`): near the landing front
+//!   it would be refused again, and joining later changes no result, only the cost
+//!   (multiples, so that touching grains come up together).
 //! - A group member's pose is only computed when it is checked: its centre is lowered by
 //!   `delta` once per sweep, by the same floating-point operation as the reference.
 //! - No point of a grain outside the group moves more than `reach delta` per sweep
 //!   ([`Grain::roll_reach`]: 2 for disks, 2.24 for pentagons, 3 for triangles, reached by a
 //!   roll about a pivot on the grain's own face) and the group falls `delta`, so a member
-//!   whose clearance to moving grains was `c` keeps at least [`Margins::keep`] from them for
-//!   `(c - keep) / ((1 + reach) delta)` sweeps. From a
-//!   resting grain or the floor, its gap shrinks at most at the rate its direction gives
-//!   (the gap is convex along the fall), so a member falling beside a resting grain keeps
-//!   its clearance. It is checked again when the first of these runs out. When a member
+//!   and a moving grain approach by at most `(1 + reach) delta` per sweep. From a resting
+//!   grain or the floor, a member's gap shrinks at most at the rate `delta u_y` its
+//!   direction `u` gives (the gap is convex along the fall), so a member falling beside a
+//!   resting grain keeps its clearance; from a moving grain, at most at that rate plus
+//!   `reach delta`. It is checked again when the first of these could have brought a gap
+//!   below [`Margins::keep`]; anything beyond its search radius counts as approaching at
+//!   `(1 + reach) delta`. When a member
 //!   leaves, or a resting grain starts moving, the members near it are rescheduled by their
 //!   distance to it.
 //! - A member whose clearance has dropped below [`Margins::keep`] leaves the group at the
