@@ -821,8 +821,9 @@ mod tests {
     }
 
     /// The capped release angle is the exact one capped, bit for bit, for caps on both sides
-    /// of the release and within rounding of it, in both senses, at vertex-on-edge and
-    /// vertex-on-vertex contacts of n = 3 to 12.
+    /// of the release and within two margins of it, in both senses, about the points of
+    /// point contacts and the ends of face contacts of n = 3 to 12; and the shortcut is taken
+    /// when the release is clearly beyond the cap.
     #[test]
     fn capped_release_angle_is_the_release_capped() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
@@ -867,7 +868,7 @@ mod tests {
                     }
                     let a_dirs = tangent_dirs(&sa, pivot, tol);
                     if exact.is_finite() && exact > 1e-3 && exact < 2.9 {
-                        // Taken whenever the release is clearly beyond the cap.
+                        // Taken when the release is clearly beyond the cap.
                         let short = 0.999 * exact - 1e-6;
                         assert!(releases_beyond(a_dirs, sense, ct.normal, short));
                         shortcuts += 1;
