@@ -265,11 +265,8 @@ impl Grain for Polygon {
         other: Option<(&Self, &Contact)>,
         tol: f64,
     ) -> f64 {
-        let (b_dirs, m) = match other {
-            Some((o, c)) => (k::tangent_dirs(&o.shape(), pivot, tol), c.normal),
-            None => ([v2(1.0, 0.0), v2(-1.0, 0.0)], v2(0.0, 1.0)),
-        };
-        k::release_angle(&self.shape(), pivot, sense, b_dirs, m, tol)
+        // Uncapped: the exact release (never NaN, so the min with infinity is the identity).
+        self.release_angle_capped(pivot, sense, other, tol, f64::INFINITY)
     }
 
     fn release_angle_capped(
