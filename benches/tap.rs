@@ -1,4 +1,6 @@
-//! One tap of a 1000-grain bed at delta = 0.01, from a tapped bed, for both engines.
+//! One tap of a 1000-grain bed at delta = 0.01, for both engines: from a bed tapped five
+//! times, and (fast engine) from the steady state, a bed tapped `STEADY` times at the
+//! amplitude measured, where long runs spend nearly all their time.
 //! `cargo bench --bench tap`; the setup prints the elementary moves per tap.
 
 use archtap::bed::Bed;
@@ -8,16 +10,21 @@ use archtap::grain::{Disk, Grain, Polygon, PolygonKind};
 use archtap::shape::ShapeSpec;
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 
-fn tapped<G: Grain>(spec: &ShapeSpec, kind: G::Kind, p: &TapParams) -> Bed<G> {
+/// Taps after which a 1000-grain bed taps at its steady cost (the cost per tap settles
+/// within about 50 taps of the deposit at A = 1.5).
+const STEADY: u64 = 100;
+
+/// The deposit of the default parameters, tapped `taps` times with `p`.
+fn tapped<G: Grain>(spec: &ShapeSpec, kind: G::Kind, p: &TapParams, taps: u64) -> Bed<G> {
     let mut bed = deposit::<G>(spec, kind, &DepositParams::default()).unwrap();
-    for k in 1..=5 {
+    for k in 1..=taps {
         tap(&mut bed, p, 1, k).unwrap();
     }
     let mut probe = bed.clone();
-    let s = tap(&mut probe, p, 1, 6).unwrap();
+    let s = tap(&mut probe, p, 1, taps + 1).unwrap();
     eprintln!(
-        "{}: {} moves, {} sweeps per tap",
-        spec.name, s.moves, s.sweeps
+        "{} after {taps} taps at A = {}: {} moves, {} sweeps per tap",
+        spec.name, p.amplitude, s.moves, s.sweeps
     );
     bed
 }
@@ -28,9 +35,10 @@ fn bench_tap(c: &mut Criterion) {
         delta: 0.01,
         ..Default::default()
     };
-    let disks = tapped::<Disk>(&ShapeSpec::disk(), (), &p);
     let spec = ShapeSpec::polygon(5).unwrap();
-    let pent = tapped::<Polygon>(&spec, PolygonKind::new(5).unwrap(), &p);
+    let kind = PolygonKind::new(5).unwrap();
+    let disks = tapped::<Disk>(&ShapeSpec::disk(), (), &p, 5);
+    let pent = tapped::<Polygon>(&spec, kind.clone(), &p, 5);
     for (name, engine, a) in [
         ("reference", Engine::Reference, 1.5),
         ("fast", Engine::Fast, 1.5),
@@ -41,24 +49,53 @@ fn bench_tap(c: &mut Criterion) {
             amplitude: a,
             ..p.clone()
         };
-        let mut g = c.benchmark_group(format!("tap 1000 delta=0.01 {name}"));
-        g.sample_size(10);
-        g.bench_function("disks", |b| {
-            b.iter_batched(
-                || disks.clone(),
-                |mut bed| tap(&mut bed, &q, 1, 6).unwrap(),
-                BatchSize::LargeInput,
-            )
-        });
-        g.bench_function("pentagons", |b| {
-            b.iter_batched(
-                || pent.clone(),
-                |mut bed| tap(&mut bed, &q, 1, 6).unwrap(),
-                BatchSize::LargeInput,
-            )
-        });
-        g.finish();
+        group(
+            c,
+            &format!("tap 1000 delta=0.01 {name}"),
+            &q,
+            &disks,
+            &pent,
+            6,
+        );
     }
+    for a in [1.5, 3.0] {
+        let q = TapParams {
+            amplitude: a,
+            ..p.clone()
+        };
+        let disks = tapped::<Disk>(&ShapeSpec::disk(), (), &q, STEADY);
+        let pent = tapped::<Polygon>(&spec, kind.clone(), &q, STEADY);
+        let name = format!("tap 1000 delta=0.01 fast steady A={a}");
+        group(c, &name, &q, &disks, &pent, STEADY + 1);
+    }
+}
+
+/// One benchmark group: tap number `k` of each bed with `q`.
+fn group(
+    c: &mut Criterion,
+    name: &str,
+    q: &TapParams,
+    disks: &Bed<Disk>,
+    pent: &Bed<Polygon>,
+    k: u64,
+) {
+    let mut g = c.benchmark_group(name);
+    g.sample_size(10);
+    g.bench_function("disks", |b| {
+        b.iter_batched(
+            || disks.clone(),
+            |mut bed| tap(&mut bed, q, 1, k).unwrap(),
+            BatchSize::LargeInput,
+        )
+    });
+    g.bench_function("pentagons", |b| {
+        b.iter_batched(
+            || pent.clone(),
+            |mut bed| tap(&mut bed, q, 1, k).unwrap(),
+            BatchSize::LargeInput,
+        )
+    });
+    g.finish();
 }
 
 criterion_group!(benches, bench_tap);
