@@ -23,7 +23,11 @@
 //!   resting grain keeps its clearance; from a moving grain, at most at that rate plus
 //!   `reach delta`. It is checked again when the first of these could have brought a gap
 //!   below [`Margins::keep`]; anything beyond its search radius counts as approaching at
-//!   `(1 + reach) delta`. When a member
+//!   `(1 + reach) delta`, and is at least the member's height above a *ceiling* over
+//!   everything outside the group away. The ceiling rises by `reach delta` per sweep (no
+//!   point outside the group rises faster), comes down every 32 sweeps to 1 diameter above
+//!   the highest grain outside the group, and a member leaving above it raises it and
+//!   reschedules every member: members high above the landing front sleep long. When a member
 //!   leaves, or a resting grain starts moving, the members near it are rescheduled by their
 //!   distance to it.
 //! - A member whose clearance has dropped below [`Margins::keep`] leaves the group at the
@@ -64,8 +68,8 @@ pub struct Margins {
     /// move in one sweep), plus 1e-9. A grain joins with at least this gap too (measured
     /// when the sweep is over, so it holds at the next sweep's start).
     pub keep: f64,
-    /// Radius of the clearance searches: `keep + 1`. A member sleeps at most
-    /// `1 / approach` sweeps between checks.
+    /// Radius of the clearance searches: `keep + 1`. A member that is not above the
+    /// ceiling by more sleeps at most `1 / approach` sweeps between checks.
     pub search: f64,
     /// The most a member and a moving grain outside the group approach each other in one
     /// sweep: `(1 + reach) delta` (the member falls `delta`).
@@ -119,6 +123,36 @@ fn sleep_for(sweeps: f64) -> u64 {
     }
 }
 
+/// Headroom (diameters) a new ceiling leaves above the highest grain outside the group
+/// (1; from 0.5 to 2.5 the cost hardly changes).
+const CEILING_HEADROOM: f64 = 1.0;
+
+/// Sweeps between the recomputations that lower the ceiling (32; every 4 sweeps the
+/// recomputation itself costs more than it saves).
+const CEILING_EVERY: u64 = 32;
+
+/// A ceiling over everything outside the group: at the start of sweep `s` no point of a
+/// grain outside it lies above `base + rise (s - since)` (diameters; heights are bounded
+/// by the circumcircles' tops).
+///
+/// It holds through the moves (no point moves up more than `rise = reach delta` in a sweep,
+/// and a grain moves at most once per sweep); a member that leaves above it raises it, and
+/// every member is rescheduled by the new ceiling. A member's gap to anything outside the
+/// group is at least its height above the ceiling, which closes at most at `approach` per
+/// sweep: members high above the landing front sleep long.
+#[derive(Clone, Copy, Debug)]
+struct Ceiling {
+    base: f64,
+    since: u64,
+    rise: f64,
+}
+
+impl Ceiling {
+    fn at(&self, s: u64) -> f64 {
+        self.base + self.rise * (s - self.since) as f64
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum State {
     Fixed,
@@ -133,6 +167,11 @@ enum State {
 /// A candidate rejected k times in a row is not evaluated again before the next sweep that is
 /// a multiple of `4 * 2^min(k, MAX_BACKOFF)` (8 after its first rejection, at most 1024).
 const MAX_BACKOFF: u32 = 8;
+
+/// Sweeps by which the debug builds' audit lets a member's schedule exceed what a check at
+/// the audit's sweep would give (the whole parts of sleeps computed at different sweeps).
+#[cfg(debug_assertions)]
+const AUDIT_SLACK: u64 = 0;
 
 /// No visit: the grain is not falling in lockstep.
 const NEVER: u64 = u64::MAX;
@@ -277,9 +316,29 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     // A grain farther than this from a moving one before its move cannot touch it after:
     // no point moves more than `reach delta`.
     let closable = reach * delta + tol + 1e-9;
+    let top_outside = |bed: &Bed<G>, state: &[State]| {
+        (0..n)
+            .filter(|&j| state[j] != State::Falling)
+            .map(|j| bed.grain(j).pose().y + bed.grain(j).radius())
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let mut ceiling = Ceiling {
+        base: top_outside(bed, &state) + CEILING_HEADROOM,
+        since: 1,
+        rise: m.approach - delta,
+    };
 
     for s in 1..=cap {
-        // A. Members due for a check, at the sweep's start.
+        // A. Members due for a check, at the sweep's start. Every few sweeps the ceiling
+        // comes down to the highest grain outside the group (never up: members' sleeps
+        // rely on it).
+        if s % CEILING_EVERY == 0 {
+            let base = ceiling
+                .at(s)
+                .min(top_outside(bed, &state) + CEILING_HEADROOM);
+            ceiling.base = base;
+            ceiling.since = s;
+        }
         while let Some(&Reverse((at, i))) = group.heap.peek() {
             if at > s {
                 break;
@@ -295,7 +354,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 continue;
             }
             let pose = group.pose_at(i, s, delta);
-            let (clear, sleep) = member_check(bed, i, pose, &m, &mut bounds, &state);
+            let (clear, sleep) = member_check(bed, i, pose, &m, ceiling.at(s), &mut bounds, &state);
             // A scheduled member had at least `keep` at the last sweep's start, and nothing
             // moves faster. (One checked because a neighbour left may touch it.)
             debug_assert!(
@@ -313,6 +372,33 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             streak[i] = NEVER;
             state[i] = State::Awake;
             awake.push(i);
+            // Above the ceiling: raise it, and reschedule every member by the new one.
+            let top = bed.grain(i).y_extent().1;
+            if top > ceiling.at(s) {
+                ceiling.base = top + CEILING_HEADROOM;
+                ceiling.since = s;
+                for (j, _) in state
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, t)| **t == State::Falling)
+                {
+                    // Its lowest point now, from below (the fall of its centre so far,
+                    // less a margin for rounding).
+                    let low = group.pose[j].y
+                        - delta * (s - group.since[j]) as f64
+                        - 1e-9
+                        - bed.grain(j).radius();
+                    let above = low - ceiling.base - m.keep;
+                    if above < 0.0 {
+                        check.push((j, false));
+                    } else {
+                        let at = s + sleep_for(above / m.approach);
+                        if at < group.wake[j] {
+                            group.schedule(j, at);
+                        }
+                    }
+                }
+            }
             // Members near it no longer move with it: reschedule them by their distance.
             group.near(bed, i, pose.x, group.frame_y[i], &m, &mut touched);
             for &(j, d) in &touched {
@@ -327,11 +413,18 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             }
         }
         let falling = group.members as u64;
-        // Debug builds audit a rotating sample of members: each must be at least `keep`
-        // from everything outside the group at the sweep's start.
+        // Debug builds audit a rotating sample of grains at the sweep's start: a member must
+        // be at least `keep` from everything outside the group, and due no later than a
+        // check now would make it; any other grain must lie below the ceiling.
         #[cfg(debug_assertions)]
         for k in 0..16u64 {
             let i = ((s * 16 + k) % n as u64) as usize;
+            // Nothing outside the group reaches above the ceiling.
+            assert!(
+                state[i] == State::Falling || bed.grain(i).y_extent().1 <= ceiling.at(s),
+                "grain {i} reaches {} above the ceiling at sweep {s}",
+                bed.grain(i).y_extent().1 - ceiling.at(s)
+            );
             if state[i] == State::Falling {
                 let pose = group.pose_at(i, s, delta);
                 bed.set_detached_pose(i, pose);
@@ -340,6 +433,16 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     cf.min(cm) >= m.keep - 1e-9,
                     "member {i} is {} from the bed at sweep {s}",
                     cf.min(cm)
+                );
+                // No later than a check now would schedule it: the sleeps' bounds only
+                // loosen as the sweeps pass, unless something reschedules the member.
+                let (_, fresh) = member_check(bed, i, pose, &m, ceiling.at(s), &mut bounds, &state);
+                let fresh = fresh.expect("a member within the margin was not checked");
+                assert!(
+                    group.wake[i] <= s + fresh + AUDIT_SLACK,
+                    "member {i} sleeps until sweep {}, but a check at sweep {s} gives {fresh} \
+                     sweeps",
+                    group.wake[i]
                 );
             }
         }
@@ -585,8 +688,9 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
 /// grain keeps its clearance. A moving body's points move at most `m.approach - delta`
 /// per sweep and the gap is 1-Lipschitz in each body's points, so a gap to a moving body
 /// shrinks at most at `delta u_y + m.approach - delta` per sweep.
-/// Anything beyond the search radius may approach at `m.approach` per sweep. (A resting
-/// body that starts moving reschedules the members near it.)
+/// Anything beyond the search radius may approach at `m.approach` per sweep, and is at
+/// least the member's height above `ceiling` (the [`Ceiling`] at this sweep) away. (A
+/// resting body that starts moving reschedules the members near it.)
 ///
 /// The member's pose in the bed is set to `pose` only when something is within the search
 /// radius (its circumcircle tells the rest).
@@ -595,15 +699,19 @@ fn member_check<G: Grain>(
     i: usize,
     pose: Pose,
     m: &Margins,
+    ceiling: f64,
     bounds: &mut Vec<(f64, u32)>,
     state: &[State],
 ) -> (f64, Option<u64>) {
     let d = m.delta;
-    // Anything beyond the search radius may approach at `approach` per sweep.
-    let mut sweeps = (m.search - m.keep) / m.approach;
+    // Anything beyond the search radius may approach at `approach` per sweep, and is at
+    // least the member's height above the ceiling away.
+    let above = pose.y - bed.grain(i).radius() - ceiling;
+    let mut sweeps = (m.search.max(above) - m.keep) / m.approach;
     bed.near_circles(i, pose.centre(), m.search, bounds);
+    // The floor's gap is at least the circumcircle's (and at most the ceiling's height).
     let floor = if bounds.is_empty() && pose.y - bed.grain(i).radius() >= m.search {
-        m.search
+        pose.y - bed.grain(i).radius()
     } else {
         bed.set_detached_pose(i, pose);
         -bed.grain(i).boundary_overlap(Boundary::Floor)
