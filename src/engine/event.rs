@@ -42,7 +42,11 @@
 //!   surroundings are those of that test, translated (the group's margins are too wide for
 //!   the closely packed layers of a gentle tap, A near 1). Grains whose circumcircles are
 //!   farther than `delta + tol` from it do not count: they can neither touch it nor meet
-//!   its fall, so its test's result is that of the grains that do.
+//!   its fall, so its test's result is that of the grains that do. Nor do grains (at rest
+//!   or not, unless resting on it) whose gap to it less `delta u_y` exceeds the tolerance
+//!   ([`Grain::gap_dir`]: the gap stays above its tangent line along the fall): one gap
+//!   query instead of a test. Most grains refused by the group fall freely past resting
+//!   ones, and are spared their tests this way.
 //!
 //! Visited grains are visited in the reference's order (centre height at the sweep's start,
 //! then id), and each visit calls the same [`Bed::step`]. The result equals the reference
@@ -469,11 +473,18 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             let was_resting = state[i] == State::Resting;
             // Lockstep: when it and every grain its test could involve have fallen a full
             // delta at every visit since its last test, its surroundings are those of that
-            // test translated, and so is the result (grains out of reach do not count).
+            // test translated, and so is the result. Grains out of reach do not count, nor
+            // grains its fall by delta cannot bring within the tolerance (the gap stays
+            // above its tangent line), unless resting on it.
             let t0 = tested_at[i];
             if streak[i] <= t0
                 && bed.fall_region_all(i, delta, |j| {
-                    streak[j] <= t0 || bed.circle_gap(i, j) > out_of_reach
+                    streak[j] <= t0
+                        || bed.circle_gap(i, j) > out_of_reach
+                        || !rest_touch[j].contains(&(i as u32)) && {
+                            let (g, u) = bed.grain(i).gap_dir(bed.grain(j));
+                            g - delta * u.y.max(0.0) > tol + 1e-9
+                        }
                 })
             {
                 bed.set_pose(i, old.translated(v2(0.0, -delta)));
