@@ -314,6 +314,11 @@ impl<G: Grain> Bed<G> {
         self.clock
     }
 
+    /// The move clock's reading at grain `i`'s last change of pose.
+    pub fn moved_at(&self, i: usize) -> u64 {
+        self.moved_at[i]
+    }
+
     /// True when some grain moved near grain `i` (within the cells its contacts come from)
     /// after the clock read `since`.
     pub fn moved_near_since(&self, i: usize, since: u64) -> bool {

@@ -45,8 +45,9 @@
 //!   its fall, so its test's result is that of the grains that do. Nor do grains (at rest
 //!   or not, unless resting on it) whose gap to it less `delta u_y` exceeds the tolerance
 //!   ([`Grain::gap_dir`]: the gap stays above its tangent line along the fall): one gap
-//!   query instead of a test. Most grains refused by the group fall freely past resting
-//!   ones, and are spared their tests this way.
+//!   query instead of a test, and its line serves the following sweeps while the other
+//!   grain stays put and this one keeps falling. Most grains refused by the group fall
+//!   freely past resting ones, and are spared their tests this way.
 //!
 //! Visited grains are visited in the reference's order (centre height at the sweep's start,
 //! then id), and each visit calls the same [`Bed::step`]. The result equals the reference
@@ -314,6 +315,8 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     let mut bounds: Vec<(f64, u32)> = Vec::new();
     let mut touched: Vec<(usize, f64)> = Vec::new();
     let mut around: Vec<usize> = Vec::new();
+    // Per grain, the tangent lines of its gaps to grains it falls past (see `tangent_clear`).
+    let mut tangents: Vec<SmallVec<[Tangent; 2]>> = vec![SmallVec::new(); n];
     // A grain farther than this from a grain about to fall can neither touch it nor meet
     // its fall.
     let out_of_reach = delta + tol + 1e-9;
@@ -481,10 +484,8 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 && bed.fall_region_all(i, delta, |j| {
                     streak[j] <= t0
                         || bed.circle_gap(i, j) > out_of_reach
-                        || !rest_touch[j].contains(&(i as u32)) && {
-                            let (g, u) = bed.grain(i).gap_dir(bed.grain(j));
-                            g - delta * u.y.max(0.0) > tol + 1e-9
-                        }
+                        || !rest_touch[j].contains(&(i as u32))
+                            && tangent_clear(bed, i, j, &mut tangents[i], streak[i], delta)
                 })
             {
                 bed.set_pose(i, old.translated(v2(0.0, -delta)));
@@ -686,6 +687,56 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         }
     }
     Err(Error::SweepCap { sweeps: cap })
+}
+
+/// The tangent line of a falling grain's gap to grain `j`, measured when the grain's centre
+/// was at height `y`, in its streak of full falls that began at visit `streak`, and `j` had
+/// last moved at clock `j_moved`: the gap is at least `gap - u_y (y - y')` at any lower
+/// height `y'` of the same streak while `j` stays put.
+#[derive(Clone, Copy, Debug)]
+struct Tangent {
+    j: u32,
+    gap: f64,
+    u_y: f64,
+    y: f64,
+    streak: u64,
+    j_moved: u64,
+}
+
+/// True when grain `i`, falling a full delta at every visit of its streak (begun at visit
+/// `streak`), can fall `delta` more without coming within the tolerance of grain `j`: from
+/// the gap's tangent line along the fall, measured now or earlier in the streak while `j`
+/// stayed put (`cache`, grain `i`'s lines).
+fn tangent_clear<G: Grain>(
+    bed: &Bed<G>,
+    i: usize,
+    j: usize,
+    cache: &mut SmallVec<[Tangent; 2]>,
+    streak: u64,
+    delta: f64,
+) -> bool {
+    let y = bed.grain(i).pose().y;
+    let j_moved = bed.moved_at(j);
+    let clear = |t: &Tangent| t.gap - t.u_y.max(0.0) * (t.y - y + delta) > bed.tol() + 1e-9;
+    if let Some(t) = cache.iter().find(|t| t.j == j as u32)
+        && t.streak == streak
+        && t.j_moved == j_moved
+        && clear(t)
+    {
+        return true;
+    }
+    let (gap, u) = bed.grain(i).gap_dir(bed.grain(j));
+    let t = Tangent {
+        j: j as u32,
+        gap,
+        u_y: u.y,
+        y,
+        streak,
+        j_moved,
+    };
+    cache.retain(|c| c.j != j as u32 && c.streak == streak);
+    cache.push(t);
+    clear(&t)
 }
 
 /// A member's check: its clearance to everything outside the group (at most `m.search`),
