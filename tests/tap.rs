@@ -262,9 +262,11 @@ fn the_fast_engine_reproduces_the_reference_on_hand_built_scenes() {
     let k5 = || PolygonKind::new(5).unwrap();
     let h = 0.5 * std::f64::consts::PI / 5.0;
     let inr = 0.5 * (std::f64::consts::PI / 5.0).cos() + 1e-12;
+    // A pentagon with a vertical face on its left, 0.02 right of a face-down one's vertex.
+    let past_x = 2.0 + 0.5 * h.cos() + 0.5 * (2.0 * h).cos() + 0.02;
     // Pentagons: one high above a face, a touching side-by-side pair falling together onto
     // a vertex, a stacked pair (a lifted contact) falling onto the floor, one against the
-    // wall over a neighbour.
+    // wall over a neighbour, one dropped past a neighbour's vertex.
     // Orientation h puts a face down (and a vertex up); 0 puts a vertical face on the left.
     let scenes: Vec<Vec<Polygon>> = vec![
         vec![poly(5, 0.5, 3.0, inr, h), poly(5, 0.5, 3.0, 6.0, h)],
@@ -279,7 +281,14 @@ fn the_fast_engine_reproduces_the_reference_on_hand_built_scenes() {
             poly(5, 0.5, 3.05, 5.0 + 0.5 + inr + 1e-10, h),
         ],
         vec![poly(5, 0.5, 0.6, 0.46, 0.1), poly(5, 0.5, 0.5, 3.0, 0.7)],
+        // Dropped from high above (a member of the free-falling group, asleep under the
+        // ceiling), then past a face-down pentagon's side vertex, 0.02 from it: too close
+        // to stay in the group, it falls past without tests, by the gap's tangent line.
+        vec![poly(5, 0.5, 2.0, inr, h), poly(5, 0.5, past_x, 8.0, 0.0)],
     ];
+    // (Level with it, the dropped one's vertical face is 0.02 from that vertex.)
+    let level = poly(5, 0.5, past_x, inr + 0.1, 0.0);
+    assert!((level.gap(&scenes[4][0]) - 0.02).abs() < 1e-9);
     for (k, grains) in scenes.into_iter().enumerate() {
         let mut bed = bed_of(pent(), k5(), 6.0, grains, 1);
         for i in 0..bed.len() {
@@ -295,7 +304,7 @@ fn the_fast_engine_reproduces_the_reference_on_hand_built_scenes() {
         fast_equals_reference(&bed, 0.001, k);
     }
     // Disks: a disk over a two-disk pocket, a column of three touching disks, a disk
-    // falling beside the wall past a resting one.
+    // falling beside the wall past a resting one, one dropped past a resting one.
     let scenes: Vec<Vec<D>> = vec![
         vec![
             disk(0.5, 2.0, 0.5),
@@ -312,6 +321,12 @@ fn the_fast_engine_reproduces_the_reference_on_hand_built_scenes() {
             disk(0.5, 1.5, 0.5),
             disk(0.5, 0.5, 2.0),
             disk(0.5, 0.52, 6.0),
+        ],
+        // Dropped from high above, past a resting disk 0.02 from it, onto the floor.
+        vec![
+            disk(0.5, 1.5, 0.5),
+            disk(0.5, 4.0, 0.5),
+            disk(0.5, 5.02, 9.0),
         ],
     ];
     for (k, grains) in scenes.into_iter().enumerate() {
