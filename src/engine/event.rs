@@ -137,8 +137,9 @@ const CEILING_HEADROOM: f64 = 1.0;
 const CEILING_EVERY: u64 = 32;
 
 /// A ceiling over everything outside the group: at the start of sweep `s` no point of a
-/// grain outside it lies above `base + rise (s - since)` (diameters; heights are bounded
-/// by the circumcircles' tops).
+/// grain outside it lies above `base + rise (s - since)` (diameters). Lowering it bounds the
+/// grains by their circumcircles' tops; a member leaving above it raises it by its own
+/// exact top (in the paper's beds about once in 20 taps at A = 1.5).
 ///
 /// It holds through the moves (no point moves up more than `rise = reach delta` in a sweep,
 /// and a grain moves at most once per sweep); a member that leaves above it raises it, and
@@ -172,11 +173,6 @@ enum State {
 /// A candidate rejected k times in a row is not evaluated again before the next sweep that is
 /// a multiple of `4 * 2^min(k, MAX_BACKOFF)` (8 after its first rejection, at most 1024).
 const MAX_BACKOFF: u32 = 8;
-
-/// Sweeps by which the debug builds' audit lets a member's schedule exceed what a check at
-/// the audit's sweep would give (the whole parts of sleeps computed at different sweeps).
-#[cfg(debug_assertions)]
-const AUDIT_SLACK: u64 = 0;
 
 /// No visit: the grain is not falling in lockstep.
 const NEVER: u64 = u64::MAX;
@@ -446,7 +442,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 let (_, fresh) = member_check(bed, i, pose, &m, ceiling.at(s), &mut bounds, &state);
                 let fresh = fresh.expect("a member within the margin was not checked");
                 assert!(
-                    group.wake[i] <= s + fresh + AUDIT_SLACK,
+                    group.wake[i] <= s + fresh,
                     "member {i} sleeps until sweep {}, but a check at sweep {s} gives {fresh} \
                      sweeps",
                     group.wake[i]
@@ -768,12 +764,14 @@ fn member_check<G: Grain>(
     let d = m.delta;
     // Anything beyond the search radius may approach at `approach` per sweep, and is at
     // least the member's height above the ceiling away.
-    let above = pose.y - bed.grain(i).radius() - ceiling;
+    // The circumcircle's lowest point.
+    let low = pose.y - bed.grain(i).radius();
+    let above = low - ceiling;
     let mut sweeps = (m.search.max(above) - m.keep) / m.approach;
     bed.near_circles(i, pose.centre(), m.search, bounds);
     // The floor's gap is at least the circumcircle's (and at most the ceiling's height).
-    let floor = if bounds.is_empty() && pose.y - bed.grain(i).radius() >= m.search {
-        pose.y - bed.grain(i).radius()
+    let floor = if bounds.is_empty() && low >= m.search {
+        low
     } else {
         bed.set_detached_pose(i, pose);
         -bed.grain(i).boundary_overlap(Boundary::Floor)
