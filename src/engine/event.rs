@@ -11,7 +11,10 @@
 //!   not considered again before the next sweep that is a multiple of 8, after a second
 //!   refusal in a row of 16, and so on up to 1024 (`MAX_BACKOFF`): near the landing front
 //!   it would be refused again, and joining later changes no result, only the cost
-//!   (multiples, so that touching grains come up together).
+//!   (multiples, so that touching grains come up together). Before the first sweep every
+//!   mobile grain is a candidate: a grain that clear of everything would fall a full `delta`
+//!   in it, so it joins at once and is never tested (at the steady state of 1000 pentagons
+//!   at A = 1.5, that spares the 954 tests of the first sweep).
 //! - A group member's pose is only computed when it is checked: its centre is lowered by
 //!   `delta` once per sweep, by the same floating-point operation as the reference.
 //! - No point of a grain outside the group moves more than `reach delta` per sweep
@@ -331,268 +334,278 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         rise: m.approach - delta,
     };
 
-    for s in 1..=cap {
-        // A. Members due for a check, at the sweep's start. Every few sweeps the ceiling
-        // comes down to the highest grain outside the group (never up: members' sleeps
-        // rely on it).
-        if s % CEILING_EVERY == 0 {
-            let base = ceiling
-                .at(s)
-                .min(top_outside(bed, &state) + CEILING_HEADROOM);
-            ceiling.base = base;
-            ceiling.since = s;
-        }
-        while let Some(&Reverse((at, i))) = group.heap.peek() {
-            if at > s {
-                break;
-            }
-            group.heap.pop();
-            let i = i as usize;
-            if state[i] == State::Falling && group.wake[i] == at {
-                check.push((i, true));
-            }
-        }
-        while let Some((i, scheduled)) = check.pop() {
-            if state[i] != State::Falling {
-                continue;
-            }
-            let pose = group.pose_at(i, s, delta);
-            let (clear, sleep) = member_check(bed, i, pose, &m, ceiling.at(s), &mut bounds, &state);
-            // A scheduled member had at least `keep` at the last sweep's start, and nothing
-            // moves faster. (One checked because a neighbour left may touch it.)
-            debug_assert!(
-                !scheduled || clear >= m.keep - m.approach - 1e-9,
-                "member {i} was checked too late: clearance {clear} at sweep {s}"
-            );
-            if let Some(k) = sleep {
-                group.schedule(i, s + k);
-                continue;
-            }
-            // Leave the group: back into the bed's grid, visited from this sweep on.
-            group.grid.remove(i, pose.x, group.frame_y[i]);
-            group.members -= 1;
-            bed.attach(i, pose);
-            streak[i] = NEVER;
-            state[i] = State::Awake;
-            awake.push(i);
-            // Above the ceiling: raise it, and reschedule every member by the new one.
-            let top = bed.grain(i).y_extent().1;
-            if top > ceiling.at(s) {
-                ceiling.base = top + CEILING_HEADROOM;
+    for s in 0..=cap {
+        if s == 0 {
+            // Before the first sweep every mobile grain is a candidate: those clear of
+            // everything join at once (they would fall a full delta in it) and are never
+            // tested in it.
+            candidates.extend(awake.iter().copied());
+            next_awake.extend(awake.iter().copied());
+        } else {
+            // A. Members due for a check, at the sweep's start. In the first sweep and every
+            // few sweeps after it, the ceiling comes down to the highest grain outside the
+            // group (never up: members' sleeps rely on it).
+            if s % CEILING_EVERY == 0 || s == 1 {
+                let base = ceiling
+                    .at(s)
+                    .min(top_outside(bed, &state) + CEILING_HEADROOM);
+                ceiling.base = base;
                 ceiling.since = s;
-                for (j, _) in state
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, t)| **t == State::Falling)
-                {
-                    // Its lowest point now, from below (the fall of its centre so far,
-                    // less a margin for rounding).
-                    let low = group.pose[j].y
-                        - delta * (s - group.since[j]) as f64
-                        - 1e-9
-                        - bed.grain(j).radius();
-                    let above = low - ceiling.base - m.keep;
-                    if above < 0.0 {
+            }
+            while let Some(&Reverse((at, i))) = group.heap.peek() {
+                if at > s {
+                    break;
+                }
+                group.heap.pop();
+                let i = i as usize;
+                if state[i] == State::Falling && group.wake[i] == at {
+                    check.push((i, true));
+                }
+            }
+            while let Some((i, scheduled)) = check.pop() {
+                if state[i] != State::Falling {
+                    continue;
+                }
+                let pose = group.pose_at(i, s, delta);
+                let (clear, sleep) =
+                    member_check(bed, i, pose, &m, ceiling.at(s), &mut bounds, &state);
+                // A scheduled member had at least `keep` at the last sweep's start, and nothing
+                // moves faster. (One checked because a neighbour left may touch it.)
+                debug_assert!(
+                    !scheduled || clear >= m.keep - m.approach - 1e-9,
+                    "member {i} was checked too late: clearance {clear} at sweep {s}"
+                );
+                if let Some(k) = sleep {
+                    group.schedule(i, s + k);
+                    continue;
+                }
+                // Leave the group: back into the bed's grid, visited from this sweep on.
+                group.grid.remove(i, pose.x, group.frame_y[i]);
+                group.members -= 1;
+                bed.attach(i, pose);
+                streak[i] = NEVER;
+                state[i] = State::Awake;
+                awake.push(i);
+                // Above the ceiling: raise it, and reschedule every member by the new one.
+                let top = bed.grain(i).y_extent().1;
+                if top > ceiling.at(s) {
+                    ceiling.base = top + CEILING_HEADROOM;
+                    ceiling.since = s;
+                    for (j, _) in state
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, t)| **t == State::Falling)
+                    {
+                        // Its lowest point now, from below (the fall of its centre so far,
+                        // less a margin for rounding).
+                        let low = group.pose[j].y
+                            - delta * (s - group.since[j]) as f64
+                            - 1e-9
+                            - bed.grain(j).radius();
+                        let above = low - ceiling.base - m.keep;
+                        if above < 0.0 {
+                            check.push((j, false));
+                        } else {
+                            let at = s + sleep_for(above / m.approach);
+                            if at < group.wake[j] {
+                                group.schedule(j, at);
+                            }
+                        }
+                    }
+                }
+                // Members near it no longer move with it: reschedule them by their distance.
+                group.near(bed, i, pose.x, group.frame_y[i], &m, &mut touched);
+                for &(j, d) in &touched {
+                    if d < m.keep {
                         check.push((j, false));
                     } else {
-                        let at = s + sleep_for(above / m.approach);
+                        let at = s + m.sleep(d, d);
                         if at < group.wake[j] {
                             group.schedule(j, at);
                         }
                     }
                 }
             }
-            // Members near it no longer move with it: reschedule them by their distance.
-            group.near(bed, i, pose.x, group.frame_y[i], &m, &mut touched);
-            for &(j, d) in &touched {
-                if d < m.keep {
-                    check.push((j, false));
-                } else {
-                    let at = s + m.sleep(d, d);
-                    if at < group.wake[j] {
-                        group.schedule(j, at);
-                    }
+            let falling = group.members as u64;
+            // Debug builds audit a rotating sample of grains at the sweep's start: a member must
+            // be at least `keep` from everything outside the group, and due no later than a
+            // check now would make it; any other grain must lie below the ceiling.
+            #[cfg(debug_assertions)]
+            for k in 0..16u64 {
+                let i = ((s * 16 + k) % n as u64) as usize;
+                // Nothing outside the group reaches above the ceiling.
+                assert!(
+                    state[i] == State::Falling || bed.grain(i).y_extent().1 <= ceiling.at(s),
+                    "grain {i} reaches {} above the ceiling at sweep {s}",
+                    bed.grain(i).y_extent().1 - ceiling.at(s)
+                );
+                if state[i] == State::Falling {
+                    let pose = group.pose_at(i, s, delta);
+                    bed.set_detached_pose(i, pose);
+                    let (cf, cm) = clearances(bed, i, &m, &mut bounds, &state, |_, _| false);
+                    assert!(
+                        cf.min(cm) >= m.keep - 1e-9,
+                        "member {i} is {} from the bed at sweep {s}",
+                        cf.min(cm)
+                    );
+                    // No later than a check now would schedule it: the sleeps' bounds only
+                    // loosen as the sweeps pass, unless something reschedules the member.
+                    let (_, fresh) =
+                        member_check(bed, i, pose, &m, ceiling.at(s), &mut bounds, &state);
+                    let fresh = fresh.expect("a member within the margin was not checked");
+                    assert!(
+                        group.wake[i] <= s + fresh,
+                        "member {i} sleeps until sweep {}, but a check at sweep {s} gives {fresh} \
+                         sweeps",
+                        group.wake[i]
+                    );
                 }
             }
-        }
-        let falling = group.members as u64;
-        // Debug builds audit a rotating sample of grains at the sweep's start: a member must
-        // be at least `keep` from everything outside the group, and due no later than a
-        // check now would make it; any other grain must lie below the ceiling.
-        #[cfg(debug_assertions)]
-        for k in 0..16u64 {
-            let i = ((s * 16 + k) % n as u64) as usize;
-            // Nothing outside the group reaches above the ceiling.
-            assert!(
-                state[i] == State::Falling || bed.grain(i).y_extent().1 <= ceiling.at(s),
-                "grain {i} reaches {} above the ceiling at sweep {s}",
-                bed.grain(i).y_extent().1 - ceiling.at(s)
-            );
-            if state[i] == State::Falling {
-                let pose = group.pose_at(i, s, delta);
-                bed.set_detached_pose(i, pose);
-                let (cf, cm) = clearances(bed, i, &m, &mut bounds, &state, |_, _| false);
-                assert!(
-                    cf.min(cm) >= m.keep - 1e-9,
-                    "member {i} is {} from the bed at sweep {s}",
-                    cf.min(cm)
-                );
-                // No later than a check now would schedule it: the sleeps' bounds only
-                // loosen as the sweeps pass, unless something reschedules the member.
-                let (_, fresh) = member_check(bed, i, pose, &m, ceiling.at(s), &mut bounds, &state);
-                let fresh = fresh.expect("a member within the margin was not checked");
-                assert!(
-                    group.wake[i] <= s + fresh,
-                    "member {i} sleeps until sweep {}, but a check at sweep {s} gives {fresh} \
-                     sweeps",
-                    group.wake[i]
-                );
-            }
-        }
 
-        // B. The sweep over the visited grains, in increasing height at the sweep's start.
-        queue.clear();
-        for &i in awake.iter().chain(dirty.iter()) {
-            if queued[i] != s && state[i] != State::Falling {
-                queued[i] = s;
-                queue.push(Reverse((height_key(bed.grain(i).pose().y), i as u32)));
-            }
-        }
-        dirty.clear();
-        awake.clear();
-        let mut moved_any = falling > 0;
-        while let Some(Reverse((key, i))) = queue.pop() {
-            let i = i as usize;
-            if visited[i] == s {
-                continue;
-            }
-            visited[i] = s;
-            now += 1;
-            let old = bed.grain(i).pose();
-            let was_resting = state[i] == State::Resting;
-            // Lockstep: when it and every grain its test could involve have fallen a full
-            // delta at every visit since its last test, its surroundings are those of that
-            // test translated, and so is the result. Grains out of reach do not count, nor
-            // grains its fall by delta cannot bring within the tolerance (the gap stays
-            // above its tangent line), unless resting on it.
-            let t0 = tested_at[i];
-            if streak[i] <= t0
-                && bed.fall_region_all(i, delta, |j| {
-                    streak[j] <= t0
-                        || bed.circle_gap(i, j) > out_of_reach
-                        || !rest_touch[j].contains(&(i as u32))
-                            && tangent_clear(bed, i, j, &mut tangents[i], streak[i], delta)
-                })
-            {
-                bed.set_pose(i, old.translated(v2(0.0, -delta)));
-                moved_any = true;
-                moves += 1;
-                next_awake.push(i);
-                if s >= retry[i] && m.could_join(clear[i], evaluated[i], s) {
-                    candidates.push(i);
+            // B. The sweep over the visited grains, in increasing height at the sweep's start.
+            queue.clear();
+            for &i in awake.iter().chain(dirty.iter()) {
+                if queued[i] != s && state[i] != State::Falling {
+                    queued[i] = s;
+                    queue.push(Reverse((height_key(bed.grain(i).pose().y), i as u32)));
                 }
-                continue;
             }
-            tested_at[i] = now;
-            let step = bed.step(i, Some(delta))?;
-            if step == Step::Fell(delta) {
-                if streak[i] == NEVER {
-                    streak[i] = now;
+            dirty.clear();
+            awake.clear();
+            let mut moved_any = falling > 0;
+            while let Some(Reverse((key, i))) = queue.pop() {
+                let i = i as usize;
+                if visited[i] == s {
+                    continue;
                 }
-            } else {
-                streak[i] = NEVER;
-            }
-            match step {
-                Step::Rest | Step::Wedged => {
-                    // A stable grain's test depends on its supporting contacts alone; a
-                    // wedged grain's rolls on all of them.
-                    state[i] = State::Resting;
-                    stable[i] = step == Step::Rest;
-                    rest_touch[i].clear();
-                    rest_touch[i].extend(bed.last_contact_grains(stable[i]));
-                }
-                Step::Fell(_) | Step::Rolled(_) => {
+                visited[i] = s;
+                now += 1;
+                let old = bed.grain(i).pose();
+                let was_resting = state[i] == State::Resting;
+                // Lockstep: when it and every grain its test could involve have fallen a full
+                // delta at every visit since its last test, its surroundings are those of that
+                // test translated, and so is the result. Grains out of reach do not count, nor
+                // grains its fall by delta cannot bring within the tolerance (the gap stays
+                // above its tangent line), unless resting on it.
+                let t0 = tested_at[i];
+                if streak[i] <= t0
+                    && bed.fall_region_all(i, delta, |j| {
+                        streak[j] <= t0
+                            || bed.circle_gap(i, j) > out_of_reach
+                            || !rest_touch[j].contains(&(i as u32))
+                                && tangent_clear(bed, i, j, &mut tangents[i], streak[i], delta)
+                    })
+                {
+                    bed.set_pose(i, old.translated(v2(0.0, -delta)));
                     moved_any = true;
                     moves += 1;
-                    state[i] = State::Awake;
                     next_awake.push(i);
-                    // A candidate for the group, unless it cannot have come clear of
-                    // everything since it was last found too close.
-                    if step == Step::Fell(delta)
-                        && s >= retry[i]
-                        && m.could_join(clear[i], evaluated[i], s)
-                    {
+                    if s >= retry[i] && m.could_join(clear[i], evaluated[i], s) {
                         candidates.push(i);
                     }
-                    // Members near a resting grain that starts moving must expect it to
-                    // approach at `approach` from the next sweep on.
-                    if was_resting {
-                        // Its frame position; members may have fallen this sweep already
-                        // (delta), and both move until the sweep ends (approach).
-                        let fy = old.y + delta * s as f64;
-                        group.near(bed, i, old.x, fy, &m, &mut touched);
-                        for &(j, d) in &touched {
-                            // Its clearance at the next sweep's start is at least d.
-                            let d = d - delta - m.approach;
-                            let at = if d < m.keep {
-                                s + 1
+                    continue;
+                }
+                tested_at[i] = now;
+                let step = bed.step(i, Some(delta))?;
+                if step == Step::Fell(delta) {
+                    if streak[i] == NEVER {
+                        streak[i] = now;
+                    }
+                } else {
+                    streak[i] = NEVER;
+                }
+                match step {
+                    Step::Rest | Step::Wedged => {
+                        // A stable grain's test depends on its supporting contacts alone; a
+                        // wedged grain's rolls on all of them.
+                        state[i] = State::Resting;
+                        stable[i] = step == Step::Rest;
+                        rest_touch[i].clear();
+                        rest_touch[i].extend(bed.last_contact_grains(stable[i]));
+                    }
+                    Step::Fell(_) | Step::Rolled(_) => {
+                        moved_any = true;
+                        moves += 1;
+                        state[i] = State::Awake;
+                        next_awake.push(i);
+                        // A candidate for the group, unless it cannot have come clear of
+                        // everything since it was last found too close.
+                        if step == Step::Fell(delta)
+                            && s >= retry[i]
+                            && m.could_join(clear[i], evaluated[i], s)
+                        {
+                            candidates.push(i);
+                        }
+                        // Members near a resting grain that starts moving must expect it to
+                        // approach at `approach` from the next sweep on.
+                        if was_resting {
+                            // Its frame position; members may have fallen this sweep already
+                            // (delta), and both move until the sweep ends (approach).
+                            let fy = old.y + delta * s as f64;
+                            group.near(bed, i, old.x, fy, &m, &mut touched);
+                            for &(j, d) in &touched {
+                                // Its clearance at the next sweep's start is at least d.
+                                let d = d - delta - m.approach;
+                                let at = if d < m.keep {
+                                    s + 1
+                                } else {
+                                    s + 1 + m.sleep(d, d)
+                                };
+                                if at < group.wake[j] {
+                                    group.schedule(j, at);
+                                }
+                            }
+                        }
+                        // Resting grains it touched before or touches now: their test depends
+                        // on their contacts alone. Visited later in this sweep if they come
+                        // after it in the order, else in the next.
+                        // One query covers the grains around both places, each once.
+                        let new = bed.grain(i).pose();
+                        let h = bed.cell();
+                        bed.for_each_in(
+                            old.x.min(new.x) - h,
+                            old.y.min(new.y) - h,
+                            old.x.max(new.x) + h,
+                            old.y.max(new.y) + h,
+                            |j| around.push(j),
+                        );
+                        for j in around.drain(..) {
+                            if state[j] != State::Resting {
+                                continue;
+                            }
+                            let kj = (height_key(bed.grain(j).pose().y), j as u32);
+                            let later = kj > (key, i as u32);
+                            if (later && queued[j] == s)
+                                || (!later && marked[j] == s)
+                                || !(rest_touch[j].contains(&(i as u32))
+                                    || bed.gap_before_move(i, j) <= closable
+                                        && if stable[j] {
+                                            // A new contact matters to a stable grain only
+                                            // when it supports it.
+                                            bed.grain(j)
+                                                .contact(bed.grain(i), tol)
+                                                .is_some_and(|c| c.supports())
+                                        } else {
+                                            bed.grain(j).touches(bed.grain(i), tol)
+                                        })
+                            {
+                                continue;
+                            }
+                            if later {
+                                queued[j] = s;
+                                queue.push(Reverse(kj));
                             } else {
-                                s + 1 + m.sleep(d, d)
-                            };
-                            if at < group.wake[j] {
-                                group.schedule(j, at);
+                                marked[j] = s;
+                                dirty.push(j);
                             }
                         }
                     }
-                    // Resting grains it touched before or touches now: their test depends
-                    // on their contacts alone. Visited later in this sweep if they come
-                    // after it in the order, else in the next.
-                    // One query covers the grains around both places, each once.
-                    let new = bed.grain(i).pose();
-                    let h = bed.cell();
-                    bed.for_each_in(
-                        old.x.min(new.x) - h,
-                        old.y.min(new.y) - h,
-                        old.x.max(new.x) + h,
-                        old.y.max(new.y) + h,
-                        |j| around.push(j),
-                    );
-                    for j in around.drain(..) {
-                        if state[j] != State::Resting {
-                            continue;
-                        }
-                        let kj = (height_key(bed.grain(j).pose().y), j as u32);
-                        let later = kj > (key, i as u32);
-                        if (later && queued[j] == s)
-                            || (!later && marked[j] == s)
-                            || !(rest_touch[j].contains(&(i as u32))
-                                || bed.gap_before_move(i, j) <= closable
-                                    && if stable[j] {
-                                        // A new contact matters to a stable grain only
-                                        // when it supports it.
-                                        bed.grain(j)
-                                            .contact(bed.grain(i), tol)
-                                            .is_some_and(|c| c.supports())
-                                    } else {
-                                        bed.grain(j).touches(bed.grain(i), tol)
-                                    })
-                        {
-                            continue;
-                        }
-                        if later {
-                            queued[j] = s;
-                            queue.push(Reverse(kj));
-                        } else {
-                            marked[j] = s;
-                            dirty.push(j);
-                        }
-                    }
                 }
             }
-        }
-        moves += falling;
-        if !moved_any {
-            return Ok((s, moves));
+            moves += falling;
+            if !moved_any {
+                return Ok((s, moves));
+            }
         }
 
         // C. Grains that fell a full delta join the group if they are clear of everything
@@ -610,10 +623,24 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     return false;
                 }
                 // Pairs of candidates: exact gaps only where they decide a rejection.
-                let gap = if lb < m.keep {
-                    bed.grain(i).gap(bed.grain(j))
+                if lb >= m.keep {
+                    edges.push((j as u32, lb));
+                    return true;
+                }
+                let (yi, yj) = (bed.grain(i).pose().y, bed.grain(j).pose().y);
+                let gap = if s == 0 && (height_key(yi), i) < (height_key(yj), j) {
+                    // Before the first sweep nothing says that near candidates fall together:
+                    // they do when the gap of the first visited (i), lowered by up to delta
+                    // against the other, stays above the tolerance (above its tangent line).
+                    // In that sweep each of the two moves through those relative positions.
+                    let (g, u) = bed.grain(i).gap_dir(bed.grain(j));
+                    if g - delta * u.y.max(0.0) <= tol + 1e-9 {
+                        rejected[i] = true;
+                        rejected[j] = true;
+                    }
+                    g
                 } else {
-                    lb
+                    bed.grain(i).gap(bed.grain(j))
                 };
                 edges.push((j as u32, gap));
                 true
@@ -652,6 +679,11 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         for &i in &candidates {
             is_candidate[i] = false;
             if rejected[i] {
+                // Most grains refused before the first sweep lacked only the evidence of a
+                // sweep: they come up again at its end.
+                if s == 0 {
+                    continue;
+                }
                 rejections[i] = (rejections[i] + 1).min(MAX_BACKOFF);
                 // The next multiple of the wait: touching grains, which join together or
                 // not at all, come up together again however their waits differ.
