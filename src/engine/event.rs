@@ -838,7 +838,8 @@ fn member_check<G: Grain>(
 /// Clearances of grain `i` (not in the bed's grid), at most `m.search`: to resting and base
 /// grains and the floor, and to moving grains. Every grain near it goes first to `other`
 /// (with its circle distance), which returns true when it takes that grain out of the
-/// count. Exact gaps are computed nearest circle first, while they can matter.
+/// count. Exact gaps are computed nearest circle first, while they can matter: none once
+/// a clearance is below `m.keep` (it is then an upper bound, below the margin).
 fn clearances<G: Grain>(
     bed: &Bed<G>,
     i: usize,
@@ -851,7 +852,8 @@ fn clearances<G: Grain>(
     let (mut cf, mut cm) = (floor.min(m.search), m.search);
     for &(lb, j) in bounds.iter() {
         let j = j as usize;
-        if other(j, lb) {
+        // Below the margin the grain is refused, whatever the other gaps: no more of them.
+        if other(j, lb) || cf.min(cm) < m.keep {
             continue;
         }
         let c = if state[j] == State::Awake {
