@@ -734,33 +734,31 @@ impl<G: Grain> Bed<G> {
     }
 
     /// True when a fall of grain `i` by `limit` cannot reach the floor and `pred` holds for
-    /// every grain in the grid that such a fall could meet or whose contacts it could have
-    /// (the region [`Bed::step`] searches).
-    pub fn fall_region_all(
+    /// every grain in the grid whose circumcircle may come within `reach` of grain `i`'s
+    /// (diameters; others are skipped or not): with `reach` at least `limit` plus the contact
+    /// tolerance, every grain that such a fall could meet or whose contacts it could have.
+    pub fn circle_region_all(
         &self,
         i: usize,
         limit: f64,
+        reach: f64,
         mut pred: impl FnMut(usize) -> bool,
     ) -> bool {
         let g = &self.grains[i];
-        let (x0, x1) = g.x_extent();
-        let (y0, y1) = g.y_extent();
+        let y0 = g.y_extent().0;
         if y0 - limit <= 1e3 * self.tol {
             return false;
         }
-        let reach = self.grid.cell();
+        // A grain's circumradius is at most half a cell.
+        let c = g.pose().centre();
+        let h = g.radius() + 0.5 * self.grid.cell() + reach;
         let mut ok = true;
-        self.grid.for_each_in(
-            x0 - reach,
-            y0 - limit - reach,
-            x1 + reach,
-            y1 + reach,
-            |j| {
+        self.grid
+            .for_each_in(c.x - h, c.y - h, c.x + h, c.y + h, |j| {
                 if ok && j != i && !pred(j) {
                     ok = false;
                 }
-            },
-        );
+            });
         ok
     }
 

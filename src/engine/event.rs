@@ -489,7 +489,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 // above its tangent line), unless resting on it.
                 let t0 = tested_at[i];
                 if streak[i] <= t0
-                    && bed.fall_region_all(i, delta, |j| {
+                    && bed.circle_region_all(i, delta, out_of_reach, |j| {
                         streak[j] <= t0
                             || bed.circle_gap(i, j) > out_of_reach
                             || !rest_touch[j].contains(&(i as u32))
