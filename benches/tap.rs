@@ -1,6 +1,7 @@
 //! One tap of a 1000-grain bed at delta = 0.01, for both engines: from a bed tapped five
 //! times, and (fast engine) from the steady state, a bed tapped `STEADY` times at the
-//! amplitude measured, where long runs spend nearly all their time.
+//! amplitude measured, where long runs spend nearly all their time: that bed's next tap, and
+//! the mean of its next `RUN` taps (taps differ in cost; long runs pay the mean).
 //! `cargo bench --bench tap`; the setup prints the elementary moves per tap.
 
 use archtap::bed::Bed;
@@ -9,10 +10,14 @@ use archtap::engine::{DepositParams, TapParams, deposit, tap};
 use archtap::grain::{Disk, Grain, Polygon, PolygonKind};
 use archtap::shape::ShapeSpec;
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use std::time::{Duration, Instant};
 
 /// Taps after which a 1000-grain bed taps at its steady cost (the cost per tap settles
 /// within about 50 taps of the deposit at A = 1.5).
 const STEADY: u64 = 100;
+
+/// Consecutive taps timed together by the steady-state "mean" groups.
+const RUN: u64 = 10;
 
 /// The deposit of the default parameters, tapped `taps` times with `p`.
 fn tapped<G: Grain>(spec: &ShapeSpec, kind: G::Kind, p: &TapParams, taps: u64) -> Bed<G> {
@@ -67,7 +72,38 @@ fn bench_tap(c: &mut Criterion) {
         let pent = tapped::<Polygon>(&spec, kind.clone(), &q, STEADY);
         let name = format!("tap 1000 delta=0.01 fast steady A={a}");
         group(c, &name, &q, &disks, &pent, STEADY + 1);
+        let name = format!("tap 1000 delta=0.01 fast steady A={a} mean of {RUN}");
+        mean_group(c, &name, &q, &disks, &pent, STEADY + 1);
     }
+}
+
+/// One benchmark group timing the mean tap of taps `k` to `k + RUN - 1` of each bed with
+/// `q` (criterion reports the time per tap).
+fn mean_group(
+    c: &mut Criterion,
+    name: &str,
+    q: &TapParams,
+    disks: &Bed<Disk>,
+    pent: &Bed<Polygon>,
+    k: u64,
+) {
+    fn run<G: Grain>(bed: &Bed<G>, q: &TapParams, k: u64, iters: u64) -> Duration {
+        let mut total = Duration::ZERO;
+        for _ in 0..iters {
+            let mut b = bed.clone();
+            let t = Instant::now();
+            for j in k..k + RUN {
+                tap(&mut b, q, 1, j).unwrap();
+            }
+            total += t.elapsed() / RUN as u32;
+        }
+        total
+    }
+    let mut g = c.benchmark_group(name);
+    g.sample_size(10);
+    g.bench_function("disks", |b| b.iter_custom(|n| run(disks, q, k, n)));
+    g.bench_function("pentagons", |b| b.iter_custom(|n| run(pent, q, k, n)));
+    g.finish();
 }
 
 /// One benchmark group: tap number `k` of each bed with `q`.
