@@ -96,34 +96,49 @@ const BOUNDED_SAT_MAX: usize = 16;
 /// [`sat_features`] by bounds: along the normal `n` of an edge of P from its vertex `p`, the
 /// separation of Q is `n . (c_Q - p)` less Q's extent towards P, which lies between Q's
 /// inradius and its circumradius. The largest lower bound is a floor for the result; only
-/// the edges whose upper bound reaches it are evaluated (every vertex of Q), in the order
-/// and with the tie rule of [`sat_walk`], so the result is the same.
+/// the edges whose upper bound reaches it are evaluated, in the order and with the tie rule
+/// of [`sat_walk`], so the result is the same.
 fn sat_bounded(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
-    let mut ub = [[0.0f64; BOUNDED_SAT_MAX]; 2];
+    let mut ub = [0.0f64; 2 * BOUNDED_SAT_MAX];
     let mut floor = f64::NEG_INFINITY;
-    for ((p, q), ub) in [(b, a), (a, b)].into_iter().zip(ub.iter_mut()) {
+    for (pass, (p, q)) in [(b, a), (a, b)].into_iter().enumerate() {
+        let ub = &mut ub[pass * BOUNDED_SAT_MAX..];
         for ((n, v), u) in p.n.iter().zip(p.v).zip(ub.iter_mut()) {
             *u = n.dot(&(q.c - v)) - q.a;
             floor = floor.max(*u - (q.r - q.a));
         }
     }
     let floor = floor - CULL_SLACK;
-    let z = Vec2::zeros();
-    let mut best = (f64::NEG_INFINITY, v2(0.0, 1.0), (z, z, z));
-    for ((p, q, sign), ub) in [(b, a, 1.0), (a, b, -1.0)].into_iter().zip(ub) {
-        for (k, &u) in ub.iter().enumerate().take(p.n()) {
+    // The best separation so far, and where: pass (0: edges of B), edge, vertex of the other.
+    let mut best = (f64::NEG_INFINITY, usize::MAX, 0, 0);
+    let pairs = [(b, a), (a, b)];
+    let result = |(s, pass, k, j): (f64, usize, usize, usize)| {
+        if pass == usize::MAX {
+            let z = Vec2::zeros();
+            return (s, v2(0.0, 1.0), (z, z, z));
+        }
+        let (p, q) = pairs[pass];
+        let sign = if pass == 0 { 1.0 } else { -1.0 };
+        let (e0, e1, n) = p.edge(k);
+        (s, n * sign, (e0, e1, q.v[j]))
+    };
+    for (pass, (p, q)) in pairs.into_iter().enumerate() {
+        let ub = &ub[pass * BOUNDED_SAT_MAX..pass * BOUNDED_SAT_MAX + p.n()];
+        let m = q.n();
+        for (k, &u) in ub.iter().enumerate() {
             if u < floor || u + CULL_SLACK <= best.0 {
                 continue;
             }
             let n = p.n[k];
             let pk = p.v[k];
+            let val = |x: usize| n.dot(&(q.v[x] - pk));
             // The nearest vertex of Q, with the walk's choice between two at the same
             // distance: the first by index for edge 0 (where the walk starts), else the
             // first met going counter-clockwise (the last vertex before vertex 0).
             let mut j = 0;
-            let mut s = n.dot(&(q.v[0] - pk));
-            for (x, w) in q.v.iter().enumerate().skip(1) {
-                let v = n.dot(&(w - pk));
+            let mut s = val(0);
+            for x in 1..m {
+                let v = val(x);
                 if if k == 0 {
                     v.total_cmp(&s).is_lt()
                 } else {
@@ -133,20 +148,19 @@ fn sat_bounded(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
                     j = x;
                 }
             }
-            let last = q.n() - 1;
-            if k > 0 && j == 0 && n.dot(&(q.v[last] - pk)) == s {
+            let last = m - 1;
+            if k > 0 && j == 0 && val(last) == s {
                 j = last;
             }
             if s > best.0 {
-                let (e0, e1, _) = p.edge(k);
-                best = (s, n * sign, (e0, e1, q.v[j]));
+                best = (s, pass, k, j);
                 if s > stop {
-                    return best;
+                    return result(best);
                 }
             }
         }
     }
-    best
+    result(best)
 }
 
 /// [`sat_features`] by walking: one walk around Q serves every edge of P.
