@@ -83,10 +83,14 @@ type Witness = (Vec2, Vec2, Vec2);
 /// [`sat`] with its witness; returns early, with some separation above `stop`, once one is
 /// found.
 fn sat_features(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
-    if a.n() <= BOUNDED_SAT_MAX && b.n() <= BOUNDED_SAT_MAX {
-        sat_bounded(a, b, stop)
-    } else {
-        sat_walk(a, b, stop)
+    // The commonest orders get code for their own number of sides (unrolled loops).
+    match (a.n(), b.n()) {
+        (3, 3) => sat_bounded::<3>(a, b, stop),
+        (4, 4) => sat_bounded::<4>(a, b, stop),
+        (5, 5) => sat_bounded::<5>(a, b, stop),
+        (6, 6) => sat_bounded::<6>(a, b, stop),
+        (na, nb) if na <= BOUNDED_SAT_MAX && nb <= BOUNDED_SAT_MAX => sat_bounded::<0>(a, b, stop),
+        _ => sat_walk(a, b, stop),
     }
 }
 
@@ -97,13 +101,18 @@ const BOUNDED_SAT_MAX: usize = 16;
 /// separation of Q is `n . (c_Q - p)` less Q's extent towards P, which lies between Q's
 /// inradius and its circumradius. The largest lower bound is a floor for the result; only
 /// the edges whose upper bound reaches it are evaluated, in the order and with the tie rule
-/// of [`sat_walk`], so the result is the same.
-fn sat_bounded(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
+/// of [`sat_walk`], so the result is the same. `N` > 0: both polygons have `N` sides (the
+/// same operations, with the loops' lengths known when compiling); 0: any numbers up to
+/// [`BOUNDED_SAT_MAX`].
+#[inline(always)]
+fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
+    let sides = |s: &Shape| if N > 0 { N } else { s.n() };
     let mut ub = [0.0f64; 2 * BOUNDED_SAT_MAX];
     let mut floor = f64::NEG_INFINITY;
     for (pass, (p, q)) in [(b, a), (a, b)].into_iter().enumerate() {
         let ub = &mut ub[pass * BOUNDED_SAT_MAX..];
-        for ((n, v), u) in p.n.iter().zip(p.v).zip(ub.iter_mut()) {
+        let np = sides(p);
+        for ((n, v), u) in p.n[..np].iter().zip(&p.v[..np]).zip(ub.iter_mut()) {
             *u = n.dot(&(q.c - v)) - q.a;
             floor = floor.max(*u - (q.r - q.a));
         }
@@ -123,15 +132,16 @@ fn sat_bounded(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
         (s, n * sign, (e0, e1, q.v[j]))
     };
     for (pass, (p, q)) in pairs.into_iter().enumerate() {
-        let ub = &ub[pass * BOUNDED_SAT_MAX..pass * BOUNDED_SAT_MAX + p.n()];
-        let m = q.n();
+        let (np, m) = (sides(p), sides(q));
+        let ub = &ub[pass * BOUNDED_SAT_MAX..pass * BOUNDED_SAT_MAX + np];
+        let (pn, pv, qv) = (&p.n[..np], &p.v[..np], &q.v[..m]);
         for (k, &u) in ub.iter().enumerate() {
             if u < floor || u + CULL_SLACK <= best.0 {
                 continue;
             }
-            let n = p.n[k];
-            let pk = p.v[k];
-            let val = |x: usize| n.dot(&(q.v[x] - pk));
+            let n = pn[k];
+            let pk = pv[k];
+            let val = |x: usize| n.dot(&(qv[x] - pk));
             // The nearest vertex of Q, with the walk's choice between two at the same
             // distance: the first by index for edge 0 (where the walk starts), else the
             // first met going counter-clockwise (the last vertex before vertex 0).
@@ -818,12 +828,12 @@ mod tests {
                 let (sa, sb) = (a.shape(), b.shape());
                 for (p, q) in [(&sa, &sb), (&sb, &sa)] {
                     let w = sat_walk(p, q, f64::INFINITY);
-                    let f = sat_bounded(p, q, f64::INFINITY);
+                    let f = sat_features(p, q, f64::INFINITY);
                     assert_eq!(f.0, w.0, "n = {n}, case {case}");
                     assert_eq!(f.1, w.1, "n = {n}, case {case}");
                     assert_eq!(f.2, w.2, "n = {n}, case {case}");
                     for stop in [1e-9, 0.05] {
-                        let (ws, fs) = (sat_walk(p, q, stop).0, sat_bounded(p, q, stop).0);
+                        let (ws, fs) = (sat_walk(p, q, stop).0, sat_features(p, q, stop).0);
                         assert_eq!(ws > stop, fs > stop);
                         if ws <= stop {
                             assert_eq!(ws, fs);
