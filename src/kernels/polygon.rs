@@ -40,32 +40,70 @@ impl Shape<'_> {
         self.v.len()
     }
 
+    /// Number of sides: `N` when it is not 0 (a caller that knows it when compiling), else
+    /// the slices' length.
+    #[inline(always)]
+    fn sides<const N: usize>(&self) -> usize {
+        if N > 0 { N } else { self.v.len() }
+    }
+
     /// Edge k: start, end, outward unit normal.
     #[inline]
     fn edge(&self, k: usize) -> (Vec2, Vec2, Vec2) {
+        self.edge_of::<0>(k)
+    }
+
+    /// [`Shape::edge`] of a polygon of `N` sides (see [`Shape::sides`]).
+    #[inline(always)]
+    fn edge_of<const N: usize>(&self, k: usize) -> (Vec2, Vec2, Vec2) {
         let a = self.v[k];
-        let b = self.v[if k + 1 == self.n() { 0 } else { k + 1 }];
+        let b = self.v[if k + 1 == self.sides::<N>() { 0 } else { k + 1 }];
         (a, b, self.n[k])
     }
 
-    /// Signed distance from `p` to the polygon: negative inside (exact), positive outside
-    /// (exact when at most `limit`, otherwise some value above `limit`).
-    fn signed_distance(&self, p: Vec2, limit: f64) -> f64 {
+    /// Signed distance from `p` to the polygon of `N` sides (see [`Shape::sides`]): negative
+    /// inside (exact), positive outside (exact when at most `limit`, otherwise some value
+    /// above `limit`).
+    #[inline(always)]
+    fn signed_distance<const N: usize>(&self, p: Vec2, limit: f64) -> f64 {
         let mut s = f64::NEG_INFINITY;
-        for k in 0..self.n() {
-            let (a, _, n) = self.edge(k);
+        for k in 0..self.sides::<N>() {
+            let (a, _, n) = self.edge_of::<N>(k);
             s = s.max(n.dot(&(p - a)));
         }
         if s <= 0.0 || s > limit {
             return s;
         }
-        (0..self.n())
+        (0..self.sides::<N>())
             .map(|k| {
-                let (a, b, _) = self.edge(k);
+                let (a, b, _) = self.edge_of::<N>(k);
                 point_segment_distance(p, a, b)
             })
             .fold(f64::INFINITY, f64::min)
     }
+}
+
+/// The common number of sides of two polygons when it is one of the commonest (3 to 6), else
+/// 0: the const argument under which the kernels run for that pair.
+#[inline(always)]
+fn common_sides(a: &Shape, b: &Shape) -> usize {
+    match (a.n(), b.n()) {
+        (n @ 3..=6, m) if n == m => n,
+        _ => 0,
+    }
+}
+
+/// Calls the kernel `$f` with the const argument that [`common_sides`] gives for `$n`.
+macro_rules! by_sides {
+    ($n:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
+        match $n {
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            _ => $f::<0>($($arg),*),
+        }
+    };
 }
 
 /// Separating-axis test over both polygons' edge normals: the largest separation and its axis
@@ -289,28 +327,39 @@ fn gap_after_sat(a: &Shape, b: &Shape, sep: f64, (e0, e1, w): Witness) -> f64 {
 /// `tol` of) a vertex, both ways along the edge otherwise.
 pub fn tangent_dirs(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
     let n = s.n();
+    by_sides!(
+        if (3..=6).contains(&n) { n } else { 0 },
+        tangent_dirs_of(s, p, tol)
+    )
+}
+
+/// [`tangent_dirs`] for a polygon of `N` sides (see [`Shape::sides`]).
+#[inline(always)]
+fn tangent_dirs_of<const N: usize>(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
+    let n = s.sides::<N>();
+    let v = &s.v[..n];
     // Nearest vertex by squared distance (the same vertex whenever it lies within `tol`:
     // no two do), then its distance.
-    let kv =
-        s.v.iter()
-            .enumerate()
-            .map(|(k, &w)| (k, (w - p).norm_squared()))
-            .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
-            .0;
-    if (s.v[kv] - p).norm() <= tol {
-        let prev = s.v[(kv + n - 1) % n];
-        let next = s.v[(kv + 1) % n];
-        let w = s.v[kv];
+    let kv = v
+        .iter()
+        .enumerate()
+        .map(|(k, &w)| (k, (w - p).norm_squared()))
+        .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
+        .0;
+    if (v[kv] - p).norm() <= tol {
+        let prev = v[(kv + n - 1) % n];
+        let next = v[(kv + 1) % n];
+        let w = v[kv];
         return [(prev - w).normalize(), (next - w).normalize()];
     }
     let ke = (0..n)
         .map(|k| {
-            let (a, b, _) = s.edge(k);
+            let (a, b, _) = s.edge_of::<N>(k);
             (k, (p - closest_on_segment(p, a, b)).norm_squared())
         })
         .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
         .0;
-    let (a, b, _) = s.edge(ke);
+    let (a, b, _) = s.edge_of::<N>(ke);
     let e = (b - a).normalize();
     [e, -e]
 }
@@ -325,7 +374,7 @@ pub fn tangent_dirs(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
 /// vertex: the bisector of the blocked cone, our documented choice).
 pub fn contact(a: &Shape, b: &Shape, tol: f64) -> Option<Contact> {
     let (g, m) = touching_gap(a, b, tol)?;
-    Some(contact_at(a, b, tol, g, m))
+    Some(by_sides!(common_sides(a, b), contact_at(a, b, tol, g, m)))
 }
 
 /// [`contact`], with a lower bound on the gap: the circumcircles' distance when they are
@@ -345,21 +394,26 @@ pub fn contact_bounded(a: &Shape, b: &Shape, tol: f64, skin: f64) -> (Option<Con
     if g > tol {
         return (None, g);
     }
-    (Some(contact_at(a, b, tol, g, m)), g)
+    (
+        Some(by_sides!(common_sides(a, b), contact_at(a, b, tol, g, m))),
+        g,
+    )
 }
 
-/// The contact of A with B, touching with gap `g` along the separating axis `m`.
-fn contact_at(a: &Shape, b: &Shape, tol: f64, g: f64, m: Vec2) -> Contact {
+/// The contact of A with B, touching with gap `g` along the separating axis `m`; `N` as in
+/// [`Shape::sides`], for both.
+#[inline(always)]
+fn contact_at<const N: usize>(a: &Shape, b: &Shape, tol: f64, g: f64, m: Vec2) -> Contact {
     let t = perp(m);
     let mut lo = (f64::INFINITY, Vec2::zeros());
     let mut hi = (f64::NEG_INFINITY, Vec2::zeros());
     let mut found = false;
     for (p, q) in [(a, b), (b, a)] {
-        for &w in p.v {
+        for &w in &p.v[..p.sides::<N>()] {
             if (w - q.c).norm() > q.r + tol {
                 continue;
             }
-            if q.signed_distance(w, tol) <= tol {
+            if q.signed_distance::<N>(w, tol) <= tol {
                 found = true;
                 let s = t.dot(&w);
                 if s < lo.0 {
@@ -384,8 +438,8 @@ fn contact_at(a: &Shape, b: &Shape, tol: f64, g: f64, m: Vec2) -> Contact {
         };
     }
     let at = 0.5 * (lo.1 + hi.1);
-    let [b0, b1] = tangent_dirs(b, at, tol);
-    let [a0, a1] = tangent_dirs(a, at, tol);
+    let [b0, b1] = tangent_dirs_of::<N>(b, at, tol);
+    let [a0, a1] = tangent_dirs_of::<N>(a, at, tol);
     let cone = Cone::spanning(&[b0, b1, -a0, -a1], m);
     Contact {
         normal: -cone.axis(),
@@ -470,6 +524,12 @@ pub fn cast(a: &Shape, b: &Shape, dir: Vec2, max: f64, tol: f64) -> Option<f64> 
     if cross(dir, rel).abs() > reach || dir.dot(&rel) < -reach || dir.dot(&rel) > max + reach {
         return None;
     }
+    by_sides!(common_sides(a, b), cast_of(a, b, dir, max, tol))
+}
+
+/// [`cast`] past its cull; `N` as in [`Shape::sides`], for both.
+#[inline(always)]
+fn cast_of<const N: usize>(a: &Shape, b: &Shape, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
     let mut best = max;
     let mut hit = false;
     // Vertices of P moving along `d` against the edges of Q (P = A with d = dir, then
@@ -477,10 +537,11 @@ pub fn cast(a: &Shape, b: &Shape, dir: Vec2, max: f64, tol: f64) -> Option<f64> 
     for (p, q, d) in [(a, b, dir), (b, a, -dir)] {
         // Only vertices whose ray passes within the circumcircle of Q can hit it (a mask
         // for up to 128 vertices; larger polygons test every vertex).
-        let cull = p.n() <= 128;
+        let pv = &p.v[..p.sides::<N>()];
+        let cull = pv.len() <= 128;
         let mut mask: u128 = 0;
         if cull {
-            for (i, &w) in p.v.iter().enumerate() {
+            for (i, &w) in pv.iter().enumerate() {
                 let rel = q.c - w;
                 if cross(d, rel).abs() <= q.r + tol && d.dot(&rel) >= -(q.r + tol) {
                     mask |= 1u128 << i;
@@ -490,13 +551,13 @@ pub fn cast(a: &Shape, b: &Shape, dir: Vec2, max: f64, tol: f64) -> Option<f64> 
                 continue;
             }
         }
-        for k in 0..q.n() {
-            let (e0, e1, n) = q.edge(k);
+        for k in 0..q.sides::<N>() {
+            let (e0, e1, n) = q.edge_of::<N>(k);
             let rate = n.dot(&d);
             if rate >= 0.0 {
                 continue;
             }
-            for (vi, &w) in p.v.iter().enumerate() {
+            for (vi, &w) in pv.iter().enumerate() {
                 if cull && mask & (1u128 << vi) == 0 {
                     continue;
                 }
