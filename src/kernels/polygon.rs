@@ -93,7 +93,8 @@ fn common_sides(a: &Shape, b: &Shape) -> usize {
     }
 }
 
-/// Calls the kernel `$f` with the const argument that [`common_sides`] gives for `$n`.
+/// Calls the kernel `$f` with the const argument `$n` when it is 3 to 6, else with 0 (the
+/// kernels' code with run-time lengths).
 macro_rules! by_sides {
     ($n:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
         match $n {
@@ -121,14 +122,10 @@ type Witness = (Vec2, Vec2, Vec2);
 /// [`sat`] with its witness; returns early, with some separation above `stop`, once one is
 /// found.
 fn sat_features(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
-    // The commonest orders get code for their own number of sides (unrolled loops).
-    match (a.n(), b.n()) {
-        (3, 3) => sat_bounded::<3>(a, b, stop),
-        (4, 4) => sat_bounded::<4>(a, b, stop),
-        (5, 5) => sat_bounded::<5>(a, b, stop),
-        (6, 6) => sat_bounded::<6>(a, b, stop),
-        (na, nb) if na <= BOUNDED_SAT_MAX && nb <= BOUNDED_SAT_MAX => sat_bounded::<0>(a, b, stop),
-        _ => sat_walk(a, b, stop),
+    if a.n() <= BOUNDED_SAT_MAX && b.n() <= BOUNDED_SAT_MAX {
+        by_sides!(common_sides(a, b), sat_bounded(a, b, stop))
+    } else {
+        sat_walk(a, b, stop)
     }
 }
 
@@ -326,11 +323,7 @@ fn gap_after_sat(a: &Shape, b: &Shape, sep: f64, (e0, e1, w): Witness) -> f64 {
 /// Directions from `p` along the boundary of `s`: towards both neighbours when `p` is (within
 /// `tol` of) a vertex, both ways along the edge otherwise.
 pub fn tangent_dirs(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
-    let n = s.n();
-    by_sides!(
-        if (3..=6).contains(&n) { n } else { 0 },
-        tangent_dirs_of(s, p, tol)
-    )
+    by_sides!(s.n(), tangent_dirs_of(s, p, tol))
 }
 
 /// [`tangent_dirs`] for a polygon of `N` sides (see [`Shape::sides`]).
@@ -854,7 +847,8 @@ mod tests {
 
     /// The bounded separating-axis test gives the walk's result: the same separation, axis
     /// and witness (also between two vertices at the same distance from an edge's line, as
-    /// parallel faces give), and an early stop above the same threshold.
+    /// parallel faces give), and an early stop above the same threshold. The kernels' code
+    /// for 3 to 6 sides gives that of run-time lengths, bit for bit.
     #[test]
     fn bounded_sat_equals_the_walk() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
@@ -888,6 +882,25 @@ mod tests {
                 b = Polygon::make(&kind, rb, Pose::new(c.x, c.y, tb));
                 let (sa, sb) = (a.shape(), b.shape());
                 for (p, q) in [(&sa, &sb), (&sb, &sa)] {
+                    // The code of each number of sides gives the run-time-length code's
+                    // results, bit for bit: contacts (faces and points), directions along
+                    // the boundary, and times of impact.
+                    for tol in [1e-9, 0.05] {
+                        let generic =
+                            touching_gap(p, q, tol).map(|(g, m)| contact_at::<0>(p, q, tol, g, m));
+                        assert_eq!(contact(p, q, tol), generic, "n = {n}, case {case}");
+                        if let Some(c) = generic {
+                            let at = c.support_points().next().unwrap();
+                            assert_eq!(tangent_dirs(p, at, tol), tangent_dirs_of::<0>(p, at, tol));
+                        }
+                    }
+                    let towards = (q.c - p.c).normalize();
+                    let d = rotate(towards, rng.random_range(-0.5..0.5));
+                    assert_eq!(
+                        by_sides!(n as usize, cast_of(p, q, d, 0.3, 1e-9)),
+                        cast_of::<0>(p, q, d, 0.3, 1e-9),
+                        "n = {n}, case {case}"
+                    );
                     let w = sat_walk(p, q, f64::INFINITY);
                     let f = sat_features(p, q, f64::INFINITY);
                     assert_eq!(f.0, w.0, "n = {n}, case {case}");
