@@ -122,10 +122,16 @@ type Witness = (Vec2, Vec2, Vec2);
 /// [`sat`] with its witness; returns early, with some separation above `stop`, once one is
 /// found.
 fn sat_features(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
-    if a.n() <= BOUNDED_SAT_MAX && b.n() <= BOUNDED_SAT_MAX {
-        by_sides!(common_sides(a, b), sat_bounded(a, b, stop))
-    } else {
-        sat_walk(a, b, stop)
+    // The commonest orders get code for their own number of sides, as `by_sides!` gives the
+    // other kernels; matched here on both orders at once, which the separating-axis test's
+    // many calls make worth it (through `common_sides`, 0.6% more instructions per tap).
+    match (a.n(), b.n()) {
+        (3, 3) => sat_bounded::<3>(a, b, stop),
+        (4, 4) => sat_bounded::<4>(a, b, stop),
+        (5, 5) => sat_bounded::<5>(a, b, stop),
+        (6, 6) => sat_bounded::<6>(a, b, stop),
+        (na, nb) if na <= BOUNDED_SAT_MAX && nb <= BOUNDED_SAT_MAX => sat_bounded::<0>(a, b, stop),
+        _ => sat_walk(a, b, stop),
     }
 }
 
