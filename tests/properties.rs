@@ -43,8 +43,18 @@ fn min_gap_along<G: Grain>(g: &G, other: &G, steps: usize, f: impl Fn(&G, f64) -
         .fold(f64::INFINITY, f64::min)
 }
 
+/// 400 cases per property, from a fixed seed unless `PROPTEST_RNG_SEED` is set (then from
+/// that one): every run of the suite meets the same cases, and other seeds can be searched.
+fn config() -> ProptestConfig {
+    let mut c = ProptestConfig::with_cases(400);
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        c.rng_seed = proptest::test_runner::RngSeed::Fixed(20_261_214);
+    }
+    c
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(400))]
+    #![proptest_config(config())]
 
     #[test]
     fn polygon_gap_is_symmetric_and_rigid((a, b) in pair(), phi in 0.0..7.0f64, sx in -1e3..1e3f64, sy in -1e3..1e3f64) {
@@ -122,7 +132,10 @@ proptest! {
         let id = PPose::IDENTITY;
         if g > 1e-6 {
             let d = parry2d_f64::query::distance(&id, &pa, &id, &pb).unwrap().distance;
-            prop_assert!((d - g).abs() <= 1e-9, "ours {} parry {}", g, d);
+            // Parry's distance (GJK) ends within its own tolerance of the exact one: it was
+            // 1.35e-9 above ours for two 64-gons 0.44 apart, where ours matched the least
+            // vertex-edge distance to 1e-16 (the saved regression case).
+            prop_assert!((d - g).abs() <= 1e-8, "ours {} parry {}", g, d);
         } else if g < -1e-6 {
             prop_assert!(parry2d_f64::query::intersection_test(&id, &pa, &id, &pb).unwrap().intersecting);
         }
