@@ -9,7 +9,7 @@ use archtap::engine::tap::Engine;
 use archtap::engine::{DepositParams, TapParams, deposit, tap};
 use archtap::grain::{Disk, Grain, Polygon, PolygonKind};
 use archtap::shape::ShapeSpec;
-use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group, criterion_main};
 use std::time::{Duration, Instant};
 
 /// Taps after which a 1000-grain bed taps at its steady cost (the cost per tap settles
@@ -61,6 +61,7 @@ fn bench_tap(c: &mut Criterion) {
             &disks,
             &pent,
             6,
+            1,
         );
     }
     for a in [1.5, 3.0] {
@@ -71,42 +72,14 @@ fn bench_tap(c: &mut Criterion) {
         let disks = tapped::<Disk>(&ShapeSpec::disk(), (), &q, STEADY);
         let pent = tapped::<Polygon>(&spec, kind.clone(), &q, STEADY);
         let name = format!("tap 1000 delta=0.01 fast steady A={a}");
-        group(c, &name, &q, &disks, &pent, STEADY + 1);
+        group(c, &name, &q, &disks, &pent, STEADY + 1, 1);
         let name = format!("tap 1000 delta=0.01 fast steady A={a} mean of {RUN}");
-        mean_group(c, &name, &q, &disks, &pent, STEADY + 1);
+        group(c, &name, &q, &disks, &pent, STEADY + 1, RUN);
     }
 }
 
-/// One benchmark group timing the mean tap of taps `k` to `k + RUN - 1` of each bed with
-/// `q` (criterion reports the time per tap).
-fn mean_group(
-    c: &mut Criterion,
-    name: &str,
-    q: &TapParams,
-    disks: &Bed<Disk>,
-    pent: &Bed<Polygon>,
-    k: u64,
-) {
-    fn run<G: Grain>(bed: &Bed<G>, q: &TapParams, k: u64, iters: u64) -> Duration {
-        let mut total = Duration::ZERO;
-        for _ in 0..iters {
-            let mut b = bed.clone();
-            let t = Instant::now();
-            for j in k..k + RUN {
-                tap(&mut b, q, 1, j).unwrap();
-            }
-            total += t.elapsed() / RUN as u32;
-        }
-        total
-    }
-    let mut g = c.benchmark_group(name);
-    g.sample_size(10);
-    g.bench_function("disks", |b| b.iter_custom(|n| run(disks, q, k, n)));
-    g.bench_function("pentagons", |b| b.iter_custom(|n| run(pent, q, k, n)));
-    g.finish();
-}
-
-/// One benchmark group: tap number `k` of each bed with `q`.
+/// One benchmark group timing taps `k` to `k + taps - 1` of each bed with `q`, reported
+/// per tap (the beds' clones are not timed).
 fn group(
     c: &mut Criterion,
     name: &str,
@@ -114,23 +87,24 @@ fn group(
     disks: &Bed<Disk>,
     pent: &Bed<Polygon>,
     k: u64,
+    taps: u64,
 ) {
+    fn run<G: Grain>(bed: &Bed<G>, q: &TapParams, k: u64, taps: u64, iters: u64) -> Duration {
+        let mut total = Duration::ZERO;
+        for _ in 0..iters {
+            let mut b = bed.clone();
+            let t = Instant::now();
+            for j in k..k + taps {
+                tap(&mut b, q, 1, j).unwrap();
+            }
+            total += t.elapsed() / taps as u32;
+        }
+        total
+    }
     let mut g = c.benchmark_group(name);
     g.sample_size(10);
-    g.bench_function("disks", |b| {
-        b.iter_batched(
-            || disks.clone(),
-            |mut bed| tap(&mut bed, q, 1, k).unwrap(),
-            BatchSize::LargeInput,
-        )
-    });
-    g.bench_function("pentagons", |b| {
-        b.iter_batched(
-            || pent.clone(),
-            |mut bed| tap(&mut bed, q, 1, k).unwrap(),
-            BatchSize::LargeInput,
-        )
-    });
+    g.bench_function("disks", |b| b.iter_custom(|n| run(disks, q, k, taps, n)));
+    g.bench_function("pentagons", |b| b.iter_custom(|n| run(pent, q, k, taps, n)));
     g.finish();
 }
 

@@ -14,7 +14,7 @@
 //!   (multiples, so that touching grains come up together). Before the first sweep every
 //!   mobile grain is a candidate: a grain that clear of everything would fall a full `delta`
 //!   in it, so it joins at once and is never tested (at the steady state of 1000 pentagons
-//!   at A = 1.5, that spares the 954 tests of the first sweep).
+//!   at A = 1.5, the first sweep's tests fall from 954 to 136).
 //! - A group member's pose is only computed when it is checked: its centre is lowered by
 //!   `delta` once per sweep, by the same floating-point operation as the reference.
 //! - No point of a grain outside the group moves more than `reach delta` per sweep
@@ -627,8 +627,8 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     edges.push((j as u32, lb));
                     return true;
                 }
-                let (yi, yj) = (bed.grain(i).pose().y, bed.grain(j).pose().y);
-                let gap = if s == 0 && (height_key(yi), i) < (height_key(yj), j) {
+                let first = |k: usize| (height_key(bed.grain(k).pose().y), k);
+                let gap = if s == 0 && first(i) < first(j) {
                     // Before the first sweep nothing says that near candidates fall together:
                     // they do when the gap of the first visited (i), lowered by up to delta
                     // against the other, stays above the tolerance (above its tangent line).

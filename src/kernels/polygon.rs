@@ -147,12 +147,11 @@ const BOUNDED_SAT_MAX: usize = 16;
 /// [`BOUNDED_SAT_MAX`].
 #[inline(always)]
 fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
-    let sides = |s: &Shape| if N > 0 { N } else { s.n() };
     let mut ub = [0.0f64; 2 * BOUNDED_SAT_MAX];
     let mut floor = f64::NEG_INFINITY;
     for (pass, (p, q)) in [(b, a), (a, b)].into_iter().enumerate() {
         let ub = &mut ub[pass * BOUNDED_SAT_MAX..];
-        let np = sides(p);
+        let np = p.sides::<N>();
         for ((n, v), u) in p.n[..np].iter().zip(&p.v[..np]).zip(ub.iter_mut()) {
             *u = n.dot(&(q.c - v)) - q.a;
             floor = floor.max(*u - (q.r - q.a));
@@ -173,7 +172,7 @@ fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, W
         (s, n * sign, (e0, e1, q.v[j]))
     };
     for (pass, (p, q)) in pairs.into_iter().enumerate() {
-        let (np, m) = (sides(p), sides(q));
+        let (np, m) = (p.sides::<N>(), q.sides::<N>());
         let ub = &ub[pass * BOUNDED_SAT_MAX..pass * BOUNDED_SAT_MAX + np];
         let (pn, pv, qv) = (&p.n[..np], &p.v[..np], &q.v[..m]);
         for (k, &u) in ub.iter().enumerate() {
