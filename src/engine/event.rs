@@ -76,8 +76,11 @@ pub struct Margins {
     /// move in one sweep), plus 1e-9. A grain joins with at least this gap too (measured
     /// when the sweep is over, so it holds at the next sweep's start).
     pub keep: f64,
-    /// Radius of the clearance searches: `keep + 1`. A member that is not above the
-    /// ceiling by more sleeps at most `1 / approach` sweeps between checks.
+    /// Radius of the clearance searches: `keep + 1/2`. A member that is not above the
+    /// ceiling by more sleeps at most `1 / (2 approach)` sweeps between checks (16 at
+    /// delta = 0.01 for pentagons). A wider search lets members sleep longer but costs more
+    /// per check: at the steady state of 1000 pentagons at A = 1.5, `keep + 1` made 5.5%
+    /// more instructions per tap, `keep + 1/4` 3.6%.
     pub search: f64,
     /// The most a member and a moving grain outside the group approach each other in one
     /// sweep: `(1 + reach) delta` (the member falls `delta`).
@@ -94,7 +97,7 @@ impl Margins {
         let keep = approach + 2.0 * tol + 1e-9;
         Margins {
             keep,
-            search: keep + 1.0,
+            search: keep + SEARCH_BEYOND_KEEP,
             approach,
             delta,
         }
@@ -119,6 +122,9 @@ impl Margins {
         )
     }
 }
+
+/// How far (diameters) the clearance searches reach beyond [`Margins::keep`] (1/2).
+const SEARCH_BEYOND_KEEP: f64 = 0.5;
 
 /// Sweeps until the next check of a member that keeps its margin for `sweeps` more sweep
 /// starts (the whole part of it; at least one).
