@@ -200,14 +200,37 @@ struct Group {
     since: Vec<u64>,
     frame_y: Vec<f64>,
     wake: Vec<u64>,
-    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    /// Scheduled checks `(sweep, member)`, in the slot of the sweep modulo [`WHEEL`]; an
+    /// entry is stale when the member's `wake` has changed since.
+    wheel: Vec<Vec<(u64, u32)>>,
     members: usize,
 }
+
+/// Slots of the members' schedule (a timing wheel): a check due `WHEEL` or more sweeps
+/// ahead waits in its slot through the earlier turns. Most sleeps are shorter.
+const WHEEL: usize = 1024;
 
 impl Group {
     fn schedule(&mut self, i: usize, at: u64) {
         self.wake[i] = at;
-        self.heap.push(Reverse((at, i as u32)));
+        self.wheel[at as usize % WHEEL].push((at, i as u32));
+    }
+
+    /// Moves into `out` the members due for a check at sweep `s` (every slot is taken at
+    /// its sweep, so none is overdue), dropping stale entries.
+    fn due(&mut self, s: u64, out: &mut Vec<(usize, bool)>) {
+        let slot = &mut self.wheel[s as usize % WHEEL];
+        let wake = &self.wake;
+        slot.retain(|&(at, i)| {
+            debug_assert!(at >= s, "a check due at sweep {at} was missed");
+            if at > s {
+                return true;
+            }
+            if wake[i as usize] == at {
+                out.push((i as usize, true));
+            }
+            false
+        });
     }
 
     /// Writes into `out` every member whose circumcircle comes within
@@ -279,7 +302,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         since: vec![0; n],
         frame_y: vec![0.0; n],
         wake: vec![0; n],
-        heap: BinaryHeap::new(),
+        wheel: vec![Vec::new(); WHEEL],
         members: 0,
     };
     // The grains touching each resting grain when it was last tested (for a stable grain,
@@ -358,16 +381,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 ceiling.base = base;
                 ceiling.since = s;
             }
-            while let Some(&Reverse((at, i))) = group.heap.peek() {
-                if at > s {
-                    break;
-                }
-                group.heap.pop();
-                let i = i as usize;
-                if state[i] == State::Falling && group.wake[i] == at {
-                    check.push((i, true));
-                }
-            }
+            group.due(s, &mut check);
             while let Some((i, scheduled)) = check.pop() {
                 if state[i] != State::Falling {
                     continue;
