@@ -316,6 +316,9 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     let mut queued = vec![0u64; n];
     let mut visited = vec![0u64; n];
     let mut marked = vec![0u64; n];
+    // The sweep's order: the grains visited from its start, sorted, and those a move queues
+    // later in it (resting grains it touched, higher up), merged in by height.
+    let mut order: Vec<(u64, u32)> = Vec::new();
     let mut queue: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
     let mut candidates: Vec<usize> = Vec::new();
     let mut check: Vec<(usize, bool)> = Vec::new();
@@ -484,16 +487,34 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
 
             // B. The sweep over the visited grains, in increasing height at the sweep's start.
             queue.clear();
+            order.clear();
             for &i in awake.iter().chain(dirty.iter()) {
                 if queued[i] != s && state[i] != State::Falling {
                     queued[i] = s;
-                    queue.push(Reverse((height_key(bed.grain(i).pose().y), i as u32)));
+                    order.push((height_key(bed.grain(i).pose().y), i as u32));
                 }
             }
+            order.sort_unstable();
+            let mut next = 0;
             dirty.clear();
             awake.clear();
             let mut moved_any = falling > 0;
-            while let Some(Reverse((key, i))) = queue.pop() {
+            loop {
+                let (key, i) = match (order.get(next), queue.peek()) {
+                    (Some(&a), Some(&Reverse(b))) if b < a => {
+                        queue.pop();
+                        b
+                    }
+                    (Some(&a), _) => {
+                        next += 1;
+                        a
+                    }
+                    (None, Some(&Reverse(b))) => {
+                        queue.pop();
+                        b
+                    }
+                    (None, None) => break,
+                };
                 let i = i as usize;
                 if visited[i] == s {
                     continue;
