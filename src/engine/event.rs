@@ -82,6 +82,10 @@ pub struct Margins {
     /// per check: at the steady state of 1000 pentagons at A = 1.5, `keep + 1` made 5.5%
     /// more instructions per tap, `keep + 1/4` 3.6%.
     pub search: f64,
+    /// Radius of a candidate's clearance search: `keep + 1/10`. Candidacy needs to know
+    /// only whether a grain is `keep` clear; a new member is checked again within a few
+    /// sweeps (0.65% fewer instructions per tap than searching as far as `search`).
+    pub probe: f64,
     /// The most a member and a moving grain outside the group approach each other in one
     /// sweep: `(1 + reach) delta` (the member falls `delta`).
     pub approach: f64,
@@ -98,6 +102,7 @@ impl Margins {
         Margins {
             keep,
             search: keep + SEARCH_BEYOND_KEEP,
+            probe: keep + PROBE_BEYOND_KEEP,
             approach,
             delta,
         }
@@ -125,6 +130,10 @@ impl Margins {
 
 /// How far (diameters) the clearance searches reach beyond [`Margins::keep`] (1/2).
 const SEARCH_BEYOND_KEEP: f64 = 0.5;
+
+/// How far (diameters) a candidate's clearance search reaches beyond [`Margins::keep`]
+/// (1/10).
+const PROBE_BEYOND_KEEP: f64 = 0.1;
 
 /// Sweeps until the next check of a member that keeps its margin for `sweeps` more sweep
 /// starts (the whole part of it; at least one).
@@ -876,7 +885,7 @@ fn member_check<G: Grain>(
     (clear, Some(sleep_for(sweeps)))
 }
 
-/// Clearances of grain `i` (not in the bed's grid), at most `m.search`: to resting and base
+/// Clearances of grain `i` (not in the bed's grid), at most `m.probe`: to resting and base
 /// grains and the floor, and to moving grains. Every grain near it goes first to `other`
 /// (with its circle distance), which returns true when it takes that grain out of the
 /// count. Exact gaps are computed nearest circle first, while they can matter: none once
@@ -889,8 +898,8 @@ fn clearances<G: Grain>(
     state: &[State],
     mut other: impl FnMut(usize, f64) -> bool,
 ) -> (f64, f64) {
-    let floor = bed.near_bounds(i, m.search, bounds);
-    let (mut cf, mut cm) = (floor.min(m.search), m.search);
+    let floor = bed.near_bounds(i, m.probe, bounds);
+    let (mut cf, mut cm) = (floor.min(m.probe), m.probe);
     for &(lb, j) in bounds.iter() {
         let j = j as usize;
         // Below the margin the grain is refused, whatever the other gaps: no more of them.
