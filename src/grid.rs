@@ -15,6 +15,8 @@ type Cell = SmallVec<[u32; 4]>;
 pub struct Grid {
     cell: f64,
     cols: usize,
+    /// Rows held: `cells.len() / cols` (kept, not divided out at every query).
+    rows: usize,
     cells: Vec<Cell>,
     /// Per cell, the move clock of the last move into or out of it.
     stamps: Vec<u64>,
@@ -27,6 +29,7 @@ impl Grid {
         Grid {
             cell,
             cols,
+            rows: 0,
             cells: Vec::new(),
             stamps: Vec::new(),
         }
@@ -63,9 +66,9 @@ impl Grid {
     pub fn insert(&mut self, id: usize, x: f64, y: f64) {
         let k = self.index(x, y);
         if k >= self.cells.len() {
-            // Whole rows only: queries count rows as len / cols.
-            self.cells
-                .resize_with((self.row(y) + 1) * self.cols, Cell::new);
+            // Whole rows only.
+            self.rows = self.row(y) + 1;
+            self.cells.resize_with(self.rows * self.cols, Cell::new);
             self.stamps.resize(self.cells.len(), 0);
         }
         // Ids stay sorted within a cell: iteration order is canonical, whatever the history.
@@ -100,7 +103,7 @@ impl Grid {
 
     /// The newest stamp of the cells around (and including) the cell of `(x, y)`.
     pub fn newest_stamp_near(&self, x: f64, y: f64) -> u64 {
-        let rows = self.cells.len() / self.cols;
+        let rows = self.rows;
         if rows == 0 {
             return 0;
         }
@@ -116,7 +119,7 @@ impl Grid {
 
     /// Calls `f` with every grain whose centre cell meets the rectangle `[x0, x1] x [y0, y1]`.
     pub fn for_each_in(&self, x0: f64, y0: f64, x1: f64, y1: f64, mut f: impl FnMut(usize)) {
-        let rows_here = self.cells.len() / self.cols;
+        let rows_here = self.rows;
         if rows_here == 0 || y1 < 0.0 && y1 < y0 {
             return;
         }
