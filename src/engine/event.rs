@@ -138,9 +138,10 @@ const PROBE_BEYOND_KEEP: f64 = 0.1;
 /// Sweeps until the next check of a member that keeps its margin for `sweeps` more sweep
 /// starts (the whole part of it; at least one).
 fn sleep_for(sweeps: f64) -> u64 {
-    let k = sweeps.floor();
-    if k.is_finite() && k > 0.0 {
-        k as u64 + 1
+    // From 1 on, the cast's truncation is the floor (without a libm call); below 1, and for
+    // infinite or NaN counts, the next sweep.
+    if sweeps >= 1.0 && sweeps.is_finite() {
+        (sweeps as u64).saturating_add(1)
     } else {
         1
     }
