@@ -26,6 +26,17 @@ pub fn perp(a: Vec2) -> Vec2 {
     v2(-a.y, a.x)
 }
 
+/// `angle` wrapped into `[0, period)` (radians), as `f64::rem_euclid` gives it; an angle
+/// already there (as after any translation) is returned without a call to `fmod`.
+#[inline]
+pub fn wrap_angle(angle: f64, period: f64) -> f64 {
+    if (0.0..period).contains(&angle) {
+        angle
+    } else {
+        angle.rem_euclid(period)
+    }
+}
+
 /// `u` rotated by `angle` radians about the origin (counter-clockwise positive).
 #[inline]
 pub fn rotate(u: Vec2, angle: f64) -> Vec2 {
@@ -198,6 +209,35 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use std::f64::consts::PI;
+
+    #[test]
+    fn wrap_angle_is_rem_euclid_bit_for_bit() {
+        let tau = std::f64::consts::TAU;
+        for period in [tau, tau / 5.0, tau / 3.0, tau / 64.0] {
+            let below = f64::from_bits(period.to_bits() - 1);
+            for a in [
+                0.0,
+                -0.0,
+                1e-300,
+                -1e-300,
+                0.3,
+                below,
+                period,
+                -below,
+                -period,
+                3.5 * period,
+                -7.25 * period,
+                1e6,
+                f64::NAN,
+            ] {
+                let (got, want) = (wrap_angle(a, period), a.rem_euclid(period));
+                assert!(
+                    got.to_bits() == want.to_bits() || got.is_nan() && want.is_nan(),
+                    "{a} mod {period}: {got} against {want}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn entering_root_of_a_rotating_point_against_a_line() {

@@ -5,7 +5,7 @@
 //! its first contact with disk k is a circle-circle crossing.
 
 use super::{Boundary, Contact, Grain};
-use crate::geom::{Pose, Sense, Vec2, disk_area_below, entering_root, v2};
+use crate::geom::{Pose, Sense, Vec2, disk_area_below, entering_root, v2, wrap_angle};
 use std::f64::consts::{PI, TAU};
 
 /// A disk of radius `r` (diameters) at a pose; its orientation is kept only for drawing.
@@ -43,7 +43,7 @@ impl Grain for Disk {
     }
 
     fn set_pose(&mut self, pose: Pose) {
-        self.pose = Pose::new(pose.x, pose.y, pose.angle.rem_euclid(TAU));
+        self.pose = Pose::new(pose.x, pose.y, wrap_angle(pose.angle, TAU));
     }
 
     fn radius(&self) -> f64 {

@@ -7,7 +7,7 @@
 //! the polygon. The pair kernels are in [`crate::kernels::polygon`].
 
 use super::{Boundary, Contact, Grain};
-use crate::geom::{Pose, Sense, Vec2, polygon_area_in_band, v2};
+use crate::geom::{Pose, Sense, Vec2, polygon_area_in_band, v2, wrap_angle};
 use crate::kernels::polygon as k;
 use std::f64::consts::TAU;
 use std::sync::Arc;
@@ -116,7 +116,7 @@ impl Grain for Polygon {
 
     fn set_pose(&mut self, pose: Pose) {
         let sym = TAU / self.kind.n as f64;
-        self.pose = Pose::new(pose.x, pose.y, pose.angle.rem_euclid(sym));
+        self.pose = Pose::new(pose.x, pose.y, wrap_angle(pose.angle, sym));
         let c = self.pose.centre();
         // Bitwise: 0 and -0 have sines of different signs.
         let turned = self.trig.0.to_bits() != self.pose.angle.to_bits();
