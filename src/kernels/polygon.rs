@@ -61,18 +61,35 @@ impl Shape<'_> {
         (a, b, self.n[k])
     }
 
-    /// Signed distance from `p` to the polygon of `N` sides (see [`Shape::sides`]): negative
-    /// inside (exact), positive outside (exact when at most `limit`, otherwise some value
-    /// above `limit`).
+    /// True when `p` lies within `tol` of the polygon of `N` sides (see [`Shape::sides`]):
+    /// inside, or outside with a distance of at most `tol` to its boundary.
+    ///
+    /// The largest edge separation `s` bounds the distance from below and decides most
+    /// points. For `0 < s <= tol`, when `p` projects onto that edge's segment the distance is
+    /// `s` (the edge's Voronoi region), and with `s` more than [`WITHIN_SLACK`] below `tol`
+    /// the answer is yes; otherwise the least distance to the edges decides. Either way the
+    /// answer is that of the least distance, the rounding of both being far below the slack.
     #[inline(always)]
-    fn signed_distance<const N: usize>(&self, p: Vec2, limit: f64) -> f64 {
-        let mut s = f64::NEG_INFINITY;
+    fn within<const N: usize>(&self, p: Vec2, tol: f64) -> bool {
+        let (mut s, mut ks) = (f64::NEG_INFINITY, 0);
         for k in 0..self.sides::<N>() {
             let (a, _, n) = self.edge_of::<N>(k);
-            s = s.max(n.dot(&(p - a)));
+            let v = n.dot(&(p - a));
+            if v > s {
+                (s, ks) = (v, k);
+            }
         }
-        if s <= 0.0 || s > limit {
-            return s;
+        if s <= 0.0 {
+            return true;
+        }
+        if s > tol {
+            return false;
+        }
+        let (a, b, _) = self.edge_of::<N>(ks);
+        let ab = b - a;
+        let t = (p - a).dot(&ab);
+        if s < tol - WITHIN_SLACK && t >= 0.0 && t <= ab.norm_squared() {
+            return true;
         }
         (0..self.sides::<N>())
             .map(|k| {
@@ -80,8 +97,14 @@ impl Shape<'_> {
                 point_segment_distance(p, a, b)
             })
             .fold(f64::INFINITY, f64::min)
+            <= tol
     }
 }
+
+/// How far below the tolerance (diameters) an edge separation must lie for
+/// [`Shape::within`] to take it as the distance: far above the rounding of either (about
+/// 1e-14 at coordinates of 100 diameters).
+const WITHIN_SLACK: f64 = 1e-12;
 
 /// The common number of sides of two polygons when it is one of the commonest (3 to 6), else
 /// 0: the const argument under which the kernels run for that pair.
@@ -411,7 +434,7 @@ fn contact_at<const N: usize>(a: &Shape, b: &Shape, tol: f64, g: f64, m: Vec2) -
             if (w - q.c).norm() > q.r + tol {
                 continue;
             }
-            if q.signed_distance::<N>(w, tol) <= tol {
+            if q.within::<N>(w, tol) {
                 found = true;
                 let s = t.dot(&w);
                 if s < lo.0 {
@@ -849,6 +872,70 @@ mod tests {
     use crate::geom::Pose;
     use crate::grain::{Grain, Polygon, PolygonKind};
     use rand::{RngExt, SeedableRng};
+
+    /// `within` answers as the largest edge separation and then the least distance to the
+    /// edges do (the answer the kernels always gave), for points inside, on and
+    /// near edges and vertices, and at the tolerance itself (where the shortcut must not
+    /// decide), with pentagons far from the origin (larger rounding).
+    #[test]
+    fn within_decides_as_the_least_distance() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let tol = 1e-9;
+        for n in [3u32, 5, 6, 12] {
+            let kind = PolygonKind::new(n).unwrap();
+            for case in 0..4000 {
+                let c = v2(rng.random_range(0.0..60.0), rng.random_range(0.0..60.0));
+                let p = Polygon::make(&kind, 0.5, Pose::new(c.x, c.y, rng.random_range(0.0..7.0)));
+                let sh = p.shape();
+                let k = rng.random_range(0..n as usize);
+                let (a, b, nk) = sh.edge(k);
+                // A point on edge k (or at its end), pushed out along its normal or along
+                // the outward bisector at the vertex.
+                let along = match case % 4 {
+                    0 => 0.0,
+                    1 => 1.0,
+                    _ => rng.random_range(0.0..1.0),
+                };
+                let on = a + (b - a) * along;
+                let out = if case % 8 < 2 {
+                    (a - c).normalize()
+                } else {
+                    nk
+                };
+                let off = match case % 5 {
+                    0 => tol,
+                    1 => tol * (1.0 + 1e-6),
+                    2 => tol * (1.0 - 1e-6),
+                    3 => -rng.random_range(0.0..0.1),
+                    _ => rng.random_range(0.0..2.0 * tol),
+                };
+                let q = on + out * off;
+                let least = (0..sh.n())
+                    .map(|j| {
+                        let (e0, e1, _) = sh.edge(j);
+                        point_segment_distance(q, e0, e1)
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                let max_sep = (0..sh.n())
+                    .map(|j| {
+                        let (e0, _, m) = sh.edge(j);
+                        m.dot(&(q - e0))
+                    })
+                    .fold(f64::NEG_INFINITY, f64::max);
+                // Past the tolerance by the largest separation, the point is out, whatever
+                // the rounding of the distances says.
+                let want = max_sep <= 0.0 || max_sep <= tol && least <= tol;
+                assert_eq!(
+                    sh.within::<0>(q, tol),
+                    want,
+                    "n {n}, case {case}, point {q:?}"
+                );
+                if n == 5 {
+                    assert_eq!(sh.within::<5>(q, tol), want, "n 5 specialised, case {case}");
+                }
+            }
+        }
+    }
 
     /// The bounded separating-axis test gives the walk's result: the same separation, axis
     /// and witness (also between two vertices at the same distance from an edge's line, as
