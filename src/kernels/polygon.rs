@@ -181,6 +181,11 @@ fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, W
         }
     }
     let floor = floor - CULL_SLACK;
+    // A lower bound already above `stop`: some separation above it.
+    if floor > stop {
+        let z = Vec2::zeros();
+        return (floor, v2(0.0, 1.0), (z, z, z));
+    }
     // The best separation so far, and where: pass (0: edges of B), edge, vertex of the other.
     let mut best = (f64::NEG_INFINITY, usize::MAX, 0, 0);
     let pairs = [(b, a), (a, b)];
