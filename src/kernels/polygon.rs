@@ -562,15 +562,15 @@ fn cast_of<const N: usize>(a: &Shape, b: &Shape, dir: Vec2, max: f64, tol: f64) 
     // P = B with d = -dir in A's frame).
     for (p, q, d) in [(a, b, dir), (b, a, -dir)] {
         // Only vertices whose ray passes within the circumcircle of Q can hit it (a mask
-        // for up to 128 vertices; larger polygons test every vertex).
+        // for up to 64 vertices, one machine word; larger polygons test every vertex).
         let pv = &p.v[..p.sides::<N>()];
-        let cull = pv.len() <= 128;
-        let mut mask: u128 = 0;
+        let cull = pv.len() <= 64;
+        let mut mask: u64 = 0;
         if cull {
             for (i, &w) in pv.iter().enumerate() {
                 let rel = q.c - w;
                 if cross(d, rel).abs() <= q.r + tol && d.dot(&rel) >= -(q.r + tol) {
-                    mask |= 1u128 << i;
+                    mask |= 1u64 << i;
                 }
             }
             if mask == 0 {
@@ -584,7 +584,7 @@ fn cast_of<const N: usize>(a: &Shape, b: &Shape, dir: Vec2, max: f64, tol: f64) 
                 continue;
             }
             for (vi, &w) in pv.iter().enumerate() {
-                if cull && mask & (1u128 << vi) == 0 {
+                if cull && mask & (1u64 << vi) == 0 {
                     continue;
                 }
                 let d0 = n.dot(&(w - e0));
