@@ -128,8 +128,8 @@ impl Grid {
         let r1 = self.row(y1).min(rows_here - 1);
         for r in r0..=r1 {
             let base = r * self.cols;
-            for c in c0..=c1 {
-                for &j in &self.cells[base + c] {
+            for cell in &self.cells[base + c0..=base + c1] {
+                for &j in cell.iter() {
                     f(j as usize);
                 }
             }
