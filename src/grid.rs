@@ -15,6 +15,8 @@ type Cell = SmallVec<[u32; 4]>;
 pub struct Grid {
     cell: f64,
     cols: usize,
+    /// The last column's index, as the cell queries clamp to it.
+    last_col: i32,
     /// Rows held: `cells.len() / cols` (kept, not divided out at every query).
     rows: usize,
     cells: Vec<Cell>,
@@ -29,6 +31,7 @@ impl Grid {
         Grid {
             cell,
             cols,
+            last_col: (cols - 1).min(i32::MAX as usize) as i32,
             rows: 0,
             cells: Vec::new(),
             stamps: Vec::new(),
@@ -40,18 +43,20 @@ impl Grid {
         self.cell
     }
 
-    // Casting a float to usize truncates towards zero and saturates (negative and NaN
-    // give 0): the floor for the non-negative values that matter, without a libm call.
+    // Casting a float to an integer truncates towards zero and saturates (NaN gives 0):
+    // the floor for the non-negative values that matter, without a libm call. Through i32,
+    // whose conversion takes fewer instructions than usize's; the clamps give the same
+    // cells (negative quotients the first, huge ones the last).
     #[inline]
     fn col(&self, x: f64) -> usize {
-        ((x / self.cell) as usize).min(self.cols - 1)
+        ((x / self.cell) as i32).clamp(0, self.last_col) as usize
     }
 
     #[inline]
     fn row(&self, y: f64) -> usize {
         let r = y / self.cell;
         if r.is_finite() && r >= 1.0 {
-            (r as usize).min(1 << 24)
+            (r as i32).min(1 << 24) as usize
         } else {
             0
         }
@@ -143,5 +148,47 @@ impl Grid {
         self.cells
             .get(self.index(x, y))
             .is_some_and(|c| c.contains(&(id as u32)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cell indices are those of the quotient cast to usize (the grid's first
+    /// definition), for negative, tiny, integral, huge and non-finite coordinates.
+    #[test]
+    fn cells_are_the_quotients_floors() {
+        let g = Grid::new(40.0, 1.05 + 2e-9);
+        let old_col = |x: f64| ((x / g.cell) as usize).min(g.cols - 1);
+        let old_row = |y: f64| {
+            let r = y / g.cell;
+            if r.is_finite() && r >= 1.0 {
+                (r as usize).min(1 << 24)
+            } else {
+                0
+            }
+        };
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            -1e-300,
+            -0.5,
+            -3e9,
+            1e-300,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e300,
+            3e9 * g.cell,
+        ];
+        for k in 0..60 {
+            let at = k as f64 * g.cell;
+            xs.extend([at, f64::from_bits(at.to_bits().saturating_sub(1)), at + 0.3]);
+        }
+        for x in xs {
+            assert_eq!(g.col(x), old_col(x), "column of {x}");
+            assert_eq!(g.row(x), old_row(x), "row of {x}");
+        }
     }
 }
