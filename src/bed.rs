@@ -15,6 +15,7 @@ use crate::geom::{Pose, Sense, Vec2, perp, v2};
 use crate::grain::{Boundary, Contact, ContactPoints, Grain};
 use crate::grid::Grid;
 use crate::shape::ShapeSpec;
+use smallvec::{SmallVec, smallvec};
 use std::f64::consts::{FRAC_PI_2, TAU};
 
 /// Fraction of the contact tolerance by which a move stops short of its time of impact, so
@@ -30,6 +31,10 @@ const PROBE_MOVE: f64 = 1e-12;
 
 /// Cap on the moves one grain may make in one sequential settle.
 pub const MAX_SETTLE_MOVES: usize = 200_000;
+
+/// The owners of a resting grain's support points (at most two: one on each side of its
+/// centre, or one face or point under it), kept inline.
+pub type Supports = SmallVec<[Owner; 2]>;
 
 /// A body a grain can touch or rest on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -85,7 +90,7 @@ pub struct Bed<G: Grain> {
     pub kind: G::Kind,
     grains: Vec<G>,
     fixed: Vec<bool>,
-    supports: Vec<Vec<Owner>>,
+    supports: Vec<Supports>,
     width: f64,
     tol: f64,
     grid: Grid,
@@ -143,7 +148,7 @@ impl<G: Grain> Bed<G> {
         self.grid.insert(id, p.x, p.y);
         self.grains.push(g);
         self.fixed.push(fixed);
-        self.supports.push(Vec::new());
+        self.supports.push(Supports::new());
         self.clock += 1;
         self.moved_at.push(self.clock);
         self.contacts_at.push(0);
@@ -201,7 +206,7 @@ impl<G: Grain> Bed<G> {
 
     /// Replaces the recorded supports of grain `i` (used when loading a snapshot).
     pub fn set_supports(&mut self, i: usize, s: Vec<Owner>) {
-        self.supports[i] = s;
+        self.supports[i] = Supports::from_vec(s);
     }
 
     /// Moves grain `i` to `pose`, keeping the neighbour grid current.
@@ -489,7 +494,7 @@ impl<G: Grain> Bed<G> {
         self.supports[i].clear();
         // Pivot candidates: constraining contacts other than walls, lowest first. A face
         // contact pivots about its end nearest the centre's x.
-        let mut pivots: Vec<(f64, Owner, Vec2)> = contacts
+        let mut pivots: SmallVec<[(f64, Owner, Vec2); 4]> = contacts
             .iter()
             .filter(|(o, ct)| !matches!(o, Owner::Left | Owner::Right) && ct.constrains())
             .map(|(o, ct)| {
@@ -507,15 +512,15 @@ impl<G: Grain> Bed<G> {
             })
             .collect();
         pivots.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut wedge: Option<Vec<Owner>> = None;
+        let mut wedge: Option<Supports> = None;
         for &(_, owner, q) in &pivots {
             match self.roll(i, owner, q, contacts, limit) {
                 Ok(arc) => return Ok(Step::Rolled(arc)),
                 Err(blocker) => {
                     if wedge.is_none() {
                         wedge = Some(match blocker {
-                            Some(b) if b != owner => vec![owner, b],
-                            _ => vec![owner],
+                            Some(b) if b != owner => smallvec![owner, b],
+                            _ => smallvec![owner],
                         });
                     }
                 }
@@ -796,7 +801,7 @@ fn stop_short(t: f64, margin: f64) -> f64 {
 /// one lies left of `cx` and one right of it, or one lies within `tol` of `cx` on a
 /// constraining contact. On each side the point nearest `cx` is chosen, constraining contacts
 /// first; a face spanning `cx` gives a single support.
-pub fn straddling_supports(cx: f64, contacts: &[(Owner, Contact)], tol: f64) -> Option<Vec<Owner>> {
+pub fn straddling_supports(cx: f64, contacts: &[(Owner, Contact)], tol: f64) -> Option<Supports> {
     // (not constraining, distance from cx, owner) for each side.
     let mut left: Option<(bool, f64, Owner)> = None;
     let mut right: Option<(bool, f64, Owner)> = None;
@@ -832,15 +837,15 @@ pub fn straddling_supports(cx: f64, contacts: &[(Owner, Contact)], tol: f64) -> 
         (Some(l), Some(r), _) => {
             // At least one side must hold the grain up.
             if l.0 && r.0 {
-                return middle.map(|m| vec![m]);
+                return middle.map(|m| smallvec![m]);
             }
             Some(if l.2 == r.2 {
-                vec![l.2]
+                smallvec![l.2]
             } else {
-                vec![l.2, r.2]
+                smallvec![l.2, r.2]
             })
         }
-        (_, _, Some(m)) => Some(vec![m]),
+        (_, _, Some(m)) => Some(smallvec![m]),
         _ => None,
     }
 }
