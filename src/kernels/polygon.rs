@@ -68,7 +68,8 @@ impl Shape<'_> {
     /// points. For `0 < s <= tol`, when `p` projects onto that edge's segment the distance is
     /// `s` (the edge's Voronoi region), and with `s` more than [`WITHIN_SLACK`] below `tol`
     /// the answer is yes; otherwise the least distance to the edges decides. Either way the
-    /// answer is that of the least distance, the rounding of both being far below the slack.
+    /// answer is the rule's the kernels always followed (out when `s > tol`, else the least
+    /// distance decides), the rounding of both being far below the slack.
     #[inline(always)]
     fn within<const N: usize>(&self, p: Vec2, tol: f64) -> bool {
         let (mut s, mut ks) = (f64::NEG_INFINITY, 0);
@@ -142,8 +143,9 @@ pub fn sat(a: &Shape, b: &Shape) -> (f64, Vec2) {
 /// separation, and the vertex of the other polygon nearest that edge's line.
 type Witness = (Vec2, Vec2, Vec2);
 
-/// [`sat`] with its witness; returns early, with some separation above `stop`, once one is
-/// found.
+/// [`sat`] with its witness; returns early, with some separation above `stop` (or a lower
+/// bound on the largest one, from the centres and radii, when that is above `stop`), once
+/// one is found.
 fn sat_features(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
     // The commonest orders get code for their own number of sides, as `by_sides!` gives the
     // other kernels; matched here on both orders at once, which the separating-axis test's
@@ -405,7 +407,7 @@ pub fn contact(a: &Shape, b: &Shape, tol: f64) -> Option<Contact> {
 
 /// [`contact`], with a lower bound on the gap: the circumcircles' distance when they are
 /// apart, else the largest separation along the edge normals when it is at most `skin`
-/// (the exact gap when they touch), else some separation above `skin`. The contact is
+/// (the exact gap when they touch), else some lower bound above `skin`. The contact is
 /// [`contact`]'s (the same decisions in the same operations).
 pub fn contact_bounded(a: &Shape, b: &Shape, tol: f64, skin: f64) -> (Option<Contact>, f64) {
     let dist = (a.c - b.c).norm();
