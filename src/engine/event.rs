@@ -510,25 +510,21 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             awake.clear();
             let mut moved_any = falling > 0;
             loop {
-                let (key, i) = match (order.get(next), queue.peek()) {
-                    (Some(&a), Some(&Reverse(b))) if b < a => {
-                        queue.pop();
-                        b
-                    }
-                    (Some(&a), _) => {
-                        next += 1;
-                        a
-                    }
-                    (None, Some(&Reverse(b))) => {
-                        queue.pop();
-                        b
-                    }
-                    (None, None) => break,
+                // The lower of the two heads.
+                let from_queue = queue
+                    .peek()
+                    .is_some_and(|Reverse(b)| order.get(next).is_none_or(|a| b < a));
+                let (key, i) = if from_queue {
+                    queue.pop().expect("peeked").0
+                } else if let Some(&a) = order.get(next) {
+                    next += 1;
+                    a
+                } else {
+                    break;
                 };
                 let i = i as usize;
-                if visited[i] == s {
-                    continue;
-                }
+                // `queued` lets each grain into the sweep's order once.
+                debug_assert!(visited[i] != s, "grain {i} visited twice in sweep {s}");
                 visited[i] = s;
                 now += 1;
                 let old = bed.grain(i).pose();
