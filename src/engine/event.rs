@@ -51,6 +51,11 @@
 //!   query instead of a test, and its line serves the following sweeps while the other
 //!   grain stays put and this one keeps falling. Most grains refused by the group fall
 //!   freely past resting ones, and are spared their tests this way.
+//!   A member falls `delta` at every sweep, so its streak goes on through the group and a
+//!   grain leaving it is in lockstep with the members that leave with it (without this,
+//!   about 950 of the 5800 tests of a steady pentagon tap at A = 1.5, each a full fall).
+//!   Grains joining before the first sweep, never tested, count as tested at one clock
+//!   reading before the first visit: their test in the first sweep would be a full fall.
 //!
 //! Visited grains are visited in the reference's order (centre height at the sweep's start,
 //! then id), and each visit calls the same [`Bed::step`]. The result equals the reference
@@ -416,7 +421,6 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 group.grid.remove(i, pose.x, group.frame_y[i]);
                 group.members -= 1;
                 bed.attach(i, pose);
-                streak[i] = NEVER;
                 state[i] = State::Awake;
                 awake.push(i);
                 // Above the ceiling: raise it, and reschedule every member by the new one.
@@ -723,6 +727,12 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 }
             }
         }
+        // Grains joining before the first sweep were not tested, but their test in it would
+        // give a full fall (that is what joining says): a virtual test at one clock reading,
+        // before every visit of the first sweep, from which their streaks begin.
+        if s == 0 {
+            now += 1;
+        }
         for &i in &candidates {
             is_candidate[i] = false;
             if rejected[i] {
@@ -739,6 +749,10 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 continue;
             }
             rejections[i] = 0;
+            if s == 0 {
+                streak[i] = now;
+                tested_at[i] = now;
+            }
             let pose = bed.grain(i).pose();
             bed.detach(i);
             state[i] = State::Falling;
