@@ -415,6 +415,18 @@ impl<G: Grain> Bed<G> {
         })
     }
 
+    /// True when grain `j` takes no part in a fall of grain `i` by `limit`: [`Bed::step`]'s
+    /// own tests for the pair find no contact that constrains grain `i` and no impact.
+    pub fn fall_clear(&self, i: usize, j: usize, limit: f64) -> bool {
+        let (g, o) = (&self.grains[i], &self.grains[j]);
+        if let (Some(c), _) = g.contact_bounded(o, self.tol)
+            && c.constrains()
+        {
+            return false;
+        }
+        g.cast(o, v2(0.0, -1.0), limit, self.tol).is_none()
+    }
+
     /// Number of grains touching grain `i` (walls and the floor not counted; a face contact
     /// counts once).
     pub fn grain_contact_count(&mut self, i: usize) -> usize {

@@ -51,6 +51,10 @@
 //!   query instead of a test, and its line serves the following sweeps while the other
 //!   grain stays put and this one keeps falling. Most grains refused by the group fall
 //!   freely past resting ones, and are spared their tests this way.
+//!   A resting grain that rests on it (a stable grain whose side it slides down, about
+//!   500 tests per steady pentagon tap at A = 1.5) does not count either when the test's
+//!   own part for the pair ([`Bed::fall_clear`]) finds no constraining contact and no
+//!   impact; that grain is then told of the move, as after a test.
 //!   A member falls `delta` at every sweep, so its streak goes on through the group and a
 //!   grain leaving it is in lockstep with the members that leave with it (without this,
 //!   about 950 of the 5800 tests of a steady pentagon tap at A = 1.5, each a full fall).
@@ -537,27 +541,31 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 // delta at every visit since its last test, its surroundings are those of that
                 // test translated, and so is the result. Grains out of reach do not count, nor
                 // grains its fall by delta cannot bring within the tolerance (the gap stays
-                // above its tangent line), unless resting on it.
+                // above its tangent line), unless resting on it. Nor do grains for which the
+                // test's own part for the pair finds no contact that constrains it and no
+                // impact in the fall (grains it slides past, or that rest on it: those are
+                // then told of its move, as after a test).
                 let t0 = tested_at[i];
-                if streak[i] <= t0
+                let mut carries = false;
+                let lockstep = streak[i] <= t0
                     && bed.circle_region_all(i, delta, out_of_reach, |j| {
-                        streak[j] <= t0
-                            || bed.circle_gap(i, j) > out_of_reach
-                            || !rest_touch[j].contains(&(i as u32))
-                                && tangent_clear(bed, i, j, &mut tangents[i], streak[i], delta)
-                    })
-                {
+                        if streak[j] <= t0 || bed.circle_gap(i, j) > out_of_reach {
+                            return true;
+                        }
+                        if !rest_touch[j].contains(&(i as u32)) {
+                            return tangent_clear(bed, i, j, &mut tangents[i], streak[i], delta);
+                        }
+                        let clear = bed.fall_clear(i, j, delta);
+                        carries |= clear;
+                        clear
+                    });
+                let step = if lockstep {
                     bed.set_pose(i, old.translated(v2(0.0, -delta)));
-                    moved_any = true;
-                    moves += 1;
-                    next_awake.push(i);
-                    if s >= retry[i] && m.could_join(clear[i], evaluated[i], s) {
-                        candidates.push(i);
-                    }
-                    continue;
-                }
-                tested_at[i] = now;
-                let step = bed.step(i, Some(delta))?;
+                    Step::Fell(delta)
+                } else {
+                    tested_at[i] = now;
+                    bed.step(i, Some(delta))?
+                };
                 if step == Step::Fell(delta) {
                     if streak[i] == NEVER {
                         streak[i] = now;
@@ -609,7 +617,11 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                         }
                         // Resting grains it touched before or touches now: their test depends
                         // on their contacts alone. Visited later in this sweep if they come
-                        // after it in the order, else in the next.
+                        // after it in the order, else in the next. (After a move in lockstep,
+                        // none but those resting on it: it touches nothing new.)
+                        if lockstep && !carries {
+                            continue;
+                        }
                         // One query covers the grains around both places, each once.
                         let new = bed.grain(i).pose();
                         let h = bed.cell();
