@@ -873,7 +873,12 @@ fn member_check<G: Grain>(
     let low = pose.y - bed.grain(i).radius();
     let above = low - ceiling;
     let mut sweeps = (m.search.max(above) - m.keep) / m.approach;
-    bed.near_circles(i, pose.centre(), m.search, bounds);
+    if above >= m.search {
+        // Everything outside the group lies under the ceiling: nothing within the search.
+        bounds.clear();
+    } else {
+        bed.near_circles(i, pose.centre(), m.search, bounds);
+    }
     // The floor's gap is at least the circumcircle's (and at most the ceiling's height).
     let floor = if bounds.is_empty() && low >= m.search {
         low
