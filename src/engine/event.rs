@@ -24,15 +24,17 @@
 //!   grain or the floor, a member's gap shrinks at most at the rate `delta u_y` its
 //!   direction `u` gives (the gap is convex along the fall), so a member falling beside a
 //!   resting grain keeps its clearance; from a moving grain, at most at that rate plus
-//!   `reach delta`. It is checked again when the first of these could have brought a gap
+//!   `reach delta`, unless that grain fell a full `delta` at its last visit: it is taken to
+//!   fall with the member (their gap stays) until it does anything else, which reschedules
+//!   the members near it. It is checked again when the first of these could have brought a gap
 //!   below [`Margins::keep`]; anything beyond its search radius counts as approaching at
 //!   `(1 + reach) delta`, and is at least the member's height above a *ceiling* over
 //!   everything outside the group away. The ceiling rises by `reach delta` per sweep (no
 //!   point outside the group rises faster), comes down every 32 sweeps to 1 diameter above
 //!   the highest grain outside the group, and a member leaving above it raises it and
 //!   reschedules every member: members high above the landing front sleep long. When a member
-//!   leaves, or a resting grain starts moving, the members near it are rescheduled by their
-//!   distance to it.
+//!   leaves, a resting grain starts moving or a moving one stops falling a full `delta`, the
+//!   members near it are rescheduled by their distance to it.
 //! - A member whose clearance has dropped below [`Margins::keep`] leaves the group at the
 //!   start of a sweep and is visited by the reference rules from then on. Below that margin
 //!   nothing in the group can meet any move a visited grain makes in one sweep, so hiding
@@ -409,8 +411,18 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     continue;
                 }
                 let pose = group.pose_at(i, s, delta);
-                let (clear, sleep) =
-                    member_check(bed, i, pose, &m, ceiling.at(s), &mut bounds, &state);
+                let (clear, sleep) = member_check(
+                    bed,
+                    i,
+                    pose,
+                    &m,
+                    ceiling.at(s),
+                    &mut bounds,
+                    Outside {
+                        state: &state,
+                        streak: &streak,
+                    },
+                );
                 // A scheduled member had at least `keep` at the last sweep's start, and nothing
                 // moves faster. (One checked because a neighbour left may touch it.)
                 debug_assert!(
@@ -491,8 +503,18 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     );
                     // No later than a check now would schedule it: the sleeps' bounds only
                     // loosen as the sweeps pass, unless something reschedules the member.
-                    let (_, fresh) =
-                        member_check(bed, i, pose, &m, ceiling.at(s), &mut bounds, &state);
+                    let (_, fresh) = member_check(
+                        bed,
+                        i,
+                        pose,
+                        &m,
+                        ceiling.at(s),
+                        &mut bounds,
+                        Outside {
+                            state: &state,
+                            streak: &streak,
+                        },
+                    );
                     let fresh = fresh.expect("a member within the margin was not checked");
                     assert!(
                         group.wake[i] <= s + fresh,
@@ -566,12 +588,36 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     tested_at[i] = now;
                     bed.step(i, Some(delta))?
                 };
+                // Members near a grain that moves in other ways than they do (a resting grain
+                // that starts moving, or one that stops falling a full delta, which members
+                // take to fall with them) must expect it to approach at `approach` from the
+                // next sweep on.
+                let moved = matches!(step, Step::Fell(_) | Step::Rolled(_));
+                let broke = streak[i] != NEVER && step != Step::Fell(delta);
                 if step == Step::Fell(delta) {
                     if streak[i] == NEVER {
                         streak[i] = now;
                     }
                 } else {
                     streak[i] = NEVER;
+                }
+                if (was_resting && moved) || broke {
+                    // Its frame position; members may have fallen this sweep already
+                    // (delta), and both move until the sweep ends (approach).
+                    let fy = old.y + delta * s as f64;
+                    group.near(bed, i, old.x, fy, &m, &mut touched);
+                    for &(j, d) in &touched {
+                        // Its clearance at the next sweep's start is at least d.
+                        let d = d - delta - m.approach;
+                        let at = if d < m.keep {
+                            s + 1
+                        } else {
+                            s + 1 + m.sleep(d, d)
+                        };
+                        if at < group.wake[j] {
+                            group.schedule(j, at);
+                        }
+                    }
                 }
                 match step {
                     Step::Rest | Step::Wedged => {
@@ -594,26 +640,6 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                             && m.could_join(clear[i], evaluated[i], s)
                         {
                             candidates.push(i);
-                        }
-                        // Members near a resting grain that starts moving must expect it to
-                        // approach at `approach` from the next sweep on.
-                        if was_resting {
-                            // Its frame position; members may have fallen this sweep already
-                            // (delta), and both move until the sweep ends (approach).
-                            let fy = old.y + delta * s as f64;
-                            group.near(bed, i, old.x, fy, &m, &mut touched);
-                            for &(j, d) in &touched {
-                                // Its clearance at the next sweep's start is at least d.
-                                let d = d - delta - m.approach;
-                                let at = if d < m.keep {
-                                    s + 1
-                                } else {
-                                    s + 1 + m.sleep(d, d)
-                                };
-                                if at < group.wake[j] {
-                                    group.schedule(j, at);
-                                }
-                            }
                         }
                         // Resting grains it touched before or touches now: their test depends
                         // on their contacts alone. Visited later in this sweep if they come
@@ -840,6 +866,14 @@ fn tangent_clear<G: Grain>(
     clear(&t)
 }
 
+/// How the grains outside the group move, for a member's check: their states, and the
+/// visit since which each has fallen a full delta at every visit (`NEVER`: it has not).
+#[derive(Clone, Copy)]
+struct Outside<'a> {
+    state: &'a [State],
+    streak: &'a [u64],
+}
+
 /// A member's check: its clearance to everything outside the group (at most `m.search`),
 /// and the sweeps after which it must be checked again (`None`: it must leave, its
 /// clearance is below `m.keep`).
@@ -857,6 +891,7 @@ fn tangent_clear<G: Grain>(
 ///
 /// The member's pose in the bed is set to `pose` only when something is within the search
 /// radius (its circumcircle tells the rest).
+#[inline(never)]
 fn member_check<G: Grain>(
     bed: &mut Bed<G>,
     i: usize,
@@ -864,7 +899,7 @@ fn member_check<G: Grain>(
     m: &Margins,
     ceiling: f64,
     bounds: &mut Vec<(f64, u32)>,
-    state: &[State],
+    outside: Outside,
 ) -> (f64, Option<u64>) {
     let d = m.delta;
     // Anything beyond the search radius may approach at `approach` per sweep, and is at
@@ -890,8 +925,17 @@ fn member_check<G: Grain>(
     sweeps = sweeps.min((floor - m.keep) / d);
     for &(lb, j) in bounds.iter() {
         let j = j as usize;
-        let moving = state[j] == State::Awake;
-        let fastest = if moving { m.approach } else { d };
+        // A moving grain that fell a full delta at its last visit falls with the member
+        // until it does otherwise, which reschedules the member: their gap stays.
+        let with = outside.state[j] == State::Awake && outside.streak[j] != NEVER;
+        let moving = outside.state[j] == State::Awake && !with;
+        let fastest = if with {
+            0.0
+        } else if moving {
+            m.approach
+        } else {
+            d
+        };
         // Its gap, at least lb, approaches at most at `fastest`: it can neither make the
         // member leave nor shorten its sleep.
         if lb >= m.keep && (lb - m.keep) / fastest >= sweeps {
@@ -902,7 +946,11 @@ fn member_check<G: Grain>(
         // The member's own fall closes the gap at most at `d u_y` (it stays above the
         // tangent line of a convex function); the moving grain's points move at most
         // `approach - d` more.
-        let rate = d * u.y.max(0.0) + if moving { m.approach - d } else { 0.0 };
+        let rate = if with {
+            0.0
+        } else {
+            d * u.y.max(0.0) + if moving { m.approach - d } else { 0.0 }
+        };
         if rate > 0.0 {
             sweeps = sweeps.min((g - m.keep) / rate);
         }
