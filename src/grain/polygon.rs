@@ -71,8 +71,9 @@ pub struct Polygon {
     pose: Pose,
     verts: Vec<Vec2>,
     normals: Vec<Vec2>,
-    /// The orientation the normals were built for, and its sine and cosine (a translation
-    /// keeps them).
+    /// The vertices relative to the centre, and the orientation they and the normals were
+    /// built for with its sine and cosine (a translation keeps them all).
+    offsets: Vec<Vec2>,
     trig: (f64, f64, f64),
 }
 
@@ -100,6 +101,7 @@ impl Grain for Polygon {
             pose,
             verts: vec![Vec2::zeros(); kind.n as usize],
             normals: vec![Vec2::zeros(); kind.n as usize],
+            offsets: vec![Vec2::zeros(); kind.n as usize],
             trig: (f64::NAN, 0.0, 1.0),
         };
         p.set_pose(pose);
@@ -124,15 +126,18 @@ impl Grain for Polygon {
             let (s, co) = self.pose.angle.sin_cos();
             self.trig = (self.pose.angle, s, co);
         }
-        let (_, s, co) = self.trig;
-        let turn = |u: &Vec2| v2(co * u.x - s * u.y, s * u.x + co * u.y);
-        for (v, u) in self.verts.iter_mut().zip(self.kind.unit.iter()) {
-            *v = c + turn(u) * self.r;
-        }
         if turned {
+            let (_, s, co) = self.trig;
+            let turn = |u: &Vec2| v2(co * u.x - s * u.y, s * u.x + co * u.y);
+            for (o, u) in self.offsets.iter_mut().zip(self.kind.unit.iter()) {
+                *o = turn(u) * self.r;
+            }
             for (m, u) in self.normals.iter_mut().zip(self.kind.normals.iter()) {
                 *m = turn(u);
             }
+        }
+        for (v, o) in self.verts.iter_mut().zip(self.offsets.iter()) {
+            *v = c + *o;
         }
     }
 
