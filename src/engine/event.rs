@@ -889,9 +889,8 @@ struct Outside<'a> {
 /// least the member's height above `ceiling` (the [`Ceiling`] at this sweep) away. (A
 /// resting body that starts moving reschedules the members near it.)
 ///
-/// The member's pose in the bed is set to `pose` only when something is within the search
-/// radius (its circumcircle tells the rest).
-#[inline(never)]
+/// The member's pose in the bed is set to `pose` only when an exact gap is needed (its
+/// circumcircle tells the rest).
 fn member_check<G: Grain>(
     bed: &mut Bed<G>,
     i: usize,
@@ -914,11 +913,14 @@ fn member_check<G: Grain>(
     } else {
         bed.near_circles(i, pose.centre(), m.search, bounds);
     }
-    // The floor's gap is at least the circumcircle's (and at most the ceiling's height).
-    let floor = if bounds.is_empty() && low >= m.search {
+    // The floor's gap is at least the circumcircle's (and at most the ceiling's height); at
+    // the search radius or more it cannot shorten the sleep.
+    let mut posed = false;
+    let floor = if low >= m.search {
         low
     } else {
         bed.set_detached_pose(i, pose);
+        posed = true;
         -bed.grain(i).boundary_overlap(Boundary::Floor)
     };
     let mut clear = floor.min(m.search);
@@ -940,6 +942,10 @@ fn member_check<G: Grain>(
         // member leave nor shorten its sleep.
         if lb >= m.keep && (lb - m.keep) / fastest >= sweeps {
             continue;
+        }
+        if !posed {
+            bed.set_detached_pose(i, pose);
+            posed = true;
         }
         let (g, u) = bed.grain(i).gap_dir(bed.grain(j));
         clear = clear.min(g);
