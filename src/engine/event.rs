@@ -231,6 +231,10 @@ struct Group {
 /// ahead waits in its slot through the earlier turns. Most sleeps are shorter.
 const WHEEL: usize = 1024;
 
+/// Room made in each slot of the wheel at the start (entries): most slots never grow past
+/// it (a steady pentagon tap schedules about 12 000 checks).
+const WHEEL_SLOT: usize = 16;
+
 impl Group {
     fn schedule(&mut self, i: usize, at: u64) {
         self.wake[i] = at;
@@ -323,7 +327,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         since: vec![0; n],
         frame_y: vec![0.0; n],
         wake: vec![0; n],
-        wheel: vec![Vec::new(); WHEEL],
+        wheel: (0..WHEEL).map(|_| Vec::with_capacity(WHEEL_SLOT)).collect(),
         members: 0,
     };
     // The grains touching each resting grain when it was last tested (for a stable grain,
