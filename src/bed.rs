@@ -769,14 +769,8 @@ impl<G: Grain> Bed<G> {
         // A grain's circumradius is at most half a cell.
         let c = g.pose().centre();
         let h = g.radius() + 0.5 * self.grid.cell() + reach;
-        let mut ok = true;
         self.grid
-            .for_each_in(c.x - h, c.y - h, c.x + h, c.y + h, |j| {
-                if ok && j != i && !pred(j) {
-                    ok = false;
-                }
-            });
-        ok
+            .all_in(c.x - h, c.y - h, c.x + h, c.y + h, |j| j == i || pred(j))
     }
 
     /// True when the neighbour grid bins every grain in the cell of its centre.

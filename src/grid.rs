@@ -143,6 +143,36 @@ impl Grid {
 }
 
 impl Grid {
+    /// True when `pred` holds for every grain whose centre cell meets the rectangle (the
+    /// order of [`Grid::for_each_in`], stopping at the first that fails).
+    pub fn all_in(
+        &self,
+        x0: f64,
+        y0: f64,
+        x1: f64,
+        y1: f64,
+        mut pred: impl FnMut(usize) -> bool,
+    ) -> bool {
+        let rows_here = self.rows;
+        if rows_here == 0 || y1 < 0.0 && y1 < y0 {
+            return true;
+        }
+        let (c0, c1) = (self.col(x0), self.col(x1));
+        let r0 = self.row(y0);
+        let r1 = self.row(y1).min(rows_here - 1);
+        for r in r0..=r1 {
+            let base = r * self.cols;
+            for cell in &self.cells[base + c0..=base + c1] {
+                for &j in cell.iter() {
+                    if !pred(j as usize) {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+
     /// True when grain `id` is binned in the cell of centre `(x, y)` (a consistency check).
     pub fn holds(&self, id: usize, x: f64, y: f64) -> bool {
         self.cells
