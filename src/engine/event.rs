@@ -11,10 +11,12 @@
 //!   not considered again before the next sweep that is a multiple of 8, after a second
 //!   refusal in a row of 16, and so on up to 1024 (`MAX_BACKOFF`): near the landing front
 //!   it would be refused again, and joining later changes no result, only the cost
-//!   (multiples, so that touching grains come up together). Before the first sweep every
-//!   mobile grain is a candidate: a grain that clear of everything would fall a full `delta`
-//!   in it, so it joins at once and is never tested (at the steady state of 1000 pentagons
-//!   at A = 1.5, the first sweep's tests fall from 954 to 136).
+//!   (multiples, so that touching grains come up together). A member leaving the group
+//!   counts as refused once: it has just come within the margin of something outside.
+//!   Before the first sweep every mobile grain is a candidate: a grain that clear of
+//!   everything would fall a full `delta` in it, so it joins at once and is never tested
+//!   (at the steady state of 1000 pentagons at A = 1.5, the first sweep's tests fall from
+//!   954 to 136).
 //! - A group member's pose is only computed when it is checked: its centre is lowered by
 //!   `delta` once per sweep, by the same floating-point operation as the reference.
 //! - No point of a grain outside the group moves more than `reach delta` per sweep
@@ -203,6 +205,9 @@ enum State {
 /// A candidate rejected k times in a row is not evaluated again before the next sweep that is
 /// a multiple of `4 * 2^min(k, MAX_BACKOFF)` (8 after its first rejection, at most 1024).
 const MAX_BACKOFF: u32 = 8;
+
+/// The wait (sweeps) after a candidate's first refusal: 8.
+const BACKOFF_FIRST: u64 = 8;
 
 /// No visit: the grain is not falling in lockstep.
 const NEVER: u64 = u64::MAX;
@@ -415,7 +420,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     continue;
                 }
                 let pose = group.pose_at(i, s, delta);
-                let (clear, sleep) = member_check(
+                let (gap, sleep) = member_check(
                     bed,
                     i,
                     pose,
@@ -430,8 +435,8 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 // A scheduled member had at least `keep` at the last sweep's start, and nothing
                 // moves faster. (One checked because a neighbour left may touch it.)
                 debug_assert!(
-                    !scheduled || clear >= m.keep - m.approach - 1e-9,
-                    "member {i} was checked too late: clearance {clear} at sweep {s}"
+                    !scheduled || gap >= m.keep - m.approach - 1e-9,
+                    "member {i} was checked too late: clearance {gap} at sweep {s}"
                 );
                 if let Some(k) = sleep {
                     group.schedule(i, s + k);
@@ -443,6 +448,14 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 bed.attach(i, pose);
                 state[i] = State::Awake;
                 awake.push(i);
+                // It has just come within the margin of something outside the group (near
+                // the landing front): as a candidate it counts as refused once (joining later
+                // changes no result; evaluated at once, it was refused about 2200 times per
+                // steady pentagon tap).
+                clear[i] = gap;
+                evaluated[i] = s;
+                rejections[i] = 1;
+                retry[i] = (s / BACKOFF_FIRST + 1) * BACKOFF_FIRST;
                 // Above the ceiling: raise it, and reschedule every member by the new one.
                 let top = bed.grain(i).y_extent().1;
                 if top > ceiling.at(s) {
@@ -786,7 +799,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 rejections[i] = (rejections[i] + 1).min(MAX_BACKOFF);
                 // The next multiple of the wait: touching grains, which join together or
                 // not at all, come up together again however their waits differ.
-                let wait = 4 << rejections[i];
+                let wait = (BACKOFF_FIRST / 2) << rejections[i];
                 retry[i] = (s / wait + 1) * wait;
                 continue;
             }
