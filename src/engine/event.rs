@@ -12,7 +12,8 @@
 //!   refusal in a row of 16, and so on up to 1024 (`MAX_BACKOFF`): near the landing front
 //!   it would be refused again, and joining later changes no result, only the cost
 //!   (multiples, so that touching grains come up together). A member leaving the group
-//!   counts as refused once: it has just come within the margin of something outside.
+//!   counts as refused four times (64 sweeps): it has just come within the margin of
+//!   something outside.
 //!   Before the first sweep every mobile grain is a candidate: a grain that clear of
 //!   everything would fall a full `delta` in it, so it joins at once and is never tested
 //!   (at the steady state of 1000 pentagons at A = 1.5, the first sweep's tests fall from
@@ -208,6 +209,11 @@ const MAX_BACKOFF: u32 = 8;
 
 /// The wait (sweeps) after a candidate's first refusal: 8.
 const BACKOFF_FIRST: u64 = 8;
+
+/// The refusals in a row a member leaving the group counts as (4: it is not evaluated
+/// before the next multiple of 64 sweeps). At the steady state of 1000 pentagons at A = 1.5,
+/// 1, 2, 4 and 8 give 69.26, 68.77, 68.36 and 68.19 M instructions per tap.
+const LEAVER_REFUSALS: u32 = 4;
 
 /// No visit: the grain is not falling in lockstep.
 const NEVER: u64 = u64::MAX;
@@ -449,13 +455,14 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 state[i] = State::Awake;
                 awake.push(i);
                 // It has just come within the margin of something outside the group (near
-                // the landing front): as a candidate it counts as refused once (joining later
-                // changes no result; evaluated at once, it was refused about 2200 times per
-                // steady pentagon tap).
+                // the landing front): as a candidate it counts as refused `LEAVER_REFUSALS`
+                // times in a row (joining later changes no result; evaluated at once, it was
+                // refused about 2200 times per steady pentagon tap).
                 clear[i] = gap;
                 evaluated[i] = s;
-                rejections[i] = 1;
-                retry[i] = (s / BACKOFF_FIRST + 1) * BACKOFF_FIRST;
+                rejections[i] = LEAVER_REFUSALS;
+                let wait = (BACKOFF_FIRST / 2) << LEAVER_REFUSALS;
+                retry[i] = (s / wait + 1) * wait;
                 // Above the ceiling: raise it, and reschedule every member by the new one.
                 let top = bed.grain(i).y_extent().1;
                 if top > ceiling.at(s) {
