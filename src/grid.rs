@@ -5,21 +5,25 @@
 //! the bed grows upwards; centres below the floor or outside the walls are clamped into the
 //! edge cells.
 
-use smallvec::SmallVec;
-
-/// Ids of one cell, inline up to four (a dense bed holds one or two per cell).
-type Cell = SmallVec<[u32; 4]>;
-
 /// Grain ids binned by the cell of their centre.
+///
+/// Each row keeps its grains in one array, sorted by column and, within a cell, by id, with
+/// the offset of every cell's first grain: a query walks one contiguous run of ids per row
+/// (its loop's end is one branch per row, not one per cell, and mispredicted branches were
+/// a large part of a tap's time).
 #[derive(Clone, Debug)]
 pub struct Grid {
     cell: f64,
     cols: usize,
     /// The last column's index, as the cell queries clamp to it.
     last_col: i32,
-    /// Rows held: `cells.len() / cols` (kept, not divided out at every query).
+    /// Rows held (kept, not divided out at every query).
     rows: usize,
-    cells: Vec<Cell>,
+    /// Per row, its grains' ids in the canonical order (column, then id).
+    ids: Vec<Vec<u32>>,
+    /// Per row, `cols + 1` offsets into its ids: cell `(r, c)` holds
+    /// `ids[r][at[r (cols + 1) + c]..at[r (cols + 1) + c + 1]]`.
+    at: Vec<u32>,
     /// Per cell, the move clock of the last move into or out of it.
     stamps: Vec<u64>,
 }
@@ -33,7 +37,8 @@ impl Grid {
             cols,
             last_col: (cols - 1).min(i32::MAX as usize) as i32,
             rows: 0,
-            cells: Vec::new(),
+            ids: Vec::new(),
+            at: Vec::new(),
             stamps: Vec::new(),
         }
     }
@@ -67,28 +72,51 @@ impl Grid {
         self.row(y) * self.cols + self.col(x)
     }
 
+    /// The ids of cells `c0` to `c1` of row `r` (a row held), in the canonical order.
+    #[inline]
+    fn cells_of(&self, r: usize, c0: usize, c1: usize) -> &[u32] {
+        let base = r * (self.cols + 1);
+        &self.ids[r][self.at[base + c0] as usize..self.at[base + c1 + 1] as usize]
+    }
+
+    /// True when the centres `(x0, y0)` and `(x1, y1)` fall in the same cell.
+    pub fn same_cell(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> bool {
+        self.index(x0, y0) == self.index(x1, y1)
+    }
+
     /// Adds grain `id` with centre `(x, y)`.
     pub fn insert(&mut self, id: usize, x: f64, y: f64) {
-        let k = self.index(x, y);
-        if k >= self.cells.len() {
+        let (r, c) = (self.row(y), self.col(x));
+        if r >= self.rows {
             // Whole rows only.
-            self.rows = self.row(y) + 1;
-            self.cells.resize_with(self.rows * self.cols, Cell::new);
-            self.stamps.resize(self.cells.len(), 0);
+            self.rows = r + 1;
+            self.ids.resize_with(self.rows, Vec::new);
+            self.at.resize(self.rows * (self.cols + 1), 0);
+            self.stamps.resize(self.rows * self.cols, 0);
         }
         // Ids stay sorted within a cell: iteration order is canonical, whatever the history.
-        let cell = &mut self.cells[k];
-        let pos = cell.partition_point(|&j| j < id as u32);
-        cell.insert(pos, id as u32);
+        let base = r * (self.cols + 1);
+        let (lo, hi) = (self.at[base + c] as usize, self.at[base + c + 1] as usize);
+        let pos = lo + self.ids[r][lo..hi].partition_point(|&j| j < id as u32);
+        self.ids[r].insert(pos, id as u32);
+        for a in &mut self.at[base + c + 1..base + self.cols + 1] {
+            *a += 1;
+        }
     }
 
     /// Removes grain `id` whose centre was `(x, y)`.
     pub fn remove(&mut self, id: usize, x: f64, y: f64) {
-        let k = self.index(x, y);
-        if let Some(cell) = self.cells.get_mut(k)
-            && let Ok(pos) = cell.binary_search(&(id as u32))
-        {
-            cell.remove(pos);
+        let (r, c) = (self.row(y), self.col(x));
+        if r >= self.rows {
+            return;
+        }
+        let base = r * (self.cols + 1);
+        let (lo, hi) = (self.at[base + c] as usize, self.at[base + c + 1] as usize);
+        if let Ok(pos) = self.ids[r][lo..hi].binary_search(&(id as u32)) {
+            self.ids[r].remove(lo + pos);
+            for a in &mut self.at[base + c + 1..base + self.cols + 1] {
+                *a -= 1;
+            }
         }
     }
 
@@ -122,7 +150,8 @@ impl Grid {
         t
     }
 
-    /// Calls `f` with every grain whose centre cell meets the rectangle `[x0, x1] x [y0, y1]`.
+    /// Calls `f` with every grain whose centre cell meets the rectangle `[x0, x1] x [y0, y1]`
+    /// (rows upwards, then columns, then ids).
     pub fn for_each_in(&self, x0: f64, y0: f64, x1: f64, y1: f64, mut f: impl FnMut(usize)) {
         let rows_here = self.rows;
         if rows_here == 0 || y1 < 0.0 && y1 < y0 {
@@ -132,17 +161,12 @@ impl Grid {
         let r0 = self.row(y0);
         let r1 = self.row(y1).min(rows_here - 1);
         for r in r0..=r1 {
-            let base = r * self.cols;
-            for cell in &self.cells[base + c0..=base + c1] {
-                for &j in cell.iter() {
-                    f(j as usize);
-                }
+            for &j in self.cells_of(r, c0, c1) {
+                f(j as usize);
             }
         }
     }
-}
 
-impl Grid {
     /// True when `pred` holds for every grain whose centre cell meets the rectangle (the
     /// order of [`Grid::for_each_in`], stopping at the first that fails).
     pub fn all_in(
@@ -161,12 +185,9 @@ impl Grid {
         let r0 = self.row(y0);
         let r1 = self.row(y1).min(rows_here - 1);
         for r in r0..=r1 {
-            let base = r * self.cols;
-            for cell in &self.cells[base + c0..=base + c1] {
-                for &j in cell.iter() {
-                    if !pred(j as usize) {
-                        return false;
-                    }
+            for &j in self.cells_of(r, c0, c1) {
+                if !pred(j as usize) {
+                    return false;
                 }
             }
         }
@@ -175,9 +196,8 @@ impl Grid {
 
     /// True when grain `id` is binned in the cell of centre `(x, y)` (a consistency check).
     pub fn holds(&self, id: usize, x: f64, y: f64) -> bool {
-        self.cells
-            .get(self.index(x, y))
-            .is_some_and(|c| c.contains(&(id as u32)))
+        let (r, c) = (self.row(y), self.col(x));
+        r < self.rows && self.cells_of(r, c, c).contains(&(id as u32))
     }
 }
 
