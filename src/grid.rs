@@ -204,6 +204,82 @@ impl Grid {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// Every query gives the grains of a naive model (centres binned by quotient, listed by
+    /// row, column and id), in that order, through inserts, removals and moves within a
+    /// cell, across cells and rows, onto the grid's edges and off its clamped sides.
+    #[test]
+    fn queries_list_the_cells_grains_in_canonical_order() {
+        let mut g = Grid::new(10.0, 1.05);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut at: Vec<Option<(f64, f64)>> = vec![None; 60];
+        let cell_of = |g: &Grid, (x, y): (f64, f64)| (g.row(y), g.col(x));
+        let mut clock = 0;
+        for step in 0..4000 {
+            let id = rng.random_range(0..at.len());
+            // Mostly small moves (within a cell or to the next), some far, some outside.
+            let far = rng.random::<f64>() < 0.2;
+            let to = match at[id] {
+                Some((x, y)) if !far => (
+                    x + rng.random_range(-0.6..0.6),
+                    (y + rng.random_range(-0.6..0.6)).max(-0.5),
+                ),
+                _ => (rng.random_range(-1.0..11.0), rng.random_range(-1.0..12.0)),
+            };
+            clock += 1;
+            match at[id] {
+                None => g.insert(id, to.0, to.1),
+                Some(from) if rng.random::<f64>() < 0.1 => {
+                    g.remove(id, from.0, from.1);
+                    at[id] = None;
+                    continue;
+                }
+                Some(from) => g.relocate(id, from, to, clock),
+            }
+            at[id] = Some(to);
+            if step % 20 != 0 {
+                continue;
+            }
+            let (x0, y0) = (rng.random_range(-2.0..11.0), rng.random_range(-2.0..12.0));
+            let (x1, y1) = (
+                x0 + rng.random_range(0.0..4.0),
+                y0 + rng.random_range(0.0..4.0),
+            );
+            let (r0, r1) = (g.row(y0), g.row(y1).min(g.rows.saturating_sub(1)));
+            let (c0, c1) = (g.col(x0), g.col(x1));
+            let mut want: Vec<(usize, usize, usize)> = at
+                .iter()
+                .enumerate()
+                .filter_map(|(j, p)| {
+                    let (r, c) = cell_of(&g, (*p)?);
+                    (g.rows > 0 && (r0..=r1).contains(&r) && (c0..=c1).contains(&c))
+                        .then_some((r, c, j))
+                })
+                .collect();
+            want.sort_unstable();
+            let want: Vec<usize> = want.into_iter().map(|(_, _, j)| j).collect();
+            let mut got = Vec::new();
+            g.for_each_in(x0, y0, x1, y1, |j| got.push(j));
+            assert_eq!(
+                got, want,
+                "query [{x0}, {x1}] x [{y0}, {y1}] at step {step}"
+            );
+            // The same grains stop the early-exit walk, in the same order.
+            let mut seen = Vec::new();
+            let all = g.all_in(x0, y0, x1, y1, |j| {
+                seen.push(j);
+                seen.len() < 3
+            });
+            assert_eq!(all, want.len() < 3);
+            assert_eq!(seen, want[..want.len().min(3)]);
+            for (j, p) in at.iter().enumerate() {
+                if let Some((x, y)) = *p {
+                    assert!(g.holds(j, x, y), "grain {j} not in its cell at step {step}");
+                }
+            }
+        }
+    }
 
     /// The cell indices are those of the quotient cast to usize (the grid's first
     /// definition), for negative, tiny, integral, huge and non-finite coordinates.
