@@ -17,8 +17,6 @@ pub struct Grid {
     cols: usize,
     /// The last column's index, as the cell queries clamp to it.
     last_col: i32,
-    /// Rows held (kept, not divided out at every query).
-    rows: usize,
     /// Per row, its grains' ids in the canonical order (column, then id).
     ids: Vec<Vec<u32>>,
     /// Per row, `cols + 1` offsets into its ids: cell `(r, c)` holds
@@ -36,7 +34,6 @@ impl Grid {
             cell,
             cols,
             last_col: (cols - 1).min(i32::MAX as usize) as i32,
-            rows: 0,
             ids: Vec::new(),
             at: Vec::new(),
             stamps: Vec::new(),
@@ -72,11 +69,35 @@ impl Grid {
         self.row(y) * self.cols + self.col(x)
     }
 
+    /// Rows held.
+    #[inline]
+    fn rows(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// Where the ids of cells `c0` to `c1` of row `r` (a row held) lie in its array.
+    #[inline]
+    fn span(&self, r: usize, c0: usize, c1: usize) -> std::ops::Range<usize> {
+        let base = r * (self.cols + 1);
+        self.at[base + c0] as usize..self.at[base + c1 + 1] as usize
+    }
+
     /// The ids of cells `c0` to `c1` of row `r` (a row held), in the canonical order.
     #[inline]
     fn cells_of(&self, r: usize, c0: usize, c1: usize) -> &[u32] {
+        &self.ids[r][self.span(r, c0, c1)]
+    }
+
+    /// Shifts the offsets of the cells after `(r, c)` by one grain more or less.
+    fn shift_after(&mut self, r: usize, c: usize, more: bool) {
         let base = r * (self.cols + 1);
-        &self.ids[r][self.at[base + c0] as usize..self.at[base + c1 + 1] as usize]
+        for a in &mut self.at[base + c + 1..base + self.cols + 1] {
+            if more {
+                *a += 1;
+            } else {
+                *a -= 1;
+            }
+        }
     }
 
     /// True when the centres `(x0, y0)` and `(x1, y1)` fall in the same cell.
@@ -87,36 +108,29 @@ impl Grid {
     /// Adds grain `id` with centre `(x, y)`.
     pub fn insert(&mut self, id: usize, x: f64, y: f64) {
         let (r, c) = (self.row(y), self.col(x));
-        if r >= self.rows {
+        if r >= self.rows() {
             // Whole rows only.
-            self.rows = r + 1;
-            self.ids.resize_with(self.rows, Vec::new);
-            self.at.resize(self.rows * (self.cols + 1), 0);
-            self.stamps.resize(self.rows * self.cols, 0);
+            self.ids.resize_with(r + 1, Vec::new);
+            self.at.resize((r + 1) * (self.cols + 1), 0);
+            self.stamps.resize((r + 1) * self.cols, 0);
         }
         // Ids stay sorted within a cell: iteration order is canonical, whatever the history.
-        let base = r * (self.cols + 1);
-        let (lo, hi) = (self.at[base + c] as usize, self.at[base + c + 1] as usize);
-        let pos = lo + self.ids[r][lo..hi].partition_point(|&j| j < id as u32);
+        let cell = self.span(r, c, c);
+        let pos = cell.start + self.ids[r][cell].partition_point(|&j| j < id as u32);
         self.ids[r].insert(pos, id as u32);
-        for a in &mut self.at[base + c + 1..base + self.cols + 1] {
-            *a += 1;
-        }
+        self.shift_after(r, c, true);
     }
 
     /// Removes grain `id` whose centre was `(x, y)`.
     pub fn remove(&mut self, id: usize, x: f64, y: f64) {
         let (r, c) = (self.row(y), self.col(x));
-        if r >= self.rows {
+        if r >= self.rows() {
             return;
         }
-        let base = r * (self.cols + 1);
-        let (lo, hi) = (self.at[base + c] as usize, self.at[base + c + 1] as usize);
-        if let Ok(pos) = self.ids[r][lo..hi].binary_search(&(id as u32)) {
-            self.ids[r].remove(lo + pos);
-            for a in &mut self.at[base + c + 1..base + self.cols + 1] {
-                *a -= 1;
-            }
+        let cell = self.span(r, c, c);
+        if let Ok(pos) = self.ids[r][cell.clone()].binary_search(&(id as u32)) {
+            self.ids[r].remove(cell.start + pos);
+            self.shift_after(r, c, false);
         }
     }
 
@@ -136,7 +150,7 @@ impl Grid {
 
     /// The newest stamp of the cells around (and including) the cell of `(x, y)`.
     pub fn newest_stamp_near(&self, x: f64, y: f64) -> u64 {
-        let rows = self.rows;
+        let rows = self.rows();
         if rows == 0 {
             return 0;
         }
@@ -153,18 +167,10 @@ impl Grid {
     /// Calls `f` with every grain whose centre cell meets the rectangle `[x0, x1] x [y0, y1]`
     /// (rows upwards, then columns, then ids).
     pub fn for_each_in(&self, x0: f64, y0: f64, x1: f64, y1: f64, mut f: impl FnMut(usize)) {
-        let rows_here = self.rows;
-        if rows_here == 0 || y1 < 0.0 && y1 < y0 {
-            return;
-        }
-        let (c0, c1) = (self.col(x0), self.col(x1));
-        let r0 = self.row(y0);
-        let r1 = self.row(y1).min(rows_here - 1);
-        for r in r0..=r1 {
-            for &j in self.cells_of(r, c0, c1) {
-                f(j as usize);
-            }
-        }
+        self.all_in(x0, y0, x1, y1, |j| {
+            f(j);
+            true
+        });
     }
 
     /// True when `pred` holds for every grain whose centre cell meets the rectangle (the
@@ -177,7 +183,7 @@ impl Grid {
         y1: f64,
         mut pred: impl FnMut(usize) -> bool,
     ) -> bool {
-        let rows_here = self.rows;
+        let rows_here = self.rows();
         if rows_here == 0 || y1 < 0.0 && y1 < y0 {
             return true;
         }
@@ -197,7 +203,7 @@ impl Grid {
     /// True when grain `id` is binned in the cell of centre `(x, y)` (a consistency check).
     pub fn holds(&self, id: usize, x: f64, y: f64) -> bool {
         let (r, c) = (self.row(y), self.col(x));
-        r < self.rows && self.cells_of(r, c, c).contains(&(id as u32))
+        r < self.rows() && self.cells_of(r, c, c).contains(&(id as u32))
     }
 }
 
@@ -246,14 +252,14 @@ mod tests {
                 x0 + rng.random_range(0.0..4.0),
                 y0 + rng.random_range(0.0..4.0),
             );
-            let (r0, r1) = (g.row(y0), g.row(y1).min(g.rows.saturating_sub(1)));
+            let (r0, r1) = (g.row(y0), g.row(y1).min(g.rows().saturating_sub(1)));
             let (c0, c1) = (g.col(x0), g.col(x1));
             let mut want: Vec<(usize, usize, usize)> = at
                 .iter()
                 .enumerate()
                 .filter_map(|(j, p)| {
                     let (r, c) = cell_of(&g, (*p)?);
-                    (g.rows > 0 && (r0..=r1).contains(&r) && (c0..=c1).contains(&c))
+                    (g.rows() > 0 && (r0..=r1).contains(&r) && (c0..=c1).contains(&c))
                         .then_some((r, c, j))
                 })
                 .collect();

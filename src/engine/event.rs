@@ -212,8 +212,16 @@ const BACKOFF_FIRST: u64 = 8;
 
 /// The refusals in a row a member leaving the group counts as (4: it is not evaluated
 /// before the next multiple of 64 sweeps). At the steady state of 1000 pentagons at A = 1.5,
-/// 1, 2, 4 and 8 give 69.26, 68.77, 68.36 and 68.19 M instructions per tap.
+/// 1, 2, 4 and 8 give 66.78, 66.32, 65.93 and 65.78 M instructions per tap.
 const LEAVER_REFUSALS: u32 = 4;
+
+/// The first sweep after `s` at which a candidate refused `refusals` times in a row is
+/// evaluated again: the next multiple of its wait, so that touching grains, which join
+/// together or not at all, come up together again however their waits differ.
+fn retry_after(s: u64, refusals: u32) -> u64 {
+    let wait = (BACKOFF_FIRST / 2) << refusals;
+    (s / wait + 1) * wait
+}
 
 /// No visit: the grain is not falling in lockstep.
 const NEVER: u64 = u64::MAX;
@@ -431,11 +439,11 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     i,
                     pose,
                     &m,
-                    ceiling.at(s),
                     &mut bounds,
                     Outside {
                         state: &state,
                         streak: &streak,
+                        ceiling: ceiling.at(s),
                     },
                 );
                 // A scheduled member had at least `keep` at the last sweep's start, and nothing
@@ -461,8 +469,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 clear[i] = gap;
                 evaluated[i] = s;
                 rejections[i] = LEAVER_REFUSALS;
-                let wait = (BACKOFF_FIRST / 2) << LEAVER_REFUSALS;
-                retry[i] = (s / wait + 1) * wait;
+                retry[i] = retry_after(s, LEAVER_REFUSALS);
                 // Above the ceiling: raise it, and reschedule every member by the new one.
                 let top = bed.grain(i).y_extent().1;
                 if top > ceiling.at(s) {
@@ -532,11 +539,11 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                         i,
                         pose,
                         &m,
-                        ceiling.at(s),
                         &mut bounds,
                         Outside {
                             state: &state,
                             streak: &streak,
+                            ceiling: ceiling.at(s),
                         },
                     );
                     let fresh = fresh.expect("a member within the margin was not checked");
@@ -804,10 +811,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     continue;
                 }
                 rejections[i] = (rejections[i] + 1).min(MAX_BACKOFF);
-                // The next multiple of the wait: touching grains, which join together or
-                // not at all, come up together again however their waits differ.
-                let wait = (BACKOFF_FIRST / 2) << rejections[i];
-                retry[i] = (s / wait + 1) * wait;
+                retry[i] = retry_after(s, rejections[i]);
                 continue;
             }
             rejections[i] = 0;
@@ -890,12 +894,14 @@ fn tangent_clear<G: Grain>(
     clear(&t)
 }
 
-/// How the grains outside the group move, for a member's check: their states, and the
-/// visit since which each has fallen a full delta at every visit (`NEVER`: it has not).
+/// What a member's check knows of the grains outside the group: their states, the visit
+/// since which each has fallen a full delta at every visit (`NEVER`: it has not), and the
+/// [`Ceiling`] over them at this sweep.
 #[derive(Clone, Copy)]
 struct Outside<'a> {
     state: &'a [State],
     streak: &'a [u64],
+    ceiling: f64,
 }
 
 /// A member's check: its clearance to everything outside the group (at most `m.search`),
@@ -910,7 +916,7 @@ struct Outside<'a> {
 /// per sweep and the gap is 1-Lipschitz in each body's points, so a gap to a moving body
 /// shrinks at most at `delta u_y + m.approach - delta` per sweep.
 /// Anything beyond the search radius may approach at `m.approach` per sweep, and is at
-/// least the member's height above `ceiling` (the [`Ceiling`] at this sweep) away. (A
+/// least the member's height above the ceiling (`outside.ceiling`) away. (A
 /// resting body that starts moving reschedules the members near it.)
 ///
 /// The member's pose in the bed is set to `pose` only when an exact gap is needed (its
@@ -920,7 +926,6 @@ fn member_check<G: Grain>(
     i: usize,
     pose: Pose,
     m: &Margins,
-    ceiling: f64,
     bounds: &mut Vec<(f64, u32)>,
     outside: Outside,
 ) -> (f64, Option<u64>) {
@@ -929,7 +934,7 @@ fn member_check<G: Grain>(
     // least the member's height above the ceiling away.
     // The circumcircle's lowest point.
     let low = pose.y - bed.grain(i).radius();
-    let above = low - ceiling;
+    let above = low - outside.ceiling;
     let mut sweeps = (m.search.max(above) - m.keep) / m.approach;
     if above >= m.search {
         // Everything outside the group lies under the ceiling: nothing within the search.
@@ -953,15 +958,14 @@ fn member_check<G: Grain>(
         let j = j as usize;
         // A moving grain that fell a full delta at its last visit falls with the member
         // until it does otherwise, which reschedules the member: their gap stays.
-        let with = outside.state[j] == State::Awake && outside.streak[j] != NEVER;
-        let moving = outside.state[j] == State::Awake && !with;
-        let fastest = if with {
-            0.0
-        } else if moving {
-            m.approach
-        } else {
-            d
-        };
+        let awake = outside.state[j] == State::Awake;
+        let with = awake && outside.streak[j] != NEVER;
+        let moving = awake && !with;
+        // Per sweep, the member's own fall closes the gap at most at `own u_y` (none against
+        // a grain falling with it) and the moving grain's points `extra` more.
+        let own = if with { 0.0 } else { d };
+        let extra = if moving { m.approach - d } else { 0.0 };
+        let fastest = if moving { m.approach } else { own };
         // Its gap, at least lb, approaches at most at `fastest`: it can neither make the
         // member leave nor shorten its sleep.
         if lb >= m.keep && (lb - m.keep) / fastest >= sweeps {
@@ -973,14 +977,8 @@ fn member_check<G: Grain>(
         }
         let (g, u) = bed.grain(i).gap_dir(bed.grain(j));
         clear = clear.min(g);
-        // The member's own fall closes the gap at most at `d u_y` (it stays above the
-        // tangent line of a convex function); the moving grain's points move at most
-        // `approach - d` more.
-        let rate = if with {
-            0.0
-        } else {
-            d * u.y.max(0.0) + if moving { m.approach - d } else { 0.0 }
-        };
+        // The gap stays above its tangent line along the fall (a convex function).
+        let rate = own * u.y.max(0.0) + extra;
         if rate > 0.0 {
             sweeps = sweeps.min((g - m.keep) / rate);
         }
