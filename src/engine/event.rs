@@ -81,6 +81,7 @@ use crate::geom::{Pose, v2};
 use crate::grain::{Boundary, Grain};
 use crate::grid::Grid;
 use smallvec::SmallVec;
+use std::cell::RefCell;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -258,7 +259,34 @@ const WHEEL: usize = 1024;
 /// it (a steady pentagon tap schedules about 12 000 checks).
 const WHEEL_SLOT: usize = 16;
 
+thread_local! {
+    /// The wheel of this thread's last call, its slots' room kept: a tap would otherwise
+    /// allocate and free [`WHEEL`] slots.
+    static SPARE_WHEEL: RefCell<Vec<Vec<(u64, u32)>>> = const { RefCell::new(Vec::new()) };
+}
+
+impl Drop for Group {
+    fn drop(&mut self) {
+        let wheel = std::mem::take(&mut self.wheel);
+        // At a thread's end there is nothing to keep it for.
+        let _ = SPARE_WHEEL.try_with(|w| *w.borrow_mut() = wheel);
+    }
+}
+
 impl Group {
+    /// An empty wheel: the thread's spare one if it has one, else a new one.
+    fn wheel() -> Vec<Vec<(u64, u32)>> {
+        let mut wheel = SPARE_WHEEL
+            .try_with(|w| std::mem::take(&mut *w.borrow_mut()))
+            .unwrap_or_default();
+        if wheel.len() == WHEEL {
+            wheel.iter_mut().for_each(Vec::clear);
+        } else {
+            wheel = (0..WHEEL).map(|_| Vec::with_capacity(WHEEL_SLOT)).collect();
+        }
+        wheel
+    }
+
     fn schedule(&mut self, i: usize, at: u64) {
         self.wake[i] = at;
         self.wheel[at as usize % WHEEL].push((at, i as u32));
@@ -350,7 +378,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         since: vec![0; n],
         frame_y: vec![0.0; n],
         wake: vec![0; n],
-        wheel: (0..WHEEL).map(|_| Vec::with_capacity(WHEEL_SLOT)).collect(),
+        wheel: Group::wheel(),
         members: 0,
     };
     // The grains touching each resting grain when it was last tested (for a stable grain,
