@@ -773,6 +773,25 @@ impl<G: Grain> Bed<G> {
             .all_in(c.x - h, c.y - h, c.x + h, c.y + h, |j| j == i || pred(j))
     }
 
+    /// The highest top of a circumcircle (centre height plus radius, diameters) over the
+    /// grains in the neighbour grid (the detached ones not counted); minus infinity when
+    /// there are none. Only the grid's top rows are read: a grain's radius is at most half
+    /// a cell.
+    pub fn top_circle(&self) -> f64 {
+        let half = 0.5 * self.grid.cell();
+        let mut top = f64::NEG_INFINITY;
+        for (below, ids) in self.grid.rows_from_top() {
+            if below + half <= top {
+                break;
+            }
+            for &j in ids {
+                let g = &self.grains[j as usize];
+                top = top.max(g.pose().y + g.radius());
+            }
+        }
+        top
+    }
+
     /// True when the neighbour grid bins every grain in the cell of its centre.
     pub fn grid_is_consistent(&self) -> bool {
         self.grains.iter().enumerate().all(|(i, g)| {

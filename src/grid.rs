@@ -200,6 +200,16 @@ impl Grid {
         true
     }
 
+    /// The rows held, from the highest down: for each, the height (diameters) below which
+    /// the centres binned in it lie, and their ids.
+    pub fn rows_from_top(&self) -> impl Iterator<Item = (f64, &[u32])> {
+        self.ids
+            .iter()
+            .enumerate()
+            .rev()
+            .map(|(r, ids)| ((r + 1) as f64 * self.cell, ids.as_slice()))
+    }
+
     /// True when grain `id` is binned in the cell of centre `(x, y)` (a consistency check).
     pub fn holds(&self, id: usize, x: f64, y: f64) -> bool {
         let (r, c) = (self.row(y), self.col(x));

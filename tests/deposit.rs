@@ -137,3 +137,43 @@ fn sequential_packing_fractions_are_plausible() {
     assert!((3.0..4.6).contains(&disks.z.unwrap()), "{:?}", disks.z);
     assert!((2.8..4.6).contains(&pent.z.unwrap()), "{:?}", pent.z);
 }
+
+/// `Bed::top_circle`, which reads only the grid's top rows, is the highest circumcircle top
+/// of the grains the grid holds, exactly: for disks of radii 0.05 to 0.5 scattered over
+/// 40 diameters of height (a lower row's grain often reaches higher than every grain of the
+/// row above), as grains are detached one by one (the fast engine's members), highest
+/// centre first.
+#[test]
+fn top_circle_is_the_highest_circle_held() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let grains: Vec<Disk> = (0..400)
+        .map(|_| {
+            common::disk(
+                rng.random_range(0.05..0.5),
+                rng.random_range(0.5..9.5),
+                rng.random_range(0.0..40.0),
+            )
+        })
+        .collect();
+    let mut bed = common::bed_of(ShapeSpec::disk(), (), 10.0, grains, 0);
+    let mut held = vec![true; bed.len()];
+    let naive = |bed: &Bed<Disk>, held: &[bool]| {
+        (0..bed.len())
+            .filter(|&j| held[j])
+            .map(|j| bed.grain(j).pose().y + bed.grain(j).radius())
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let mut order: Vec<usize> = (0..bed.len()).collect();
+    order.sort_by(|&a, &b| bed.grain(b).pose().y.total_cmp(&bed.grain(a).pose().y));
+    for &j in &order {
+        assert_eq!(
+            bed.top_circle(),
+            naive(&bed, &held),
+            "before detaching grain {j}"
+        );
+        bed.detach(j);
+        held[j] = false;
+    }
+    assert_eq!(bed.top_circle(), f64::NEG_INFINITY);
+}

@@ -432,14 +432,9 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     // A grain farther than this from a moving one before its move cannot touch it after:
     // no point moves more than `reach delta`.
     let closable = reach * delta + tol + 1e-9;
-    let top_outside = |bed: &Bed<G>, state: &[State]| {
-        (0..n)
-            .filter(|&j| state[j] != State::Falling)
-            .map(|j| bed.grain(j).pose().y + bed.grain(j).radius())
-            .fold(f64::NEG_INFINITY, f64::max)
-    };
     let mut ceiling = Ceiling {
-        base: top_outside(bed, &state) + CEILING_HEADROOM,
+        // Nothing is in the group yet: the bed's grid holds every grain.
+        base: bed.top_circle() + CEILING_HEADROOM,
         since: 1,
         rise: m.approach - delta,
     };
@@ -458,7 +453,9 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             if s % CEILING_EVERY == 0 || s == 1 {
                 let base = ceiling
                     .at(s)
-                    .min(top_outside(bed, &state) + CEILING_HEADROOM);
+                    // The members are detached from the bed's grid: it holds what is
+                    // outside the group.
+                    .min(bed.top_circle() + CEILING_HEADROOM);
                 ceiling.base = base;
                 ceiling.since = s;
             }
