@@ -37,7 +37,7 @@
 //!   when the first of these could have brought a gap below [`Margins::keep`]; anything beyond its search radius counts as approaching at
 //!   `(1 + reach) delta`, and is at least the member's height above a *ceiling* over
 //!   everything outside the group away. The ceiling rises by `reach delta` per sweep (no
-//!   point outside the group rises faster), comes down every 32 sweeps to 1 diameter above
+//!   point outside the group rises faster), comes down every 8 sweeps to 1 diameter above
 //!   the highest grain outside the group, and a member leaving above it raises it and
 //!   reschedules every member: members high above the landing front sleep long. When a member
 //!   leaves, a resting grain starts moving or a moving one stops falling a full `delta`, the
@@ -167,12 +167,14 @@ fn sleep_for(sweeps: f64) -> u64 {
 }
 
 /// Headroom (diameters) a new ceiling leaves above the highest grain outside the group
-/// (1; from 0.5 to 2.5 the cost hardly changes).
+/// (1; with the ceiling lowered every 8 sweeps, 0.25, 0.5, 1 and 2 give 66.11, 64.17, 63.70
+/// and 64.53 M instructions per steady pentagon tap at A = 1.5).
 const CEILING_HEADROOM: f64 = 1.0;
 
-/// Sweeps between the recomputations that lower the ceiling (32; every 4 sweeps the
-/// recomputation itself costs more than it saves).
-const CEILING_EVERY: u64 = 32;
+/// Sweeps between the recomputations that lower the ceiling (8; reading the grid's top rows,
+/// every 4, 8, 16 and 32 sweeps give 63.77, 63.70, 63.73 and 64.06 M instructions per steady
+/// pentagon tap at A = 1.5).
+const CEILING_EVERY: u64 = 8;
 
 /// A ceiling over everything outside the group: at the start of sweep `s` no point of a
 /// grain outside it lies above `base + rise (s - since)` (diameters). Lowering it bounds the
