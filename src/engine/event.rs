@@ -732,10 +732,14 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                             }
                             let kj = (height_key(bed.grain(j).pose().y), j as u32);
                             let later = kj > (key, i as u32);
+                            // After a move in lockstep nothing else touches it: every resting
+                            // grain its test could involve but those resting on it was found
+                            // out of reach or clear of the fall by its tangent line.
                             if (later && queued[j] == s)
                                 || (!later && marked[j] == s)
                                 || !(rest_touch[j].contains(&(i as u32))
-                                    || bed.gap_before_move(i, j) <= closable
+                                    || !lockstep
+                                        && bed.gap_before_move(i, j) <= closable
                                         && if stable[j] {
                                             // A new contact matters to a stable grain only
                                             // when it supports it.
