@@ -201,7 +201,7 @@ impl Grid {
     }
 
     /// The rows held, from the highest down: for each, the height (diameters) below which
-    /// the centres binned in it lie, and their ids.
+    /// the centres binned in it lie (to the rounding of `y / cell`), and their ids.
     pub fn rows_from_top(&self) -> impl Iterator<Item = (f64, &[u32])> {
         self.ids
             .iter()

@@ -34,7 +34,8 @@
 //!   other grain at rest and unmoved, or falling in the same streak, or moving: its line
 //!   already counts its approach) and it neither makes the member leave nor shortens its
 //!   sleep (1900 of 8100 exact gaps per steady pentagon tap at A = 1.5). It is checked again
-//!   when the first of these could have brought a gap below [`Margins::keep`]; anything beyond its search radius counts as approaching at
+//!   when the first of these could have brought a gap below [`Margins::keep`]; anything
+//!   beyond its search radius counts as approaching at
 //!   `(1 + reach) delta`, and is at least the member's height above a *ceiling* over
 //!   everything outside the group away. The ceiling rises by `reach delta` per sweep (no
 //!   point outside the group rises faster), comes down every 8 sweeps to 1 diameter above
