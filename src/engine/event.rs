@@ -474,12 +474,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     pose,
                     &m,
                     &mut bounds,
-                    Outside {
-                        state: &state,
-                        streak: &streak,
-                        ceiling: ceiling.at(s),
-                        sweep: s,
-                    },
+                    Outside::at(&state, &streak, &ceiling, s),
                     Some(&mut lines[i]),
                 );
                 // A scheduled member had at least `keep` at the last sweep's start, and nothing
@@ -576,12 +571,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                         pose,
                         &m,
                         &mut bounds,
-                        Outside {
-                            state: &state,
-                            streak: &streak,
-                            ceiling: ceiling.at(s),
-                            sweep: s,
-                        },
+                        Outside::at(&state, &streak, &ceiling, s),
                         None,
                     );
                     let fresh = fresh.expect("a member within the margin was not checked");
@@ -949,6 +939,18 @@ struct Outside<'a> {
     sweep: u64,
 }
 
+impl<'a> Outside<'a> {
+    /// What a check at the start of sweep `s` knows.
+    fn at(state: &'a [State], streak: &'a [u64], ceiling: &Ceiling, s: u64) -> Self {
+        Outside {
+            state,
+            streak,
+            ceiling: ceiling.at(s),
+            sweep: s,
+        }
+    }
+}
+
 /// How a grain outside the group moves, as a member's check sees it: at rest, falling with
 /// the member (it fell a full delta at its last visit), or moving otherwise.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -1029,30 +1031,36 @@ fn member_check<G: Grain>(
         let j = j as usize;
         // A moving grain that fell a full delta at its last visit falls with the member
         // until it does otherwise, which reschedules the member: their gap stays.
-        let awake = outside.state[j] == State::Awake;
-        let with = awake && outside.streak[j] != NEVER;
-        let moving = awake && !with;
+        let kind = match (outside.state[j] == State::Awake, outside.streak[j] != NEVER) {
+            (false, _) => Kind::Fixed,
+            (true, true) => Kind::With,
+            (true, false) => Kind::Moving,
+        };
         // Per sweep, the member's own fall closes the gap at most at `own u_y` (none against
-        // a grain falling with it) and the moving grain's points `extra` more.
-        let own = if with { 0.0 } else { d };
-        let extra = if moving { m.approach - d } else { 0.0 };
-        let fastest = if moving { m.approach } else { own };
+        // a grain falling with it) and the moving grain's points `extra` more: at most at
+        // `fastest` in all.
+        let (own, extra, fastest) = match kind {
+            Kind::Fixed => (d, 0.0, d),
+            Kind::With => (0.0, 0.0, 0.0),
+            Kind::Moving => (d, m.approach - d, m.approach),
+        };
         // Its gap, at least lb, approaches at most at `fastest`: it can neither make the
         // member leave nor shorten its sleep.
         if lb >= m.keep && (lb - m.keep) / fastest >= sweeps {
             continue;
         }
-        let (kind, stamp) = if moving {
-            (Kind::Moving, 0)
-        } else if with {
-            (Kind::With, outside.streak[j])
-        } else {
-            (Kind::Fixed, bed.moved_at(j))
+        let stamp = match kind {
+            Kind::Fixed => bed.moved_at(j),
+            Kind::With => outside.streak[j],
+            Kind::Moving => 0,
         };
         // An earlier check's bound that still holds and neither makes the member leave nor
         // shortens its sleep: no exact gap.
-        if let Some(ls) = lines.as_deref()
-            && let Some(l) = ls.iter().find(|l| l.j == j as u32)
+        let kept = lines.as_deref().and_then(|ls| {
+            let k = ls.iter().position(|l| l.j == j as u32)?;
+            Some((k, ls[k]))
+        });
+        if let Some((_, l)) = kept
             && (l.kind == Kind::Moving || (l.kind == kind && l.stamp == stamp))
         {
             let b = l.gap - l.rate * (outside.sweep - l.sweep) as f64;
@@ -1078,11 +1086,11 @@ fn member_check<G: Grain>(
                 kind,
                 stamp,
                 gap: g,
-                rate: rate.max(0.0),
+                rate,
                 sweep: outside.sweep,
             };
-            match ls.iter_mut().find(|l| l.j == j as u32) {
-                Some(l) => *l = line,
+            match kept {
+                Some((k, _)) => ls[k] = line,
                 None => ls.push(line),
             }
         }
