@@ -156,6 +156,33 @@ proptest! {
         }
     }
 
+    /// Whether a contact supports a grain is decided as the contact decides it (the fast
+    /// engine asks a resting grain only this of a grain that moved beside it), on pairs slid
+    /// together along any direction and on vertices placed on vertices, each nudged by up to
+    /// two tolerances either way, in both orders.
+    #[test]
+    fn support_is_decided_as_the_contact_decides((a, b) in pair(), ang in 0.0..7.0f64,
+                                                 k in 0usize..64, l in 0usize..64, off in -2.0..2.0f64) {
+        let agree = |p: &Polygon, q: &Polygon| -> Result<(), TestCaseError> {
+            for (x, y) in [(p, q), (q, p)] {
+                let full = x.contact(y, TOL).is_some_and(|c| c.supports());
+                prop_assert_eq!(x.supported_by(y, TOL), full, "{:?} on {:?}", x.pose(), y.pose());
+            }
+            Ok(())
+        };
+        let dir = v2(ang.cos(), ang.sin());
+        let shifted = |g: &Polygon, d: Vec2| moved(g, 0.0, d);
+        // Slid along `dir` from far away onto `a`.
+        let far = shifted(&b, a.pose().centre() - b.pose().centre() - dir * 3.0);
+        if let Some(t) = far.cast(&a, dir, 10.0, TOL) {
+            agree(&a, &shifted(&far, dir * (t + off * TOL)))?;
+        }
+        // Vertex on vertex, nudged along `dir`.
+        let (va, vb) = (a.vertices(), b.vertices());
+        let at = va[k % va.len()] - vb[l % vb.len()] + dir * (off * TOL);
+        agree(&a, &shifted(&b, at))?;
+    }
+
     #[test]
     fn a_cast_stops_at_first_contact((a, b) in pair(), ang in 0.0..7.0f64) {
         let dir = v2(ang.cos(), ang.sin());

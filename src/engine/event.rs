@@ -734,9 +734,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                                         && if stable[j] {
                                             // A new contact matters to a stable grain only
                                             // when it supports it.
-                                            bed.grain(j)
-                                                .contact(bed.grain(i), tol)
-                                                .is_some_and(|c| c.supports())
+                                            bed.grain(j).supported_by(bed.grain(i), tol)
                                         } else {
                                             bed.grain(j).touches(bed.grain(i), tol)
                                         })

@@ -274,6 +274,12 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     fn touches(&self, other: &Self, tol: f64) -> bool {
         self.contact(other, tol).is_some()
     }
+    /// True exactly when [`Grain::contact`] with the same arguments is a contact that
+    /// supports this grain ([`Contact::supports`]); shapes may decide it without building
+    /// the contact.
+    fn supported_by(&self, other: &Self, tol: f64) -> bool {
+        self.contact(other, tol).is_some_and(|c| c.supports())
+    }
     /// [`Grain::contact`], with a lower bound (diameters) on the gap, at least `tol` when
     /// there is no contact. Shapes return what their test met on the way (a circumcircle
     /// distance, a separating axis); the default returns `tol`.

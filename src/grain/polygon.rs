@@ -202,6 +202,10 @@ impl Grain for Polygon {
         k::touches(&self.shape(), &other.shape(), tol)
     }
 
+    fn supported_by(&self, other: &Self, tol: f64) -> bool {
+        k::contact_supports(&self.shape(), &other.shape(), tol)
+    }
+
     fn contact_boundary(&self, b: Boundary, tol: f64) -> Option<Contact> {
         k::contact_boundary(&self.shape(), b, tol)
     }

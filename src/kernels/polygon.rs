@@ -476,6 +476,58 @@ fn contact_at<const N: usize>(a: &Shape, b: &Shape, tol: f64, g: f64, m: Vec2) -
     }
 }
 
+/// Slack of [`contact_supports`]'s shortcut: how far (diameters) the witness vertex must lie
+/// from the witness edge's ends beyond what the tolerance needs, and how far below the
+/// horizontal (in `m_y`) the separating axis must point. Far above rounding (1e-14 at
+/// coordinates of 100 diameters), far below any grain's side.
+const SUPPORT_SLACK: f64 = 1e-6;
+
+/// True exactly when [`contact`] of A with B reports a contact that supports A
+/// ([`Contact::supports`]), mostly without building it.
+///
+/// Shortcut: the separating axis `m` (from B into A) points below the horizontal
+/// (`m_y < -SUPPORT_SLACK`), the separation is within the tolerance either way, and its
+/// witness is a vertex `w` of one polygon over the interior of the other's edge, clear of the
+/// edge's ends by `SUPPORT_SLACK + 4 tol / sin(exterior angle)` (both sides longer than
+/// 1000 tol). Then `w` is the only vertex within `tol` of the other polygon that is not
+/// spread along the edge by more than `tol`: the contact is a face on that edge (normal `m`)
+/// or a point at `w` whose cone holds both directions along the edge (not within `tol` of
+/// its ends, the nearest edge to `w`) and the directions into `w`'s polygon, which lie on
+/// one side of the edge: a half-plane, normal `m`. Either way the normal presses A from
+/// above and blocks no fall, so no support. Every other case builds the contact.
+pub fn contact_supports(a: &Shape, b: &Shape, tol: f64) -> bool {
+    if (a.c - b.c).norm() > a.r + b.r + tol {
+        return false;
+    }
+    let (sep, m, w) = sat_features(a, b, tol);
+    if sep > tol {
+        return false;
+    }
+    if m.y < -SUPPORT_SLACK && sep >= -tol && clear_of_ends(a, b, tol, w) {
+        return false;
+    }
+    let g = gap_after_sat(a, b, sep, w);
+    g <= tol && by_sides!(common_sides(a, b), contact_at(a, b, tol, g, m)).supports()
+}
+
+/// True when the witness vertex `w` projects onto the witness edge `[e0, e1]` clear of both
+/// ends by `SUPPORT_SLACK + 4 tol / s`, `s` the smaller sine of the two polygons' exterior
+/// angles (a point on an edge that far from its ends is more than `3 tol` from every other
+/// edge), and both polygons' sides are longer than 1000 `tol`.
+fn clear_of_ends(a: &Shape, b: &Shape, tol: f64, (e0, e1, w): Witness) -> bool {
+    let side2 = |s: &Shape| (s.v[1] - s.v[0]).norm_squared();
+    let sin_ext = |s: &Shape| cross(s.n[0], s.n[1]).abs();
+    let long = (1e3 * tol).powi(2);
+    if side2(a) <= long || side2(b) <= long {
+        return false;
+    }
+    let e = e1 - e0;
+    let l2 = e.norm_squared();
+    let end = (SUPPORT_SLACK + 4.0 * tol / sin_ext(a).min(sin_ext(b))) * l2.sqrt();
+    let t = (w - e0).dot(&e);
+    t > end && t < l2 - end
+}
+
 /// The gap of A to B and the separating axis when the gap is at most `tol`: the test that
 /// decides whether [`contact`] reports a contact.
 fn touching_gap(a: &Shape, b: &Shape, tol: f64) -> Option<(f64, Vec2)> {
