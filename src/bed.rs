@@ -510,7 +510,7 @@ impl<G: Grain> Bed<G> {
             .iter()
             .filter(|(o, ct)| !matches!(o, Owner::Left | Owner::Right) && ct.constrains())
             .map(|(o, ct)| {
-                let q = match ct.points {
+                let q = match ct.points() {
                     ContactPoints::Point { at, .. } => at,
                     ContactPoints::Face { a, b } => {
                         if (a.x - c.x).abs() <= (b.x - c.x).abs() {

@@ -31,8 +31,8 @@ fn face_on_face_fall_stops_at_contact_with_a_face() {
     let g = a.gap(&b);
     assert!((0.0..=TOL).contains(&g), "gap {g:e}");
     let c = a.contact(&b, TOL).unwrap();
-    assert!(matches!(c.points, ContactPoints::Face { .. }), "{c:?}");
-    assert_relative_eq!(c.normal, v2(0.0, 1.0), epsilon = 1e-12);
+    assert!(matches!(c.points(), ContactPoints::Face { .. }), "{c:?}");
+    assert_relative_eq!(c.normal(), v2(0.0, 1.0), epsilon = 1e-12);
     assert!(c.constrains());
     // A hair further overlaps.
     let mut deeper = a.clone();
@@ -62,7 +62,7 @@ fn vertex_on_vertex_contact_blocks_the_fall_and_balances() {
         .into_iter()
         .find(|(o, _)| *o == Owner::Grain(0))
         .unwrap();
-    assert!(matches!(ct.points, ContactPoints::Point { .. }));
+    assert!(matches!(ct.points(), ContactPoints::Point { .. }));
     assert!(
         ct.constrains(),
         "a vertex resting on a vertex blocks the fall"
@@ -92,7 +92,7 @@ fn nearly_parallel_faces_on_both_sides_of_the_tolerance() {
         let t = a.cast(&b, DOWN, 10.0, TOL).unwrap();
         a.set_pose(a.pose().translated(v2(0.0, -(t - 0.25 * TOL))));
         let c = a.contact(&b, TOL).unwrap();
-        let is_face = matches!(c.points, ContactPoints::Face { .. });
+        let is_face = matches!(c.points(), ContactPoints::Face { .. });
         assert_eq!(is_face, face, "tilt {tilt:e}: {c:?}");
         assert!(c.constrains());
     }
@@ -132,7 +132,7 @@ fn rotation_lands_exactly_face_to_face() {
             let mut landed = a.clone();
             landed.set_pose(a.pose().rotated_about(pivot, sense.sign() * theta));
             let c = landed.contact(&b, TOL).unwrap();
-            assert!(matches!(c.points, ContactPoints::Face { .. }), "{c:?}");
+            assert!(matches!(c.points(), ContactPoints::Face { .. }), "{c:?}");
             assert!(landed.gap(&b) >= -1e-12);
         }
     }

@@ -5,7 +5,7 @@
 mod common;
 
 use archtap::geom::{Pose, Sense, Vec2, rotate, v2};
-use archtap::grain::{Disk, Grain, Polygon};
+use archtap::grain::{CONE_ANGLE_TOL, Cone, Contact, Disk, Grain, Polygon};
 use common::*;
 use parry2d_f64::math::{Pose as PPose, Vector as PVec};
 use parry2d_f64::shape::ConvexPolygon;
@@ -151,7 +151,7 @@ proptest! {
             let (c1, c2) = (a2.contact(&b, TOL), b.contact(&a2, TOL));
             prop_assert!(c1.is_some() && c2.is_some());
             let (c1, c2) = (c1.unwrap(), c2.unwrap());
-            prop_assert!((c1.normal + c2.normal).norm() <= 1e-6, "{:?} {:?}", c1.normal, c2.normal);
+            prop_assert!((c1.normal() + c2.normal()).norm() <= 1e-6, "{:?} {:?}", c1.normal(), c2.normal());
             prop_assert!((c1.gap - c2.gap).abs() <= 1e-12);
         }
     }
@@ -181,6 +181,33 @@ proptest! {
         let (va, vb) = (a.vertices(), b.vertices());
         let at = va[k % va.len()] - vb[l % vb.len()] + dir * (off * TOL);
         agree(&a, &shifted(&b, at))?;
+    }
+
+    /// A point contact's support is decided as its exact normal decides it (the cone's
+    /// reversed axis, which `supports` mostly estimates), on cones of every opening up to a
+    /// half-plane and a hair beyond, with normals near the threshold and anywhere.
+    #[test]
+    fn support_of_a_cone_is_decided_by_its_exact_normal(near in any::<bool>(), phi in -3.2..3.2f64,
+                                                        k in -300i32..300, open in 0.0..1.0f64,
+                                                        shape in 0usize..4) {
+        // The normal's angle: anywhere, or with its y within 3e-9 of -CONE_ANGLE_TOL.
+        let phi = if near {
+            let y = -CONE_ANGLE_TOL + k as f64 * 1e-11;
+            if phi > 0.0 { y.asin() } else { std::f64::consts::PI - y.asin() }
+        } else {
+            phi
+        };
+        let span = match shape {
+            0 => std::f64::consts::PI * open,
+            1 => std::f64::consts::PI - 1e-3 * open,
+            2 => std::f64::consts::PI + (open - 0.5) * 1e-13,
+            _ => std::f64::consts::PI,
+        };
+        let axis = -v2(phi.cos(), phi.sin());
+        let cone = Cone { lo: rotate(axis, -0.5 * span), hi: rotate(axis, 0.5 * span) };
+        let c = Contact::in_cone(v2(0.3, -0.2), cone, 0.0);
+        let exact = c.normal().y >= -CONE_ANGLE_TOL || c.constrains();
+        prop_assert_eq!(c.supports(), exact, "{:?}, normal {:?}", cone, c.normal());
     }
 
     #[test]

@@ -36,7 +36,7 @@ fn many_sided_kernels_converge_to_the_disks_like_one_over_n_squared() {
             let mut touching = pa.clone();
             touching.set_pose(pa.pose().translated(dir * (t - 0.25 * TOL)));
             let c = touching.contact(&pb, TOL).unwrap();
-            let angle = c.normal.dot(&(-dir)).clamp(-1.0, 1.0).acos();
+            let angle = c.normal().dot(&(-dir)).clamp(-1.0, 1.0).acos();
             assert!(
                 angle <= 2.0 * PI / n as f64 + 1e-9,
                 "n = {n}: normal off by {angle}"

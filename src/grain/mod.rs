@@ -168,25 +168,64 @@ pub enum ContactPoints {
 /// A contact between a grain and another body, as seen from the grain.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contact {
-    /// Unit normal from the other body into the grain.
-    pub normal: Vec2,
+    /// The normal, or `None` for a point contact whose normal is the reversed axis of its
+    /// cone, computed when asked for ([`Contact::normal`]).
+    normal: Option<Vec2>,
     /// Gap at the contact (diameters, at most the contact tolerance).
     pub gap: f64,
     /// Contact point(s).
-    pub points: ContactPoints,
+    points: ContactPoints,
 }
+
+/// How far from `CONE_ANGLE_TOL` (in the normal's y) [`Contact::supports`] decides from the
+/// cone's bisector without the exact normal: far above the bisector's rounding (about 1e-13
+/// for the cones it is taken on) and far below the tolerance.
+const BISECTOR_SLACK: f64 = 1e-10;
 
 impl Contact {
     /// A point contact blocking the half-plane opposite to `normal`.
     pub fn point(at: Vec2, normal: Vec2, gap: f64) -> Contact {
         Contact {
-            normal,
+            normal: Some(normal),
             gap,
             points: ContactPoints::Point {
                 at,
                 cone: Cone::half_plane(normal),
             },
         }
+    }
+
+    /// A point contact blocking `cone`; its normal is the reversed axis of the cone (the
+    /// direction halfway between its boundaries, turned to point into the grain).
+    pub fn in_cone(at: Vec2, cone: Cone, gap: f64) -> Contact {
+        Contact {
+            normal: None,
+            gap,
+            points: ContactPoints::Point { at, cone },
+        }
+    }
+
+    /// A face-to-face contact along the segment from `a` to `b`, with unit `normal`.
+    pub fn face(a: Vec2, b: Vec2, normal: Vec2, gap: f64) -> Contact {
+        Contact {
+            normal: Some(normal),
+            gap,
+            points: ContactPoints::Face { a, b },
+        }
+    }
+
+    /// Unit normal from the other body into the grain.
+    pub fn normal(&self) -> Vec2 {
+        match (self.normal, self.points) {
+            (Some(n), _) => n,
+            (None, ContactPoints::Point { cone, .. }) => -cone.axis(),
+            (None, ContactPoints::Face { .. }) => unreachable!("a face contact has its normal"),
+        }
+    }
+
+    /// The contact point(s).
+    pub fn points(&self) -> ContactPoints {
+        self.points
     }
 
     /// The contact points (one or two).
@@ -204,7 +243,7 @@ impl Contact {
         match self.points {
             ContactPoints::Point { at, cone } => cone.blocks(vel(at)),
             ContactPoints::Face { a, b } => {
-                let cone = Cone::half_plane(self.normal);
+                let cone = Cone::half_plane(self.normal());
                 cone.blocks(vel(a)) || cone.blocks(vel(b))
             }
         }
@@ -218,7 +257,32 @@ impl Contact {
     /// True when the contact gives support points: its normal does not press from above
     /// (`n_y >= 0`, side contacts and walls included).
     pub fn supports(&self) -> bool {
-        self.normal.y >= -CONE_ANGLE_TOL || self.constrains()
+        self.normal_presses_up() || self.constrains()
+    }
+
+    /// `normal().y >= -CONE_ANGLE_TOL`, decided for a cone's normal without the exact axis's
+    /// trigonometry when an estimate is clear of the threshold by its error bound and
+    /// [`BISECTOR_SLACK`]: the bisector `lo + hi` normalised for a cone well short of a
+    /// half-plane (`|lo + hi| >= 1e-3`, `lo` to `hi` counter-clockwise), else `lo` turned by
+    /// a right angle, which is off the axis by `asin(|lo + hi| / 2) <= 0.8 |lo + hi|`.
+    fn normal_presses_up(&self) -> bool {
+        if let (None, ContactPoints::Point { cone, .. }) = (self.normal, self.points) {
+            let b = cone.lo + cone.hi;
+            let len = b.norm();
+            // The normal's y, and how far it can be from the exact one.
+            let (ny, off) = if len >= 1e-3 && cross(cone.lo, cone.hi) > 0.0 {
+                (-b.y / len, 0.0)
+            } else {
+                (-cone.lo.x, 0.8 * len)
+            };
+            if ny - off >= -CONE_ANGLE_TOL + BISECTOR_SLACK {
+                return true;
+            }
+            if ny + off < -CONE_ANGLE_TOL - BISECTOR_SLACK {
+                return false;
+            }
+        }
+        self.normal().y >= -CONE_ANGLE_TOL
     }
 }
 

@@ -287,7 +287,7 @@ impl Grain for Polygon {
         cap: f64,
     ) -> f64 {
         let (m, o) = match other {
-            Some((o, c)) => (c.normal, Some(o)),
+            Some((o, c)) => (c.normal(), Some(o)),
             None => (v2(0.0, 1.0), None),
         };
         let b_dirs = || match o {

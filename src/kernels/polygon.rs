@@ -7,7 +7,7 @@
 use crate::geom::{
     Sense, Vec2, closest_on_segment, cross, entering_root, perp, point_segment_distance, rotate, v2,
 };
-use crate::grain::{Boundary, Cone, Contact, ContactPoints};
+use crate::grain::{Boundary, Cone, Contact};
 use std::f64::consts::TAU;
 
 /// Relative tolerance on a segment's parameter when deciding that a crossing lies on it
@@ -459,21 +459,13 @@ fn contact_at<const N: usize>(a: &Shape, b: &Shape, tol: f64, g: f64, m: Vec2) -
         return Contact::point(0.5 * (a.c + b.c), m, g);
     }
     if hi.0 - lo.0 > tol {
-        return Contact {
-            normal: m,
-            gap: g,
-            points: ContactPoints::Face { a: lo.1, b: hi.1 },
-        };
+        return Contact::face(lo.1, hi.1, m, g);
     }
     let at = 0.5 * (lo.1 + hi.1);
     let [b0, b1] = tangent_dirs_of::<N>(b, at, tol);
     let [a0, a1] = tangent_dirs_of::<N>(a, at, tol);
     let cone = Cone::spanning(&[b0, b1, -a0, -a1], m);
-    Contact {
-        normal: -cone.axis(),
-        gap: g,
-        points: ContactPoints::Point { at, cone },
-    }
+    Contact::in_cone(at, cone, g)
 }
 
 /// Slack of [`contact_supports`]'s shortcut: how far (diameters) the witness vertex must lie
@@ -577,11 +569,7 @@ pub fn contact_boundary(a: &Shape, bd: Boundary, tol: f64) -> Option<Contact> {
         return None;
     }
     if hi.0 - lo.0 > tol {
-        return Some(Contact {
-            normal: n,
-            gap: g,
-            points: ContactPoints::Face { a: lo.1, b: hi.1 },
-        });
+        return Some(Contact::face(lo.1, hi.1, n, g));
     }
     Some(Contact::point(lo.1, n, g))
 }
@@ -929,7 +917,7 @@ pub fn top_in_slab(v: &[Vec2], x0: f64, x1: f64) -> Option<f64> {
 mod tests {
     use super::*;
     use crate::geom::Pose;
-    use crate::grain::{Grain, Polygon, PolygonKind};
+    use crate::grain::{ContactPoints, Grain, Polygon, PolygonKind};
     use rand::{RngExt, SeedableRng};
 
     /// `within` answers as the largest edge separation and then the least distance to the
@@ -1094,7 +1082,7 @@ mod tests {
                 let b = Polygon::make(&kind, rb, Pose::new(c.x, c.y, tb));
                 let (sa, sb) = (a.shape(), b.shape());
                 let ct = contact(&sa, &sb, tol).expect("touching");
-                let pivot = match ct.points {
+                let pivot = match ct.points() {
                     ContactPoints::Point { at, .. } => at,
                     ContactPoints::Face { a, b } => {
                         if case % 2 == 0 {
@@ -1106,7 +1094,7 @@ mod tests {
                 };
                 let b_dirs = tangent_dirs(&sb, pivot, tol);
                 for sense in [Sense::Cw, Sense::Ccw] {
-                    let exact = release_angle(&sa, pivot, sense, b_dirs, ct.normal, tol);
+                    let exact = release_angle(&sa, pivot, sense, b_dirs, ct.normal(), tol);
                     let mut caps = vec![0.02, 1e-12, rng.random_range(0.0..3.5)];
                     if exact.is_finite() {
                         for k in [-2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0] {
@@ -1119,12 +1107,19 @@ mod tests {
                     if exact.is_finite() && exact > 1e-3 && exact < 2.9 {
                         // Taken when the release is clearly beyond the cap.
                         let short = 0.999 * exact - 1e-6;
-                        assert!(releases_beyond(a_dirs, sense, ct.normal, short));
+                        assert!(releases_beyond(a_dirs, sense, ct.normal(), short));
                         shortcuts += 1;
                     }
                     for cap in caps {
-                        let capped =
-                            release_angle_capped(&sa, pivot, sense, || b_dirs, ct.normal, tol, cap);
+                        let capped = release_angle_capped(
+                            &sa,
+                            pivot,
+                            sense,
+                            || b_dirs,
+                            ct.normal(),
+                            tol,
+                            cap,
+                        );
                         assert_eq!(
                             capped.to_bits(),
                             exact.min(cap).to_bits(),
