@@ -30,7 +30,9 @@ pub struct Shape<'a> {
     pub c: Vec2,
     /// Circumradius.
     pub r: f64,
-    /// A lower bound on the distance from the centre to every edge's line (the inradius).
+    /// A lower bound on the distance from the centre to every edge's line: the inradius, less
+    /// at most a part in 1e12 of it (so that the separating-axis test's bounds, which take it
+    /// for the inradius, stay within their slack).
     pub a: f64,
 }
 
@@ -163,9 +165,11 @@ fn sat_features(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
 /// Largest number of sides for which [`sat_bounded`] keeps its bounds on the stack.
 const BOUNDED_SAT_MAX: usize = 16;
 
-/// [`sat_features`] by bounds: along the normal `n` of an edge of P from its vertex `p`, the
-/// separation of Q is `n . (c_Q - p)` less Q's extent towards P, which lies between Q's
-/// inradius and its circumradius. The largest lower bound is a floor for the result; only
+/// [`sat_features`] by bounds: along the normal `n` of an edge of P, whose line lies the
+/// inradius `a_P` from P's centre, the separation of Q is `n . (c_Q - c_P) - a_P` less Q's
+/// extent towards P, which lies between Q's inradius and its circumradius (with `a` a hair
+/// below the inradius, the upper bound stays one and the lower bound is off by far less than
+/// [`CULL_SLACK`]). The largest lower bound is a floor for the result; only
 /// the edges whose upper bound reaches it are evaluated, in the order and with the tie rule
 /// of [`sat_walk`], so the result is the same. `N` > 0: both polygons have `N` sides (the
 /// same operations, with the loops' lengths known when compiling); 0: any numbers up to
@@ -177,8 +181,10 @@ fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, W
     for (pass, (p, q)) in [(b, a), (a, b)].into_iter().enumerate() {
         let ub = &mut ub[pass * BOUNDED_SAT_MAX..];
         let np = p.sides::<N>();
-        for ((n, v), u) in p.n[..np].iter().zip(&p.v[..np]).zip(ub.iter_mut()) {
-            *u = n.dot(&(q.c - v)) - q.a;
+        let d = q.c - p.c;
+        let aa = p.a + q.a;
+        for (n, u) in p.n[..np].iter().zip(ub.iter_mut()) {
+            *u = n.dot(&d) - aa;
             floor = floor.max(*u - (q.r - q.a));
         }
     }
