@@ -204,11 +204,136 @@ fn clip_at_height(vs: &[Vec2], level: f64, keep_above: bool) -> Vec<Vec2> {
     out
 }
 
+/// `y` less `d`, `k` times over, each subtraction rounded as `y - d` rounds: bit for bit
+/// the loop `for _ in 0..k { y = y - d }`, in a few operations per binade of `y` crossed
+/// instead of one per step.
+///
+/// Within the binade `[2^e, 2^(e+1))` the doubles are the multiples of `u = 2^(e-52)`, so
+/// while `y - d` stays in it, rounding to the nearest one takes away `d` rounded to a
+/// multiple of `u`, the same `D` at every step (`y` being one); a step that leaves the binade,
+/// a tie (`d / u` a half-integer, where the rounding goes to even), a non-positive or
+/// non-normal value and `d` not positive and finite are done as the loop does them.
+pub fn lowered(y: f64, d: f64, k: u64) -> f64 {
+    let (mut y, mut k) = (y, k);
+    while k > 0 {
+        if !(d > 0.0 && d.is_finite() && y.is_finite() && y >= LOWERED_SMALLEST) {
+            y -= d;
+            k -= 1;
+            continue;
+        }
+        // The binade's bottom and spacing, and y's height above the bottom (exact).
+        let low = f64::from_bits(y.to_bits() & EXPONENT_BITS);
+        let u = low * f64::EPSILON;
+        let g = y - low;
+        let q = d / u;
+        let whole = q.floor();
+        let frac = q - whole;
+        if g < d || frac == 0.5 {
+            y -= d;
+            k -= 1;
+            continue;
+        }
+        let big = (if frac < 0.5 { whole } else { whole + 1.0 }) * u;
+        if big == 0.0 {
+            // Each step rounds back to y.
+            return y;
+        }
+        // Step j (from 0) stays in the binade when g - j D >= d (exact: multiples of u).
+        let stays = |j: u64| g - j as f64 * big >= d;
+        if stays(k - 1) {
+            return y - k as f64 * big;
+        }
+        let mut m = ((g - d) / big).floor() as u64 + 1;
+        while m > 0 && !stays(m - 1) {
+            m -= 1;
+        }
+        while stays(m) {
+            m += 1;
+        }
+        y -= m as f64 * big;
+        k -= m;
+    }
+    y
+}
+
+/// The exponent field of a double.
+const EXPONENT_BITS: u64 = 0x7ff0_0000_0000_0000;
+
+/// Below this [`lowered`] steps one at a time (far above the subnormal doubles, whose
+/// spacing is not that of their binade).
+const LOWERED_SMALLEST: f64 = 1e-280;
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use std::f64::consts::PI;
+
+    #[test]
+    fn lowered_is_the_loop_of_subtractions_bit_for_bit() {
+        let naive = |mut y: f64, d: f64, k: u64| {
+            for _ in 0..k {
+                y -= d;
+            }
+            y
+        };
+        // A small deterministic generator (no dependence on the rand crate's streams).
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let ds = [
+            0.01,
+            0.001,
+            0.002,
+            0.005,
+            0.02,
+            0.05,
+            0.1,
+            0.3,
+            1.0 / 3.0,
+            0.5,
+            1e-9,
+        ];
+        let mut ys = vec![
+            0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 0.75, 40.0, 1e-3, 123.456, 3.0,
+        ];
+        for p in [1.0f64, 2.0, 4.0, 8.0, 16.0, 32.0] {
+            for b in 1..4u64 {
+                ys.push(f64::from_bits(p.to_bits() + b));
+                ys.push(f64::from_bits(p.to_bits() - b));
+            }
+        }
+        for _ in 0..400 {
+            ys.push((next() % 4_000_000) as f64 * 1e-5 + (next() % 1000) as f64 * 1e-17);
+        }
+        for &y in &ys {
+            for &d in &ds {
+                for k in [0u64, 1, 2, 3, 5, 16, 17, 100, 1000, 5000] {
+                    let (got, want) = (lowered(y, d, k), naive(y, d, k));
+                    assert_eq!(got.to_bits(), want.to_bits(), "{y} less {d} {k} times");
+                }
+                let k = next() % 20_000;
+                let (got, want) = (lowered(y, d, k), naive(y, d, k));
+                assert_eq!(got.to_bits(), want.to_bits(), "{y} less {d} {k} times");
+            }
+        }
+        // Random steps, among them dyadic ones (exact subtractions, ties).
+        for _ in 0..3000 {
+            let y = (next() % 1_000_000) as f64 * 1e-4;
+            let d = match next() % 3 {
+                0 => (1 + next() % 1000) as f64 * 1e-5,
+                1 => (1 + next() % 64) as f64 / 1024.0,
+                _ => f64::from_bits(0x3f80_0000_0000_0000 | (next() >> 12)),
+            };
+            let k = next() % 3000;
+            let (got, want) = (lowered(y, d, k), naive(y, d, k));
+            assert_eq!(got.to_bits(), want.to_bits(), "{y} less {d} {k} times");
+        }
+    }
 
     #[test]
     fn wrap_angle_is_rem_euclid_bit_for_bit() {

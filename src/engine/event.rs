@@ -78,7 +78,7 @@
 
 use crate::bed::{Bed, Step};
 use crate::error::{Error, Result};
-use crate::geom::{Pose, v2};
+use crate::geom::{Pose, lowered, v2};
 use crate::grain::{Boundary, Grain};
 use crate::grid::Grid;
 use smallvec::SmallVec;
@@ -342,12 +342,15 @@ impl Group {
             });
     }
 
-    /// Pose of member `i` at the start of sweep `s`: lowered by `delta` once per sweep, the
-    /// reference's own operation.
+    /// Pose of member `i` at the start of sweep `s`: translated by `(0, -delta)` once per
+    /// sweep, the reference's own operation, bit for bit ([`lowered`]: a few operations per
+    /// binade crossed instead of a chain of dependent subtractions, one per sweep).
     fn pose_at(&mut self, i: usize, s: u64, delta: f64) -> Pose {
         let mut p = self.pose[i];
-        for _ in self.since[i]..s {
-            p = p.translated(v2(0.0, -delta));
+        let k = s.saturating_sub(self.since[i]);
+        if k > 0 {
+            // `x + 0.0` is what every translation did to x (x itself, unless -0).
+            p = Pose::new(p.x + 0.0, lowered(p.y, delta, k), p.angle);
         }
         self.pose[i] = p;
         self.since[i] = s;
