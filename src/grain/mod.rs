@@ -214,7 +214,8 @@ impl Contact {
         }
     }
 
-    /// Unit normal from the other body into the grain.
+    /// Unit normal from the other body into the grain. For a contact made by
+    /// [`Contact::in_cone`] it is computed at each call (an `atan2` and a `sincos`).
     pub fn normal(&self) -> Vec2 {
         match (self.normal, self.points) {
             (Some(n), _) => n,

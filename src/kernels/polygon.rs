@@ -487,12 +487,13 @@ const SUPPORT_SLACK: f64 = 1e-6;
 /// (`m_y < -SUPPORT_SLACK`), the separation is within the tolerance either way, and its
 /// witness is a vertex `w` of one polygon over the interior of the other's edge, clear of the
 /// edge's ends by `SUPPORT_SLACK + 4 tol / sin(exterior angle)` (both sides longer than
-/// 1000 tol). Then `w` is the only vertex within `tol` of the other polygon that is not
-/// spread along the edge by more than `tol`: the contact is a face on that edge (normal `m`)
-/// or a point at `w` whose cone holds both directions along the edge (not within `tol` of
-/// its ends, the nearest edge to `w`) and the directions into `w`'s polygon, which lie on
-/// one side of the edge: a half-plane, normal `m`. Either way the normal presses A from
-/// above and blocks no fall, so no support. Every other case builds the contact.
+/// 1000 tol). Then every other vertex within `tol` of the other polygon lies more than
+/// `tol` from `w` along the edge, so the contact is a face on that edge (normal `m`) or a
+/// point at `w` whose cone holds both directions along the edge (`w` is not within `tol` of
+/// its ends, and that edge is the nearest to `w`) and the directions into `w`'s polygon,
+/// which lie on one side of the edge: a half-plane, normal `m`. Either way the normal
+/// presses A from above and blocks no fall, so no support. Every other case builds the
+/// contact.
 pub fn contact_supports(a: &Shape, b: &Shape, tol: f64) -> bool {
     if (a.c - b.c).norm() > a.r + b.r + tol {
         return false;
