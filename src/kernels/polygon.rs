@@ -183,10 +183,18 @@ fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, W
         let np = p.sides::<N>();
         let d = q.c - p.c;
         let aa = p.a + q.a;
-        for (n, u) in p.n[..np].iter().zip(ub.iter_mut()) {
+        // The largest bound, in two interleaved maxima (half the chain of dependent
+        // operations); less the extent's spread once, as rounding is monotone.
+        let (mut even, mut odd) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+        for (k, (n, u)) in p.n[..np].iter().zip(ub.iter_mut()).enumerate() {
             *u = n.dot(&d) - aa;
-            floor = floor.max(*u - (q.r - q.a));
+            if k % 2 == 0 {
+                even = even.max(*u);
+            } else {
+                odd = odd.max(*u);
+            }
         }
+        floor = floor.max(even.max(odd) - (q.r - q.a));
     }
     let floor = floor - CULL_SLACK;
     // A lower bound already above `stop`: some separation above it.
