@@ -9,6 +9,7 @@
 use super::{Boundary, Contact, Grain};
 use crate::geom::{Pose, Sense, Vec2, polygon_area_in_band, v2, wrap_angle};
 use crate::kernels::polygon as k;
+use smallvec::{SmallVec, smallvec};
 use std::f64::consts::TAU;
 use std::sync::Arc;
 
@@ -69,8 +70,10 @@ pub struct Polygon {
     kind: PolygonKind,
     r: f64,
     pose: Pose,
-    verts: Vec<Vec2>,
-    normals: Vec<Vec2>,
+    /// World-frame vertices and edge normals, kept inside the grain for up to six sides
+    /// (beside its pose: the kernels read them for every pair).
+    verts: SmallVec<[Vec2; 6]>,
+    normals: SmallVec<[Vec2; 6]>,
     /// The vertices relative to the centre, and the orientation they and the normals were
     /// built for with its sine and cosine (a translation keeps them all).
     offsets: Vec<Vec2>,
@@ -99,8 +102,8 @@ impl Grain for Polygon {
             kind: kind.clone(),
             r: radius,
             pose,
-            verts: vec![Vec2::zeros(); kind.n as usize],
-            normals: vec![Vec2::zeros(); kind.n as usize],
+            verts: smallvec![Vec2::zeros(); kind.n as usize],
+            normals: smallvec![Vec2::zeros(); kind.n as usize],
             offsets: vec![Vec2::zeros(); kind.n as usize],
             trig: (f64::NAN, 0.0, 1.0),
         };
