@@ -503,13 +503,9 @@ const SUPPORT_SLACK: f64 = 1e-6;
 /// presses A from above and blocks no fall, so no support. Every other case builds the
 /// contact.
 pub fn contact_supports(a: &Shape, b: &Shape, tol: f64) -> bool {
-    if (a.c - b.c).norm() > a.r + b.r + tol {
+    let Some((sep, m, w)) = sat_up_to(a, b, tol) else {
         return false;
-    }
-    let (sep, m, w) = sat_features(a, b, tol);
-    if sep > tol {
-        return false;
-    }
+    };
     if m.y < -SUPPORT_SLACK && sep >= -tol && clear_of_ends(a, b, tol, w) {
         return false;
     }
@@ -544,15 +540,19 @@ fn touching_gap(a: &Shape, b: &Shape, tol: f64) -> Option<(f64, Vec2)> {
 /// The exact gap of A and B and their separating axis when the gap is at most `limit`; the
 /// circumcircles and the separating axes rule out the pairs farther apart first.
 fn gap_up_to(a: &Shape, b: &Shape, limit: f64) -> Option<(f64, Vec2)> {
+    let (sep, m, w) = sat_up_to(a, b, limit)?;
+    let g = gap_after_sat(a, b, sep, w);
+    (g <= limit).then_some((g, m))
+}
+
+/// The complete separating-axis result of A and B (separation, axis, witness) unless their
+/// circumcircles or that test put them farther apart than `limit`.
+fn sat_up_to(a: &Shape, b: &Shape, limit: f64) -> Option<(f64, Vec2, Witness)> {
     if (a.c - b.c).norm() > a.r + b.r + limit {
         return None;
     }
     let (sep, m, w) = sat_features(a, b, limit);
-    if sep > limit {
-        return None;
-    }
-    let g = gap_after_sat(a, b, sep, w);
-    (g <= limit).then_some((g, m))
+    (sep <= limit).then_some((sep, m, w))
 }
 
 /// True exactly when [`contact`] reports a contact of A with B.
