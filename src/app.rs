@@ -19,7 +19,7 @@ impl ShapeVisitor for DepositJob<'_> {
     type Output = Result<Snapshot>;
     fn visit<G: Grain>(self, spec: &ShapeSpec, kind: G::Kind) -> Result<Snapshot> {
         let mut bed = deposit::<G>(spec, kind, self.params)?;
-        let obs = measure(&mut bed, WINDOW_MARGIN);
+        let obs = measure(&mut bed, WINDOW_MARGIN, crate::observables::WALL_MARGIN);
         Ok(Snapshot::from_bed(&bed, self.params, obs))
     }
 }
@@ -80,6 +80,8 @@ pub const SERIES_COLUMNS: &[&str] = &[
     "arch_fraction",
     "mean_arch_size",
     "max_arch_size",
+    "phi_inner",
+    "noise_accepted",
 ];
 
 fn fmt_opt(v: Option<f64>) -> String {
@@ -94,7 +96,7 @@ pub fn series_row(
     s: &TapStats,
 ) -> String {
     format!(
-        "{tap},{amplitude},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        "{tap},{amplitude},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
         fmt_opt(obs.phi),
         fmt_opt(obs.phi_bulk),
         fmt_opt(obs.z),
@@ -107,7 +109,9 @@ pub fn series_row(
         obs.arches,
         obs.arch_fraction,
         fmt_opt(obs.mean_arch_size),
-        obs.max_arch_size
+        obs.max_arch_size,
+        fmt_opt(obs.phi_inner),
+        s.noise_accepted
     )
 }
 
@@ -287,7 +291,7 @@ impl ShapeVisitor for Analyze<'_> {
         kind: G::Kind,
     ) -> Result<crate::observables::Observables> {
         let mut bed = self.snap.to_bed::<G>(kind, self.path)?;
-        Ok(measure(&mut bed, WINDOW_MARGIN))
+        Ok(measure(&mut bed, WINDOW_MARGIN, crate::observables::WALL_MARGIN))
     }
 }
 

@@ -19,11 +19,15 @@
 //! shape = "pentagon"
 //! amplitudes = [1.1, 1.5, 3.0]   # constant: one run per amplitude and seed
 //! ```
+//! Every run key may also set the tap model: `pmdm_order` (`"height"` | `"random"`),
+//! `x_noise` (`"wall"` | `"all"`), `x_noise_width`, `wall_gap`, and `window_margin` (the
+//! inner window's distance from the walls).
 //! Quench runs take `a1`, `t1`, `a2`, `t2`; anneal runs `from_amplitude`, `to_amplitude`,
 //! `step` and `taps` (per amplitude); seqlimit runs `taps` repetitions. Run directories are
 //! `<runs>/<name>/A<a>-s<seed>` (constant) or `<runs>/<name>/s<seed>`.
 
 use crate::engine::DepositParams;
+use crate::engine::tap::{PmdmOrder, TapModel, XNoise};
 use crate::error::{Error, Result};
 use crate::run::{RunSpec, Segment, amplitude_dir};
 use serde::Deserialize;
@@ -40,6 +44,11 @@ struct Keys {
     delta: Option<f64>,
     max_sweeps: Option<u64>,
     step_noise: Option<f64>,
+    pmdm_order: Option<PmdmOrder>,
+    x_noise: Option<XNoise>,
+    x_noise_width: Option<f64>,
+    wall_gap: Option<f64>,
+    window_margin: Option<f64>,
     taps: Option<u64>,
     last: Option<usize>,
     seeds: Option<Vec<u64>>,
@@ -181,6 +190,17 @@ impl Campaign {
                 max_sweeps: r.keys.max_sweeps.or(file.defaults.max_sweeps).unwrap_or(0),
                 step_noise: k(|x| x.step_noise, 0.0),
                 engine: Default::default(),
+                model: TapModel {
+                    pmdm_order: r
+                        .keys
+                        .pmdm_order
+                        .or(file.defaults.pmdm_order)
+                        .unwrap_or_default(),
+                    x_noise: r.keys.x_noise.or(file.defaults.x_noise).unwrap_or_default(),
+                    x_noise_width: k(|x| x.x_noise_width, crate::engine::tap::X_NOISE_WIDTH),
+                    wall_gap: r.keys.wall_gap.or(file.defaults.wall_gap),
+                },
+                window_margin: k(|x| x.window_margin, crate::observables::WALL_MARGIN),
                 schedule: Vec::new(),
                 from: None,
                 last: r.keys.last.or(file.defaults.last).unwrap_or(1000),
@@ -286,6 +306,20 @@ pub fn command(run: &PlannedRun, root: &Path) -> String {
         s.last,
         s.checkpoint_every
     );
+    let mut common = common;
+    let m = &s.model;
+    if m.pmdm_order == PmdmOrder::Random {
+        common.push_str(" --pmdm-order random");
+    }
+    if m.x_noise == XNoise::All {
+        common.push_str(&format!(" --x-noise all --x-noise-width {}", m.x_noise_width));
+    }
+    if let Some(g) = m.wall_gap {
+        common.push_str(&format!(" --wall-gap {g}"));
+    }
+    if s.window_margin != crate::observables::WALL_MARGIN {
+        common.push_str(&format!(" --window-margin {}", s.window_margin));
+    }
     let seg = &s.schedule;
     match s.protocol.as_str() {
         "constant" => c.push_str(&format!(

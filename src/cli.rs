@@ -175,6 +175,8 @@ pub enum Command {
         /// Output directory.
         #[arg(long, default_value = "runs/converge")]
         out: PathBuf,
+        #[command(flatten)]
+        model: TapModelArgs,
     },
     /// Recompute every observable of a snapshot from its geometry and recorded supports.
     Analyze {
@@ -248,6 +250,70 @@ pub enum EngineArg {
 }
 
 /// Options shared by every run: PMDM, outputs, checkpoints.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OrderArg {
+    Height,
+    Random,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum XNoiseArg {
+    Wall,
+    All,
+}
+
+/// The tap model's flags: where a tap's randomness comes from.
+#[derive(Args, Debug, Clone)]
+pub struct TapModelArgs {
+    /// PMDM visiting order: `height` (every grain once per sweep, lowest first: free grains
+    /// fall in lockstep) or `random` (N picks with replacement per sweep, keyed by seed, tap,
+    /// sweep and pick)
+    #[arg(long = "pmdm-order", value_enum, default_value = "height")]
+    pub pmdm_order: OrderArg,
+    /// Horizontal noise after the expansion: `wall` (the paper's wall shake only) or `all`
+    /// (then every grain one try at U[-w, w ], kept if it overlaps nothing)
+    #[arg(long = "x-noise", value_enum, default_value = "wall")]
+    pub x_noise: XNoiseArg,
+    /// Width factor w of `--x-noise all`, in (0, 10] [default: 0.5]
+    #[arg(long = "x-noise-width", allow_negative_numbers = true)]
+    pub x_noise_width: Option<f64>,
+    /// Distance to a wall (diameters, in (0, 1]) at which a grain counts as touching it for
+    /// the wall shake [default: the contact tolerance]
+    #[arg(long = "wall-gap", allow_negative_numbers = true)]
+    pub wall_gap: Option<f64>,
+}
+
+impl TapModelArgs {
+    /// The validated tap model; a width given without `--x-noise all` is refused.
+    pub fn model(&self) -> Result<archtap::engine::tap::TapModel, archtap::error::Error> {
+        use archtap::engine::tap::{PmdmOrder, TapModel, X_NOISE_WIDTH, XNoise};
+        let x_noise = match self.x_noise {
+            XNoiseArg::Wall => XNoise::Wall,
+            XNoiseArg::All => XNoise::All,
+        };
+        if x_noise == XNoise::Wall
+            && let Some(w) = self.x_noise_width
+        {
+            return Err(archtap::error::Error::param(
+                "--x-noise-width",
+                w,
+                "only with --x-noise all",
+            ));
+        }
+        let m = TapModel {
+            pmdm_order: match self.pmdm_order {
+                OrderArg::Height => PmdmOrder::Height,
+                OrderArg::Random => PmdmOrder::Random,
+            },
+            x_noise,
+            x_noise_width: self.x_noise_width.unwrap_or(X_NOISE_WIDTH),
+            wall_gap: self.wall_gap,
+        };
+        m.validate()?;
+        Ok(m)
+    }
+}
+
 #[derive(Args, Debug, Clone)]
 pub struct RunArgs {
     /// PMDM step (diameters): longest fall and roll arc of one elementary move, > 0.
@@ -265,6 +331,11 @@ pub struct RunArgs {
     /// tested; identical results).
     #[arg(long, value_enum, default_value = "fast")]
     pub engine: EngineArg,
+    #[command(flatten)]
+    pub model: TapModelArgs,
+    /// Distance (diameters) the inner window of `phi_inner` keeps from each wall
+    #[arg(long = "window-margin", default_value_t = archtap::observables::WALL_MARGIN, allow_negative_numbers = true)]
+    pub window_margin: f64,
     /// Final taps (of each amplitude) averaged in summary.json.
     #[arg(long, default_value_t = 1000)]
     pub last: usize,
@@ -292,8 +363,8 @@ impl RunArgs {
         protocol: &str,
         bed: &BedArgs,
         schedule: Vec<archtap::run::Segment>,
-    ) -> archtap::run::RunSpec {
-        archtap::run::RunSpec {
+    ) -> Result<archtap::run::RunSpec, archtap::error::Error> {
+        Ok(archtap::run::RunSpec {
             protocol: protocol.into(),
             shape: bed.shape.clone(),
             deposit: bed.params(),
@@ -309,7 +380,9 @@ impl RunArgs {
             last: self.last,
             snapshot_at: self.snapshot_at.clone(),
             checkpoint_every: self.checkpoint_every,
-        }
+            model: self.model.model()?,
+            window_margin: self.window_margin,
+        })
     }
 
     /// Where the run lives.

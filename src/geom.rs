@@ -184,6 +184,73 @@ pub fn polygon_area_in_band(vs: &[Vec2], y0: f64, y1: f64) -> f64 {
     polygon_area(&both).max(0.0)
 }
 
+/// Area of the convex polygon `vs` inside the rectangle `[x0, x1] x [y0, y1]`, exactly
+/// (clipped by the rectangle's four sides).
+pub fn polygon_area_in_rect(vs: &[Vec2], x0: f64, y0: f64, x1: f64, y1: f64) -> f64 {
+    if y1 <= y0 || x1 <= x0 {
+        return 0.0;
+    }
+    let p = clip_at_height(vs, y0, true);
+    let p = clip_at_height(&p, y1, false);
+    let p = clip_at_abscissa(&p, x0, true);
+    let p = clip_at_abscissa(&p, x1, false);
+    polygon_area(&p).max(0.0)
+}
+
+/// Keeps the part of the polygon `vs` right of (`keep_right`) or left of the line `x = level`.
+fn clip_at_abscissa(vs: &[Vec2], level: f64, keep_right: bool) -> Vec<Vec2> {
+    // The mirror of the height clip: swap the axes, clip, swap back (orientation is
+    // reversed twice, so kept).
+    let swapped: Vec<Vec2> = vs.iter().map(|p| v2(p.y, p.x)).collect();
+    clip_at_height(&swapped, level, keep_right)
+        .into_iter()
+        .map(|p| v2(p.y, p.x))
+        .collect()
+}
+
+/// Area of the disk of radius `r` centred at the origin inside the quadrant
+/// `x <= a, y <= b`, exactly.
+///
+/// With s(x) = sqrt(r^2 - x^2), the quadrant holds the chord y in [-s, min(b, s)] at each x:
+/// length 2 s where s <= b, b + s where -s < b < s, nothing where b <= -s. For |b| < r the
+/// middle case is |x| < xb = sqrt(r^2 - b^2); the integral of s is
+/// S(x) = (x s + r^2 asin(x / r)) / 2.
+pub fn disk_area_in_quadrant(r: f64, a: f64, b: f64) -> f64 {
+    if a <= -r || b <= -r {
+        return 0.0;
+    }
+    let prim = |x: f64| {
+        let x = x.clamp(-r, r);
+        0.5 * (x * (r * r - x * x).max(0.0).sqrt() + r * r * (x / r).clamp(-1.0, 1.0).asin())
+    };
+    let hi = a.min(r);
+    // Integral of (c s + d) over [lo, hi'] with hi' = min(hi, end), for c in {0, 1, 2}.
+    let piece = |lo: f64, end: f64, c: f64, d: f64| {
+        let e = end.min(hi);
+        if e <= lo {
+            0.0
+        } else {
+            c * (prim(e) - prim(lo)) + d * (e - lo)
+        }
+    };
+    if b >= r {
+        return piece(-r, r, 2.0, 0.0);
+    }
+    let xb = (r * r - b * b).max(0.0).sqrt();
+    let outer = if b >= 0.0 { 2.0 } else { 0.0 };
+    piece(-r, -xb, outer, 0.0) + piece(-xb, xb, 1.0, b) + piece(xb, r, outer, 0.0)
+}
+
+/// Area of the disk of radius `r` centred at `c` inside the rectangle `[x0, x1] x [y0, y1]`,
+/// exactly (inclusion-exclusion of four quadrants).
+pub fn disk_area_in_rect(c: Vec2, r: f64, x0: f64, y0: f64, x1: f64, y1: f64) -> f64 {
+    if y1 <= y0 || x1 <= x0 {
+        return 0.0;
+    }
+    let q = |x: f64, y: f64| disk_area_in_quadrant(r, x - c.x, y - c.y);
+    (q(x1, y1) - q(x0, y1) - q(x1, y0) + q(x0, y0)).max(0.0)
+}
+
 /// Keeps the part of the polygon `vs` above (`keep_above`) or below the line `y = level`.
 fn clip_at_height(vs: &[Vec2], level: f64, keep_above: bool) -> Vec<Vec2> {
     let side = |p: Vec2| if keep_above { p.y - level } else { level - p.y };

@@ -23,7 +23,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             run,
         } => {
             let seg = Segment::constant(amplitude, taps);
-            protocol(&run, run.spec("constant", &bed, seg))?
+            protocol(&run, run.spec("constant", &bed, seg)?)?
         }
         Command::Anneal {
             bed,
@@ -45,7 +45,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 .into());
             }
             let seg = Segment::anneal(from_amplitude, to_amplitude, step, taps);
-            protocol(&run, run.spec("anneal", &bed, seg))?
+            protocol(&run, run.spec("anneal", &bed, seg)?)?
         }
         Command::Quench {
             bed,
@@ -56,11 +56,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             run,
         } => {
             let seg = Segment::quench(a1, t1, a2, t2);
-            protocol(&run, run.spec("quench", &bed, seg))?
+            protocol(&run, run.spec("quench", &bed, seg)?)?
         }
         Command::Seqlimit { bed, taps, run } => {
             let seg = Segment::seqlimit(taps);
-            protocol(&run, run.spec("seqlimit", &bed, seg))?
+            protocol(&run, run.spec("seqlimit", &bed, seg)?)?
         }
         Command::Sweep {
             bed,
@@ -90,7 +90,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 archtap::run::run_many(&specs, jobs, true)?
             } else {
                 let seg = Segment::constant(1.5, taps);
-                let base = run.spec("constant", &bed, seg);
+                let base = run.spec("constant", &bed, seg)?;
                 archtap::run::sweep(&base, &amplitudes, &dir, jobs, false)?
             };
             for s in summaries {
@@ -179,7 +179,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             deltas,
             seeds,
             out,
+            model,
         } => {
+            let model = model.model()?;
             let mut ladders = Vec::new();
             println!("{}", archtap::converge::TABLE_HEADER);
             for shape in &shapes {
@@ -194,6 +196,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     max_sweeps: 0,
                     step_noise: 0.0,
                     engine: archtap::engine::tap::Engine::Fast,
+                    model,
+                    window_margin: archtap::observables::WALL_MARGIN,
                     schedule: Segment::constant(amplitude, taps),
                     from: None,
                     last: 1,

@@ -4,7 +4,10 @@
 //!   window spans the die's full width, from `margin` above the highest point of the base to
 //!   `margin` below the free surface (default margin 3 diameters); the free surface is the
 //!   mean, over columns 1 diameter wide, of the highest grain point in each column.
-//!   `phi_bulk` uses the same definition with no margins.
+//!   `phi_bulk` uses the same definition with no margins. `phi_inner` is phi in the same
+//!   window narrowed by a wall margin (default 3 diameters) at each wall, so that wall
+//!   layers (ordering against a flat wall, grains ratcheting away from it) can be told from
+//!   the bulk.
 //! - **z**: mean number of grains touching a mobile grain whose centre lies in the window
 //!   (base grains count, walls do not, a face contact counts once); `mean_supports` the mean
 //!   number of recorded supports of the same grains (walls included).
@@ -17,6 +20,11 @@ use serde::{Deserialize, Serialize};
 
 /// Default distance (diameters) between the window and the base's top and the free surface.
 pub const WINDOW_MARGIN: f64 = 3.0;
+
+/// Default distance (diameters) the inner window of `phi_inner` keeps from each wall.
+pub const WALL_MARGIN: f64 = 3.0;
+/// Largest wall margin accepted (diameters).
+pub const MAX_WALL_MARGIN: f64 = 1000.0;
 
 /// Width (diameters) of the columns over which the free surface is averaged.
 pub const SURFACE_COLUMN: f64 = 1.0;
@@ -48,6 +56,10 @@ pub struct Observables {
     pub phi: Option<f64>,
     /// Packing fraction of the whole bed between the base's top and the free surface.
     pub phi_bulk: Option<f64>,
+    /// Packing fraction in the window narrowed by the wall margin at each wall; `None`
+    /// when either window is empty.
+    #[serde(default)]
+    pub phi_inner: Option<f64>,
     /// The window phi and z are measured in.
     pub window: Option<Window>,
     /// Height of the free surface (diameters).
@@ -114,9 +126,29 @@ fn band_fraction<G: Grain>(bed: &Bed<G>, y0: f64, y1: f64) -> Option<f64> {
     Some(area / (bed.width() * (y1 - y0)))
 }
 
+/// Area fraction of the rectangle `win` covered by grains (exact clipping): the band's
+/// area less what lies left of `x0` and right of `x1`.
+fn window_fraction<G: Grain>(bed: &Bed<G>, win: &Window) -> Option<f64> {
+    if win.y1 <= win.y0 || win.x1 <= win.x0 {
+        return None;
+    }
+    let area: f64 = bed
+        .grains()
+        .iter()
+        .filter(|g| {
+            let (lo, hi) = g.y_extent();
+            let (l, r) = g.x_extent();
+            hi > win.y0 && lo < win.y1 && r > win.x0 && l < win.x1
+        })
+        .map(|g| g.area_in_rect(win.x0, win.y0, win.x1, win.y1))
+        .sum();
+    Some(area / win.area())
+}
+
 /// Measures every observable of `bed` with the window `margin` (diameters) in from the base's
-/// top and the free surface.
-pub fn measure<G: Grain>(bed: &mut Bed<G>, margin: f64) -> Observables {
+/// top and the free surface, and `phi_inner` in that window kept `wall_margin` (diameters)
+/// clear of each wall.
+pub fn measure<G: Grain>(bed: &mut Bed<G>, margin: f64, wall_margin: f64) -> Observables {
     let base_top = (0..bed.len())
         .filter(|&i| bed.is_fixed(i))
         .map(|i| bed.grain(i).y_extent().1)
@@ -130,6 +162,12 @@ pub fn measure<G: Grain>(bed: &mut Bed<G>, margin: f64) -> Observables {
     };
     let phi = band_fraction(bed, win.y0, win.y1);
     let phi_bulk = band_fraction(bed, base_top, surface);
+    let inner = Window {
+        x0: wall_margin,
+        x1: bed.width() - wall_margin,
+        ..win
+    };
+    let phi_inner = window_fraction(bed, &inner);
     let inside: Vec<usize> = (0..bed.len())
         .filter(|&i| !bed.is_fixed(i))
         .filter(|&i| {
@@ -155,6 +193,7 @@ pub fn measure<G: Grain>(bed: &mut Bed<G>, margin: f64) -> Observables {
         arch_sizes: arch.arch_sizes,
         phi,
         phi_bulk,
+        phi_inner,
         window: phi.map(|_| win),
         free_surface: surface,
         base_top,

@@ -23,6 +23,10 @@ pub enum Stream {
     Tap = 3,
     /// The random step lengths of the PMDM (keyed by tap, sweep and grain).
     Step = 4,
+    /// The random picks of the random-order PMDM (keyed by tap, sweep and pick).
+    Pick = 5,
+    /// The all-grain horizontal noise of each tap (index: the tap number).
+    XNoise = 6,
 }
 
 /// The generator for `(seed, stream, index)`.

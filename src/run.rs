@@ -18,7 +18,8 @@ use crate::engine::{DepositParams, ShapeVisitor, TapParams, deposit, dispatch, t
 use crate::error::{Error, Result};
 use crate::geom::Pose;
 use crate::grain::Grain;
-use crate::observables::{Observables, WINDOW_MARGIN, measure};
+use crate::engine::tap::TapModel;
+use crate::observables::{MAX_WALL_MARGIN, Observables, WALL_MARGIN, WINDOW_MARGIN, measure};
 use crate::render::{RenderOptions, svg};
 use crate::shape::ShapeSpec;
 use crate::snapshot::{Snapshot, ensure_dir, write_atomic};
@@ -101,6 +102,14 @@ pub struct RunSpec {
     /// Deposition engine; see [`crate::engine::tap::Engine`].
     #[serde(default)]
     pub engine: crate::engine::tap::Engine,
+    /// The tap's sources of randomness (PMDM order, horizontal noise, wall gap); see
+    /// [`TapModel`]. Absent from older `run.json` files: the defaults.
+    #[serde(default)]
+    pub model: TapModel,
+    /// Distance (diameters) kept clear of each wall by the inner window of `phi_inner`
+    /// (default [`WALL_MARGIN`]).
+    #[serde(default = "default_wall_margin")]
+    pub window_margin: f64,
     /// The taps, in order.
     pub schedule: Vec<Segment>,
     /// Start from this snapshot instead of a fresh deposit.
@@ -111,6 +120,10 @@ pub struct RunSpec {
     pub snapshot_at: Vec<u64>,
     /// Checkpoint every this many taps (0: never).
     pub checkpoint_every: u64,
+}
+
+fn default_wall_margin() -> f64 {
+    WALL_MARGIN
 }
 
 /// The largest number of taps one run may hold.
@@ -129,14 +142,7 @@ impl RunSpec {
         }
         for s in &self.schedule {
             if let Some(a) = s.amplitude {
-                TapParams {
-                    amplitude: a,
-                    delta: self.delta,
-                    max_sweeps: self.max_sweeps,
-                    step_noise: self.step_noise,
-                    engine: self.engine,
-                }
-                .validate()?;
+                self.tap_params(a).validate()?;
             }
             if s.taps == 0 || s.taps > MAX_TAPS {
                 return Err(Error::param(
@@ -146,14 +152,15 @@ impl RunSpec {
                 ));
             }
         }
-        TapParams {
-            amplitude: 1.5,
-            delta: self.delta,
-            max_sweeps: self.max_sweeps,
-            step_noise: self.step_noise,
-            engine: self.engine,
+        self.tap_params(1.5).validate()?;
+        if !(self.window_margin.is_finite() && (0.0..=MAX_WALL_MARGIN).contains(&self.window_margin))
+        {
+            return Err(Error::param(
+                "--window-margin",
+                self.window_margin,
+                format!("a number in [0, {MAX_WALL_MARGIN}], less than half the die's width"),
+            ));
         }
-        .validate()?;
         if self.last == 0 {
             return Err(Error::param("--last", self.last, "an integer >= 1"));
         }
@@ -170,6 +177,18 @@ impl RunSpec {
             ShapeSpec::lookup(&self.shape)?;
         }
         Ok(())
+    }
+
+    /// The parameters of a tap at amplitude `a` under this run's PMDM and tap model.
+    pub fn tap_params(&self, a: f64) -> TapParams {
+        TapParams {
+            amplitude: a,
+            delta: self.delta,
+            max_sweeps: self.max_sweeps,
+            step_noise: self.step_noise,
+            engine: self.engine,
+            model: self.model,
+        }
     }
 
     /// The segment holding tap `t` (from 1) and its index.
@@ -245,12 +264,30 @@ fn io_err<'a>(what: &'static str, path: &'a Path) -> impl Fn(std::io::Error) -> 
 /// have left a partial last line, or rows past its last checkpoint).
 fn truncate_series(path: &Path, rows: u64) -> Result<()> {
     let text = std::fs::read_to_string(path).unwrap_or_default();
+    let header = SERIES_COLUMNS.join(",");
+    // A series begun by an older version has fewer columns, a prefix of today's: its rows
+    // are kept with the new columns empty, under today's header.
+    let old_width = text
+        .lines()
+        .next()
+        .filter(|h| *h != header && header.starts_with(&format!("{h},")))
+        .map(|h| h.split(',').count());
+    let pad = old_width.map_or(String::new(), |w| ",".repeat(SERIES_COLUMNS.len() - w));
     let mut kept = String::new();
     for (k, line) in text.split_inclusive('\n').enumerate() {
         if k as u64 > rows || !line.ends_with('\n') {
             break;
         }
-        kept.push_str(line);
+        if k == 0 && old_width.is_some() {
+            kept.push_str(&header);
+            kept.push('\n');
+        } else if k > 0 && !pad.is_empty() {
+            kept.push_str(line.trim_end_matches('\n'));
+            kept.push_str(&pad);
+            kept.push('\n');
+        } else {
+            kept.push_str(line);
+        }
     }
     if kept.is_empty() {
         kept = format!("{}\n", SERIES_COLUMNS.join(","));
@@ -314,7 +351,7 @@ impl ShapeVisitor for Runner<'_> {
         let total = spec.total_taps();
         let pb = crate::app::progress_bar(total, self.progress);
         pb.set_position(done);
-        let mut obs: Observables = measure(&mut bed, WINDOW_MARGIN);
+        let mut obs: Observables = measure(&mut bed, WINDOW_MARGIN, spec.window_margin);
         if !spec.snapshot_at.is_empty() {
             ensure_dir(&out.join("snapshots"))?;
         }
@@ -322,22 +359,13 @@ impl ShapeVisitor for Runner<'_> {
             let (k, seg) = spec.segment_of(t);
             let number = base_taps + t;
             let stats = match seg.amplitude {
-                Some(a) => {
-                    let p = TapParams {
-                        amplitude: a,
-                        delta: spec.delta,
-                        max_sweeps: spec.max_sweeps,
-                        step_noise: spec.step_noise,
-                        engine: spec.engine,
-                    };
-                    tap(&mut bed, &p, params.seed, number)?
-                }
+                Some(a) => tap(&mut bed, &spec.tap_params(a), params.seed, number)?,
                 None => {
                     sequential_limit(&mut bed)?;
                     Default::default()
                 }
             };
-            obs = measure(&mut bed, WINDOW_MARGIN);
+            obs = measure(&mut bed, WINDOW_MARGIN, spec.window_margin);
             let w = &mut windows[k];
             if w.len() == spec.last {
                 w.pop_front();

@@ -31,6 +31,111 @@ pub struct TapParams {
     /// Deposition engine (default: fast).
     #[serde(default)]
     pub engine: Engine,
+    /// Where a tap's randomness comes from: the PMDM's order, the horizontal noise, the
+    /// wall gap (defaults: the paper's protocol as written; see [`TapModel`]).
+    #[serde(default)]
+    pub model: TapModel,
+}
+
+/// The order in which a PMDM sweep visits the grains.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PmdmOrder {
+    /// Every mobile grain once per sweep, in increasing centre height (ties by id). Free
+    /// grains then fall in lockstep, exactly `delta` per sweep. The default.
+    #[default]
+    Height,
+    /// N picks with replacement per sweep (N the number of mobile grains), pick k of sweep s
+    /// of tap t being grain `floor(u N)` with u keyed by (seed, [`Stream::Pick`], t, s, k), as
+    /// in Manna & Khakhar's pseudo-dynamics. A grain moves 0, 1, 2, ... times per sweep.
+    /// The deposition ends after a sweep that moved nothing once every grain is checked to
+    /// be at rest.
+    Random,
+}
+
+/// Which grains get a horizontal random move after the expansion.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum XNoise {
+    /// The paper's wall shake only: grains touching a wall try a move of U[0, A - 1] towards
+    /// the die's centre. The default.
+    #[default]
+    Wall,
+    /// The wall shake, then every mobile grain one try at a move of
+    /// U[-w (A - 1), w (A - 1)] (w = [`TapModel::x_noise_width`]), in increasing id, kept only
+    /// if it overlaps nothing.
+    All,
+}
+
+/// The sources of randomness of a tap (model.md, "A tap" and "PMDM"). Each is a documented
+/// parameter; the defaults are the paper's protocol as written.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TapModel {
+    /// Order of the PMDM's visits (default: height).
+    pub pmdm_order: PmdmOrder,
+    /// Horizontal noise after the expansion (default: wall).
+    pub x_noise: XNoise,
+    /// Width factor w of the all-grain noise, U[-w (A - 1), w (A - 1)] diameters
+    /// (default 0.5, a move spread as wide as the wall shake's).
+    pub x_noise_width: f64,
+    /// A grain whose distance to a wall is at most this many diameters touches it for the
+    /// wall shake (default `None`: the contact tolerance).
+    pub wall_gap: Option<f64>,
+}
+
+/// Default width factor of the all-grain horizontal noise.
+pub const X_NOISE_WIDTH: f64 = 0.5;
+/// Largest wall gap accepted (diameters).
+pub const MAX_WALL_GAP: f64 = 1.0;
+
+impl Default for TapModel {
+    fn default() -> Self {
+        TapModel {
+            pmdm_order: PmdmOrder::Height,
+            x_noise: XNoise::Wall,
+            x_noise_width: X_NOISE_WIDTH,
+            wall_gap: None,
+        }
+    }
+}
+
+impl TapModel {
+    /// Checks every parameter's range.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.x_noise_width.is_finite() && self.x_noise_width > 0.0 && self.x_noise_width <= 10.0)
+        {
+            return Err(Error::param(
+                "--x-noise-width",
+                self.x_noise_width,
+                "a number in (0, 10]",
+            ));
+        }
+        if let Some(g) = self.wall_gap
+            && !(g.is_finite() && g > 0.0 && g <= MAX_WALL_GAP)
+        {
+            return Err(Error::param(
+                "--wall-gap",
+                g,
+                format!("a number in (0, {MAX_WALL_GAP}]"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// A short label, e.g. `height+wall` or `random+all(0.5)`.
+    pub fn label(&self) -> String {
+        let order = match self.pmdm_order {
+            PmdmOrder::Height => "height",
+            PmdmOrder::Random => "random",
+        };
+        let noise = match self.x_noise {
+            XNoise::Wall => "wall".to_string(),
+            XNoise::All => format!("all({})", self.x_noise_width),
+        };
+        let gap = self.wall_gap.map(|g| format!("+gap({g})")).unwrap_or_default();
+        format!("{order}+{noise}{gap}")
+    }
 }
 
 /// How the PMDM is computed.
@@ -56,6 +161,7 @@ impl Default for TapParams {
             max_sweeps: 0,
             step_noise: 0.0,
             engine: Engine::Fast,
+            model: TapModel::default(),
         }
     }
 }
@@ -84,7 +190,7 @@ impl TapParams {
                 "a number in [0, 1)",
             ));
         }
-        Ok(())
+        self.model.validate()
     }
 }
 
@@ -97,6 +203,9 @@ pub struct TapStats {
     pub shake_accepted: u64,
     /// Wall-shake moves tried (one per grain touching a wall).
     pub shake_tried: u64,
+    /// All-grain horizontal moves accepted (0 unless `x_noise` is `all`).
+    #[serde(default)]
+    pub noise_accepted: u64,
     /// PMDM sweeps, the last one moving nothing.
     pub sweeps: u64,
     /// Elementary PMDM moves (falls and rolls).
@@ -166,8 +275,16 @@ fn clearing_lift<G: Grain>(a: &G, b: &G, tol: f64) -> f64 {
 
 /// Stage c.2: every mobile grain touching a wall gets one try at a move of U[0, A - 1]
 /// towards the die's centre, kept only if it overlaps nothing; visited in increasing id.
+/// A grain touches a wall when it is in contact with it (gap at most the contact tolerance),
+/// or, with `wall_gap` set, when its distance to the wall is at most `wall_gap`.
 /// Draws come from the tap's own stream `(seed, Tap, tap)`. Returns (accepted, tried).
-pub fn shake<G: Grain>(bed: &mut Bed<G>, amplitude: f64, seed: u64, tap: u64) -> (u64, u64) {
+pub fn shake<G: Grain>(
+    bed: &mut Bed<G>,
+    amplitude: f64,
+    wall_gap: Option<f64>,
+    seed: u64,
+    tap: u64,
+) -> (u64, u64) {
     let mut rng = stream(seed, Stream::Tap, tap);
     let (tol, w) = (bed.tol(), bed.width());
     let (mut accepted, mut tried) = (0, 0);
@@ -176,8 +293,12 @@ pub fn shake<G: Grain>(bed: &mut Bed<G>, amplitude: f64, seed: u64, tap: u64) ->
             continue;
         }
         let g = bed.grain(i);
-        let left = g.contact_boundary(Boundary::LeftWall, tol).is_some();
-        let right = g.contact_boundary(Boundary::RightWall(w), tol).is_some();
+        let touches = |b: Boundary| match wall_gap {
+            None => g.contact_boundary(b, tol).is_some(),
+            Some(gap) => -g.boundary_overlap(b) <= gap,
+        };
+        let left = touches(Boundary::LeftWall);
+        let right = touches(Boundary::RightWall(w));
         if !(left || right) {
             continue;
         }
@@ -193,6 +314,37 @@ pub fn shake<G: Grain>(bed: &mut Bed<G>, amplitude: f64, seed: u64, tap: u64) ->
         }
     }
     (accepted, tried)
+}
+
+/// Stage c.3 (with `x_noise = all`): every mobile grain, in increasing id, gets one try at
+/// a horizontal move of U[-width (A - 1), width (A - 1)], kept only if it overlaps nothing
+/// (grains, floor and walls) by more than the tolerance. Draws come from the tap's stream
+/// `(seed, XNoise, tap)`. Returns the number of moves accepted.
+pub fn x_noise_all<G: Grain>(
+    bed: &mut Bed<G>,
+    amplitude: f64,
+    width: f64,
+    seed: u64,
+    tap: u64,
+) -> u64 {
+    let mut rng = stream(seed, Stream::XNoise, tap);
+    let tol = bed.tol();
+    let half = width * (amplitude - 1.0);
+    let mut accepted = 0;
+    for i in 0..bed.len() {
+        if bed.is_fixed(i) {
+            continue;
+        }
+        let u = (2.0 * rng.random::<f64>() - 1.0) * half;
+        let p = bed.grain(i).pose();
+        bed.set_pose(i, p.translated(v2(u, 0.0)));
+        if bed.min_gap(i) < -tol {
+            bed.set_pose(i, p);
+        } else {
+            accepted += 1;
+        }
+    }
+    accepted
 }
 
 /// Stage d: the PMDM. Sweeps repeat until one moves no grain; in each, the mobile grains are
@@ -218,7 +370,7 @@ pub struct StepNoise {
     pub tap: u64,
 }
 
-/// The PMDM with optional step noise (see [`TapParams::step_noise`]).
+/// The PMDM with optional step noise (see [`TapParams::step_noise`]), in height order.
 pub fn pmdm_with<G: Grain>(
     bed: &mut Bed<G>,
     delta: f64,
@@ -226,88 +378,195 @@ pub fn pmdm_with<G: Grain>(
     noise: Option<StepNoise>,
     engine: Engine,
 ) -> Result<(u64, u64)> {
+    pmdm_ordered(bed, delta, max_sweeps, noise, engine, None)
+}
+
+/// Key of the random picks of one random-order deposition: pick k of sweep s is keyed by
+/// `(seed, Pick, tap, s, k)`.
+#[derive(Clone, Copy, Debug)]
+pub struct Picks {
+    /// Seed of the run.
+    pub seed: u64,
+    /// Tap number.
+    pub tap: u64,
+}
+
+/// The PMDM in height order (`picks: None`) or with random picks ([`PmdmOrder::Random`]).
+/// The fast engine applies to height order without step noise; otherwise the plain sweep
+/// runs, whatever `engine` says.
+pub fn pmdm_ordered<G: Grain>(
+    bed: &mut Bed<G>,
+    delta: f64,
+    max_sweeps: u64,
+    noise: Option<StepNoise>,
+    engine: Engine,
+    picks: Option<Picks>,
+) -> Result<(u64, u64)> {
     let cap = if max_sweeps > 0 {
         max_sweeps
     } else {
         10_000 + (50.0 * bed.top() / delta).ceil() as u64
     };
-    if engine == Engine::Fast && noise.is_none_or(|n| n.fraction == 0.0) {
+    let noisy = noise.is_some_and(|n| n.fraction > 0.0);
+    if engine == Engine::Fast && !noisy && picks.is_none() {
         return super::event::pmdm_fast(bed, delta, cap);
     }
-    let n = bed.len();
-    // Clock reading at which each grain was last found at rest (None: must be tested).
-    let mut rested_at: Vec<Option<u64>> = vec![None; n];
-    // The grains that could touch each resting grain, with their poses, when last tested.
-    let mut rest_near: Vec<Vec<(u32, crate::geom::Pose)>> = vec![Vec::new(); n];
-    let mut scratch = Vec::new();
+    let mut rest = RestCache::new(bed.len());
     let mut order = Vec::new();
     let mut moves = 0u64;
-    for sweep in 1..=cap {
-        by_height(bed, &mut order);
-        let mut moved_any = false;
-        for &i in &order {
-            if let Some(t) = rested_at[i] {
-                if !bed.moved_near_since(i, t) {
-                    continue;
-                }
-                // Something moved in the cells around: the test of a resting grain depends
-                // only on its contacts, so if no grain that could touch it moved, nothing
-                // changed.
-                bed.near_poses(i, &mut scratch);
-                if scratch == rest_near[i] {
-                    rested_at[i] = Some(bed.clock());
-                    continue;
-                }
-            }
-            let limit = match noise {
-                Some(n) if n.fraction > 0.0 => {
-                    let u = crate::rng::keyed_uniform(
-                        n.seed,
-                        crate::rng::Stream::Step,
-                        n.tap,
-                        sweep,
-                        i as u64,
-                    );
-                    delta * (1.0 - n.fraction * u)
-                }
-                _ => delta,
-            };
-            let before = bed.clock();
-            let step = bed.step(i, Some(limit))?;
-            match step {
-                Step::Rest | Step::Wedged => {
-                    rested_at[i] = Some(before);
-                    bed.near_poses(i, &mut rest_near[i]);
-                }
-                Step::Fell(_) | Step::Rolled(_) => {
-                    rested_at[i] = None;
-                    moved_any = true;
-                    moves += 1;
-                }
-            }
+    let limit_of = |sweep: u64, i: usize| match noise {
+        Some(n) if n.fraction > 0.0 => {
+            let u = crate::rng::keyed_uniform(n.seed, Stream::Step, n.tap, sweep, i as u64);
+            delta * (1.0 - n.fraction * u)
         }
-        if !moved_any {
-            return Ok((sweep, moves));
+        _ => delta,
+    };
+    let mobile: Vec<usize> = (0..bed.len()).filter(|&i| !bed.is_fixed(i)).collect();
+    for sweep in 1..=cap {
+        let mut moved_any = false;
+        match picks {
+            None => {
+                by_height(bed, &mut order);
+                for &i in &order {
+                    if rest.still_at_rest(bed, i) {
+                        continue;
+                    }
+                    let step = rest.step(bed, i, limit_of(sweep, i))?;
+                    if step.moved() {
+                        moved_any = true;
+                        moves += 1;
+                    }
+                }
+                if !moved_any {
+                    return Ok((sweep, moves));
+                }
+            }
+            Some(k) => {
+                let m = mobile.len();
+                for pick in 0..m as u64 {
+                    let u = crate::rng::keyed_uniform(k.seed, Stream::Pick, k.tap, sweep, pick);
+                    let i = mobile[((u * m as f64) as usize).min(m - 1)];
+                    if rest.still_at_rest(bed, i) {
+                        continue;
+                    }
+                    let step = rest.step(bed, i, limit_of(sweep, i))?;
+                    if step.moved() {
+                        moved_any = true;
+                        moves += 1;
+                    }
+                }
+                // A sweep of picks that moved nothing may have missed a grain that can move:
+                // the deposition ends only when every grain is checked to be at rest (and
+                // its supports recorded).
+                if !moved_any && rest.all_at_rest(bed, &mobile, delta)? {
+                    return Ok((sweep, moves));
+                }
+            }
         }
     }
     Err(Error::SweepCap { sweeps: cap })
 }
 
-/// One whole tap: expansion with lifts, wall shake, PMDM deposition. `tap` numbers the tap
+/// What the plain sweep knows of the grains found at rest: a resting grain's test is a
+/// function of the poses of the grains that can touch it, so while none of them moved it
+/// needs no new test.
+struct RestCache {
+    /// Clock reading at which each grain was last found at rest (None: must be tested).
+    rested_at: Vec<Option<u64>>,
+    /// The grains that could touch each resting grain, with their poses, when last tested.
+    near: Vec<Vec<(u32, crate::geom::Pose)>>,
+    scratch: Vec<(u32, crate::geom::Pose)>,
+}
+
+impl RestCache {
+    fn new(n: usize) -> Self {
+        RestCache {
+            rested_at: vec![None; n],
+            near: vec![Vec::new(); n],
+            scratch: Vec::new(),
+        }
+    }
+
+    /// True when grain `i` was found at rest and nothing that could touch it moved since.
+    fn still_at_rest<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize) -> bool {
+        let Some(t) = self.rested_at[i] else {
+            return false;
+        };
+        if !bed.moved_near_since(i, t) {
+            return true;
+        }
+        // Something moved in the cells around: if no grain that could touch it moved,
+        // nothing changed.
+        bed.near_poses(i, &mut self.scratch);
+        if self.scratch == self.near[i] {
+            self.rested_at[i] = Some(bed.clock());
+            return true;
+        }
+        false
+    }
+
+    /// One elementary move of grain `i` of at most `limit`, remembered if it rests.
+    fn step<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize, limit: f64) -> Result<Step> {
+        let before = bed.clock();
+        let step = bed.step(i, Some(limit))?;
+        if step.moved() {
+            self.rested_at[i] = None;
+        } else {
+            self.rested_at[i] = Some(before);
+            bed.near_poses(i, &mut self.near[i]);
+        }
+        Ok(step)
+    }
+
+    /// True when every grain of `mobile` is at rest; those not known to be are tested
+    /// without moving them ([`Bed::is_at_rest`]) and, at rest, have their supports recorded.
+    fn all_at_rest<G: Grain>(
+        &mut self,
+        bed: &mut Bed<G>,
+        mobile: &[usize],
+        delta: f64,
+    ) -> Result<bool> {
+        for &i in mobile {
+            if self.still_at_rest(bed, i) {
+                continue;
+            }
+            if !bed.is_at_rest(i) {
+                return Ok(false);
+            }
+            let step = self.step(bed, i, delta)?;
+            debug_assert!(!step.moved());
+        }
+        Ok(true)
+    }
+}
+
+/// One whole tap: expansion with lifts, wall shake, the all-grain noise if asked for, PMDM
+/// deposition in the model's order. `tap` numbers the tap
 /// (from 1) and keys its random stream.
 pub fn tap<G: Grain>(bed: &mut Bed<G>, p: &TapParams, seed: u64, tap: u64) -> Result<TapStats> {
+    let m = &p.model;
     let lifts = expand(bed, p.amplitude);
-    let (shake_accepted, shake_tried) = shake(bed, p.amplitude, seed, tap);
+    let (shake_accepted, shake_tried) = shake(bed, p.amplitude, m.wall_gap, seed, tap);
+    let noise_accepted = match m.x_noise {
+        XNoise::Wall => 0,
+        XNoise::All => x_noise_all(bed, p.amplitude, m.x_noise_width, seed, tap),
+    };
     let noise = StepNoise {
         fraction: p.step_noise,
         seed,
         tap,
     };
-    let (sweeps, moves) = pmdm_with(bed, p.delta, p.max_sweeps, Some(noise), p.engine)?;
+    let picks = match m.pmdm_order {
+        PmdmOrder::Height => None,
+        PmdmOrder::Random => Some(Picks { seed, tap }),
+    };
+    let (sweeps, moves) =
+        pmdm_ordered(bed, p.delta, p.max_sweeps, Some(noise), p.engine, picks)?;
     Ok(TapStats {
         lifts,
         shake_accepted,
         shake_tried,
+        noise_accepted,
         sweeps,
         moves,
     })

@@ -73,6 +73,10 @@ impl Grain for Disk {
         disk_area_below(self.r, y1 - self.pose.y) - disk_area_below(self.r, y0 - self.pose.y)
     }
 
+    fn area_in_rect(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> f64 {
+        crate::geom::disk_area_in_rect(self.pose.centre(), self.r, x0, y0, x1, y1)
+    }
+
     fn top_in_slab(&self, x0: f64, x1: f64) -> Option<f64> {
         let dx = self.pose.x.clamp(x0, x1) - self.pose.x;
         if dx.abs() >= self.r {

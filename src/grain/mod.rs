@@ -316,6 +316,8 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     fn x_extent(&self) -> (f64, f64);
     /// Area of the grain inside the horizontal band `y0 <= y <= y1`, exactly.
     fn area_in_band(&self, y0: f64, y1: f64) -> f64;
+    /// Area of the grain inside the rectangle `[x0, x1] x [y0, y1]`, exactly.
+    fn area_in_rect(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> f64;
     /// Highest y of the grain over the vertical slab `x0 <= x <= x1`, if it reaches the slab.
     fn top_in_slab(&self, x0: f64, x1: f64) -> Option<f64>;
 

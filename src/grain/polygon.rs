@@ -177,6 +177,10 @@ impl Grain for Polygon {
         polygon_area_in_band(&self.verts, y0, y1)
     }
 
+    fn area_in_rect(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> f64 {
+        crate::geom::polygon_area_in_rect(&self.verts, x0, y0, x1, y1)
+    }
+
     fn top_in_slab(&self, x0: f64, x1: f64) -> Option<f64> {
         k::top_in_slab(&self.verts, x0, x1)
     }
