@@ -140,6 +140,27 @@ pub struct Summary {
     /// Per segment of the schedule: its steady statistics and n(s).
     #[serde(default)]
     pub segments: Vec<crate::run::SegmentSummary>,
+    /// The tap model the run used (absent from older summaries: the defaults).
+    #[serde(default)]
+    pub model: crate::engine::tap::TapModel,
+}
+
+impl Summary {
+    /// `0.7926 +- 0.0004` for a column's steady mean, or `0.8017 frozen (1 configuration in
+    /// 1000 taps)` where the window does not fluctuate; `n/a` without the column.
+    pub fn mean_text(&self, column: &str) -> String {
+        match self.columns.get(column) {
+            None => "n/a".into(),
+            Some(c) if c.frozen => format!(
+                "{:.4} frozen ({} configuration{} in {} taps)",
+                c.mean,
+                c.distinct,
+                if c.distinct == 1 { "" } else { "s" },
+                c.n
+            ),
+            Some(c) => format!("{:.4} +- {:.4}", c.mean, c.se),
+        }
+    }
 }
 
 /// A parsed `series.csv`: column names and the values of each row (`NaN` for empty cells).
@@ -222,6 +243,14 @@ impl Series {
                 out.insert(name.clone(), s);
             }
         }
+        // A bed that returns to one configuration freezes every observable: the verdict of
+        // phi (or phi_bulk, for beds too shallow for a window) holds for every column.
+        let judge = out.get("phi").or_else(|| out.get("phi_bulk")).cloned();
+        if let Some(j) = judge {
+            for s in out.values_mut() {
+                s.set_frozen(j.frozen, j.distinct);
+            }
+        }
         out
     }
 }
@@ -259,13 +288,38 @@ pub fn stats_table(series: &Series, last: usize) -> String {
         "{:<16} {:>14} {:>12} {:>12} {:>9} {:>6}  {}\n",
         "column", "mean", "se", "se_batch", "tau_int", "n", "steady"
     );
-    for (name, st) in series.steady_stats(last) {
+    let all = series.steady_stats(last);
+    if let Some(j) = all.get("phi").or_else(|| all.get("phi_bulk")) {
+        s.insert_str(
+            0,
+            &format!(
+                "configurations: {} distinct in the last {} taps{}\n",
+                j.distinct,
+                j.n,
+                if j.frozen {
+                    " -- FROZEN: the bed does not fluctuate, the errors below are no statistical error"
+                } else {
+                    ""
+                }
+            ),
+        );
+    }
+    for (name, st) in all {
+        let frozen = st.frozen;
         s.push_str(&format!(
-            "{:<16} {:>14.6} {:>12.3e} {:>12} {:>9.2} {:>6}  {}\n",
+            "{:<16} {:>14.6} {:>12} {:>12} {:>9.2} {:>6}  {}\n",
             name,
             st.mean,
-            st.se,
-            st.se_batch.map_or("-".into(), |v| format!("{v:.3e}")),
+            if frozen {
+                "frozen".to_string()
+            } else {
+                format!("{:.3e}", st.se)
+            },
+            match st.se_batch {
+                _ if frozen => "frozen".into(),
+                None => "-".into(),
+                Some(v) => format!("{v:.3e}"),
+            },
             st.tau_int,
             st.n,
             if st.steady {
@@ -291,7 +345,11 @@ impl ShapeVisitor for Analyze<'_> {
         kind: G::Kind,
     ) -> Result<crate::observables::Observables> {
         let mut bed = self.snap.to_bed::<G>(kind, self.path)?;
-        Ok(measure(&mut bed, WINDOW_MARGIN, crate::observables::WALL_MARGIN))
+        Ok(measure(
+            &mut bed,
+            WINDOW_MARGIN,
+            crate::observables::WALL_MARGIN,
+        ))
     }
 }
 

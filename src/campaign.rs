@@ -312,7 +312,10 @@ pub fn command(run: &PlannedRun, root: &Path) -> String {
         common.push_str(" --pmdm-order random");
     }
     if m.x_noise == XNoise::All {
-        common.push_str(&format!(" --x-noise all --x-noise-width {}", m.x_noise_width));
+        common.push_str(&format!(
+            " --x-noise all --x-noise-width {}",
+            m.x_noise_width
+        ));
     }
     if let Some(g) = m.wall_gap {
         common.push_str(&format!(" --wall-gap {g}"));

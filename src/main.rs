@@ -94,10 +94,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 archtap::run::sweep(&base, &amplitudes, &dir, jobs, false)?
             };
             for s in summaries {
-                let phi = s
-                    .columns
-                    .get("phi")
-                    .map_or("n/a".into(), |c| format!("{:.4} +- {:.4}", c.mean, c.se));
+                let phi = s.mean_text("phi");
                 println!(
                     "A = {}: phi {phi} over the last {} of {} taps",
                     s.amplitude.unwrap_or(f64::NAN),

@@ -14,11 +14,11 @@
 
 use crate::app::{SERIES_COLUMNS, Series, Summary, series_row};
 use crate::bed::Bed;
+use crate::engine::tap::TapModel;
 use crate::engine::{DepositParams, ShapeVisitor, TapParams, deposit, dispatch, tap};
 use crate::error::{Error, Result};
 use crate::geom::Pose;
 use crate::grain::Grain;
-use crate::engine::tap::TapModel;
 use crate::observables::{MAX_WALL_MARGIN, Observables, WALL_MARGIN, WINDOW_MARGIN, measure};
 use crate::render::{RenderOptions, svg};
 use crate::shape::ShapeSpec;
@@ -153,7 +153,8 @@ impl RunSpec {
             }
         }
         self.tap_params(1.5).validate()?;
-        if !(self.window_margin.is_finite() && (0.0..=MAX_WALL_MARGIN).contains(&self.window_margin))
+        if !(self.window_margin.is_finite()
+            && (0.0..=MAX_WALL_MARGIN).contains(&self.window_margin))
         {
             return Err(Error::param(
                 "--window-margin",
@@ -558,6 +559,7 @@ fn execute(
         n_s: last.n_s.clone(),
         protocol: spec.protocol.clone(),
         segments,
+        model: spec.model,
     };
     let text = serde_json::to_string_pretty(&summary).expect("summaries serialise");
     write_atomic(&out.join("final.json"), snap.to_json().as_bytes())?;

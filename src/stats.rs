@@ -22,6 +22,33 @@ pub const BATCHES: usize = 20;
 pub const SOKAL_C: f64 = 5.0;
 /// Largest |z| of Geweke's test that counts as steady.
 pub const GEWEKE_Z: f64 = 3.0;
+/// Two values of a series closer than this (relative to their size, at least 1) count as
+/// one configuration's: a bed that returns to the same configuration reproduces its
+/// observables to rounding (about 1e-14), while a real rearrangement changes phi by far more.
+pub const SAME_VALUE: f64 = 1e-9;
+/// A window is frozen when it holds at most one distinct value per this many taps (a fixed
+/// point of the tap, or a short cycle), or one value in all: no steady-state ensemble.
+pub const FROZEN_TAPS_PER_VALUE: usize = 20;
+
+/// Number of distinct values of `x`, values within [`SAME_VALUE`] of their neighbour in
+/// sorted order counted as one.
+pub fn distinct_values(x: &[f64]) -> usize {
+    let mut v: Vec<f64> = x.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return 0;
+    }
+    v.sort_by(f64::total_cmp);
+    1 + v
+        .windows(2)
+        .filter(|w| w[1] - w[0] > SAME_VALUE * w[0].abs().max(1.0))
+        .count()
+}
+
+/// True when a window of `n` values holding `distinct` distinct ones is frozen (see
+/// [`FROZEN_TAPS_PER_VALUE`]).
+pub fn is_frozen(distinct: usize, n: usize) -> bool {
+    n >= 2 && (distinct <= 1 || distinct * FROZEN_TAPS_PER_VALUE <= n)
+}
 
 /// Steady-state statistics of one observable.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -50,6 +77,33 @@ pub struct SteadyStats {
     pub steady: bool,
     /// Why the window is not to be trusted, if it is not.
     pub warning: Option<String>,
+    /// Distinct values in the averaged window (within [`SAME_VALUE`]).
+    #[serde(default)]
+    pub distinct: usize,
+    /// True when the window does not fluctuate (see [`is_frozen`]): then it is no steady
+    /// state, and `se` and `ci95` are no statistical error. For a run, every column carries
+    /// the verdict of its phi column (a frozen bed freezes every observable).
+    #[serde(default)]
+    pub frozen: bool,
+}
+
+impl SteadyStats {
+    /// Marks the window frozen (or not) with `distinct` configurations, as judged from
+    /// another column: a frozen window is never steady.
+    pub fn set_frozen(&mut self, frozen: bool, distinct: usize) {
+        self.frozen = frozen;
+        if frozen {
+            self.steady = false;
+            self.warning = Some(frozen_warning(distinct, self.n));
+        }
+    }
+}
+
+fn frozen_warning(distinct: usize, n: usize) -> String {
+    format!(
+        "frozen: {distinct} distinct configuration{} in {n} taps, no steady-state ensemble",
+        if distinct == 1 { "" } else { "s" }
+    )
 }
 
 fn mean(x: &[f64]) -> f64 {
@@ -182,6 +236,11 @@ pub fn steady_stats(x: &[f64], last: usize) -> Option<SteadyStats> {
     if n < last && warning.is_none() {
         warning = Some(format!("only {n} values, fewer than the {last} asked for"));
     }
+    let distinct = distinct_values(w);
+    let frozen = is_frozen(distinct, n);
+    if frozen {
+        warning = Some(frozen_warning(distinct, n));
+    }
     Some(SteadyStats {
         n_total,
         n,
@@ -193,8 +252,10 @@ pub fn steady_stats(x: &[f64], last: usize) -> Option<SteadyStats> {
         tau_int: tau,
         ci95: [m - t * se, m + t * se],
         steady_from,
-        steady: z.abs() <= GEWEKE_Z && steady_from.is_none_or(|s| s <= first),
+        steady: !frozen && z.abs() <= GEWEKE_Z && steady_from.is_none_or(|s| s <= first),
         warning,
+        distinct,
+        frozen,
     })
 }
 
@@ -279,10 +340,39 @@ mod tests {
     }
 
     #[test]
+    fn frozen_windows_are_told_from_fluctuating_ones() {
+        // Rounding-level jitter around one value, as a bed that returns to its configuration
+        // gives: one configuration, frozen, not steady.
+        let jitter: Vec<f64> = (0..1000).map(|k| 0.8017 + 1e-14 * (k % 7) as f64).collect();
+        let s = steady_stats(&jitter, 1000).unwrap();
+        assert_eq!(s.distinct, 1);
+        assert!(s.frozen && !s.steady);
+        assert!(s.warning.unwrap().contains("frozen"));
+        // A cycle of three configurations.
+        let cycle: Vec<f64> = (0..600).map(|k| 0.80 + 1e-3 * (k % 3) as f64).collect();
+        let s = steady_stats(&cycle, 600).unwrap();
+        assert_eq!(s.distinct, 3);
+        assert!(s.frozen);
+        // A fluctuating series is not.
+        let x = ar1(2000, 0.5, 0.8, 9);
+        let s = steady_stats(&x, 1000).unwrap();
+        assert!(!s.frozen && s.distinct == 1000, "{}", s.distinct);
+        assert_eq!(distinct_values(&[1.0, 1.0 + 2e-9, 1.0 + 5e-10]), 2);
+        assert!(!is_frozen(1, 1) && is_frozen(1, 2) && !is_frozen(2, 20) && is_frozen(5, 100));
+    }
+
+    #[test]
     fn constant_and_short_series() {
         let s = steady_stats(&[2.0; 50], 1000).unwrap();
         assert_eq!((s.mean, s.se, s.n), (2.0, 0.0, 50));
-        assert!(s.warning.unwrap().contains("fewer"));
+        assert!(s.frozen);
+        assert!(
+            steady_stats(&[2.0; 50][..1], 1000)
+                .unwrap()
+                .warning
+                .unwrap()
+                .contains("fewer")
+        );
         assert!(steady_stats(&[], 10).is_none());
     }
 }

@@ -1,6 +1,8 @@
 //! Regression pin: a small seeded run must reproduce these exact bytes (FNV-1a hashes of its
 //! series and final snapshot), whatever the number of jobs. A change of physics or of output
 //! format changes them on purpose: update the constants in the same commit and say why.
+//! The tap-model change (issue 20) added the `phi_inner` and `noise_accepted` columns and the
+//! `phi_inner` observable; the original constants still pin everything else, byte for byte.
 
 use std::process::Command;
 
@@ -10,7 +12,27 @@ fn fnv(bytes: &[u8]) -> u64 {
     })
 }
 
-fn run(jobs: &str, dir: &std::path::Path) -> (u64, u64) {
+/// The series without the columns added after the pin was taken (`phi_inner`,
+/// `noise_accepted`, the last two): the physics of the default protocol is pinned by the
+/// original constants, the new columns by their own.
+fn original_columns(series: &str) -> String {
+    series
+        .lines()
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            format!("{}\n", f[..f.len() - 2].join(","))
+        })
+        .collect()
+}
+
+/// The final snapshot without the observable added after the pin (`phi_inner`, one line).
+fn original_final(text: &str) -> String {
+    text.split_inclusive('\n')
+        .filter(|l| !l.trim_start().starts_with("\"phi_inner\""))
+        .collect()
+}
+
+fn run(jobs: &str, dir: &std::path::Path) -> (u64, u64, u64) {
     let o = Command::new(env!("CARGO_BIN_EXE_archtap"))
         .args([
             "sweep",
@@ -35,9 +57,11 @@ fn run(jobs: &str, dir: &std::path::Path) -> (u64, u64) {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let d = dir.join("A1.500");
+    let series = std::fs::read_to_string(d.join("series.csv")).unwrap();
     (
-        fnv(&std::fs::read(d.join("series.csv")).unwrap()),
-        fnv(&std::fs::read(d.join("final.json")).unwrap()),
+        fnv(original_columns(&series).as_bytes()),
+        fnv(original_final(&std::fs::read_to_string(d.join("final.json")).unwrap()).as_bytes()),
+        fnv(series.as_bytes()),
     )
 }
 
@@ -47,9 +71,14 @@ fn a_seeded_run_is_pinned_at_one_and_two_jobs() {
     let one = run("1", &t.path().join("one"));
     let two = run("2", &t.path().join("two"));
     assert_eq!(one, two);
-    println!("series {:#018x} final {:#018x}", one.0, one.1);
-    assert_eq!(one, (GOLDEN_SERIES, GOLDEN_FINAL));
+    println!(
+        "series {:#018x} final {:#018x} full series {:#018x}",
+        one.0, one.1, one.2
+    );
+    assert_eq!((one.0, one.1), (GOLDEN_SERIES, GOLDEN_FINAL));
+    assert_eq!(one.2, GOLDEN_FULL_SERIES);
 }
 
 const GOLDEN_SERIES: u64 = 0x8073_e9b3_fb34_0f01;
 const GOLDEN_FINAL: u64 = 0xb469_7934_ec7c_9f4f;
+const GOLDEN_FULL_SERIES: u64 = 0x4d3a_c4b9_53ee_6997;

@@ -191,7 +191,7 @@ fn steady_phi_converges_as_delta_halves() {
         for k in 1..=120 {
             tap(&mut bed, &p, 11, k).unwrap();
             if k > 20 {
-                acc.push(measure(&mut bed, 1.0).phi_bulk.unwrap());
+                acc.push(measure(&mut bed, 1.0, 3.0).phi_bulk.unwrap());
             }
         }
         acc.iter().sum::<f64>() / acc.len() as f64
@@ -229,7 +229,7 @@ fn engines_agree<G: Grain>(bed: &Bed<G>, a: f64, delta: f64, taps: u64) -> Bed<G
         );
         assert_eq!(r.supports(i), f.supports(i), "A = {a}, grain {i}");
     }
-    let (mr, mf) = (measure(&mut r, 1.0), measure(&mut f, 1.0));
+    let (mr, mf) = (measure(&mut r, 1.0, 3.0), measure(&mut f, 1.0, 3.0));
     assert_eq!(mr.phi, mf.phi);
     assert_eq!(mr.z, mf.z);
     assert_eq!(mr.arches, mf.arches);

@@ -103,7 +103,9 @@ impl Default for TapModel {
 impl TapModel {
     /// Checks every parameter's range.
     pub fn validate(&self) -> Result<()> {
-        if !(self.x_noise_width.is_finite() && self.x_noise_width > 0.0 && self.x_noise_width <= 10.0)
+        if !(self.x_noise_width.is_finite()
+            && self.x_noise_width > 0.0
+            && self.x_noise_width <= 10.0)
         {
             return Err(Error::param(
                 "--x-noise-width",
@@ -133,7 +135,10 @@ impl TapModel {
             XNoise::Wall => "wall".to_string(),
             XNoise::All => format!("all({})", self.x_noise_width),
         };
-        let gap = self.wall_gap.map(|g| format!("+gap({g})")).unwrap_or_default();
+        let gap = self
+            .wall_gap
+            .map(|g| format!("+gap({g})"))
+            .unwrap_or_default();
         format!("{order}+{noise}{gap}")
     }
 }
@@ -560,8 +565,7 @@ pub fn tap<G: Grain>(bed: &mut Bed<G>, p: &TapParams, seed: u64, tap: u64) -> Re
         PmdmOrder::Height => None,
         PmdmOrder::Random => Some(Picks { seed, tap }),
     };
-    let (sweeps, moves) =
-        pmdm_ordered(bed, p.delta, p.max_sweeps, Some(noise), p.engine, picks)?;
+    let (sweeps, moves) = pmdm_ordered(bed, p.delta, p.max_sweeps, Some(noise), p.engine, picks)?;
     Ok(TapStats {
         lifts,
         shake_accepted,
