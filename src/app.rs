@@ -231,24 +231,25 @@ impl Series {
         &self,
         last: usize,
     ) -> std::collections::BTreeMap<String, crate::stats::SteadyStats> {
-        let mut out = std::collections::BTreeMap::new();
-        for (c, name) in self.columns.iter().enumerate().skip(1) {
-            let v: Vec<f64> = self
-                .rows
+        let values = |c: usize| -> Vec<f64> {
+            self.rows
                 .iter()
                 .map(|r| r[c])
                 .filter(|x| x.is_finite())
-                .collect();
-            if let Some(s) = crate::stats::steady_stats(&v, last) {
+                .collect()
+        };
+        // A bed that returns to one configuration freezes every observable, and a
+        // fluctuating one may hold constant columns: phi (or phi_bulk, for beds too shallow
+        // for a window) judges the run for every column.
+        let judge = ["phi", "phi_bulk"]
+            .iter()
+            .filter_map(|name| self.columns.iter().position(|c| c == name))
+            .find_map(|c| crate::stats::steady_stats(&values(c), last))
+            .map(|j| (j.frozen, j.distinct));
+        let mut out = std::collections::BTreeMap::new();
+        for (c, name) in self.columns.iter().enumerate().skip(1) {
+            if let Some(s) = crate::stats::steady_stats_judged(&values(c), last, judge) {
                 out.insert(name.clone(), s);
-            }
-        }
-        // A bed that returns to one configuration freezes every observable: the verdict of
-        // phi (or phi_bulk, for beds too shallow for a window) holds for every column.
-        let judge = out.get("phi").or_else(|| out.get("phi_bulk")).cloned();
-        if let Some(j) = judge {
-            for s in out.values_mut() {
-                s.set_frozen(j.frozen, j.distinct);
             }
         }
         out

@@ -11,9 +11,6 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Below this standard deviation of phi over the averaged taps a run counts as frozen.
-pub const FROZEN_STD: f64 = 1e-9;
-
 /// A finished run found on disk.
 #[derive(Clone, Debug)]
 pub struct Finished {
@@ -33,7 +30,8 @@ pub fn collect(root: &Path) -> Vec<Finished> {
         if crate::run::is_complete(&d)
             && let Ok(spec) = read_spec(&d)
             && let Ok(text) = std::fs::read_to_string(d.join("summary.json"))
-            && let Ok(summary) = serde_json::from_str::<Summary>(&text)
+            && let Ok(mut summary) = serde_json::from_str::<Summary>(&text)
+            && crate::run::restat(&mut summary, &spec, &d).is_ok()
         {
             out.push(Finished {
                 dir: d.clone(),
@@ -101,6 +99,10 @@ pub struct Point {
     pub steady_from: usize,
     /// Largest standard deviation of phi over the averaged taps, over seeds.
     pub phi_std: f64,
+    /// Runs (seeds) of the point whose averaged window is frozen ([`crate::stats::is_frozen`]).
+    pub frozen_runs: usize,
+    /// Fewest distinct configurations in a frozen run's window.
+    pub configurations: usize,
     /// Runs behind the point.
     pub dirs: Vec<PathBuf>,
 }
@@ -163,6 +165,13 @@ pub fn curves(runs: &[Finished]) -> Curves {
                 .max()
                 .unwrap_or(0),
             phi_std: phi_cols.iter().map(|c| c.std).fold(0.0, f64::max),
+            frozen_runs: phi_cols.iter().filter(|c| c.frozen).count(),
+            configurations: phi_cols
+                .iter()
+                .filter(|c| c.frozen)
+                .map(|c| c.distinct)
+                .min()
+                .unwrap_or(0),
             dirs: rs.iter().map(|r| r.dir.clone()).collect(),
         });
     }
@@ -933,6 +942,18 @@ pub fn write_readme(
             "Beds: {} grains, width {}, dispersion {} (unless stated), delta {}, last {} taps of each run averaged; errors are standard errors from the integrated autocorrelation time (with several seeds, at least the seed-to-seed standard error).\n",
             d.grains, d.width, d.dispersion, r.spec.delta, r.spec.last
         );
+        let mut models: Vec<String> = runs.iter().map(|r| r.spec.model.label()).collect();
+        models.sort();
+        models.dedup();
+        let _ = writeln!(
+            s,
+            "Tap model (PMDM order + horizontal noise, see the README's model section): {}.\n",
+            models
+                .iter()
+                .map(|m| format!("`{m}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
     }
     s.push_str("| figure | data | what it shows |\n| --- | --- | --- |\n");
     for w in written {
@@ -949,12 +970,16 @@ pub fn write_readme(
     let frozen: Vec<String> = curves(runs)
         .iter()
         .flat_map(|((shape, _, disp), pts)| {
-            pts.iter().filter(|p| p.phi_std < FROZEN_STD).map(move |p| {
+            pts.iter().filter(|p| p.frozen_runs > 0).map(move |p| {
                 format!(
-                    "{} (dispersion {}) at A = {}",
+                    "{} (dispersion {}) at A = {}: {} of {} runs frozen, {} distinct configuration{} in the window",
                     plural(shape),
                     dispersion_label(*disp),
-                    p.a
+                    p.a,
+                    p.frozen_runs,
+                    p.dirs.len(),
+                    p.configurations,
+                    if p.configurations == 1 { "" } else { "s" }
                 )
             })
         })
@@ -962,12 +987,14 @@ pub fn write_readme(
     if !frozen.is_empty() {
         let _ = write!(
             s,
-            "\n## Frozen configurations\n\nIn these runs φ did not change over the averaged taps (standard deviation below {FROZEN_STD:e}): the bed returned to the same configuration tap after tap, a fixed point of the tap. An expanded bed falls back in order: a grain's supporters are below it and land first, so it lands on them where it was. Only the wall shake can change the structure, and shaken grains often roll back into their own pocket. Their error bars are therefore not a statistical uncertainty. Random step lengths (`--step-noise`) do not prevent it: the supporters still land first.\n\n{}\n",
+            "\n## Frozen configurations\n\nIn these runs φ did not fluctuate over the averaged taps (at most one distinct value, to {same:e}, per {per} taps): the bed returned to the same configuration tap after tap, a fixed point of the tap (or a short cycle). They have no steady-state ensemble, and their error bars are not a statistical uncertainty: with several seeds the error shown is the spread between beds, with one seed it is no error at all. Under the height-order PMDM an expanded bed falls back in lockstep: every free grain falls delta per sweep, so no two grains meet in flight and each lands back on its supporters; only the wall shake can change the structure, and shaken grains often roll back into their own pocket. Random step lengths (`--step-noise`) do not prevent it. Random picks (`--pmdm-order random`) and horizontal noise on every grain (`--x-noise all`) do: see the protocol study in `figures/protocols/`.\n\n{}\n",
             frozen
                 .iter()
                 .map(|f| format!("- {f}"))
                 .collect::<Vec<_>>()
-                .join("\n")
+                .join("\n"),
+            same = crate::stats::SAME_VALUE,
+            per = crate::stats::FROZEN_TAPS_PER_VALUE,
         );
     }
     if has_sides(runs) {

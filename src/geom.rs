@@ -456,4 +456,57 @@ mod tests {
         assert_relative_eq!(polygon_area_in_band(&sq, -1.0, 2.0), 1.0, epsilon = 1e-15);
         assert_relative_eq!(polygon_area_in_band(&sq, 2.0, 3.0), 0.0);
     }
+
+    #[test]
+    fn rectangle_areas_of_disks_match_a_fine_polygon_and_partition_exactly() {
+        // A regular 20 000-gon of circumradius r has area within 2e-8 relative of the disk's:
+        // an independent check of the quadrant integral.
+        let (r, c) = (0.37, v2(1.3, 2.1));
+        let n = 20_000;
+        let fine: Vec<Vec2> = (0..n)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / n as f64;
+                c + v2(r * t.cos(), r * t.sin())
+            })
+            .collect();
+        let cases = [
+            (0.0, 0.0, 5.0, 5.0),
+            (1.3, 2.1, 5.0, 5.0),
+            (1.0, 1.9, 1.5, 2.2),
+            (1.5, 1.5, 1.6, 3.0),
+            (0.9, 2.4, 1.2, 2.47),
+            (1.6, 1.7, 1.7, 1.8),
+            (1.7, 1.0, 2.0, 3.0),
+        ];
+        for (x0, y0, x1, y1) in cases {
+            let exact = disk_area_in_rect(c, r, x0, y0, x1, y1);
+            let approx = polygon_area_in_rect(&fine, x0, y0, x1, y1);
+            assert!(
+                (exact - approx).abs() <= 3e-8 * std::f64::consts::PI * r * r,
+                "{x0} {y0} {x1} {y1}: {exact} vs {approx}"
+            );
+        }
+        // Four rectangles meeting at any point hold the whole disk; a full-width rectangle
+        // is the band.
+        for (px, py) in [(1.3, 2.1), (1.1, 2.3), (1.6, 1.8), (0.0, 0.0), (1.66, 2.1)] {
+            let sum = disk_area_in_rect(c, r, -9.0, -9.0, px, py)
+                + disk_area_in_rect(c, r, px, -9.0, 9.0, py)
+                + disk_area_in_rect(c, r, -9.0, py, px, 9.0)
+                + disk_area_in_rect(c, r, px, py, 9.0, 9.0);
+            assert_relative_eq!(sum, std::f64::consts::PI * r * r, epsilon = 1e-14);
+        }
+        let band = disk_area_below(r, 2.3 - c.y) - disk_area_below(r, 1.9 - c.y);
+        assert_relative_eq!(
+            disk_area_in_rect(c, r, -9.0, 1.9, 9.0, 2.3),
+            band,
+            epsilon = 1e-14
+        );
+        assert_eq!(disk_area_in_rect(c, r, 2.0, 0.0, 1.0, 5.0), 0.0);
+        let sq = [v2(0.0, 0.0), v2(1.0, 0.0), v2(1.0, 1.0), v2(0.0, 1.0)];
+        assert_relative_eq!(
+            polygon_area_in_rect(&sq, 0.25, -1.0, 0.5, 0.5),
+            0.125,
+            epsilon = 1e-15
+        );
+    }
 }

@@ -23,6 +23,7 @@ use crate::observables::{MAX_WALL_MARGIN, Observables, WALL_MARGIN, WINDOW_MARGI
 use crate::render::{RenderOptions, svg};
 use crate::shape::ShapeSpec;
 use crate::snapshot::{Snapshot, ensure_dir, write_atomic};
+use crate::stats::SteadyStats;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, VecDeque};
 use std::io::Write;
@@ -531,22 +532,17 @@ fn execute(
     )?;
     let snap = outcome.snapshot;
     let series = Series::read(&out.join("series.csv"))?;
-    let mut segments = Vec::new();
-    let mut first = 0usize;
-    for (k, seg) in spec.schedule.iter().enumerate() {
-        let end = first + seg.taps as usize;
-        let part = Series {
-            columns: series.columns.clone(),
-            rows: series.rows[first.min(series.rows.len())..end.min(series.rows.len())].to_vec(),
-        };
-        segments.push(SegmentSummary {
+    let segments: Vec<SegmentSummary> = segment_columns(spec, &series)
+        .into_iter()
+        .zip(&spec.schedule)
+        .enumerate()
+        .map(|(k, (columns, seg))| SegmentSummary {
             amplitude: seg.amplitude,
             taps: seg.taps,
-            columns: part.steady_stats(spec.last),
+            columns,
             n_s: mean_histogram(&outcome.windows[k]),
-        });
-        first = end;
-    }
+        })
+        .collect();
     let last = segments.last().expect("a schedule has segments");
     let summary = Summary {
         schema: "archtap.summary.v1".into(),
@@ -570,6 +566,57 @@ fn execute(
     write_atomic(&out.join("summary.json"), text.as_bytes())?;
     let _ = std::fs::remove_file(out.join("checkpoint.json"));
     Ok(summary)
+}
+
+/// The steady statistics of every column over each segment's last taps.
+fn segment_columns(spec: &RunSpec, series: &Series) -> Vec<BTreeMap<String, SteadyStats>> {
+    let mut first = 0usize;
+    let n = series.rows.len();
+    spec.schedule
+        .iter()
+        .map(|seg| {
+            let end = first + seg.taps as usize;
+            let part = Series {
+                columns: series.columns.clone(),
+                rows: series.rows[first.min(n)..end.min(n)].to_vec(),
+            };
+            first = end;
+            part.steady_stats(spec.last)
+        })
+        .collect()
+}
+
+/// Recomputes the statistics of a finished run's summary from its `series.csv` with this
+/// version's statistics (a summary written by an older version may lack the freeze verdict);
+/// n(s), which needs the configurations, is kept.
+pub fn restat(summary: &mut Summary, spec: &RunSpec, dir: &Path) -> Result<()> {
+    let series = Series::read(&dir.join("series.csv"))?;
+    let mut columns = segment_columns(spec, &series);
+    if summary.segments.is_empty() {
+        // A summary from before segments were kept: only the last segment's columns.
+        summary.columns = columns.pop().unwrap_or_default();
+        summary.model = spec.model;
+        return Ok(());
+    }
+    if columns.len() != summary.segments.len() {
+        return Err(Error::RunFile {
+            what: "summary",
+            path: dir.join("summary.json"),
+            msg: format!(
+                "{} segments, the run's schedule has {}",
+                summary.segments.len(),
+                columns.len()
+            ),
+        });
+    }
+    for (seg, c) in summary.segments.iter_mut().zip(columns) {
+        seg.columns = c;
+    }
+    if let Some(last) = summary.segments.last() {
+        summary.columns = last.columns.clone();
+    }
+    summary.model = spec.model;
+    Ok(())
 }
 
 /// The amplitudes of the paper's annealing: `from` up to `to` in steps of `step`, then back

@@ -23,9 +23,11 @@ pub const SOKAL_C: f64 = 5.0;
 /// Largest |z| of Geweke's test that counts as steady.
 pub const GEWEKE_Z: f64 = 3.0;
 /// Two values of a series closer than this (relative to their size, at least 1) count as
-/// one configuration's: a bed that returns to the same configuration reproduces its
-/// observables to rounding (about 1e-14), while a real rearrangement changes phi by far more.
-pub const SAME_VALUE: f64 = 1e-9;
+/// one configuration's. A bed that returns to its configuration reproduces phi to rounding
+/// (about 1e-14), and one creeping towards a fixed point (grains settling back into their
+/// pockets by 1e-5 diameters) changes it by 1e-7; a rearrangement of grains changes it by
+/// 1e-4 or more (steady states fluctuate by 1e-3 to 1e-2).
+pub const SAME_VALUE: f64 = 1e-6;
 /// A window is frozen when it holds at most one distinct value per this many taps (a fixed
 /// point of the tap, or a short cycle), or one value in all: no steady-state ensemble.
 pub const FROZEN_TAPS_PER_VALUE: usize = 20;
@@ -82,21 +84,9 @@ pub struct SteadyStats {
     pub distinct: usize,
     /// True when the window does not fluctuate (see [`is_frozen`]): then it is no steady
     /// state, and `se` and `ci95` are no statistical error. For a run, every column carries
-    /// the verdict of its phi column (a frozen bed freezes every observable).
+    /// the verdict of its phi column (see [`steady_stats_judged`]).
     #[serde(default)]
     pub frozen: bool,
-}
-
-impl SteadyStats {
-    /// Marks the window frozen (or not) with `distinct` configurations, as judged from
-    /// another column: a frozen window is never steady.
-    pub fn set_frozen(&mut self, frozen: bool, distinct: usize) {
-        self.frozen = frozen;
-        if frozen {
-            self.steady = false;
-            self.warning = Some(frozen_warning(distinct, self.n));
-        }
-    }
 }
 
 fn frozen_warning(distinct: usize, n: usize) -> String {
@@ -202,8 +192,20 @@ pub fn mser5(x: &[f64]) -> Option<usize> {
     Some(5 * best.1)
 }
 
-/// Steady-state statistics of the last `last` values of `x`; `None` for an empty series.
+/// Steady-state statistics of the last `last` values of `x`, frozen as judged by its own
+/// distinct values; `None` for an empty series.
 pub fn steady_stats(x: &[f64], last: usize) -> Option<SteadyStats> {
+    steady_stats_judged(x, last, None)
+}
+
+/// [`steady_stats`] with the freeze verdict `frozen` given (`Some((frozen, distinct))`,
+/// judged from another column of the same run, as a frozen bed freezes every observable and
+/// a fluctuating one may still hold a constant column), or judged from `x` (`None`).
+pub fn steady_stats_judged(
+    x: &[f64],
+    last: usize,
+    verdict: Option<(bool, usize)>,
+) -> Option<SteadyStats> {
     if x.is_empty() {
         return None;
     }
@@ -236,11 +238,12 @@ pub fn steady_stats(x: &[f64], last: usize) -> Option<SteadyStats> {
     if n < last && warning.is_none() {
         warning = Some(format!("only {n} values, fewer than the {last} asked for"));
     }
-    let distinct = distinct_values(w);
-    let frozen = is_frozen(distinct, n);
+    let own = distinct_values(w);
+    let (frozen, configurations) = verdict.unwrap_or((is_frozen(own, n), own));
     if frozen {
-        warning = Some(frozen_warning(distinct, n));
+        warning = Some(frozen_warning(configurations, n));
     }
+    let distinct = own;
     Some(SteadyStats {
         n_total,
         n,
@@ -343,7 +346,7 @@ mod tests {
     fn frozen_windows_are_told_from_fluctuating_ones() {
         // Rounding-level jitter around one value, as a bed that returns to its configuration
         // gives: one configuration, frozen, not steady.
-        let jitter: Vec<f64> = (0..1000).map(|k| 0.8017 + 1e-14 * (k % 7) as f64).collect();
+        let jitter: Vec<f64> = (0..1000).map(|k| 0.8017 + 1e-7 * (k % 7) as f64).collect();
         let s = steady_stats(&jitter, 1000).unwrap();
         assert_eq!(s.distinct, 1);
         assert!(s.frozen && !s.steady);
@@ -357,7 +360,7 @@ mod tests {
         let x = ar1(2000, 0.5, 0.8, 9);
         let s = steady_stats(&x, 1000).unwrap();
         assert!(!s.frozen && s.distinct == 1000, "{}", s.distinct);
-        assert_eq!(distinct_values(&[1.0, 1.0 + 2e-9, 1.0 + 5e-10]), 2);
+        assert_eq!(distinct_values(&[1.0, 1.0 + 2e-6, 1.0 + 5e-7]), 2);
         assert!(!is_frozen(1, 1) && is_frozen(1, 2) && !is_frozen(2, 20) && is_frozen(5, 100));
     }
 

@@ -1,0 +1,223 @@
+//! Regressions of issue 20 (taps that reach real steady states): the tap model's sources of
+//! randomness. Under the height-order PMDM with the wall shake only, a tapped disk bed is a
+//! fixed point of the tap; random picks and all-grain horizontal noise must each end that,
+//! keep every invariant of a resting bed, and be reproducible from the seed.
+
+mod common;
+
+use archtap::bed::Bed;
+use archtap::engine::tap::{PmdmOrder, TapModel, XNoise, shake};
+use archtap::engine::{DepositParams, TapParams, deposit, tap};
+use archtap::grain::{Disk, Grain, Polygon, PolygonKind};
+use archtap::observables::measure;
+use archtap::shape::ShapeSpec;
+use archtap::stats::{distinct_values, is_frozen};
+use common::{archtap, archtap_ok, assert_resting_bed};
+
+fn disk_bed(grains: usize, width: f64) -> Bed<Disk> {
+    let p = DepositParams {
+        grains,
+        width,
+        ..Default::default()
+    };
+    deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap()
+}
+
+fn model(order: PmdmOrder, noise: XNoise) -> TapModel {
+    TapModel {
+        pmdm_order: order,
+        x_noise: noise,
+        ..Default::default()
+    }
+}
+
+/// phi after each of `taps` taps at A = 1.5, the bed checked at rest after every fifth.
+fn phi_series<G: Grain>(bed: &mut Bed<G>, m: TapModel, from: u64, taps: u64) -> Vec<f64> {
+    let p = TapParams {
+        amplitude: 1.5,
+        delta: 0.02,
+        model: m,
+        ..Default::default()
+    };
+    (from..from + taps)
+        .map(|k| {
+            tap(bed, &p, 3, k).unwrap();
+            if k % 5 == 0 {
+                assert_resting_bed(bed);
+            }
+            measure(bed, 1.0, 2.0).phi_bulk.unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn a_300_grain_disk_bed_is_no_fixed_point_under_each_new_protocol() {
+    // The bed is first tapped under today's protocol until it freezes, so that the test
+    // shows each new source of randomness unfreezing a bed that is a fixed point.
+    let mut frozen = disk_bed(300, 15.0);
+    let today = phi_series(&mut frozen, TapModel::default(), 1, 80);
+    let tail = &today[65..];
+    assert!(
+        is_frozen(distinct_values(tail), tail.len()),
+        "today's protocol was expected to freeze this bed: {} distinct of {}",
+        distinct_values(tail),
+        tail.len()
+    );
+    for (order, noise) in [
+        (PmdmOrder::Random, XNoise::Wall),
+        (PmdmOrder::Height, XNoise::All),
+        (PmdmOrder::Random, XNoise::All),
+    ] {
+        let mut bed = frozen.clone();
+        let phi = phi_series(&mut bed, model(order, noise), 81, 50);
+        let d = distinct_values(&phi);
+        assert!(
+            d >= 40,
+            "{order:?} + {noise:?}: only {d} distinct configurations in 50 taps"
+        );
+        assert!(!is_frozen(d, phi.len()));
+        let mean = phi.iter().sum::<f64>() / phi.len() as f64;
+        let sd = (phi.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / phi.len() as f64).sqrt();
+        assert!(sd > 1e-4, "{order:?} + {noise:?}: phi's spread {sd:e}");
+    }
+}
+
+#[test]
+fn random_picks_keep_every_invariant_for_polygons() {
+    for n in [3u32, 4, 5, 6] {
+        let p = DepositParams {
+            grains: 150,
+            width: 8.0,
+            dispersion: 0.3,
+            ..Default::default()
+        };
+        let kind = PolygonKind::new(n).unwrap();
+        let mut bed = deposit::<Polygon>(&ShapeSpec::polygon(n).unwrap(), kind, &p).unwrap();
+        let q = TapParams {
+            amplitude: 2.0,
+            delta: 0.03,
+            model: model(PmdmOrder::Random, XNoise::All),
+            ..Default::default()
+        };
+        for k in 1..=6 {
+            let s = tap(&mut bed, &q, 5, k).unwrap();
+            assert!(s.noise_accepted > 0, "n = {n}: no noise move accepted");
+            assert_resting_bed(&mut bed);
+        }
+    }
+}
+
+#[test]
+fn every_protocol_is_reproducible_from_its_seed() {
+    let base = disk_bed(120, 8.0);
+    for (order, noise) in [
+        (PmdmOrder::Random, XNoise::Wall),
+        (PmdmOrder::Height, XNoise::All),
+        (PmdmOrder::Random, XNoise::All),
+    ] {
+        let (mut a, mut b) = (base.clone(), base.clone());
+        let pa = phi_series(&mut a, model(order, noise), 1, 6);
+        let pb = phi_series(&mut b, model(order, noise), 1, 6);
+        assert_eq!(pa, pb);
+        let poses = |bed: &Bed<Disk>| bed.grains().iter().map(|g| g.pose()).collect::<Vec<_>>();
+        assert_eq!(poses(&a), poses(&b));
+        // Another seed gives another history.
+        let mut c = base.clone();
+        let p = TapParams {
+            amplitude: 1.5,
+            delta: 0.02,
+            model: model(order, noise),
+            ..Default::default()
+        };
+        tap(&mut c, &p, 4, 1).unwrap();
+        let mut d = base.clone();
+        tap(&mut d, &p, 3, 1).unwrap();
+        assert_ne!(poses(&c), poses(&d), "{order:?} + {noise:?}");
+    }
+}
+
+#[test]
+fn a_wider_wall_gap_shakes_more_grains() {
+    let mut bed = disk_bed(300, 15.0);
+    archtap::engine::tap::expand(&mut bed, 1.5);
+    let (_, tight) = shake(&mut bed.clone(), 1.5, None, 1, 1);
+    let (_, same) = shake(&mut bed.clone(), 1.5, Some(1e-9), 1, 1);
+    let (_, wide) = shake(&mut bed.clone(), 1.5, Some(0.3), 1, 1);
+    assert_eq!(tight, same, "the default gap is the contact tolerance");
+    assert!(wide > tight, "wall gap 0.3 tried {wide}, contact {tight}");
+}
+
+#[test]
+fn bad_values_of_every_new_flag_exit_2() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let o = out.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["--pmdm-order", "sideways"], "--pmdm-order"),
+        (vec!["--x-noise", "some"], "--x-noise"),
+        (
+            vec!["--x-noise", "all", "--x-noise-width", "0"],
+            "--x-noise-width",
+        ),
+        (
+            vec!["--x-noise", "all", "--x-noise-width", "nan"],
+            "--x-noise-width",
+        ),
+        (vec!["--x-noise", "all", "--x-noise-width", "11"], "(0, 10]"),
+        (vec!["--x-noise-width", "0.3"], "only with --x-noise all"),
+        (vec!["--wall-gap", "-1"], "--wall-gap"),
+        (vec!["--wall-gap", "2"], "(0, 1]"),
+        (vec!["--window-margin", "-1"], "--window-margin"),
+        (vec!["--window-margin", "inf"], "--window-margin"),
+    ] {
+        let mut all = vec!["tap", "--grains", "60", "--width", "5", "--taps", "2"];
+        all.extend(&args);
+        all.extend(["--out", o]);
+        let r = archtap(&all);
+        assert_eq!(r.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!out.join("series.csv").exists(), "{args:?} left output");
+    }
+}
+
+#[test]
+fn the_cli_runs_each_protocol_and_reports_frozen_or_fluctuating() {
+    let d = tempfile::tempdir().unwrap();
+    let run = |name: &str, extra: &[&str]| {
+        let out = d.path().join(name);
+        let mut args = vec![
+            "tap", "--shape", "disk", "--grains", "200", "--width", "10", "--taps", "60", "--last",
+            "30", "--delta", "0.02",
+        ];
+        args.extend(extra);
+        args.extend(["--out", out.to_str().unwrap()]);
+        archtap_ok(&args);
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        let stats = archtap_ok(&[
+            "stats",
+            out.join("series.csv").to_str().unwrap(),
+            "--last",
+            "30",
+        ]);
+        (s, stats)
+    };
+    let (today, today_stats) = run("today", &[]);
+    assert_eq!(today["columns"]["phi"]["frozen"], true, "{today}");
+    assert_eq!(today["columns"]["phi"]["steady"], false);
+    assert!(today_stats.contains("FROZEN"), "{today_stats}");
+    let (random, random_stats) = run("random", &["--pmdm-order", "random"]);
+    assert_eq!(random["columns"]["phi"]["frozen"], false, "{random}");
+    assert_eq!(random["model"]["pmdm_order"], "random");
+    assert!(!random_stats.contains("FROZEN"), "{random_stats}");
+    let (noisy, _) = run("noisy", &["--x-noise", "all", "--x-noise-width", "0.25"]);
+    assert_eq!(noisy["columns"]["phi"]["frozen"], false, "{noisy}");
+    assert_eq!(noisy["model"]["x_noise_width"], 0.25);
+    assert!(noisy["columns"]["noise_accepted"]["mean"].as_f64().unwrap() > 10.0);
+    // The inner window is narrower than the full width and holds its own phi.
+    let inner = noisy["columns"]["phi_inner"]["mean"].as_f64().unwrap();
+    assert!((0.6..0.95).contains(&inner), "{inner}");
+}
