@@ -140,8 +140,8 @@ pub struct Summary {
     /// Per segment of the schedule: its steady statistics and n(s).
     #[serde(default)]
     pub segments: Vec<crate::run::SegmentSummary>,
-    /// The tap model the run used (absent from older summaries: the defaults).
-    #[serde(default)]
+    /// The tap model the run used (absent from older summaries: the paper's as written).
+    #[serde(default = "crate::engine::tap::TapModel::as_written")]
     pub model: crate::engine::tap::TapModel,
 }
 

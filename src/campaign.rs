@@ -311,11 +311,12 @@ pub fn command(run: &PlannedRun, root: &Path) -> String {
     if m.pmdm_order == PmdmOrder::Random {
         common.push_str(" --pmdm-order random");
     }
-    if m.x_noise == XNoise::All {
-        common.push_str(&format!(
+    match m.x_noise {
+        XNoise::All => common.push_str(&format!(
             " --x-noise all --x-noise-width {}",
             m.x_noise_width
-        ));
+        )),
+        XNoise::Wall => common.push_str(" --x-noise wall"),
     }
     if let Some(g) = m.wall_gap {
         common.push_str(&format!(" --wall-gap {g}"));

@@ -270,9 +270,10 @@ pub struct TapModelArgs {
     /// sweep and pick)
     #[arg(long = "pmdm-order", value_enum, default_value = "height")]
     pub pmdm_order: OrderArg,
-    /// Horizontal noise after the expansion: `wall` (the paper's wall shake only) or `all`
-    /// (then every grain one try at U[-w, w ], kept if it overlaps nothing)
-    #[arg(long = "x-noise", value_enum, default_value = "wall")]
+    /// Horizontal noise after the expansion: `all` (the wall shake, then every grain one try
+    /// at U[-w, w ], kept if it overlaps nothing) or `wall` (the paper's wall
+    /// shake only, as written: disk beds freeze)
+    #[arg(long = "x-noise", value_enum, default_value = "all")]
     pub x_noise: XNoiseArg,
     /// Width factor w of `--x-noise all`, in (0, 10] [default: 0.5]
     #[arg(long = "x-noise-width", allow_negative_numbers = true)]

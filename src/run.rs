@@ -104,8 +104,9 @@ pub struct RunSpec {
     #[serde(default)]
     pub engine: crate::engine::tap::Engine,
     /// The tap's sources of randomness (PMDM order, horizontal noise, wall gap); see
-    /// [`TapModel`]. Absent from older `run.json` files: the defaults.
-    #[serde(default)]
+    /// [`TapModel`]. Absent from older `run.json` files, which were run under the paper's
+    /// protocol as written ([`TapModel::as_written`]).
+    #[serde(default = "TapModel::as_written")]
     pub model: TapModel,
     /// Distance (diameters) kept clear of each wall by the inner window of `phi_inner`
     /// (default [`WALL_MARGIN`]).

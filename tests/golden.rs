@@ -3,6 +3,7 @@
 //! format changes them on purpose: update the constants in the same commit and say why.
 //! The tap-model change (issue 20) added the `phi_inner` and `noise_accepted` columns and the
 //! `phi_inner` observable; the original constants still pin everything else, byte for byte.
+//! It also made `--x-noise all` the default: the pin runs the paper's protocol as written.
 
 use std::process::Command;
 
@@ -48,6 +49,8 @@ fn run(jobs: &str, dir: &std::path::Path) -> (u64, u64, u64) {
             "0.05",
             "--amplitudes",
             "1.5",
+            "--x-noise",
+            "wall",
             "--jobs",
             jobs,
             "--out",

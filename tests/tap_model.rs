@@ -31,6 +31,20 @@ fn model(order: PmdmOrder, noise: XNoise) -> TapModel {
     }
 }
 
+#[test]
+fn the_default_is_height_order_with_noise_on_every_grain() {
+    let m = TapModel::default();
+    assert_eq!((m.pmdm_order, m.x_noise), (PmdmOrder::Height, XNoise::All));
+    assert_eq!(m.x_noise_width, 0.5);
+    assert_eq!(TapModel::as_written().x_noise, XNoise::Wall);
+    // A run.json written before the tap model existed was run as written.
+    let old = r#"{"protocol":"constant","shape":"disk","deposit":{"grains":100},"delta":0.01,
+        "max_sweeps":0,"schedule":[{"amplitude":1.5,"taps":2}],"from":null,"last":1,
+        "snapshot_at":[],"checkpoint_every":0}"#;
+    let spec: archtap::run::RunSpec = serde_json::from_str(old).unwrap();
+    assert_eq!(spec.model, TapModel::as_written());
+}
+
 /// phi after each of `taps` taps at A = 1.5, the bed checked at rest after every fifth.
 fn phi_series<G: Grain>(bed: &mut Bed<G>, m: TapModel, from: u64, taps: u64) -> Vec<f64> {
     let p = TapParams {
@@ -55,7 +69,7 @@ fn a_300_grain_disk_bed_is_no_fixed_point_under_each_new_protocol() {
     // The bed is first tapped under today's protocol until it freezes, so that the test
     // shows each new source of randomness unfreezing a bed that is a fixed point.
     let mut frozen = disk_bed(300, 15.0);
-    let today = phi_series(&mut frozen, TapModel::default(), 1, 80);
+    let today = phi_series(&mut frozen, TapModel::as_written(), 1, 80);
     let tail = &today[65..];
     assert!(
         is_frozen(distinct_values(tail), tail.len()),
@@ -164,7 +178,10 @@ fn bad_values_of_every_new_flag_exit_2() {
             "--x-noise-width",
         ),
         (vec!["--x-noise", "all", "--x-noise-width", "11"], "(0, 10]"),
-        (vec!["--x-noise-width", "0.3"], "only with --x-noise all"),
+        (
+            vec!["--x-noise", "wall", "--x-noise-width", "0.3"],
+            "only with --x-noise all",
+        ),
         (vec!["--wall-gap", "-1"], "--wall-gap"),
         (vec!["--wall-gap", "2"], "(0, 1]"),
         (vec!["--window-margin", "-1"], "--window-margin"),
@@ -205,11 +222,11 @@ fn the_cli_runs_each_protocol_and_reports_frozen_or_fluctuating() {
         ]);
         (s, stats)
     };
-    let (today, today_stats) = run("today", &[]);
+    let (today, today_stats) = run("today", &["--x-noise", "wall"]);
     assert_eq!(today["columns"]["phi"]["frozen"], true, "{today}");
     assert_eq!(today["columns"]["phi"]["steady"], false);
     assert!(today_stats.contains("FROZEN"), "{today_stats}");
-    let (random, random_stats) = run("random", &["--pmdm-order", "random"]);
+    let (random, random_stats) = run("random", &["--pmdm-order", "random", "--x-noise", "wall"]);
     assert_eq!(random["columns"]["phi"]["frozen"], false, "{random}");
     assert_eq!(random["model"]["pmdm_order"], "random");
     assert!(!random_stats.contains("FROZEN"), "{random_stats}");

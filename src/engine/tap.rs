@@ -57,24 +57,27 @@ pub enum PmdmOrder {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum XNoise {
-    /// The paper's wall shake only: grains touching a wall try a move of U[0, A - 1] towards
-    /// the die's centre. The default.
-    #[default]
+    /// The paper's wall shake only, as written: grains touching a wall try a move of
+    /// U[0, A - 1] towards the die's centre. Under the height-order PMDM disk beds then
+    /// reach a fixed point of the tap.
     Wall,
     /// The wall shake, then every mobile grain one try at a move of
     /// U[-w (A - 1), w (A - 1)] (w = [`TapModel::x_noise_width`]), in increasing id, kept only
-    /// if it overlaps nothing.
+    /// if it overlaps nothing. The default (chosen by the protocol study of
+    /// `figures/protocols/`).
+    #[default]
     All,
 }
 
 /// The sources of randomness of a tap (model.md, "A tap" and "PMDM"). Each is a documented
-/// parameter; the defaults are the paper's protocol as written.
+/// parameter. The default is the height-order PMDM with horizontal noise on every grain
+/// (`height+all(0.5)`); [`TapModel::as_written`] is the paper's protocol as written.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TapModel {
     /// Order of the PMDM's visits (default: height).
     pub pmdm_order: PmdmOrder,
-    /// Horizontal noise after the expansion (default: wall).
+    /// Horizontal noise after the expansion (default: all).
     pub x_noise: XNoise,
     /// Width factor w of the all-grain noise, U[-w (A - 1), w (A - 1)] diameters
     /// (default 0.5, a move spread as wide as the wall shake's).
@@ -93,7 +96,7 @@ impl Default for TapModel {
     fn default() -> Self {
         TapModel {
             pmdm_order: PmdmOrder::Height,
-            x_noise: XNoise::Wall,
+            x_noise: XNoise::All,
             x_noise_width: X_NOISE_WIDTH,
             wall_gap: None,
         }
@@ -101,6 +104,16 @@ impl Default for TapModel {
 }
 
 impl TapModel {
+    /// The paper's protocol as written (`height+wall`): height-order PMDM, wall shake only.
+    /// The model of every run made before the tap model existed (a `run.json` without
+    /// `model`).
+    pub fn as_written() -> Self {
+        TapModel {
+            x_noise: XNoise::Wall,
+            ..TapModel::default()
+        }
+    }
+
     /// Checks every parameter's range.
     pub fn validate(&self) -> Result<()> {
         if !(self.x_noise_width.is_finite()

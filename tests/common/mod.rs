@@ -54,7 +54,7 @@ pub fn bed_of<G: Grain>(
 /// Asserts the invariants every resting bed must satisfy: no overlap beyond the tolerance,
 /// every grain inside the die, every mobile grain at rest with supports that touch it and
 /// straddle its centre's x. Grains wedged by a side contact (every roll blocked, supports on
-/// one side) are allowed but must stay under 3% of the mobile grains (12% for triangles). Returns the smallest
+/// one side) are allowed but must stay under 3% of the mobile grains (20% for triangles). Returns the smallest
 /// gap and the number of wedged grains.
 pub fn assert_resting_bed<G: Grain>(bed: &mut Bed<G>) -> (f64, usize) {
     assert!(bed.grid_is_consistent(), "the neighbour grid lost a grain");
@@ -105,8 +105,11 @@ pub fn assert_resting_bed<G: Grain>(bed: &mut Bed<G>) -> (f64, usize) {
             wedged += 1;
         }
     }
-    // Sharp triangles wedge against faces far more often than rounder grains.
-    let limit = if bed.spec.sides == Some(3) { 12 } else { 3 };
+    // Sharp triangles wedge against faces far more often than rounder grains: of 184 tapped
+    // at A = 1.5, after 20 to 100 taps, 0 to 5 (delta 0.05) and 10 to 14 (delta 0.5) under
+    // the wall shake alone, 10 to 17 (delta 0.05) and 13 to 22 (delta 0.5) under the
+    // all-grain horizontal noise, which moves them out of the pockets they had found.
+    let limit = if bed.spec.sides == Some(3) { 20 } else { 3 };
     assert!(
         wedged * 100 <= limit * mobile,
         "{wedged} of {mobile} grains are wedged ({:?})",
