@@ -134,9 +134,10 @@ pub enum Command {
         /// Only assemble the finished runs found below this directory.
         #[arg(long, conflicts_with_all = ["campaign", "runs"])]
         from: Option<PathBuf>,
-        /// Output directory of the figures.
-        #[arg(long, default_value = "figures")]
-        out: PathBuf,
+        /// Output directory of the figures [default: runs/<campaign name>/figures, or
+        /// <--from>/figures: the committed figures/ is only written when named]
+        #[arg(long)]
+        out: Option<PathBuf>,
         /// Runs at once (default: the number of cores).
         #[arg(long)]
         jobs: Option<usize>,

@@ -118,14 +118,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             jobs,
         } => {
             let jobs = jobs_or_cores(jobs)?;
-            let (root, command) = match from {
+            let (root, command, out) = match from {
                 Some(dir) => {
+                    let out = out.unwrap_or_else(|| dir.join("figures"));
                     let cmd = format!(
                         "archtap figures --from {} --out {}",
                         dir.display(),
                         out.display()
                     );
-                    (dir, cmd)
+                    (dir, cmd, out)
                 }
                 None => {
                     let c = match &campaign {
@@ -134,6 +135,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     };
                     let root =
                         runs.unwrap_or_else(|| std::path::PathBuf::from("runs").join(&c.name));
+                    let out = out.unwrap_or_else(|| root.join("figures"));
                     let specs: Vec<_> = c
                         .runs
                         .iter()
@@ -152,10 +154,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                         Some(p) => format!("--campaign {}", p.display()),
                         None => format!("--preset {preset}"),
                     };
-                    (
-                        root,
-                        format!("archtap figures {what} --out {}", out.display()),
-                    )
+                    let cmd = format!("archtap figures {what} --out {}", out.display());
+                    (root, cmd, out)
                 }
             };
             let found = archtap::figures::collect(&root);

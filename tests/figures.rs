@@ -177,6 +177,22 @@ fn a_miniature_campaign_renders_every_figure_with_its_data() {
         std::fs::read(out2.join("fig3_phi_vs_A.csv")).unwrap(),
         fig3.as_bytes()
     );
+    // Issue 24: without --out nothing is written where the committed figures live (the
+    // working directory's figures/): --from writes into <runs>/figures, a campaign into
+    // <runs>/figures too.
+    let cwd = d.path().join("cwd");
+    std::fs::create_dir_all(&cwd).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_archtap"))
+        .current_dir(&cwd)
+        .args(["figures", "--from", runs.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!cwd.join("figures").exists(), "figures/ was written");
+    assert_eq!(
+        std::fs::read(runs.join("figures").join("fig3_phi_vs_A.csv")).unwrap(),
+        fig3.as_bytes()
+    );
 }
 
 #[test]
