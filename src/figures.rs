@@ -91,6 +91,11 @@ pub struct Point {
     pub mean_arch_size: Val,
     /// Largest arch size per configuration.
     pub max_arch_size: Val,
+    /// Packing fraction in the window kept clear of the walls (`phi_inner`).
+    pub phi_inner: Val,
+    /// True when, with two seeds or more, phi's seed-to-seed spread exceeds three times
+    /// the runs' own errors: each bed keeps its history (no common steady state).
+    pub seeds_disagree: bool,
     /// n(s), averaged over seeds.
     pub n_s: BTreeMap<usize, f64>,
     /// Whether every seed's phi window was steady.
@@ -157,6 +162,14 @@ pub fn curves(runs: &[Finished]) -> Curves {
             arch_fraction: get("arch_fraction"),
             mean_arch_size: get("mean_arch_size"),
             max_arch_size: get("max_arch_size"),
+            phi_inner: get("phi_inner"),
+            seeds_disagree: {
+                let v: Vec<Val> = rs.iter().map(|r| col(&r.summary, "phi")).collect();
+                let own = v.iter().map(|x| x.e * x.e).sum::<f64>().sqrt() / v.len() as f64;
+                let (_, between) =
+                    crate::stats::mean_over_seeds(&v.iter().map(|x| x.v).collect::<Vec<_>>());
+                v.len() >= 2 && between > 3.0 * own
+            },
             n_s,
             steady: phi_cols.iter().all(|c| c.steady),
             steady_from: phi_cols
@@ -919,7 +932,82 @@ pub fn findings(runs: &[Finished]) -> Vec<(String, String, &'static str)> {
         _ => None,
     };
     rows.push(("10. Disks with 50% dispersion are still non-monotonic, less markedly".into(), format!("depth of the φ minimum below the lower end: dispersion 0.05 {}, 0.5 {}; φ(A) at 0.5: {}", d05.map_or("n/a".into(), |d| format!("{d:.4}")), d50.map_or("n/a".into(), |d| format!("{d:.4}")), curve(&disks5, |p| p.phi)), verdict(ok10)));
+    // What the data shows where a finding is not reproduced: the measured defects of the
+    // curves it rests on, and, for the φ trends, the same test in the inner window.
+    let inner2 = (pent.len() >= 3).then(|| {
+        trend(
+            &pent.iter().map(|p| (p.a, p.phi_inner)).collect::<Vec<_>>(),
+            true,
+        )
+        .0
+    });
+    let uses: [&[(&str, &[Point])]; 10] = [
+        &[("pentagons", &pent)],
+        &[("pentagons", &pent)],
+        &[("disks", &disks)],
+        &[("disks", &disks), ("pentagons", &pent)],
+        &[("disks", &disks), ("pentagons", &pent)],
+        &[("disks", &disks), ("pentagons", &pent)],
+        &[("disks", &disks), ("pentagons", &pent)],
+        &[("pentagons", &pent)],
+        &[],
+        &[("disks", &disks), ("disks of dispersion 0.5", &disks5)],
+    ];
+    for (k, row) in rows.iter_mut().enumerate() {
+        if row.2 != verdict(Some(false)) {
+            continue;
+        }
+        let mut why = diagnose(uses[k]);
+        if k == 1
+            && let Some(against) = inner2
+        {
+            why.push(format!(
+                "in the window kept {} from the walls (φ_inner) φ(A) is {}, steps against the rise by > 2σ: {against}",
+                runs.first().map_or(crate::observables::WALL_MARGIN, |r| r.spec.window_margin),
+                curve(&pent, |p| p.phi_inner)
+            ));
+        }
+        if !why.is_empty() {
+            row.1 = format!("{}. **Measured:** {}", row.1, why.join("; "));
+        }
+    }
     rows
+}
+
+/// The measured defects of the curves a finding rests on: frozen points (no ensemble),
+/// windows that are not steady, seeds that disagree beyond their errors.
+fn diagnose(curves: &[(&str, &[Point])]) -> Vec<String> {
+    let list = |pts: &[Point], f: fn(&Point) -> bool| -> Vec<String> {
+        pts.iter()
+            .filter(|p| f(p))
+            .map(|p| p.a.to_string())
+            .collect()
+    };
+    let mut out = Vec::new();
+    for (name, pts) in curves {
+        let frozen = list(pts, |p| p.frozen_runs > 0);
+        if !frozen.is_empty() {
+            out.push(format!(
+                "{name} frozen at A = {} (a fixed point of the tap: no steady-state ensemble)",
+                frozen.join(", ")
+            ));
+        }
+        let drifting = list(pts, |p| !p.steady && p.frozen_runs == 0);
+        if !drifting.is_empty() {
+            out.push(format!(
+                "{name}' averaged window not steady at A = {} (still drifting: longer runs needed)",
+                drifting.join(", ")
+            ));
+        }
+        let apart = list(pts, |p| p.seeds_disagree && p.frozen_runs == 0);
+        if !apart.is_empty() {
+            out.push(format!(
+                "{name}' seeds disagree beyond their errors at A = {} (each bed keeps its history)",
+                apart.join(", ")
+            ));
+        }
+    }
+    out
 }
 
 /// Writes `README.md` in `out`: every figure, the command that made it, and the findings.
@@ -1252,5 +1340,37 @@ mod tests {
         assert!((c.e - 0.01 / 2f64.sqrt()).abs() < 1e-12, "{}", c.e);
         // One seed keeps its error.
         assert_eq!(combine(&[v(0.7, 0.003)]).e, 0.003);
+    }
+}
+
+#[cfg(test)]
+mod diagnose_tests {
+    use super::*;
+
+    #[test]
+    fn a_finding_not_reproduced_names_frozen_drifting_and_disagreeing_points() {
+        let pt = |a: f64, frozen: usize, steady: bool, apart: bool| Point {
+            a,
+            frozen_runs: frozen,
+            steady,
+            seeds_disagree: apart,
+            ..Default::default()
+        };
+        let disks = vec![
+            pt(1.1, 2, false, true),
+            pt(1.5, 0, false, false),
+            pt(2.0, 0, true, true),
+            pt(3.0, 0, true, false),
+        ];
+        let why = diagnose(&[("disks", &disks)]);
+        assert_eq!(why.len(), 3, "{why:?}");
+        assert!(why[0].contains("frozen at A = 1.1 "), "{why:?}");
+        assert!(why[1].contains("not steady at A = 1.5 "), "{why:?}");
+        // A frozen point's seeds trivially disagree: it is named as frozen only.
+        assert!(
+            why[2].contains("disagree") && why[2].contains("A = 2 "),
+            "{why:?}"
+        );
+        assert!(diagnose(&[("disks", &disks[3..])]).is_empty());
     }
 }
