@@ -356,6 +356,10 @@ pub struct RunArgs {
     /// Continue the run in this directory from its last checkpoint (other options ignored).
     #[arg(long, conflicts_with = "out")]
     pub resume: Option<PathBuf>,
+    /// Replace a run already in `--out` (without it, a directory holding a run is refused
+    /// with exit status 2 and left untouched; `--resume` continues it)
+    #[arg(long, conflicts_with = "resume")]
+    pub force: bool,
 }
 
 impl RunArgs {
@@ -388,6 +392,28 @@ impl RunArgs {
     }
 
     /// Where the run lives.
+    /// Refuses an `--out` that holds a run (its `run.json`, or a sweep's `A*/run.json`)
+    /// unless `--force`.
+    pub fn check_out(&self) -> Result<(), archtap::error::Error> {
+        let Some(out) = &self.out else { return Ok(()) };
+        if self.force || self.resume.is_some() {
+            return Ok(());
+        }
+        let holds = out.join("run.json").exists()
+            || std::fs::read_dir(out).is_ok_and(|rd| {
+                rd.filter_map(|e| e.ok())
+                    .any(|e| e.path().join("run.json").exists())
+            });
+        if holds {
+            return Err(archtap::error::Error::param(
+                "--out",
+                out.display(),
+                "a directory holding no run (this one holds one: --resume continues it, --force replaces it)",
+            ));
+        }
+        Ok(())
+    }
+
     pub fn dir(&self) -> PathBuf {
         self.resume
             .clone()

@@ -70,6 +70,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             run,
         } => {
             let jobs = jobs_or_cores(jobs)?;
+            run.check_out()?;
             let dir = run.dir();
             let resume = run.resume.is_some();
             let summaries = if resume {
@@ -257,6 +258,7 @@ fn jobs_or_cores(jobs: Option<usize>) -> Result<usize, Error> {
 }
 
 fn protocol(run: &cli::RunArgs, spec: archtap::run::RunSpec) -> anyhow::Result<()> {
+    run.check_out()?;
     let dir = run.dir();
     let line = if run.resume.is_some() {
         archtap::app::run_protocol(None, &dir, true, true)?

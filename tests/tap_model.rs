@@ -238,3 +238,53 @@ fn the_cli_runs_each_protocol_and_reports_frozen_or_fluctuating() {
     let inner = noisy["columns"]["phi_inner"]["mean"].as_f64().unwrap();
     assert!((0.6..0.95).contains(&inner), "{inner}");
 }
+
+#[test]
+fn a_run_directory_holding_a_run_is_refused_unless_forced() {
+    // Issue 24: `tap --out DIR` into a finished run used to replace it silently.
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("run");
+    let o = out.to_str().unwrap();
+    let args = |taps: &'static str| {
+        vec![
+            "tap", "--shape", "disk", "--grains", "60", "--width", "5", "--taps", taps, "--out", o,
+        ]
+    };
+    archtap_ok(&args("4"));
+    let before = std::fs::read(out.join("series.csv")).unwrap();
+    let r = archtap(&args("2"));
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("--out") && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read(out.join("series.csv")).unwrap(), before);
+    let mut forced = args("2");
+    forced.push("--force");
+    archtap_ok(&forced);
+    assert_eq!(
+        std::fs::read_to_string(out.join("series.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        3
+    );
+    // A sweep directory holding runs is refused the same way.
+    let sweep = d.path().join("sweep");
+    let s = sweep.to_str().unwrap();
+    let sw = [
+        "sweep",
+        "--shape",
+        "disk",
+        "--grains",
+        "60",
+        "--width",
+        "5",
+        "--taps",
+        "2",
+        "--amplitudes",
+        "1.5",
+        "--out",
+        s,
+    ];
+    archtap_ok(&sw);
+    assert_eq!(archtap(&sw).status.code(), Some(2));
+}
