@@ -203,9 +203,22 @@ fn steady_phi_converges_as_delta_halves() {
     );
 }
 
-/// Runs `taps` taps with each engine from `bed`; asserts identical tap statistics, poses (to
-/// 1e-9), supports and observables; returns the reference bed.
+/// Runs `taps` taps with each engine from `bed`, under the default tap model and under the
+/// paper's as written; asserts identical tap statistics, poses (to 1e-9), supports and
+/// observables; returns the reference bed of the default model.
 fn engines_agree<G: Grain>(bed: &Bed<G>, a: f64, delta: f64, taps: u64) -> Bed<G> {
+    use archtap::engine::tap::TapModel;
+    engines_agree_under(bed, a, delta, taps, TapModel::as_written());
+    engines_agree_under(bed, a, delta, taps, TapModel::default())
+}
+
+fn engines_agree_under<G: Grain>(
+    bed: &Bed<G>,
+    a: f64,
+    delta: f64,
+    taps: u64,
+    model: archtap::engine::tap::TapModel,
+) -> Bed<G> {
     use archtap::engine::tap::Engine;
     let run = |engine: Engine| {
         let mut b = bed.clone();
@@ -213,6 +226,7 @@ fn engines_agree<G: Grain>(bed: &Bed<G>, a: f64, delta: f64, taps: u64) -> Bed<G
             amplitude: a,
             delta,
             engine,
+            model,
             ..Default::default()
         };
         let stats: Vec<_> = (1..=taps).map(|k| tap(&mut b, &p, 6, k).unwrap()).collect();
