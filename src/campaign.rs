@@ -108,6 +108,10 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("quick", include_str!("../campaigns/quick.toml")),
     ("medium", include_str!("../campaigns/medium.toml")),
     ("paper", include_str!("../campaigns/paper.toml")),
+    (
+        "paper-as-written",
+        include_str!("../campaigns/paper-as-written.toml"),
+    ),
     ("sides", include_str!("../campaigns/sides.toml")),
     ("sides-quick", include_str!("../campaigns/sides-quick.toml")),
 ];

@@ -122,7 +122,9 @@ pub enum Command {
     /// Run (or reuse) a campaign and render the paper's figures, each with its data as CSV,
     /// plus README.md with the table of findings. With --from, only assemble finished runs.
     Figures {
-        /// Built-in campaign: quick (minutes) or paper (the paper's numbers).
+        /// Built-in campaign: quick (a minute), medium (500 grains), paper (the paper's
+        /// numbers), paper-as-written (the same under the paper's wall shake alone), sides,
+        /// sides-quick (how the number of sides changes arching)
         #[arg(long, default_value = "quick", conflicts_with = "campaign")]
         preset: String,
         /// A campaign file instead of a preset.

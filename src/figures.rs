@@ -701,6 +701,23 @@ fn trend(pts: &[(f64, Val)], rising: bool) -> (usize, usize) {
     (against, with)
 }
 
+/// The sign of the change of `f` from a curve's first point to its last when it exceeds two
+/// combined standard errors, else 0.
+fn significant_change(pts: &[Point], f: fn(&Point) -> Val) -> i32 {
+    match (pts.first(), pts.last()) {
+        (Some(a), Some(b)) if pts.len() >= 2 => {
+            let (x, y) = (f(a), f(b));
+            let d = y.v - x.v;
+            if d.abs() > 2.0 * (x.e * x.e + y.e * y.e).sqrt() {
+                d.signum() as i32
+            } else {
+                0
+            }
+        }
+        _ => 0,
+    }
+}
+
 fn verdict(ok: Option<bool>) -> &'static str {
     match ok {
         Some(true) => "reproduced",
@@ -752,8 +769,12 @@ pub fn findings(runs: &[Finished]) -> Vec<(String, String, &'static str)> {
         .collect();
     let seqv = (!seq.is_empty()).then(|| combine(&seq));
     let (against, _) = trend(&pent.iter().map(|p| (p.a, p.phi)).collect::<Vec<_>>(), true);
+    // Monotonic rise: no step against it, and a rise from the first A to the last beyond
+    // two combined errors (a flat curve does not rise).
+    let rises = significant_change(&pent, |p| p.phi) > 0;
     let ok2 = (pent.len() >= 3).then(|| {
         against == 0
+            && rises
             && seqv.is_none_or(|s| {
                 pent.last()
                     .is_some_and(|p| p.phi.v <= s.v + 2.0 * (s.e + p.phi.e))
@@ -763,8 +784,9 @@ pub fn findings(runs: &[Finished]) -> Vec<(String, String, &'static str)> {
         "2. Steady φ of pentagons rises monotonically with A and approaches the sequential limit"
             .into(),
         format!(
-            "φ(A) {}; steps against the rise by > 2σ: {against}; sequential limit {}",
+            "φ(A) {}; steps against the rise by > 2σ: {against}; rise from the first A to the last beyond 2σ: {}; sequential limit {}",
             curve(&pent, |p| p.phi),
+            if rises { "yes" } else { "no" },
             seqv.map_or("n/a".into(), fmt)
         ),
         verdict(ok2),
@@ -862,7 +884,9 @@ pub fn findings(runs: &[Finished]) -> Vec<(String, String, &'static str)> {
         .iter()
         .min_by(|a, b| a.phi.v.total_cmp(&b.phi.v))
         .map(|p| p.a);
-    let ok7 = (pent.len() >= 3 && disks.len() >= 3).then(|| pa_against == 0 && dpeak == dmin_a);
+    let falls = significant_change(&pent, |p| p.arches) < 0;
+    let ok7 =
+        (pent.len() >= 3 && disks.len() >= 3).then(|| pa_against == 0 && falls && dpeak == dmin_a);
     rows.push(("7. The number of pentagon arches falls monotonically with A; for disks it peaks where φ is least".into(), format!("pentagon arches {}; steps against the fall by > 2σ: {pa_against}; disk arches peak at A = {} and φ is least at A = {}", curve(&pent, |p| p.arches), dpeak.map_or("n/a".into(), |a| a.to_string()), dmin_a.map_or("n/a".into(), |a| a.to_string())), verdict(ok7)));
     // 8.
     let mut devs = Vec::new();
@@ -962,9 +986,10 @@ pub fn findings(runs: &[Finished]) -> Vec<(String, String, &'static str)> {
             && let Some(against) = inner2
         {
             why.push(format!(
-                "in the window kept {} from the walls (φ_inner) φ(A) is {}, steps against the rise by > 2σ: {against}",
+                "in the window kept {} from the walls (φ_inner) φ(A) is {}, steps against the rise by > 2σ: {against}, rise from the first A to the last beyond 2σ: {}",
                 runs.first().map_or(crate::observables::WALL_MARGIN, |r| r.spec.window_margin),
-                curve(&pent, |p| p.phi_inner)
+                curve(&pent, |p| p.phi_inner),
+                if significant_change(&pent, |p| p.phi_inner) > 0 { "yes" } else { "no" }
             ));
         }
         if !why.is_empty() {
