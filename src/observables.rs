@@ -126,8 +126,9 @@ fn band_fraction<G: Grain>(bed: &Bed<G>, y0: f64, y1: f64) -> Option<f64> {
     Some(area / (bed.width() * (y1 - y0)))
 }
 
-/// Area fraction of the rectangle `win` covered by grains (exact clipping): the band's
-/// area less what lies left of `x0` and right of `x1`.
+/// Area fraction of the rectangle `win` covered by grains, each clipped to it exactly
+/// ([`Grain::area_in_rect`]). With `win` spanning the die it equals [`band_fraction`] to
+/// rounding; phi keeps the band's computation, bit for bit as before the inner window.
 fn window_fraction<G: Grain>(bed: &Bed<G>, win: &Window) -> Option<f64> {
     if win.y1 <= win.y0 || win.x1 <= win.x0 {
         return None;

@@ -288,3 +288,29 @@ fn a_run_directory_holding_a_run_is_refused_unless_forced() {
     archtap_ok(&sw);
     assert_eq!(archtap(&sw).status.code(), Some(2));
 }
+
+#[test]
+fn the_inner_window_with_no_margin_is_the_full_window() {
+    let mut disks = disk_bed(300, 15.0);
+    let p = DepositParams {
+        grains: 300,
+        width: 15.0,
+        ..Default::default()
+    };
+    let mut pents = deposit::<Polygon>(
+        &ShapeSpec::polygon(5).unwrap(),
+        PolygonKind::new(5).unwrap(),
+        &p,
+    )
+    .unwrap();
+    for (full, narrow) in [
+        (measure(&mut disks, 3.0, 0.0), measure(&mut disks, 3.0, 3.0)),
+        (measure(&mut pents, 3.0, 0.0), measure(&mut pents, 3.0, 3.0)),
+    ] {
+        let (phi, inner) = (full.phi.unwrap(), full.phi_inner.unwrap());
+        assert!((phi - inner).abs() < 1e-12, "{phi} vs {inner}");
+        // Narrowed by 3 diameters at each wall it measures another window.
+        assert_ne!(narrow.phi_inner.unwrap(), inner);
+        assert!((0.5..0.95).contains(&narrow.phi_inner.unwrap()));
+    }
+}

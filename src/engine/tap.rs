@@ -446,11 +446,7 @@ pub fn pmdm_ordered<G: Grain>(
             None => {
                 by_height(bed, &mut order);
                 for &i in &order {
-                    if rest.still_at_rest(bed, i) {
-                        continue;
-                    }
-                    let step = rest.step(bed, i, limit_of(sweep, i))?;
-                    if step.moved() {
+                    if rest.visit(bed, i, limit_of(sweep, i))? {
                         moved_any = true;
                         moves += 1;
                     }
@@ -464,11 +460,7 @@ pub fn pmdm_ordered<G: Grain>(
                 for pick in 0..m as u64 {
                     let u = crate::rng::keyed_uniform(k.seed, Stream::Pick, k.tap, sweep, pick);
                     let i = mobile[((u * m as f64) as usize).min(m - 1)];
-                    if rest.still_at_rest(bed, i) {
-                        continue;
-                    }
-                    let step = rest.step(bed, i, limit_of(sweep, i))?;
-                    if step.moved() {
+                    if rest.visit(bed, i, limit_of(sweep, i))? {
                         moved_any = true;
                         moves += 1;
                     }
@@ -521,6 +513,15 @@ impl RestCache {
             return true;
         }
         false
+    }
+
+    /// A sweep's visit of grain `i`: nothing if it is known to be at rest, else one
+    /// elementary move of at most `limit`. Returns whether it moved.
+    fn visit<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize, limit: f64) -> Result<bool> {
+        if self.still_at_rest(bed, i) {
+            return Ok(false);
+        }
+        Ok(self.step(bed, i, limit)?.moved())
     }
 
     /// One elementary move of grain `i` of at most `limit`, remembered if it rests.
