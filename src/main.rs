@@ -7,6 +7,7 @@ use archtap::run::Segment;
 use archtap::shape::ShapeSpec;
 use clap::Parser;
 use cli::{Cli, Command};
+use std::io::Write;
 use std::process::ExitCode;
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -106,8 +107,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Plan { campaign, runs } => {
             let c = archtap::campaign::Campaign::read(&campaign)?;
+            let mut out = std::io::stdout().lock();
             for r in &c.runs {
-                println!("{}", archtap::campaign::command(r, &runs));
+                // A reader that stops early (`| head`) closes the pipe: stop quietly.
+                if let Err(e) = writeln!(out, "{}", archtap::campaign::command(r, &runs)) {
+                    if e.kind() == std::io::ErrorKind::BrokenPipe {
+                        break;
+                    }
+                    return Err(e.into());
+                }
             }
         }
         Command::Figures {

@@ -314,3 +314,33 @@ fn the_inner_window_with_no_margin_is_the_full_window() {
         assert!((0.5..0.95).contains(&narrow.phi_inner.unwrap()));
     }
 }
+
+#[test]
+fn plan_piped_into_a_reader_that_stops_early_does_not_panic() {
+    use std::io::Read;
+    use std::process::{Command, Stdio};
+    // 3000 runs, some 700 KB of commands: far more than a pipe holds.
+    let d = tempfile::tempdir().unwrap();
+    let camp = d.path().join("many.toml");
+    let amps: Vec<String> = (0..3000)
+        .map(|k| format!("{}", 1.1 + k as f64 * 1e-4))
+        .collect();
+    let text = format!(
+        "name = \"many\"\n[[run]]\nname = \"d\"\nprotocol = \"constant\"\nshape = \"disk\"\namplitudes = [{}]\n",
+        amps.join(", ")
+    );
+    std::fs::write(&camp, text).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_archtap"))
+        .args(["plan", camp.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read one byte, then close the pipe, as `| head -c 1` does.
+    let mut one = [0u8; 1];
+    child.stdout.take().unwrap().read_exact(&mut one).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(out.status.success(), "{:?}: {err}", out.status);
+}
