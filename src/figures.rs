@@ -370,13 +370,17 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
 
     // Fig. 3: steady phi against A, disks and pentagons, with the sequential limit.
     let mut fig3 = base_plot("A", "φ");
-    let mut csv3 = String::from("shape,amplitude,phi,phi_err\n");
+    let mut csv3 = String::from("shape,amplitude,phi,phi_err,frozen_runs\n");
     for (k, ((shape, sides, _), pts)) in cv.iter().filter(|(key, _)| main_disp(key.2)).enumerate() {
         for p in pts {
-            let _ = writeln!(csv3, "{shape},{},{},{}", p.a, p.phi.v, p.phi.e);
+            let _ = writeln!(
+                csv3,
+                "{shape},{},{},{},{}",
+                p.a, p.phi.v, p.phi.e, p.frozen_runs
+            );
         }
         fig3.series.push(series_of(
-            plural(shape),
+            format!("{}{}", plural(shape), frozen_label(pts)),
             pts.iter().map(|p| (p.a, p.phi.v, p.phi.e)).collect(),
             *sides,
             true,
@@ -522,20 +526,25 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
 
     // Fig. 6: disks with two dispersions.
     let mut fig6 = base_plot("A", "φ");
-    let mut csv6 = String::from("dispersion,amplitude,phi,phi_err\n");
+    let mut csv6 = String::from("dispersion,amplitude,phi,phi_err,frozen_runs\n");
     for (k, ((_, sides, disp), pts)) in cv.iter().filter(|(key, _)| key.1.is_none()).enumerate() {
         for p in pts {
             let _ = writeln!(
                 csv6,
-                "{},{},{},{}",
+                "{},{},{},{},{}",
                 dispersion_label(*disp),
                 p.a,
                 p.phi.v,
-                p.phi.e
+                p.phi.e,
+                p.frozen_runs
             );
         }
         fig6.series.push(series_of(
-            format!("disks, dispersion {}", dispersion_label(*disp)),
+            format!(
+                "disks, dispersion {}{}",
+                dispersion_label(*disp),
+                frozen_label(pts)
+            ),
             pts.iter().map(|p| (p.a, p.phi.v, p.phi.e)).collect(),
             *sides,
             k == 0,
@@ -699,6 +708,16 @@ fn trend(pts: &[(f64, Val)], rising: bool) -> (usize, usize) {
         }
     }
     (against, with)
+}
+
+/// A legend's note on a curve's frozen points: ` (frozen at k of n A)`, or nothing.
+fn frozen_label(pts: &[Point]) -> String {
+    let k = pts.iter().filter(|p| p.frozen_runs > 0).count();
+    if k == 0 {
+        String::new()
+    } else {
+        format!(" (frozen at {k} of {} A)", pts.len())
+    }
 }
 
 /// The sign of the change of `f` from a curve's first point to its last when it exceeds two

@@ -130,7 +130,10 @@ fn a_miniature_campaign_renders_every_figure_with_its_data() {
         assert!(csv.lines().count() > 1, "{stem}.csv has no data");
     }
     let fig3 = std::fs::read_to_string(out.join("fig3_phi_vs_A.csv")).unwrap();
-    assert_eq!(fig3.lines().next().unwrap(), "shape,amplitude,phi,phi_err");
+    assert_eq!(
+        fig3.lines().next().unwrap(),
+        "shape,amplitude,phi,phi_err,frozen_runs"
+    );
     assert!(
         fig3.lines().any(|l| l.starts_with("pentagon,1.7,"))
             && fig3.lines().any(|l| l.starts_with("disk,3,"))
