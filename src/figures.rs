@@ -758,9 +758,17 @@ pub fn findings(runs: &[Finished]) -> Vec<(String, String, &'static str)> {
     let disks = find(None, 50);
     let disks5 = find(None, 500);
     let mut rows = Vec::new();
+    // A frozen point's error is no statistical error: it is shown as frozen instead.
     let curve = |pts: &[Point], f: fn(&Point) -> Val| -> String {
         pts.iter()
-            .map(|p| format!("{}: {}", p.a, fmt(f(p))))
+            .map(|p| {
+                let v = f(p);
+                if p.frozen_runs > 0 && p.frozen_runs == p.dirs.len() {
+                    format!("{}: {:.4} (frozen)", p.a, v.v)
+                } else {
+                    format!("{}: {}", p.a, fmt(v))
+                }
+            })
             .collect::<Vec<_>>()
             .join("; ")
     };
