@@ -244,11 +244,16 @@ impl Series {
         let judge = ["phi", "phi_bulk"]
             .iter()
             .filter_map(|name| self.columns.iter().position(|c| c == name))
-            .find_map(|c| crate::stats::steady_stats(&values(c), last))
-            .map(|j| (j.frozen, j.distinct));
+            .find_map(|c| Some((c, crate::stats::steady_stats(&values(c), last)?)));
+        let verdict = judge.as_ref().map(|(_, j)| (j.frozen, j.distinct));
         let mut out = std::collections::BTreeMap::new();
         for (c, name) in self.columns.iter().enumerate().skip(1) {
-            if let Some(s) = crate::stats::steady_stats_judged(&values(c), last, judge) {
+            // The judging column's own statistics already carry its verdict.
+            let s = match &judge {
+                Some((jc, j)) if *jc == c => Some(j.clone()),
+                _ => crate::stats::steady_stats_judged(&values(c), last, verdict),
+            };
+            if let Some(s) = s {
                 out.insert(name.clone(), s);
             }
         }

@@ -109,20 +109,25 @@ pub fn free_surface<G: Grain>(bed: &Bed<G>) -> f64 {
     }
 }
 
+/// Total area of the grains that `reaches` keeps, each counted by `area` (its part inside
+/// the region the two describe), in id order.
+fn covered<G: Grain>(bed: &Bed<G>, reaches: impl Fn(&G) -> bool, area: impl Fn(&G) -> f64) -> f64 {
+    bed.grains().iter().filter(|g| reaches(g)).map(area).sum()
+}
+
 /// Area fraction of the band `y0 <= y <= y1` across the die covered by grains.
 fn band_fraction<G: Grain>(bed: &Bed<G>, y0: f64, y1: f64) -> Option<f64> {
     if y1 <= y0 {
         return None;
     }
-    let area: f64 = bed
-        .grains()
-        .iter()
-        .filter(|g| {
+    let area = covered(
+        bed,
+        |g| {
             let (lo, hi) = g.y_extent();
             hi > y0 && lo < y1
-        })
-        .map(|g| g.area_in_band(y0, y1))
-        .sum();
+        },
+        |g| g.area_in_band(y0, y1),
+    );
     Some(area / (bed.width() * (y1 - y0)))
 }
 
@@ -133,16 +138,15 @@ fn window_fraction<G: Grain>(bed: &Bed<G>, win: &Window) -> Option<f64> {
     if win.y1 <= win.y0 || win.x1 <= win.x0 {
         return None;
     }
-    let area: f64 = bed
-        .grains()
-        .iter()
-        .filter(|g| {
+    let area = covered(
+        bed,
+        |g| {
             let (lo, hi) = g.y_extent();
             let (l, r) = g.x_extent();
             hi > win.y0 && lo < win.y1 && r > win.x0 && l < win.x1
-        })
-        .map(|g| g.area_in_rect(win.x0, win.y0, win.x1, win.y1))
-        .sum();
+        },
+        |g| g.area_in_rect(win.x0, win.y0, win.x1, win.y1),
+    );
     Some(area / win.area())
 }
 
