@@ -397,6 +397,19 @@ impl RunArgs {
     /// Refuses an `--out` that holds a run (its `run.json`, or a sweep's `A*/run.json`)
     /// unless `--force`.
     pub fn check_out(&self) -> Result<(), archtap::error::Error> {
+        // A run (or a sweep's run) being written by another process is never touched,
+        // --force or not.
+        for dir in self.resume.iter().chain(&self.out) {
+            let subs = std::fs::read_dir(dir)
+                .into_iter()
+                .flatten()
+                .filter_map(|e| e.ok().map(|e| e.path()));
+            for d in std::iter::once(dir.clone()).chain(subs) {
+                if let Some(holder) = archtap::lock::holder(&d) {
+                    return Err(archtap::error::Error::Locked { dir: d, holder });
+                }
+            }
+        }
         let Some(out) = &self.out else { return Ok(()) };
         if self.force || self.resume.is_some() {
             return Ok(());

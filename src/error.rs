@@ -71,6 +71,34 @@ pub enum Error {
         /// The operating system's error.
         source: std::io::Error,
     },
+    /// An output file or directory that cannot be written (no space, a file size limit, no
+    /// permission): a failure of the machine, not of the input, so the CLI exits with 1.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The file or directory.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// A run directory that another process is writing.
+    #[error(
+        "run directory {dir} is being written by {holder} (one writer per run: wait for it, or choose another --out)"
+    )]
+    Locked {
+        /// The run directory.
+        dir: PathBuf,
+        /// Who holds its lock, as its lock file says.
+        holder: String,
+    },
+    /// A run directory whose files disagree (a series short of its checkpoint, an edited
+    /// specification, a finished run short of its taps).
+    #[error("run {dir} cannot be resumed: {msg}")]
+    Inconsistent {
+        /// The run directory.
+        dir: PathBuf,
+        /// What disagrees with what.
+        msg: String,
+    },
     /// A deposition that kept moving past its sweep cap.
     #[error(
         "the PMDM deposition did not come to rest within {sweeps} sweeps (raise --max-sweeps, or check the bed)"
@@ -92,7 +120,10 @@ pub enum Error {
 impl Error {
     /// True for errors caused by the user's input (the CLI exits with status 2 for them).
     pub fn is_input_error(&self) -> bool {
-        !matches!(self, Error::NoSettle { .. } | Error::SweepCap { .. })
+        !matches!(
+            self,
+            Error::NoSettle { .. } | Error::SweepCap { .. } | Error::Write { .. }
+        )
     }
 
     /// Shorthand for [`Error::Param`].

@@ -22,22 +22,31 @@ pub struct Finished {
     pub summary: Summary,
 }
 
-/// Every finished run below `root` (directories holding run.json and summary.json).
-pub fn collect(root: &Path) -> Vec<Finished> {
+/// A run directory below the root that [`collect`] left out, and why.
+#[derive(Clone, Debug)]
+pub struct Skipped {
+    /// Its directory.
+    pub dir: PathBuf,
+    /// Why: in progress (and who writes it), unfinished, or unreadable.
+    pub why: String,
+}
+
+/// Every finished run below `root` (directories holding run.json and summary.json), and the
+/// run directories left out: runs in progress (another process holds their lock), unfinished
+/// runs and runs whose files do not read.
+pub fn collect(root: &Path) -> (Vec<Finished>, Vec<Skipped>) {
     let mut out = Vec::new();
+    let mut skipped = Vec::new();
     let mut stack = vec![root.to_path_buf()];
     while let Some(d) = stack.pop() {
-        if crate::run::is_complete(&d)
-            && let Ok(spec) = read_spec(&d)
-            && let Ok(text) = std::fs::read_to_string(d.join("summary.json"))
-            && let Ok(mut summary) = serde_json::from_str::<Summary>(&text)
-            && crate::run::restat(&mut summary, &spec, &d).is_ok()
-        {
-            out.push(Finished {
-                dir: d.clone(),
-                spec,
-                summary,
-            });
+        if d.join("run.json").exists() {
+            match read_finished(&d) {
+                Ok(f) => out.push(f),
+                Err(why) => skipped.push(Skipped {
+                    dir: d.clone(),
+                    why,
+                }),
+            }
         }
         if let Ok(rd) = std::fs::read_dir(&d) {
             let mut subs: Vec<PathBuf> = rd
@@ -49,7 +58,28 @@ pub fn collect(root: &Path) -> Vec<Finished> {
         }
     }
     out.sort_by(|a, b| a.dir.cmp(&b.dir));
-    out
+    skipped.sort_by(|a, b| a.dir.cmp(&b.dir));
+    (out, skipped)
+}
+
+fn read_finished(d: &Path) -> std::result::Result<Finished, String> {
+    if let Some(holder) = crate::lock::holder(d) {
+        return Err(format!("in progress, written by {holder}"));
+    }
+    if !crate::run::is_complete(d) {
+        return Err("unfinished (archtap tap --resume DIR continues it)".into());
+    }
+    let spec = read_spec(d).map_err(|e| e.to_string())?;
+    let path = d.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut summary =
+        serde_json::from_str::<Summary>(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    crate::run::restat(&mut summary, &spec, d).map_err(|e| e.to_string())?;
+    Ok(Finished {
+        dir: d.to_path_buf(),
+        spec,
+        summary,
+    })
 }
 
 /// A steady value with its error, combined over seeds.
@@ -278,6 +308,8 @@ fn dispersion_label(d: i64) -> String {
 /// Renders every figure the runs allow into `out`; returns what was written.
 pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     ensure_dir(out)?;
+    // A rendering killed in the middle of a write leaves a temporary file.
+    crate::snapshot::remove_stale_temps(out);
     let cv = curves(runs);
     let mut o = Out {
         dir: out,
@@ -674,8 +706,8 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     if o.written.is_empty() {
         return Err(Error::param(
             "--from",
-            out.display(),
-            "a directory holding finished runs (run.json and summary.json)",
+            format!("a directory of {} finished runs", runs.len()),
+            "a directory holding finished runs a figure can be drawn from (constant-amplitude sweeps, protocols)",
         ));
     }
     Ok(o.written)

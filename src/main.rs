@@ -167,7 +167,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     (root, cmd, out)
                 }
             };
-            let found = archtap::figures::collect(&root);
+            let (found, skipped) = archtap::figures::collect(&root);
+            for s in &skipped {
+                eprintln!("archtap: skipped {}: {}", s.dir.display(), s.why);
+            }
+            if found.is_empty() {
+                return Err(Error::param(
+                    "--from",
+                    root.display(),
+                    "a directory holding finished runs (run.json and summary.json)",
+                )
+                .into());
+            }
             let mut written = archtap::figures::render(&found, &out)?;
             if archtap::figures::has_sides(&found) {
                 written.extend(archtap::figures::render_sides(&found, &out)?);
@@ -278,6 +289,12 @@ fn protocol(run: &cli::RunArgs, spec: archtap::run::RunSpec) -> anyhow::Result<(
 }
 
 fn main() -> ExitCode {
+    // A file size limit (ulimit -f) must fail a write with an error that names the file,
+    // not end the process with SIGXFSZ.
+    // SAFETY: setting a signal's disposition to SIG_IGN before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

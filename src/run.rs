@@ -19,6 +19,7 @@ use crate::engine::{DepositParams, ShapeVisitor, TapParams, deposit, dispatch, t
 use crate::error::{Error, Result};
 use crate::geom::Pose;
 use crate::grain::Grain;
+use crate::lock::RunLock;
 use crate::observables::{MAX_WALL_MARGIN, Observables, WALL_MARGIN, WINDOW_MARGIN, measure};
 use crate::render::{RenderOptions, svg};
 use crate::shape::ShapeSpec;
@@ -26,7 +27,6 @@ use crate::snapshot::{Snapshot, ensure_dir, write_atomic};
 use crate::stats::SteadyStats;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, VecDeque};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// One stretch of a schedule: `taps` taps at `amplitude`, or (`amplitude: None`) `taps`
@@ -212,6 +212,10 @@ impl RunSpec {
 #[derive(Serialize, Deserialize)]
 struct Checkpoint {
     schema: String,
+    /// The specification the run had when the checkpoint was written (absent from
+    /// checkpoints of versions before 0.1 kept it): a resume refuses an edited `run.json`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    spec: Option<RunSpec>,
     taps_done: u64,
     snapshot: Snapshot,
     windows: Vec<VecDeque<BTreeMap<usize, usize>>>,
@@ -346,11 +350,14 @@ impl ShapeVisitor for Runner<'_> {
             }
         };
         windows.resize(spec.schedule.len(), VecDeque::new());
-        let file = std::fs::OpenOptions::new()
+        let write_err = |e| Error::Write {
+            path: series_path.clone(),
+            source: e,
+        };
+        let mut series = std::fs::OpenOptions::new()
             .append(true)
             .open(&series_path)
-            .map_err(io_err("cannot write", &series_path))?;
-        let mut series = std::io::BufWriter::new(file);
+            .map_err(write_err)?;
         let total = spec.total_taps();
         let pb = crate::app::progress_bar(total, self.progress);
         pb.set_position(done);
@@ -375,11 +382,10 @@ impl ShapeVisitor for Runner<'_> {
             }
             w.push_back(obs.arch_sizes.clone());
             let amp = seg.amplitude.unwrap_or(f64::INFINITY);
-            writeln!(series, "{}", series_row(number, amp, &obs, &stats))
-                .map_err(io_err("cannot write", &series_path))?;
-            series
-                .flush()
-                .map_err(io_err("cannot write", &series_path))?;
+            // One whole row per write, so that a kill leaves at most one partial last line.
+            let row = format!("{}\n", series_row(number, amp, &obs, &stats));
+            crate::fault::write_all(&mut series, "series.csv", row.as_bytes())
+                .map_err(write_err)?;
             let snap_now = || {
                 let mut s = Snapshot::from_bed(&bed, &params, obs.clone());
                 s.taps = number;
@@ -395,6 +401,7 @@ impl ShapeVisitor for Runner<'_> {
             if spec.checkpoint_every > 0 && t % spec.checkpoint_every == 0 && t < total {
                 let cp = Checkpoint {
                     schema: CHECKPOINT_SCHEMA.into(),
+                    spec: Some(spec.clone()),
                     taps_done: t,
                     snapshot: snap_now(),
                     windows: windows.clone(),
@@ -443,7 +450,14 @@ pub fn run(spec: &RunSpec, out: &Path, progress: bool) -> Result<Summary> {
         None => None,
     };
     ensure_dir(out)?;
-    let _ = std::fs::remove_file(out.join("checkpoint.json"));
+    let _lock = RunLock::acquire(out)?;
+    // A run replaced with --force must not leave the old run's results beside the new
+    // specification (they would make the new run look finished).
+    for f in ["checkpoint.json", "final.json", "final.svg", "summary.json"] {
+        let _ = std::fs::remove_file(out.join(f));
+    }
+    let _ = std::fs::remove_dir_all(out.join("snapshots"));
+    crate::snapshot::remove_stale_temps(out);
     let text = serde_json::to_string_pretty(spec).expect("specs serialise");
     write_atomic(&out.join("run.json"), text.as_bytes())?;
     execute(spec, out, None, start, progress)
@@ -472,16 +486,31 @@ pub fn is_complete(dir: &Path) -> bool {
 pub fn resume(dir: &Path, progress: bool) -> Result<Summary> {
     let spec = read_spec(dir)?;
     spec.validate()?;
+    let _lock = RunLock::acquire(dir)?;
     // A killed run may have left a half-written temporary file.
     crate::snapshot::remove_stale_temps(dir);
     if is_complete(dir) {
         let path = dir.join("summary.json");
         let text = std::fs::read_to_string(&path).map_err(io_err("cannot read", &path))?;
-        return serde_json::from_str(&text).map_err(|e| Error::RunFile {
+        let summary: Summary = serde_json::from_str(&text).map_err(|e| Error::RunFile {
             what: "summary",
             path,
             msg: e.to_string(),
-        });
+        })?;
+        let rows = series_taps(dir)?;
+        let total = spec.total_taps();
+        let consecutive = rows.windows(2).all(|w| w[1] == w[0] + 1);
+        if rows.len() as u64 != total || !consecutive {
+            return Err(Error::Inconsistent {
+                dir: dir.to_path_buf(),
+                msg: format!(
+                    "it is marked finished, but series.csv holds {} {}rows for the {total} taps of run.json (rerun it with --force)",
+                    rows.len(),
+                    if consecutive { "" } else { "non-consecutive " }
+                ),
+            });
+        }
+        return Ok(summary);
     }
     let cp_path = dir.join("checkpoint.json");
     let cp = match std::fs::read_to_string(&cp_path) {
@@ -498,6 +527,7 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary> {
                     msg: format!("schema is '{}', expected '{CHECKPOINT_SCHEMA}'", cp.schema),
                 });
             }
+            check_checkpoint(dir, &spec, &cp)?;
             Some(cp)
         }
         Err(_) => None,
@@ -507,6 +537,77 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary> {
         _ => None,
     };
     execute(&spec, dir, cp, start, progress)
+}
+
+/// The tap numbers of the complete rows of `dir/series.csv`, in file order.
+fn series_taps(dir: &Path) -> Result<Vec<u64>> {
+    let path = dir.join("series.csv");
+    let text = std::fs::read_to_string(&path).map_err(io_err("cannot read", &path))?;
+    let mut lines = text.split_inclusive('\n').filter(|l| l.ends_with('\n'));
+    let header = lines.next().unwrap_or_default();
+    if !header.starts_with("tap,") {
+        return Err(Error::RunFile {
+            what: "series",
+            path,
+            msg: "its first line is not the header of a series (tap,amplitude,...)".into(),
+        });
+    }
+    lines
+        .enumerate()
+        .map(|(k, l)| {
+            l.split(',')
+                .next()
+                .and_then(|t| t.trim().parse().ok())
+                .ok_or_else(|| Error::RunFile {
+                    what: "series",
+                    path: path.clone(),
+                    msg: format!("row {} has no tap number", k + 1),
+                })
+        })
+        .collect()
+}
+
+/// Refuses a checkpoint that the run directory's other files contradict: a `run.json`
+/// edited since, or a `series.csv` missing rows the checkpoint counts as done.
+fn check_checkpoint(dir: &Path, spec: &RunSpec, cp: &Checkpoint) -> Result<()> {
+    let bad = |msg: String| Error::Inconsistent {
+        dir: dir.to_path_buf(),
+        msg,
+    };
+    if let Some(old) = &cp.spec
+        && old != spec
+    {
+        return Err(bad(format!(
+            "run.json was changed after the checkpoint at tap {} was written (restore it, or rerun with --force)",
+            cp.taps_done
+        )));
+    }
+    if cp.taps_done >= spec.total_taps() {
+        return Err(bad(format!(
+            "the checkpoint is at tap {}, past the {} taps of run.json",
+            cp.taps_done,
+            spec.total_taps()
+        )));
+    }
+    let base = cp.snapshot.taps.saturating_sub(cp.taps_done);
+    let rows = series_taps(dir)?;
+    let k = cp.taps_done as usize;
+    let expected = (1..=cp.taps_done).map(|t| base + t);
+    if rows.len() < k || !rows[..k].iter().copied().eq(expected) {
+        let first_bad = rows
+            .iter()
+            .zip(1..=cp.taps_done)
+            .position(|(&r, t)| r != base + t)
+            .unwrap_or(rows.len().min(k));
+        return Err(bad(format!(
+            "the checkpoint is at tap {}, but series.csv holds {} complete rows and its row {} is not tap {} (rerun it with --force)",
+            cp.taps_done,
+            rows.len(),
+            first_bad + 1,
+            base + first_bad as u64 + 1
+        )));
+    }
+    Ok(())
 }
 
 fn execute(
@@ -592,6 +693,17 @@ fn segment_columns(spec: &RunSpec, series: &Series) -> Vec<BTreeMap<String, Stea
 /// n(s), which needs the configurations, is kept.
 pub fn restat(summary: &mut Summary, spec: &RunSpec, dir: &Path) -> Result<()> {
     let series = Series::read(&dir.join("series.csv"))?;
+    if series.rows.len() as u64 != spec.total_taps() {
+        return Err(Error::RunFile {
+            what: "series",
+            path: dir.join("series.csv"),
+            msg: format!(
+                "the run is marked finished, but its series holds {} rows for the {} taps of run.json",
+                series.rows.len(),
+                spec.total_taps()
+            ),
+        });
+    }
     let mut columns = segment_columns(spec, &series);
     if summary.segments.is_empty() {
         // A summary from before segments were kept: only the last segment's columns.

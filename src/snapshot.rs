@@ -264,10 +264,10 @@ impl Snapshot {
     }
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename.
+/// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename. On any
+/// failure the temporary file is removed and `path` keeps its previous content.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let io = |e: std::io::Error| Error::Io {
-        what: "cannot write",
+    let err = |e: std::io::Error| Error::Write {
         path: path.to_path_buf(),
         source: e,
     };
@@ -280,10 +280,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
+    let written = std::fs::File::create(&tmp)
+        .and_then(|mut f| crate::fault::write_all(&mut f, &name, bytes))
+        .and_then(|()| std::fs::rename(&tmp, path));
+    written.map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        io(e)
+        err(e)
     })
 }
 
@@ -305,15 +307,22 @@ pub fn remove_stale_temps(dir: &Path) {
 
 /// Creates the output directory `dir` (and its parents) if needed.
 pub fn ensure_dir(dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::Io {
-        what: "cannot create --out directory",
+    // A path through a regular file is a wrong --out (exit 2); anything else that stops the
+    // directory being made (permission, space) is the machine's failure (exit 1).
+    if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
+        return Err(Error::param(
+            "--out",
+            dir.display(),
+            format!("a directory path ({} is a file)", file.display()),
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::Write {
         path: dir.to_path_buf(),
         source: e,
     })?;
     // Probe that it is writable before any long computation.
     let probe = dir.join(format!(".archtap-probe-{}", std::process::id()));
-    std::fs::write(&probe, b"").map_err(|e| Error::Io {
-        what: "cannot write into --out directory",
+    std::fs::write(&probe, b"").map_err(|e| Error::Write {
         path: dir.to_path_buf(),
         source: e,
     })?;

@@ -1,32 +1,10 @@
 //! Protocols: schedules, parallel sweeps, checkpoints and resume after a kill.
 
-use std::collections::BTreeMap;
-use std::path::Path;
 use std::process::Command;
 
 mod common;
-use common::{archtap, archtap_ok};
+use common::{archtap, archtap_ok, files};
 use std::time::{Duration, Instant};
-
-/// Every file below `dir`, by relative path.
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.insert(
-                    p.strip_prefix(dir).unwrap().display().to_string(),
-                    std::fs::read(&p).unwrap(),
-                );
-            }
-        }
-    }
-    out
-}
 
 const RUN: &[&str] = &[
     "tap",

@@ -8,6 +8,27 @@ use archtap::shape::ShapeSpec;
 
 pub const TOL: f64 = 1e-9;
 
+/// Every file below `dir` by relative path, except the lock file (which names the last
+/// process that wrote the run, not a result).
+pub fn files(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.file_name().is_some_and(|n| n != archtap::lock::LOCK_FILE) {
+                out.insert(
+                    p.strip_prefix(dir).unwrap().display().to_string(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    out
+}
+
 /// Runs the archtap binary with `args`.
 pub fn archtap(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_archtap"))
