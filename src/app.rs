@@ -34,10 +34,12 @@ pub fn deposit_snapshot(spec: &ShapeSpec, params: &DepositParams) -> Result<Snap
 /// `out/snapshot.svg`. Returns the one-line summary.
 pub fn run_deposit(spec: &ShapeSpec, params: &DepositParams, out: &Path) -> Result<String> {
     params.validate()?;
-    ensure_dir(out)?;
     let t = Instant::now();
+    // Deposit before making the directory: a deposit refused (too few grains for the base)
+    // leaves nothing behind.
     let snap = deposit_snapshot(spec, params)?;
     let secs = t.elapsed().as_secs_f64();
+    ensure_dir(out)?;
     write_atomic(&out.join("snapshot.json"), snap.to_json().as_bytes())?;
     write_atomic(
         &out.join("snapshot.svg"),
@@ -277,14 +279,16 @@ pub fn run_protocol(
     let secs = t.elapsed().as_secs_f64();
     let snap = Snapshot::read(&dir.join("final.json"))?;
     Ok(format!(
-        "{} run, {} taps: {}",
+        "{} run, {} taps: {}; phi {} over the last {} taps",
         if summary.protocol.is_empty() {
             "tap"
         } else {
             &summary.protocol
         },
         summary.taps,
-        summary_line("final", &snap, secs)
+        summary_line("final", &snap, secs),
+        summary.mean_text("phi"),
+        summary.last.min(summary.taps)
     ))
 }
 

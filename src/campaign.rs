@@ -207,7 +207,7 @@ impl Campaign {
                 window_margin: k(|x| x.window_margin, crate::observables::WALL_MARGIN),
                 schedule: Vec::new(),
                 from: None,
-                last: r.keys.last.or(file.defaults.last).unwrap_or(1000),
+                last: 0,
                 snapshot_at: Vec::new(),
                 checkpoint_every: r
                     .keys
@@ -267,6 +267,11 @@ impl Campaign {
                     let mut spec = base.clone();
                     spec.deposit.seed = seed;
                     spec.schedule = schedule.clone();
+                    spec.last = r
+                        .keys
+                        .last
+                        .or(file.defaults.last)
+                        .unwrap_or_else(|| crate::run::default_last(&spec.schedule));
                     spec.snapshot_at = snaps.clone();
                     spec.validate().map_err(|e| fail(e.to_string()))?;
                     let leaf = match amp {

@@ -2,7 +2,9 @@
 //! library's validated parameters.
 
 use archtap::engine::DepositParams;
-use clap::{Args, Parser, Subcommand};
+use archtap::error::Error;
+use clap::parser::ValueSource;
+use clap::{ArgMatches, Args, Parser, Subcommand};
 use std::path::PathBuf;
 
 /// Deposit and tap 2D granular beds of disks and regular polygons; measure packing fraction,
@@ -340,9 +342,10 @@ pub struct RunArgs {
     /// Distance (diameters) the inner window of `phi_inner` keeps from each wall
     #[arg(long = "window-margin", default_value_t = archtap::observables::WALL_MARGIN, allow_negative_numbers = true)]
     pub window_margin: f64,
-    /// Final taps (of each amplitude) averaged in summary.json.
-    #[arg(long, default_value_t = 1000)]
-    pub last: usize,
+    /// Final taps (of each amplitude) averaged in summary.json [default: half the taps of
+    /// each amplitude, at most 1000].
+    #[arg(long)]
+    pub last: Option<usize>,
     /// Write snapshots after these taps (comma separated, counted from 1).
     #[arg(long, value_delimiter = ',')]
     pub snapshot_at: Vec<u64>,
@@ -355,7 +358,8 @@ pub struct RunArgs {
     /// Output directory (series.csv, summary.json, final.json, final.svg, run.json).
     #[arg(long, required_unless_present = "resume")]
     pub out: Option<PathBuf>,
-    /// Continue the run in this directory from its last checkpoint (other options ignored).
+    /// Continue the run in this directory from its last checkpoint (it runs as its run.json
+    /// says: other run options are refused).
     #[arg(long, conflicts_with = "out")]
     pub resume: Option<PathBuf>,
     /// Replace a run already in `--out` (without it, a directory holding a run is refused
@@ -372,6 +376,7 @@ impl RunArgs {
         bed: &BedArgs,
         schedule: Vec<archtap::run::Segment>,
     ) -> Result<archtap::run::RunSpec, archtap::error::Error> {
+        let last = archtap::run::default_last(&schedule);
         Ok(archtap::run::RunSpec {
             protocol: protocol.into(),
             shape: bed.shape.clone(),
@@ -385,7 +390,7 @@ impl RunArgs {
             },
             schedule,
             from: self.from.clone(),
-            last: self.last,
+            last: self.last.unwrap_or(last),
             snapshot_at: self.snapshot_at.clone(),
             checkpoint_every: self.checkpoint_every,
             model: self.model.model()?,
@@ -476,6 +481,123 @@ impl BedArgs {
             contact_tol: self.contact_tol,
         }
     }
+}
+
+/// The deposit options (argument id, flag) that a snapshot given with `--from` decides.
+const BED_FLAGS: &[(&str, &str)] = &[
+    ("shape", "--shape"),
+    ("grains", "--grains"),
+    ("width", "--width"),
+    ("dispersion", "--dispersion"),
+    ("base_roughness", "--base-roughness"),
+    ("seed", "--seed"),
+    ("contact_tol", "--contact-tol"),
+];
+
+/// The options (argument id, flag) of a run that its `run.json` decides on `--resume`.
+const RUN_FLAGS: &[(&str, &str)] = &[
+    ("delta", "--delta"),
+    ("max_sweeps", "--max-sweeps"),
+    ("step_noise", "--step-noise"),
+    ("engine", "--engine"),
+    ("pmdm_order", "--pmdm-order"),
+    ("x_noise", "--x-noise"),
+    ("x_noise_width", "--x-noise-width"),
+    ("wall_gap", "--wall-gap"),
+    ("window_margin", "--window-margin"),
+    ("last", "--last"),
+    ("snapshot_at", "--snapshot-at"),
+    ("checkpoint_every", "--checkpoint-every"),
+    ("from", "--from"),
+    ("force", "--force"),
+    ("amplitude", "--amplitude"),
+    ("amplitudes", "--amplitudes"),
+    ("taps", "--taps"),
+    ("from_amplitude", "--from-amplitude"),
+    ("to_amplitude", "--to-amplitude"),
+    ("step", "--step"),
+    ("a1", "--a1"),
+    ("t1", "--t1"),
+    ("a2", "--a2"),
+    ("t2", "--t2"),
+];
+
+/// The campaign options of `figures`, which `figures --from` does not use.
+const CAMPAIGN_FLAGS: &[(&str, &str)] = &[
+    ("preset", "--preset"),
+    ("campaign", "--campaign"),
+    ("runs", "--runs"),
+    ("jobs", "--jobs"),
+];
+
+/// Refuses flags given on the command line that the command would ignore: deposit options
+/// with `--from` (the snapshot decides them), run options with `--resume` (the run's
+/// `run.json` decides them), `--shape` for `converge` (which takes `--shapes`), campaign
+/// options with `figures --from`. Exit status 2, like every bad input.
+pub fn check_applicable(m: &ArgMatches) -> Result<(), Error> {
+    let Some((cmd, sub)) = m.subcommand() else {
+        return Ok(());
+    };
+    let known: Vec<String> = sub.ids().map(|i| i.as_str().to_string()).collect();
+    let given = |id: &str| {
+        known.iter().any(|k| k == id) && sub.value_source(id) == Some(ValueSource::CommandLine)
+    };
+    let first_given = |flags: &[(&str, &'static str)]| {
+        flags.iter().find(|(id, _)| given(id)).map(|&(id, flag)| {
+            let value = sub
+                .get_raw(id)
+                .map(|v| {
+                    v.map(|x| x.to_string_lossy().into_owned())
+                        .collect::<Vec<_>>()
+                        .join(",")
+                })
+                .unwrap_or_default();
+            (flag, value)
+        })
+    };
+    let refuse = |(flag, value): (&'static str, String), valid: &str| {
+        Err(Error::Param {
+            param: flag,
+            value,
+            valid: valid.into(),
+        })
+    };
+    if cmd == "figures" {
+        if given("from")
+            && let Some(f) = first_given(CAMPAIGN_FLAGS)
+        {
+            return refuse(
+                f,
+                "absent with --from (figures --from draws the finished runs found there and runs nothing)",
+            );
+        }
+        return Ok(());
+    }
+    if given("resume")
+        && let Some(f) = first_given(BED_FLAGS).or_else(|| first_given(RUN_FLAGS))
+    {
+        return refuse(
+            f,
+            "absent with --resume (the run continues as its run.json says; start a new run to change it)",
+        );
+    }
+    if given("from")
+        && let Some(f) = first_given(BED_FLAGS)
+    {
+        return refuse(
+            f,
+            "absent with --from (the snapshot decides the grains: shape, number, die, dispersion, base, seed, tolerance)",
+        );
+    }
+    if cmd == "converge"
+        && let Some(f) = first_given(&BED_FLAGS[..1])
+    {
+        return refuse(
+            f,
+            "absent for converge, which takes --shapes (a comma-separated list)",
+        );
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -158,16 +158,76 @@ pub type CurveKey = (String, Option<u32>, i64);
 /// Constant-amplitude curves by [`CurveKey`].
 pub type Curves = BTreeMap<CurveKey, Vec<Point>>;
 
-/// Groups the constant runs into curves of steady values against A.
-pub fn curves(runs: &[Finished]) -> Curves {
-    let mut groups: BTreeMap<(String, Option<u32>, i64, i64), Vec<&Finished>> = BTreeMap::new();
+/// The runs one point of a curve pools as seeds: shape name, sides, dispersion in
+/// thousandths, amplitude in millionths.
+type PoolKey = (String, Option<u32>, i64, i64);
+
+fn pool_key(r: &Finished) -> PoolKey {
+    (
+        r.summary.shape.clone(),
+        r.summary.sides,
+        (r.spec.deposit.dispersion * 1000.0).round() as i64,
+        (r.summary.amplitude.unwrap_or(f64::NAN) * 1e6).round() as i64,
+    )
+}
+
+/// Refuses to pool runs that are not seeds of one experiment: constant-amplitude runs of one
+/// shape, dispersion and amplitude (which [`curves`] averages as seeds) must have the same
+/// specification but for the seed. The error names two such runs and what differs.
+pub fn check_pools(runs: &[Finished]) -> Result<()> {
+    let mut first: BTreeMap<PoolKey, (&Finished, serde_json::Value)> = BTreeMap::new();
     for r in runs.iter().filter(|r| r.summary.protocol == "constant") {
-        let key = (
-            r.summary.shape.clone(),
-            r.summary.sides,
-            (r.spec.deposit.dispersion * 1000.0).round() as i64,
-            (r.summary.amplitude.unwrap_or(f64::NAN) * 1e6).round() as i64,
-        );
+        let key = pool_key(r);
+        let mut spec = r.spec.clone();
+        spec.deposit.seed = 0;
+        let v = serde_json::to_value(&spec).expect("specs serialise");
+        match first.get(&key) {
+            None => {
+                first.insert(key, (r, v));
+            }
+            Some((other, w)) if *w != v => {
+                let field = differing_field(w, &v, "");
+                return Err(Error::param(
+                    "--from",
+                    format!(
+                        "{} and {} (runs of one shape and amplitude that differ in {field})",
+                        other.dir.display(),
+                        r.dir.display()
+                    ),
+                    "runs whose specifications differ only in the seed, which figures pools as seeds (put different experiments under different --from directories)",
+                ));
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
+}
+
+/// The first field (a dotted path) where two JSON values differ, with both values.
+fn differing_field(a: &serde_json::Value, b: &serde_json::Value, at: &str) -> String {
+    use serde_json::Value;
+    if let (Value::Object(x), Value::Object(y)) = (a, b) {
+        for (k, va) in x {
+            let vb = y.get(k).unwrap_or(&Value::Null);
+            if va != vb {
+                let path = if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                };
+                return differing_field(va, vb, &path);
+            }
+        }
+    }
+    format!("{at}: {a} vs {b}")
+}
+
+/// Groups the constant runs into curves of steady values against A, seeds pooled (see
+/// [`check_pools`]).
+pub fn curves(runs: &[Finished]) -> Curves {
+    let mut groups: BTreeMap<PoolKey, Vec<&Finished>> = BTreeMap::new();
+    for r in runs.iter().filter(|r| r.summary.protocol == "constant") {
+        let key = pool_key(r);
         groups.entry(key).or_default().push(r);
     }
     let mut out: Curves = BTreeMap::new();
@@ -307,6 +367,7 @@ fn dispersion_label(d: i64) -> String {
 
 /// Renders every figure the runs allow into `out`; returns what was written.
 pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
+    check_pools(runs)?;
     ensure_dir(out)?;
     // A rendering killed in the middle of a write leaves a temporary file.
     crate::snapshot::remove_stale_temps(out);
@@ -1212,6 +1273,7 @@ pub fn has_sides(runs: &[Finished]) -> bool {
 /// The figures over polygon orders: every observable against n for each A (disks at the
 /// right end as n = ∞), and φ against A for each n. Returns what was written.
 pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
+    check_pools(runs)?;
     ensure_dir(out)?;
     let cv = curves(runs);
     let by_n: Vec<(&CurveKey, &Vec<Point>)> = {

@@ -5,7 +5,6 @@ mod cli;
 use archtap::error::Error;
 use archtap::run::Segment;
 use archtap::shape::ShapeSpec;
-use clap::Parser;
 use cli::{Cli, Command};
 use std::io::Write;
 use std::process::ExitCode;
@@ -86,6 +85,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     .filter(|p| p.join("run.json").exists())
                     .collect();
                 dirs.sort();
+                if dirs.is_empty() {
+                    return Err(Error::param(
+                        "--resume",
+                        dir.display(),
+                        "a sweep's directory, holding one run per amplitude (A*/run.json); tap --resume continues a single run",
+                    )
+                    .into());
+                }
                 for d in dirs {
                     specs.push((archtap::run::read_spec(&d)?, d));
                 }
@@ -295,8 +302,13 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
     }
-    let cli = Cli::parse();
-    match run(cli) {
+    let matches = <Cli as clap::CommandFactory>::command().get_matches();
+    let checked = cli::check_applicable(&matches)
+        .map_err(anyhow::Error::from)
+        .and_then(|()| {
+            <Cli as clap::FromArgMatches>::from_arg_matches(&matches).map_err(|e| e.exit())
+        });
+    match checked.and_then(run) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("archtap: error: {e}");

@@ -449,8 +449,9 @@ pub fn run(spec: &RunSpec, out: &Path, progress: bool) -> Result<Summary> {
         Some(p) => Some(Snapshot::read(p)?),
         None => None,
     };
+    let created = !out.exists();
     ensure_dir(out)?;
-    let _lock = RunLock::acquire(out)?;
+    let lock = RunLock::acquire(out)?;
     // A run replaced with --force must not leave the old run's results beside the new
     // specification (they would make the new run look finished).
     for f in ["checkpoint.json", "final.json", "final.svg", "summary.json"] {
@@ -460,7 +461,23 @@ pub fn run(spec: &RunSpec, out: &Path, progress: bool) -> Result<Summary> {
     crate::snapshot::remove_stale_temps(out);
     let text = serde_json::to_string_pretty(spec).expect("specs serialise");
     write_atomic(&out.join("run.json"), text.as_bytes())?;
-    execute(spec, out, None, start, progress)
+    let result = execute(spec, out, None, start, progress);
+    if let Err(e) = &result
+        && e.is_input_error()
+        && !series_taps(out).is_ok_and(|rows| !rows.is_empty())
+    {
+        // Refused before its first tap (a deposit the parameters do not allow): no run
+        // is left behind, and no directory this call made.
+        for f in ["run.json", "series.csv"] {
+            let _ = std::fs::remove_file(out.join(f));
+        }
+        drop(lock);
+        if created {
+            let _ = std::fs::remove_file(out.join(crate::lock::LOCK_FILE));
+            let _ = std::fs::remove_dir(out);
+        }
+    }
+    result
 }
 
 /// Reads the specification of the run in `dir`.
@@ -730,6 +747,21 @@ pub fn restat(summary: &mut Summary, spec: &RunSpec, dir: &Path) -> Result<()> {
     }
     summary.model = spec.model;
     Ok(())
+}
+
+/// The longest window of averaged taps (the paper's: the last 1000 of 5000 taps).
+pub const MAX_DEFAULT_LAST: u64 = 1000;
+
+/// The default number of final taps averaged per segment when `--last` is not given: half
+/// the taps of the shortest segment (a run's first half is left to its transient), at most
+/// [`MAX_DEFAULT_LAST`], at least 1. 5000 taps average the last 1000, as the paper does; 100
+/// taps average the last 50.
+pub fn default_last(schedule: &[Segment]) -> usize {
+    schedule
+        .iter()
+        .map(|s| s.taps)
+        .min()
+        .map_or(MAX_DEFAULT_LAST, |t| (t / 2).clamp(1, MAX_DEFAULT_LAST)) as usize
 }
 
 /// The amplitudes of the paper's annealing: `from` up to `to` in steps of `step`, then back

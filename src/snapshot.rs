@@ -18,7 +18,7 @@ use crate::bed::{Bed, Owner};
 use crate::engine::DepositParams;
 use crate::error::{Error, Result};
 use crate::geom::Pose;
-use crate::grain::Grain;
+use crate::grain::{Boundary, Grain};
 use crate::observables::Observables;
 use crate::shape::ShapeSpec;
 use serde::{Deserialize, Serialize};
@@ -178,14 +178,45 @@ impl Snapshot {
             self.params.contact_tol,
         );
         bed.set_width(self.die.width);
+        let w = self.die.width;
         for (k, g) in self.grains.iter().enumerate() {
             if g.id != k {
                 return Err(bad(format!("grain at position {k} has id {}", g.id)));
+            }
+            // Centres first: a grain far outside would not even fit the neighbour grid.
+            let top = self.params.grains as f64 * 4.0 + 100.0;
+            if !(0.0..=w).contains(&g.x) || !(self.die.floor..=top).contains(&g.y) {
+                return Err(bad(format!(
+                    "grain {k} lies outside the die: its centre ({}, {}) must be within x in [0, {w}] and y in [{}, {top}]",
+                    g.x, g.y, self.die.floor
+                )));
             }
             bed.push(
                 G::make(&bed.kind, g.radius, Pose::new(g.x, g.y, g.angle)),
                 g.fixed,
             );
+        }
+        let tol = self.params.contact_tol;
+        for k in 0..bed.len() {
+            for b in [Boundary::Floor, Boundary::LeftWall, Boundary::RightWall(w)] {
+                let depth = bed.grain(k).boundary_overlap(b);
+                if depth > tol {
+                    return Err(bad(format!(
+                        "grain {k} crosses the {} by {depth:.3e} diameters (more than the contact tolerance {tol:e})",
+                        match b {
+                            Boundary::Floor => "floor",
+                            Boundary::LeftWall => "left wall",
+                            Boundary::RightWall(_) => "right wall",
+                        }
+                    )));
+                }
+            }
+            if let Some(&(j, gap)) = bed.overlapping(k).first() {
+                return Err(bad(format!(
+                    "grains {k} and {j} overlap by {:.3e} diameters (more than the contact tolerance {tol:e})",
+                    -gap
+                )));
+            }
         }
         for (k, g) in self.grains.iter().enumerate() {
             let mut sup: Vec<Owner> = Vec::new();
@@ -215,11 +246,29 @@ impl Snapshot {
             path: path.to_path_buf(),
             source: e,
         })?;
-        let s: Snapshot = serde_json::from_str(&text).map_err(|e| Error::Snapshot {
-            path: path.to_path_buf(),
-            msg: e.to_string(),
+        let s: Snapshot = serde_json::from_str(&text).map_err(|e| {
+            let what = if text.starts_with("tap,") {
+                "it is a series (series.csv), not a snapshot: archtap stats reads series".to_string()
+            } else if !text.trim_start().starts_with('{') {
+                "it is not a JSON snapshot (archtap.snapshot.v1: snapshot.json, final.json, snapshots/tap-*.json)".to_string()
+            } else {
+                format!("it is not a valid archtap.snapshot.v1 snapshot ({e})")
+            };
+            Error::Snapshot {
+                path: path.to_path_buf(),
+                msg: what,
+            }
         })?;
         s.check(path)?;
+        // The geometry too (inside the die, no overlap beyond the tolerance, supports that
+        // exist), before anything is written from it.
+        crate::engine::dispatch(
+            &s.shape_spec()?,
+            Validate {
+                snap: &s,
+                path: path.to_path_buf(),
+            },
+        )?;
         Ok(s)
     }
 
@@ -261,6 +310,19 @@ impl Snapshot {
     /// Serialises to pretty JSON.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("snapshots serialise")
+    }
+}
+
+/// Builds a snapshot's bed only to check its geometry.
+struct Validate<'a> {
+    snap: &'a Snapshot,
+    path: std::path::PathBuf,
+}
+
+impl crate::engine::ShapeVisitor for Validate<'_> {
+    type Output = Result<()>;
+    fn visit<G: Grain>(self, _: &ShapeSpec, kind: G::Kind) -> Result<()> {
+        self.snap.to_bed::<G>(kind, &self.path).map(|_| ())
     }
 }
 

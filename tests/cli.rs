@@ -455,3 +455,232 @@ fn analyze_render_export_and_stats_of_a_tap_run() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("line 3"));
 }
+
+#[test]
+fn a_snapshot_with_overlaps_or_grains_outside_the_die_is_refused_naming_the_grain() {
+    let d = tempfile::tempdir().unwrap();
+    let dep = d.path().join("dep");
+    archtap_ok(&[
+        "deposit",
+        "--grains",
+        "120",
+        "--width",
+        "8",
+        "--out",
+        dep.to_str().unwrap(),
+    ]);
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dep.join("snapshot.json")).unwrap()).unwrap();
+    // The untouched snapshot reads.
+    archtap_ok(&["analyze", dep.join("snapshot.json").to_str().unwrap()]);
+    let top = good["grains"].as_array().unwrap().len() - 1;
+    type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+    let cases: Vec<(&str, Edit, String)> = vec![
+        (
+            "overlap",
+            Box::new(move |s| {
+                let (x, y) = (
+                    s["grains"][top - 1]["x"].clone(),
+                    s["grains"][top - 1]["y"].clone(),
+                );
+                s["grains"][top]["x"] = x;
+                s["grains"][top]["y"] = y;
+            }),
+            format!("grains {} and {} overlap", top - 1, top),
+        ),
+        (
+            "left",
+            Box::new(move |s| s["grains"][top]["x"] = (-3.0).into()),
+            format!("grain {top} lies outside the die"),
+        ),
+        (
+            "huge",
+            Box::new(move |s| s["grains"][top]["x"] = 1e308.into()),
+            format!("grain {top} lies outside the die"),
+        ),
+        (
+            "high",
+            Box::new(move |s| s["grains"][top]["y"] = 1e300.into()),
+            format!("grain {top} lies outside the die"),
+        ),
+        (
+            "wall",
+            Box::new(move |s| s["grains"][top]["x"] = 0.1.into()),
+            format!("grain {top} crosses the left wall"),
+        ),
+        (
+            "support",
+            Box::new(move |s| s["grains"][top]["supports"] = serde_json::json!([9999])),
+            format!("grain {top} is supported by unknown grain 9999"),
+        ),
+    ];
+    for (name, edit, needle) in cases {
+        let mut s = good.clone();
+        edit(&mut s);
+        let path = d.path().join(format!("{name}.json"));
+        std::fs::write(&path, serde_json::to_string(&s).unwrap()).unwrap();
+        let out = d.path().join(format!("tap-{name}"));
+        for args in [
+            vec!["analyze", path.to_str().unwrap()],
+            vec![
+                "tap",
+                "--from",
+                path.to_str().unwrap(),
+                "--taps",
+                "1",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        ] {
+            let o = archtap(&args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{name} {args:?}: {err}");
+            assert!(err.contains(&needle), "{name}: {err}");
+            assert!(!err.contains("panicked"), "{name}: {err}");
+        }
+        assert!(!out.exists(), "{name}: no run directory may be made");
+    }
+}
+
+#[test]
+fn flags_that_cannot_apply_are_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let dep = d.path().join("dep");
+    archtap_ok(&[
+        "deposit",
+        "--grains",
+        "60",
+        "--width",
+        "5",
+        "--out",
+        dep.to_str().unwrap(),
+    ]);
+    let snap = dep.join("snapshot.json");
+    let snap = snap.to_str().unwrap();
+    let run = d.path().join("run");
+    let run = run.to_str().unwrap();
+    archtap_ok(&["tap", "--from", snap, "--taps", "2", "--out", run]);
+    let x = d.path().join("x");
+    let x = x.to_str().unwrap();
+    for (args, needle) in [
+        (
+            vec!["tap", "--from", snap, "--shape", "disk", "--out", x],
+            "--shape = disk: must be absent with --from",
+        ),
+        (
+            vec!["quench", "--from", snap, "--grains", "500", "--out", x],
+            "--grains = 500: must be absent with --from",
+        ),
+        (
+            vec!["tap", "--resume", run, "--taps", "5"],
+            "--taps = 5: must be absent with --resume",
+        ),
+        (
+            vec!["tap", "--resume", run, "--x-noise", "wall"],
+            "--x-noise = wall: must be absent with --resume",
+        ),
+        (
+            vec!["converge", "--shape", "disk", "--out", x],
+            "--shape = disk: must be absent for converge",
+        ),
+        (
+            vec!["figures", "--from", run, "--preset", "quick"],
+            "--preset = quick: must be absent with --from",
+        ),
+        (vec!["sweep", "--resume", run], "a sweep's directory"),
+    ] {
+        let o = archtap(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    assert!(!Path::new(x).exists(), "nothing may be written");
+    // The same flags where they apply are taken.
+    archtap_ok(&["tap", "--resume", run]);
+}
+
+#[test]
+fn refused_runs_leave_nothing_and_errors_say_what_to_use() {
+    let d = tempfile::tempdir().unwrap();
+    // Too few grains for the base: refused by the deposit, after the flags were read.
+    for cmd in ["deposit", "tap"] {
+        let out = d.path().join(cmd);
+        let o = archtap(&["deposit", "--grains", "3", "--out", out.to_str().unwrap()]);
+        let o2 = archtap(&[cmd, "--grains", "3", "--out", out.to_str().unwrap()]);
+        for o in [o, o2] {
+            assert_eq!(o.status.code(), Some(2));
+            assert!(String::from_utf8_lossy(&o.stderr).contains("--grains = 3"));
+        }
+        assert!(!out.exists(), "{cmd} left {}", out.display());
+    }
+    let run = d.path().join("run");
+    archtap_ok(&[
+        "tap",
+        "--grains",
+        "60",
+        "--width",
+        "5",
+        "--taps",
+        "1",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    for (file, needle) in [
+        ("series.csv", "archtap stats reads series"),
+        ("run.json", "not a valid archtap.snapshot.v1 snapshot"),
+    ] {
+        let o = archtap(&["analyze", run.join(file).to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&o.stderr).contains(needle));
+    }
+    let o = archtap(&["deposit", "--shape", "blob", "--out", run.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("ARCHTAP_SHAPES") && err.contains("./shapes"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_averaged_window_defaults_to_the_second_half_of_a_short_run() {
+    let d = tempfile::tempdir().unwrap();
+    let run = |name: &str, extra: &[&str]| {
+        let out = d.path().join(name);
+        let mut args = vec![
+            "tap",
+            "--grains",
+            "60",
+            "--width",
+            "5",
+            "--taps",
+            "10",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let line = archtap_ok(&args);
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        (
+            line,
+            s["last"].as_u64().unwrap(),
+            s["columns"]["phi"]["n"].as_u64(),
+        )
+    };
+    let (line, last, n) = run("default", &[]);
+    assert_eq!(last, 5, "half of 10 taps");
+    assert_eq!(n, Some(5));
+    assert!(line.contains("over the last 5 taps"), "{line}");
+    let (_, last, _) = run("given", &["--last", "8"]);
+    assert_eq!(last, 8);
+    assert_eq!(
+        archtap::run::default_last(&archtap::run::Segment::constant(1.5, 5000)),
+        1000
+    );
+    assert_eq!(
+        archtap::run::default_last(&archtap::run::Segment::constant(1.5, 1)),
+        1
+    );
+}

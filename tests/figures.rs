@@ -289,3 +289,51 @@ fn a_miniature_sides_campaign_plots_observables_against_n() {
             .contains("n = 6")
     );
 }
+
+#[test]
+fn runs_of_different_sizes_are_not_pooled_as_seeds() {
+    let d = tempfile::tempdir().unwrap();
+    let tap = |grains: &str, seed: &str, name: &str| {
+        let out = d.path().join(name);
+        archtap_ok(&[
+            "tap",
+            "--shape",
+            "disk",
+            "--grains",
+            grains,
+            "--width",
+            "6",
+            "--taps",
+            "3",
+            "--last",
+            "2",
+            "--delta",
+            "0.05",
+            "--seed",
+            seed,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+    };
+    tap("90", "1", "small-s1");
+    tap("90", "2", "small-s2");
+    let fig = d.path().join("fig");
+    let args = [
+        "figures",
+        "--from",
+        d.path().to_str().unwrap(),
+        "--out",
+        fig.to_str().unwrap(),
+    ];
+    // Two seeds of one experiment pool.
+    archtap_ok(&args);
+    tap("120", "3", "large-s3");
+    let o = archtap(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("deposit.grains: 90 vs 120") || err.contains("deposit.grains: 120 vs 90"),
+        "{err}"
+    );
+    assert!(err.contains("large-s3"), "{err}");
+}
