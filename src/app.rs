@@ -464,9 +464,14 @@ pub fn render_file(
     write_atomic(out, svg(&snap, &opt).as_bytes())
 }
 
-/// Extended XYZ text of a snapshot (read by OVITO and ASE): per grain its species (the
-/// shape's name), position (z = 0), orientation (radians), circumradius, sides (0 for
-/// disks), fixed (0/1) and arch id (-1 outside arches).
+/// Extended XYZ text of a snapshot, as ASE (`ase.io.read(f, format="extxyz")`) and OVITO read
+/// it. Every grain is one particle of species `X` (ASE's dummy element: extended XYZ species
+/// must be element symbols), at its centre (z = 0), with per-particle properties `shape`
+/// (the shape's name), `angle` (radians), `orientation` (the same rotation about z as a
+/// quaternion x, y, z, w, OVITO's convention), `radius` (circumradius, diameters), `sides`
+/// (0 for disks), `fixed` (0/1) and `arch` (arch id, -1 outside arches). The frame line
+/// holds the die as `Lattice` (width by height of the bed's top), `pbc="F F F"`, the shape
+/// and the tap count.
 pub fn to_extxyz(snap: &Snapshot) -> String {
     let set = crate::arches::find_arches(&snap.grain_supports());
     let mut arch_of = vec![-1i64; snap.grains.len()];
@@ -480,18 +485,19 @@ pub fn to_extxyz(snap: &Snapshot) -> String {
         .iter()
         .map(|g| g.y + g.radius)
         .fold(0.0, f64::max);
-    let species = snap
+    let shape = snap
         .shape
-        .replace(|c: char| c.is_whitespace() || c == ':', "_");
+        .replace(|c: char| c.is_whitespace() || c == ':' || c == '"', "_");
     let mut s = format!("{}\n", snap.grains.len());
     s.push_str(&format!(
-        "Lattice=\"{w} 0.0 0.0 0.0 {top} 0.0 0.0 0.0 1.0\" Properties=species:S:1:pos:R:3:orientation:R:1:radius:R:1:sides:I:1:fixed:I:1:arch:I:1 pbc=\"F F F\" shape={species} taps={}\n",
+        "Lattice=\"{w} 0.0 0.0 0.0 {top} 0.0 0.0 0.0 1.0\" Properties=species:S:1:pos:R:3:shape:S:1:angle:R:1:orientation:R:4:radius:R:1:sides:I:1:fixed:I:1:arch:I:1 pbc=\"F F F\" shape={shape} taps={}\n",
         snap.taps,
         w = snap.die.width,
     ));
     for g in &snap.grains {
+        let (sin, cos) = (g.angle / 2.0).sin_cos();
         s.push_str(&format!(
-            "{species} {} {} 0.0 {} {} {} {} {}\n",
+            "X {} {} 0.0 {shape} {} 0.0 0.0 {sin} {cos} {} {} {} {}\n",
             g.x,
             g.y,
             g.angle,

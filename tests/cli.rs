@@ -396,10 +396,13 @@ fn analyze_render_export_and_stats_of_a_tap_run() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines[0], "200");
     assert!(lines[1].contains(
-        "Properties=species:S:1:pos:R:3:orientation:R:1:radius:R:1:sides:I:1:fixed:I:1:arch:I:1"
+        "Properties=species:S:1:pos:R:3:shape:S:1:angle:R:1:orientation:R:4:radius:R:1:sides:I:1:fixed:I:1:arch:I:1"
     ));
     assert_eq!(lines.len(), 202);
-    assert_eq!(lines[2].split_whitespace().count(), 9);
+    // Species are element symbols (X, ASE's dummy), as extended XYZ readers require.
+    assert!(lines[2..].iter().all(|l| l.starts_with("X ")));
+    assert_eq!(lines[2].split_whitespace().count(), 14);
+    ase_reads(&xyz, &fin);
     let in_arch = lines[2..].iter().filter(|l| !l.ends_with(" -1")).count();
     let listed: usize = snap["arches"]
         .as_array()
@@ -683,4 +686,55 @@ fn the_averaged_window_defaults_to_the_second_half_of_a_short_run() {
         archtap::run::default_last(&archtap::run::Segment::constant(1.5, 1)),
         1
     );
+}
+
+/// Reads an exported extended XYZ file with ASE and compares it with its snapshot. Skipped
+/// (with a note) where Python has no ASE, unless `ARCHTAP_REQUIRE_ASE` is set, as `.ci/run`
+/// sets it after installing ASE.
+fn ase_reads(xyz: &Path, snapshot: &Path) {
+    let has_ase = std::process::Command::new("python3")
+        .args(["-c", "import ase"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has_ase {
+        assert!(
+            std::env::var_os("ARCHTAP_REQUIRE_ASE").is_none(),
+            "ARCHTAP_REQUIRE_ASE is set but python3 cannot import ase (pip install ase==3.30.0)"
+        );
+        eprintln!("note: python3 has no ase; the ASE reading check is skipped");
+        return;
+    }
+    let script = r#"
+import json, math, sys
+import ase.io
+a = ase.io.read(sys.argv[1], format="extxyz")
+s = json.load(open(sys.argv[2]))
+g = s["grains"]
+assert len(a) == len(g), (len(a), len(g))
+assert set(a.get_chemical_symbols()) == {"X"}
+for k, r in enumerate(g):
+    x, y, z = a.positions[k]
+    assert abs(x - r["x"]) < 1e-12 and abs(y - r["y"]) < 1e-12 and z == 0.0, k
+    assert abs(a.arrays["radius"][k] - r["radius"]) < 1e-12, k
+    assert abs(a.arrays["angle"][k] - r["angle"]) < 1e-12, k
+    q = a.arrays["orientation"][k]
+    assert abs(2 * math.atan2(q[2], q[3]) - r["angle"]) < 1e-9, k
+    assert a.arrays["shape"][k] == s["shape"], k
+    assert a.arrays["fixed"][k] == int(r["fixed"]), k
+in_arch = sum(1 for v in a.arrays["arch"] if v >= 0)
+assert in_arch == sum(len(x) for x in s["arches"]), in_arch
+print("ok", len(a))
+"#;
+    let o = std::process::Command::new("python3")
+        .args(["-c", script])
+        .arg(xyz)
+        .arg(snapshot)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "ASE could not read the export: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("ok 200"));
 }
