@@ -296,11 +296,22 @@ impl Campaign {
     }
 }
 
-/// The self-contained command line that performs `run` into `root/run.dir`.
-pub fn command(run: &PlannedRun, root: &Path) -> String {
+/// `s` quoted for a POSIX shell when it holds anything but letters, digits and `_./:=,+-`.
+pub fn shell_quote(s: &str) -> String {
+    let safe = |c: char| c.is_ascii_alphanumeric() || "_./:=,+-@%".contains(c);
+    if !s.is_empty() && s.chars().all(safe) {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+/// The self-contained command line that performs `run` into `root/run.dir`, calling the
+/// archtap binary `binary` (a path, or a name on `PATH`).
+pub fn command(run: &PlannedRun, root: &Path, binary: &str) -> String {
     let s = &run.spec;
     let d = &s.deposit;
-    let mut c = String::from("archtap ");
+    let mut c = format!("{} ", shell_quote(binary));
     let common = format!(
         "--shape {} --grains {} --width {} --dispersion {} --base-roughness {} --seed {} --contact-tol {} --delta {} --max-sweeps {} --last {} --checkpoint-every {}",
         s.shape,
@@ -366,6 +377,55 @@ pub fn command(run: &PlannedRun, root: &Path) -> String {
         let v: Vec<String> = s.snapshot_at.iter().map(u64::to_string).collect();
         c.push_str(&format!(" --snapshot-at {}", v.join(",")));
     }
-    c.push_str(&format!(" --out {}", root.join(&run.dir).display()));
+    c.push_str(&format!(
+        " --out {}",
+        shell_quote(&root.join(&run.dir).display().to_string())
+    ));
     c
+}
+
+/// A Slurm batch script running campaign `c` as a job array, one task per run (one core
+/// each): `sbatch script.sh`. A task whose run directory already holds a run (a requeued or
+/// repeated task) resumes it instead of starting again; `--checkpoint-every` of the campaign
+/// bounds what a preempted task loses.
+pub fn slurm_script(c: &Campaign, root: &Path, binary: &str) -> String {
+    let root_q = shell_quote(&root.display().to_string());
+    let mut s = format!(
+        "#!/bin/bash
+# Campaign '{name}': {n} runs as a Slurm job array (archtap plan --slurm).
+#SBATCH --job-name=archtap-{name}
+#SBATCH --array=0-{last}
+#SBATCH --ntasks=1
+#SBATCH --cpus-per-task=1
+#SBATCH --output=slurm-archtap-{name}-%A_%a.out
+set -euo pipefail
+mkdir -p {root_q}
+dirs=(
+",
+        name = c.name,
+        n = c.runs.len(),
+        last = c.runs.len().saturating_sub(1),
+    );
+    for r in &c.runs {
+        s.push_str(&format!(
+            "  {}\n",
+            shell_quote(&root.join(&r.dir).display().to_string())
+        ));
+    }
+    s.push_str(")\ncommands=(\n");
+    for r in &c.runs {
+        s.push_str(&format!("  {}\n", shell_quote(&command(r, root, binary))));
+    }
+    s.push_str(&format!(
+        "){}",
+        r#"
+k=${SLURM_ARRAY_TASK_ID:?run this script with sbatch (a job array)}
+if [ -f "${dirs[$k]}/run.json" ]; then
+  exec BINARY tap --resume "${dirs[$k]}"
+fi
+eval "exec ${commands[$k]}"
+"#
+        .replace("BINARY", &shell_quote(binary))
+    ));
+    s
 }

@@ -120,6 +120,14 @@ pub enum Command {
         /// Directory the runs write into.
         #[arg(long, default_value = "runs")]
         runs: PathBuf,
+        /// The archtap binary the commands call [default: the path of this one, so that the
+        /// lines run without installing; give `archtap` where it is on PATH]
+        #[arg(long)]
+        binary: Option<String>,
+        /// Print a Slurm job-array script (one task per run, resuming a run found already
+        /// started) instead of one command per line.
+        #[arg(long)]
+        slurm: bool,
     },
     /// Run (or reuse) a campaign and render the paper's figures, each with its data as CSV,
     /// plus README.md with the table of findings. With --from, only assemble finished runs.

@@ -112,17 +112,30 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 );
             }
         }
-        Command::Plan { campaign, runs } => {
+        Command::Plan {
+            campaign,
+            runs,
+            binary,
+            slurm,
+        } => {
             let c = archtap::campaign::Campaign::read(&campaign)?;
-            let mut out = std::io::stdout().lock();
-            for r in &c.runs {
-                // A reader that stops early (`| head`) closes the pipe: stop quietly.
-                if let Err(e) = writeln!(out, "{}", archtap::campaign::command(r, &runs)) {
-                    if e.kind() == std::io::ErrorKind::BrokenPipe {
-                        break;
-                    }
-                    return Err(e.into());
-                }
+            let binary = binary.unwrap_or_else(|| {
+                std::env::current_exe()
+                    .map_or_else(|_| "archtap".into(), |p| p.display().to_string())
+            });
+            let text = if slurm {
+                archtap::campaign::slurm_script(&c, &runs, &binary)
+            } else {
+                c.runs
+                    .iter()
+                    .map(|r| archtap::campaign::command(r, &runs, &binary) + "\n")
+                    .collect()
+            };
+            // A reader that stops early (`| head`) closes the pipe: stop quietly.
+            if let Err(e) = std::io::stdout().lock().write_all(text.as_bytes())
+                && e.kind() != std::io::ErrorKind::BrokenPipe
+            {
+                return Err(e.into());
             }
         }
         Command::Figures {

@@ -73,10 +73,24 @@ fn a_miniature_campaign_renders_every_figure_with_its_data() {
     ]);
     let plan = plan.clone();
     assert_eq!(plan.lines().count(), 3 + 3 + 2 + 1 + 1 + 1);
+    // The lines call this binary by its path: they run without installing archtap.
+    let bin = env!("CARGO_BIN_EXE_archtap");
     assert!(
         plan.lines()
-            .all(|l| l.starts_with("archtap ") && l.contains("--out "))
+            .all(|l| l.starts_with(&format!("{bin} ")) && l.contains("--out "))
     );
+    let named = archtap_ok(&[
+        "plan",
+        camp.to_str().unwrap(),
+        "--runs",
+        runs.to_str().unwrap(),
+        "--binary",
+        "archtap",
+    ]);
+    assert!(named.lines().all(|l| l.starts_with("archtap tap ")
+        || l.starts_with("archtap seqlimit ")
+        || l.starts_with("archtap quench ")
+        || l.starts_with("archtap anneal ")));
     archtap_ok(&[
         "figures",
         "--campaign",
@@ -336,4 +350,64 @@ fn runs_of_different_sizes_are_not_pooled_as_seeds() {
         "{err}"
     );
     assert!(err.contains("large-s3"), "{err}");
+}
+
+#[test]
+fn plan_lines_and_the_slurm_script_run_as_printed() {
+    let d = tempfile::tempdir().unwrap();
+    let camp = d.path().join("mini.toml");
+    std::fs::write(&camp, MINI).unwrap();
+    // A root with a space and a quote: the commands must quote it.
+    let runs = d.path().join("my 'runs'");
+    let plan = archtap_ok(&[
+        "plan",
+        camp.to_str().unwrap(),
+        "--runs",
+        runs.to_str().unwrap(),
+    ]);
+    let seq = plan.lines().find(|l| l.contains(" seqlimit ")).unwrap();
+    let o = std::process::Command::new("sh")
+        .args(["-c", seq])
+        .current_dir("/")
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{seq}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(runs.join("pentagon-seqlimit/s1/summary.json").exists());
+    let script = archtap_ok(&[
+        "plan",
+        camp.to_str().unwrap(),
+        "--runs",
+        runs.to_str().unwrap(),
+        "--slurm",
+    ]);
+    assert!(script.starts_with("#!/bin/bash\n"));
+    assert!(script.contains("#SBATCH --array=0-10\n"), "{script}");
+    let path = d.path().join("job.sh");
+    std::fs::write(&path, &script).unwrap();
+    let task = plan.lines().position(|l| l.contains(" seqlimit ")).unwrap();
+    let run_task = |k: usize| {
+        std::process::Command::new("bash")
+            .arg(&path)
+            .env("SLURM_ARRAY_TASK_ID", k.to_string())
+            .current_dir(d.path())
+            .output()
+            .unwrap()
+    };
+    // The seqlimit run exists: its task resumes it (a finished run: nothing changes).
+    let before = std::fs::read(runs.join("pentagon-seqlimit/s1/series.csv")).unwrap();
+    let o = run_task(task);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(runs.join("pentagon-seqlimit/s1/series.csv")).unwrap(),
+        before
+    );
+    // The quench has not run: its task starts it.
+    let quench = plan.lines().position(|l| l.contains(" quench ")).unwrap();
+    let o = run_task(quench);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(runs.join("pentagon-quench/s1/summary.json").exists());
 }
