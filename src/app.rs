@@ -136,6 +136,11 @@ pub struct Summary {
     pub columns: std::collections::BTreeMap<String, crate::stats::SteadyStats>,
     /// Mean number of arches of each size per configuration over the same taps.
     pub n_s: std::collections::BTreeMap<usize, f64>,
+    /// Standard error of each `n_s` value, from the spread of the counts over the
+    /// configurations and their integrated autocorrelation time (absent from summaries
+    /// written before 0.1 kept it).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub n_s_err: std::collections::BTreeMap<usize, f64>,
     /// Protocol of the run (`constant`, `anneal`, `quench`, `seqlimit`).
     #[serde(default)]
     pub protocol: String,

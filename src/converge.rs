@@ -190,7 +190,7 @@ pub fn figure(ladders: &[(String, Option<u32>, Vec<Rung>)]) -> String {
         log_y: false,
         series: Vec::new(),
         size: (480, 360),
-        legend: crate::plot::Legend::Upper,
+        annotations: Vec::new(),
         x_infinity: None,
     };
     for (k, (shape, sides, rungs)) in ladders.iter().enumerate() {
@@ -204,7 +204,12 @@ pub fn figure(ladders: &[(String, Option<u32>, Vec<Rung>)]) -> String {
                     (r.phi.1 * r.phi.1 + le * le).sqrt(),
                 )
             })
-            .collect();
+            .collect::<Vec<(f64, f64, f64)>>();
+        // Each point says which delta it is.
+        for (r, pt) in rungs.iter().zip(&pts) {
+            p.annotations
+                .push((pt.0, pt.1, format!(" δ = {}", crate::plot::tick(r.delta))));
+        }
         p.series.push(SeriesSpec {
             label: shape.clone(),
             points: pts,
@@ -224,7 +229,10 @@ pub fn write(out: &Path, ladders: &[(String, Option<u32>, Vec<Rung>)]) -> Result
         csv.push_str(&table(shape, r));
     }
     write_atomic(&out.join("converge.csv"), csv.as_bytes())?;
-    write_atomic(&out.join("converge.svg"), figure(ladders).as_bytes())
+    write_atomic(
+        &out.join("converge.svg"),
+        crate::plot::print_size(&figure(ladders)).as_bytes(),
+    )
 }
 
 #[cfg(test)]

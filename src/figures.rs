@@ -3,7 +3,9 @@
 
 use crate::app::{Series, Summary};
 use crate::error::{Error, Result};
-use crate::plot::{Legend, Line, Marker, PALETTE, PlotSpec, SeriesSpec, compose, svg};
+use crate::plot::{
+    Line, Marker, PALETTE, PlotSpec, SeriesSpec, compose, print_size, scale_bar, svg, with_extra,
+};
 use crate::render::{RenderOptions, svg as bed_svg};
 use crate::run::{RunSpec, read_spec};
 use crate::snapshot::{Snapshot, ensure_dir, write_atomic};
@@ -128,6 +130,9 @@ pub struct Point {
     pub seeds_disagree: bool,
     /// n(s), averaged over seeds.
     pub n_s: BTreeMap<usize, f64>,
+    /// Standard error of each n(s) value (runs' errors propagated; empty for runs whose
+    /// summaries predate it).
+    pub n_s_err: BTreeMap<usize, f64>,
     /// Whether every seed's phi window was steady.
     pub steady: bool,
     /// Latest tap (index) from which phi looked steady, over seeds.
@@ -235,11 +240,20 @@ pub fn curves(runs: &[Finished]) -> Curves {
         let get =
             |name: &str| combine(&rs.iter().map(|r| col(&r.summary, name)).collect::<Vec<_>>());
         let mut n_s = BTreeMap::new();
+        let mut n_s_var = BTreeMap::new();
+        let m = rs.len() as f64;
         for r in &rs {
             for (&k, &v) in &r.summary.n_s {
-                *n_s.entry(k).or_insert(0.0) += v / rs.len() as f64;
+                *n_s.entry(k).or_insert(0.0) += v / m;
+            }
+            for (&k, &e) in &r.summary.n_s_err {
+                *n_s_var.entry(k).or_insert(0.0) += e * e / (m * m);
             }
         }
+        let n_s_err: BTreeMap<usize, f64> = n_s_var
+            .into_iter()
+            .map(|(k, v): (usize, f64)| (k, v.sqrt()))
+            .collect();
         let phi_cols: Vec<_> = rs
             .iter()
             .filter_map(|r| r.summary.columns.get("phi"))
@@ -261,6 +275,7 @@ pub fn curves(runs: &[Finished]) -> Curves {
                 v.len() >= 2 && between > 3.0 * own
             },
             n_s,
+            n_s_err,
             steady: phi_cols.iter().all(|c| c.steady),
             steady_from: phi_cols
                 .iter()
@@ -289,8 +304,8 @@ fn marker_of(sides: Option<u32>) -> Marker {
 }
 
 fn plural(shape: &str) -> String {
-    if shape.starts_with("polygon:") {
-        format!("{shape} grains")
+    if let Some(n) = shape.strip_prefix("polygon:") {
+        format!("{n}-gons")
     } else {
         format!("{shape}s")
     }
@@ -304,7 +319,7 @@ fn base_plot(x: &str, y: &str) -> PlotSpec {
         log_y: false,
         series: Vec::new(),
         size: (480, 360),
-        legend: Legend::Upper,
+        annotations: Vec::new(),
         x_infinity: None,
     }
 }
@@ -350,7 +365,10 @@ struct Out<'a> {
 
 impl Out<'_> {
     fn put(&mut self, stem: &str, what: &str, svg_text: &str, csv: &str) -> Result<()> {
-        write_atomic(&self.dir.join(format!("{stem}.svg")), svg_text.as_bytes())?;
+        write_atomic(
+            &self.dir.join(format!("{stem}.svg")),
+            print_size(svg_text).as_bytes(),
+        )?;
         write_atomic(&self.dir.join(format!("{stem}.csv")), csv.as_bytes())?;
         self.written.push(Written {
             svg: format!("{stem}.svg"),
@@ -386,7 +404,6 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     // Fig. 1: phi against tap number for several A (pentagons).
     if !pent.is_empty() {
         let mut p = base_plot("tap", "φ");
-        p.legend = Legend::Lower;
         let mut csv = String::from("amplitude,tap,phi\n");
         for (k, pt) in pent.iter().enumerate() {
             let series = Series::read(&pt.dirs[0].join("series.csv"))?;
@@ -411,6 +428,7 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     // Fig. 2: part of the bed after the last tap at A = 1.2 and 1.7, arches as segments.
     if let (Some(lo), Some(hi)) = (closest(&pent, 1.2), closest(&pent, 1.7)) {
         let mut parts = Vec::new();
+        let mut bars = String::new();
         let mut csv = String::from("panel,amplitude,id,x,y,angle,radius,fixed,arch\n");
         for (k, pt) in [lo, hi].iter().enumerate() {
             let snap = Snapshot::read(&pt.dirs[0].join("final.json"))?;
@@ -423,6 +441,9 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
                 scale: Some(24.0),
             };
             parts.push((k as f64 * 330.0, 24.0, 320.0, 224.0, bed_svg(&snap, &opt)));
+            // One mean diameter at the drawing's scale (the nested drawing keeps its aspect).
+            let px = (320.0 / (crop.2 - crop.0)).min(224.0 / (crop.3 - crop.1));
+            bars.push_str(&scale_bar(k as f64 * 330.0 + 8.0, 266.0, px, "1 diameter"));
             let mut arch_of = vec![-1i64; snap.grains.len()];
             for (a, ids) in snap.arches.iter().enumerate() {
                 for &g in ids {
@@ -456,7 +477,7 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
         o.put(
             "fig2_snapshots",
             "part of the pentagon bed after the last tap at A = 1.2 and 1.7, arches as segments",
-            &compose((660, 252), &parts, &labels),
+            &with_extra(&compose((660, 280), &parts, &labels), &bars),
             &csv,
         )?;
     }
@@ -516,7 +537,6 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
         }
     }
     if !fig3.series.is_empty() {
-        fig3.legend = Legend::Middle;
         o.put(
             "fig3_phi_vs_A",
             "steady φ against A for disks and pentagons; dashed: the sequential limit",
@@ -528,14 +548,19 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     // Fig. 4: n(s) at A = 1.2 (filled) and 3.0 (open), log scale.
     let mut fig4 = base_plot("s", "n(s)");
     fig4.log_y = true;
-    let mut csv4 = String::from("shape,amplitude,s,n_s\n");
+    let mut csv4 = String::from("shape,amplitude,s,n_s,n_s_err\n");
     for (k, ((shape, sides, _), pts)) in cv.iter().filter(|(key, _)| main_disp(key.2)).enumerate() {
         for (a, filled) in [(1.2, true), (3.0, false)] {
             if let Some(p) = closest(pts, a) {
                 for (&s, &n) in &p.n_s {
-                    let _ = writeln!(csv4, "{shape},{},{s},{n}", p.a);
+                    let e = p.n_s_err.get(&s).map_or(String::new(), |e| e.to_string());
+                    let _ = writeln!(csv4, "{shape},{},{s},{n},{e}", p.a);
                 }
-                let pts4 = p.n_s.iter().map(|(&s, &n)| (s as f64, n, 0.0)).collect();
+                let pts4 = p
+                    .n_s
+                    .iter()
+                    .map(|(&s, &n)| (s as f64, n, p.n_s_err.get(&s).copied().unwrap_or(0.0)))
+                    .collect();
                 fig4.series.push(series_of(
                     format!("{}, A = {}", plural(shape), p.a),
                     pts4,
@@ -581,40 +606,56 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
             .collect();
         let a1 = q.spec.schedule[0].amplitude.unwrap_or(0.0);
         let a2 = q.spec.schedule[1].amplitude.unwrap_or(0.0);
+        let (lo, hi) = series
+            .rows
+            .iter()
+            .map(|r| r[cp])
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
         let mut s1 = series_of(format!("A = {a1}"), before, None, true, Line::Solid, 0);
         s1.marker = Marker::None;
         let mut s2 = series_of(format!("A = {a2}"), after, None, true, Line::Solid, 1);
         s2.marker = Marker::None;
-        p.series = vec![s1, s2];
-        p.size = (560, 380);
-        p.legend = Legend::Lower;
+        // The quench: a dashed vertical line at its tap.
+        let mut mark = series_of(
+            format!("quench at tap {t1}"),
+            vec![(t1, lo, 0.0), (t1, hi, 0.0)],
+            None,
+            true,
+            Line::Dashed,
+            6,
+        );
+        mark.marker = Marker::None;
+        p.series = vec![s1, s2, mark];
+        p.size = (480, 400);
         let main = svg(&p);
-        let mut parts = vec![(0.0, 0.0, 560.0, 380.0, main)];
-        let snaps: Vec<PathBuf> = q
-            .spec
-            .snapshot_at
-            .iter()
-            .map(|t| q.dir.join("snapshots").join(format!("tap-{t:06}.json")))
-            .collect();
-        for (k, path) in snaps.iter().enumerate() {
-            if let Ok(snap) = Snapshot::read(path) {
+        // The beds before and after, below the trace (never over it), each with a scale bar.
+        let mut parts = vec![(0.0, 0.0, 480.0, 400.0, main)];
+        let mut labels = Vec::new();
+        let mut bars = String::new();
+        for (k, t) in q.spec.snapshot_at.iter().enumerate() {
+            let path = q.dir.join("snapshots").join(format!("tap-{t:06}.json"));
+            if let Ok(snap) = Snapshot::read(&path) {
                 let w = snap.die.width.min(12.0);
                 let y0 = snap.observables.base_top + 2.0;
+                let crop = (0.0, y0, w, y0 + 0.6 * w);
                 let opt = RenderOptions {
-                    crop: Some((0.0, y0, w, y0 + 0.6 * w)),
+                    crop: Some(crop),
                     arches: crate::app::arch_drawings(&snap),
                     scale: Some(12.0),
                 };
-                parts.push((
-                    90.0 + k as f64 * 190.0,
-                    40.0,
-                    150.0,
-                    90.0,
-                    bed_svg(&snap, &opt),
-                ));
+                let (x, y, pw, ph) = (8.0 + k as f64 * 240.0, 430.0, 224.0, 134.0);
+                parts.push((x, y, pw, ph, bed_svg(&snap, &opt)));
+                let a = if (*t as f64) <= t1 { a1 } else { a2 };
+                labels.push((x, 422.0, format!("tap {t} (A = {a})")));
+                let px = (pw / (crop.2 - crop.0)).min(ph / (crop.3 - crop.1));
+                bars.push_str(&scale_bar(x, y + ph + 14.0, px, "1 diameter"));
             }
         }
-        o.put("fig5_quench", "φ through a quench from A = 1.5 to 1.1; insets: the bed before and after, arches as segments", &compose((560, 380), &parts, &[]), &csv)?;
+        let doc = with_extra(&compose((480, 590), &parts, &labels), &bars);
+        o.put("fig5_quench", "φ through a quench from A = 1.5 to 1.1 (dashed: the quench); below: the bed before and after, arches as segments", &doc, &csv)?;
     }
 
     // Fig. 6: disks with two dispersions.
@@ -714,7 +755,6 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
         kk += 2;
     }
     if !fig7.series.is_empty() {
-        fig7.legend = Legend::Lower;
         o.put(
             "fig7_anneal",
             "annealing up and down over the constant-A curve",
@@ -965,16 +1005,16 @@ pub fn findings(runs: &[Finished]) -> Vec<(String, String, &'static str)> {
                 .map(|d| (p.a, d.arches, p.arches, d.z, p.z))
         })
         .collect();
-    let ok5 = (!apts.is_empty()).then(|| {
-        let ra = apts.iter().map(|x| x.2.v).sum::<f64>() / apts.iter().map(|x| x.1.v).sum::<f64>();
-        ra < 1.0 && apts.iter().all(|x| x.4.v < x.3.v)
-    });
-    let ratio = if apts.is_empty() {
+    // The ratio of the sums over the amplitudes both shapes ran (what the text says), not a
+    // mean of per-amplitude ratios, which one amplitude without disk arches would break.
+    let disk_sum = apts.iter().map(|x| x.1.v).sum::<f64>();
+    let ratio = if apts.is_empty() || disk_sum <= 0.0 {
         f64::NAN
     } else {
-        apts.iter().map(|x| x.2.v / x.1.v).sum::<f64>() / apts.len() as f64
+        apts.iter().map(|x| x.2.v).sum::<f64>() / disk_sum
     };
-    rows.push(("5. Pentagons form about 40% fewer arches than disks, yet have a lower ⟨z⟩".into(), format!("arches of pentagons over arches of disks, summed over A: {} (paper: about 0.6); ⟨z⟩ disks {} vs pentagons {} (mean over A)", if ratio.is_finite() { format!("{ratio:.2}") } else { "undefined, the disks formed no arch".into() }, fmt(mean_over(&disks, |p| p.z)), fmt(mean_over(&pent, |p| p.z))), verdict(ok5)));
+    let ok5 = (!apts.is_empty()).then(|| ratio < 1.0 && apts.iter().all(|x| x.4.v < x.3.v));
+    rows.push(("5. Pentagons form about 40% fewer arches than disks, yet have a lower ⟨z⟩".into(), format!("arches of pentagons over arches of disks, summed over A: {} (paper: about 0.6); ⟨z⟩ disks {} vs pentagons {} (mean over A)", if ratio.is_finite() { format!("{ratio:.2}") } else { "undefined, the disks formed no arch at any of these A".into() }, fmt(mean_over(&disks, |p| p.z)), fmt(mean_over(&pent, |p| p.z))), verdict(ok5)));
     // 6.
     let biggest = |pts: &[Point], a: f64| {
         closest(pts, a).map(|p| {
@@ -1329,7 +1369,7 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     for (k, (label, get)) in panels.iter().enumerate() {
         let mut p = base_plot("n (sides; ∞: disks)", label);
         p.x_infinity = Some(DISK_N);
-        p.size = (420, 320);
+        p.size = (480, 380);
         for (j, &a) in amps.iter().enumerate() {
             let pts: Vec<(f64, f64, f64)> = by_n
                 .iter()
@@ -1339,12 +1379,9 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
                         .map(|q| (order_of(*sides), get(q).v, get(q).e))
                 })
                 .collect();
+            // Every panel carries its legend, so that all panels have one size.
             p.series.push(series_of(
-                if k == 0 {
-                    format!("A = {a}")
-                } else {
-                    String::new()
-                },
+                format!("A = {a}"),
                 pts,
                 Some(5),
                 true,
@@ -1353,15 +1390,17 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
             ));
             p.series.last_mut().expect("just pushed").marker = Marker::Circle;
         }
+        // Two columns, so that the page-wide figure keeps its text at 8 pt or more.
         parts.push((
-            (k % 3) as f64 * 420.0,
-            (k / 3) as f64 * 320.0,
-            420.0,
-            320.0,
+            (k % 2) as f64 * 480.0,
+            (k / 2) as f64 * 380.0,
+            480.0,
+            380.0,
             svg(&p),
         ));
     }
-    o.put("sides_observables_vs_n", "φ, ⟨z⟩, number of arches, fraction of grains in arches, mean and largest arch size against the number of sides n, one curve per A (disks at the right end, n = ∞)", &compose((1260, 640), &parts, &[]), &csv)?;
+    let rows = panels.len().div_ceil(2) as u32;
+    o.put("sides_observables_vs_n", "φ, ⟨z⟩, number of arches, fraction of grains in arches, mean and largest arch size against the number of sides n, one curve per A (disks at the right end, n = ∞)", &compose((960, 380 * rows), &parts, &[]), &csv)?;
     let mut p = base_plot("A", "φ");
     let mut csv2 = String::from("sides,shape,amplitude,phi,phi_err\n");
     for (k, ((shape, sides, _), pts)) in by_n.iter().enumerate() {
@@ -1376,16 +1415,18 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
             );
         }
         let label = sides.map_or("disks".to_string(), |n| format!("n = {n}"));
+        // Colour and fill together tell the curves apart: open markers once the palette's
+        // colours are used up.
         p.series.push(series_of(
             label,
             pts.iter().map(|q| (q.a, q.phi.v, q.phi.e)).collect(),
             *sides,
-            true,
+            k < PALETTE.len(),
             Line::Solid,
             k,
         ));
     }
-    p.size = (560, 440);
+    p.size = (480, 480);
     o.put(
         "sides_phi_vs_A",
         "steady φ against A for each number of sides",

@@ -1,6 +1,8 @@
 //! Publication plots with plotters (SVG, no system fonts needed): points with error bars,
 //! disks as circles and polygons as markers of their own shape, filled or open, lines solid
-//! or dashed, linear or logarithmic y. Sized for a journal column (about 3.4 in at 140 dpi).
+//! or dashed, linear or logarithmic y. Sized for a journal column: 480 px print 3.4 in wide
+//! (see [`print_size`]), and every text is at least [`MIN_FONT_PX`] px, 8 pt at that size.
+//! Legends sit in a strip below the axes, never on the data.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -27,20 +29,8 @@ pub enum Line {
     Dashed,
 }
 
-/// Where a plot's legend goes (always on the right).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Legend {
-    /// Upper right.
-    #[default]
-    Upper,
-    /// Middle right.
-    Middle,
-    /// Lower right.
-    Lower,
-}
-
 /// A tick label: at most three decimals, trailing zeros dropped.
-fn tick(x: f64) -> String {
+pub fn tick(x: f64) -> String {
     let s = format!("{x:.3}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" { "0".into() } else { s.to_string() }
@@ -76,10 +66,11 @@ pub struct PlotSpec {
     pub log_y: bool,
     /// The series.
     pub series: Vec<SeriesSpec>,
-    /// Size in pixels.
+    /// Size in pixels (480 x 360 is a journal column, see [`print_size`]); a legend, when
+    /// the series have labels, takes a strip at the bottom, below the axes and the data.
     pub size: (u32, u32),
-    /// Where the legend goes.
-    pub legend: Legend,
+    /// Text placed at data coordinates (x, y), just right of the point (labels of points).
+    pub annotations: Vec<(f64, f64, String)>,
     /// Label x ticks at or beyond this value "∞" (disks plotted at the right end of an
     /// axis of polygon orders).
     pub x_infinity: Option<f64>,
@@ -154,15 +145,149 @@ fn marker_points(m: Marker, r: f64) -> Vec<(i32, i32)> {
     }
 }
 
-/// Renders `spec` to SVG text.
+/// Pixels per inch at print size: 480 px make a 3.4 in journal column.
+pub const PX_PER_INCH: f64 = 480.0 / 3.4;
+/// The widest print size (a full page's text width), inches.
+pub const PAGE_WIDTH_IN: f64 = 7.0;
+/// The smallest text, in pixels: 8 pt at [`PX_PER_INCH`].
+pub const MIN_FONT_PX: f64 = 8.0 / 72.0 * PX_PER_INCH;
+/// The size plotters is asked for, giving [`MIN_FONT_PX`] once it scales fonts by 0.806.
+const TICK_FONT: f64 = 20.0;
+const DESC_FONT: f64 = 21.0;
+const CAPTION_FONT: f64 = 21.0;
+/// Legend text size (px, written as is).
+const LEGEND_FONT: f64 = 16.0;
+const LEGEND_ROW: f64 = 22.0;
+
+/// Sets an SVG document's printed size: its root `width` and `height` become inches at
+/// [`PX_PER_INCH`] (at most [`PAGE_WIDTH_IN`] wide, scaled down to fit), its drawing units
+/// stay (a `viewBox` is added when missing).
+pub fn print_size(svg: &str) -> String {
+    let Some(start) = svg.find("<svg") else {
+        return svg.to_string();
+    };
+    let end = start + svg[start..].find('>').unwrap_or(0);
+    let head = &svg[start..end];
+    let num = |name: &str| -> Option<f64> {
+        let pat = format!(" {name}=\"");
+        let i = head.find(&pat)? + pat.len();
+        head[i..].split('"').next()?.parse().ok()
+    };
+    let (Some(w), Some(h)) = (num("width"), num("height")) else {
+        return svg.to_string();
+    };
+    let scale = (1.0 / PX_PER_INCH).min(PAGE_WIDTH_IN / w);
+    let mut new_head = strip_attr(&strip_attr(head, "width"), "height");
+    if !new_head.contains("viewBox") {
+        new_head.push_str(&format!(" viewBox=\"0 0 {w} {h}\""));
+    }
+    new_head.push_str(&format!(
+        " width=\"{:.3}in\" height=\"{:.3}in\"",
+        w * scale,
+        h * scale
+    ));
+    format!("{}{new_head}{}", &svg[..start], &svg[end..])
+}
+
+fn xml_escape(t: &str) -> String {
+    t.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+fn rgb(c: (u8, u8, u8)) -> String {
+    format!("rgb({},{},{})", c.0, c.1, c.2)
+}
+
+/// Height of the legend strip of `spec` at width `w` (0 without labels), and its columns.
+fn legend_layout(spec: &PlotSpec, w: f64) -> (f64, usize, f64) {
+    let labels: Vec<&SeriesSpec> = spec.series.iter().filter(|s| !s.label.is_empty()).collect();
+    if labels.is_empty() {
+        return (0.0, 1, w);
+    }
+    let longest = labels
+        .iter()
+        .map(|s| s.label.chars().count())
+        .max()
+        .unwrap_or(0);
+    let entry = 34.0 + longest as f64 * LEGEND_FONT * 0.56 + 14.0;
+    let cols = (((w - 16.0) / entry).floor() as usize).clamp(1, labels.len());
+    let rows = labels.len().div_ceil(cols);
+    (rows as f64 * LEGEND_ROW + 10.0, cols, entry)
+}
+
+/// The legend of `spec` as SVG elements in a strip whose top is at `y0`, in a group of class
+/// `legend`.
+fn legend_svg(spec: &PlotSpec, y0: f64, cols: usize, entry: f64) -> String {
+    let mut g = String::from("<g class=\"legend\">\n");
+    for (k, s) in spec
+        .series
+        .iter()
+        .filter(|s| !s.label.is_empty())
+        .enumerate()
+    {
+        let x = 10.0 + (k % cols) as f64 * entry;
+        let y = y0 + 6.0 + (k / cols) as f64 * LEGEND_ROW + LEGEND_ROW / 2.0;
+        let c = rgb(s.color);
+        match s.line {
+            Line::Solid => g.push_str(&format!(
+                "<line x1=\"{x}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"{c}\" stroke-width=\"1.5\"/>\n",
+                x + 26.0
+            )),
+            Line::Dashed => g.push_str(&format!(
+                "<line x1=\"{x}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"{c}\" stroke-width=\"2\" stroke-dasharray=\"6 4\"/>\n",
+                x + 26.0
+            )),
+            Line::None => {}
+        }
+        let (fill, cx) = (if s.filled { c.clone() } else { "none".into() }, x + 13.0);
+        match s.marker {
+            Marker::None => {}
+            Marker::Circle => g.push_str(&format!(
+                "<circle cx=\"{cx}\" cy=\"{y}\" r=\"4.5\" fill=\"{fill}\" stroke=\"{c}\"/>\n"
+            )),
+            Marker::Polygon(_) => {
+                let pts: Vec<String> = marker_points(s.marker, 5.5)
+                    .iter()
+                    .map(|(px, py)| format!("{},{}", cx + *px as f64, y + *py as f64))
+                    .collect();
+                g.push_str(&format!(
+                    "<polygon points=\"{}\" fill=\"{fill}\" stroke=\"{c}\"/>\n",
+                    pts.join(" ")
+                ));
+            }
+        }
+        g.push_str(&format!(
+            "<text x=\"{}\" y=\"{y}\" dy=\"0.35em\" font-family=\"sans-serif\" font-size=\"{LEGEND_FONT}\">{}</text>\n",
+            x + 34.0,
+            xml_escape(&s.label)
+        ));
+    }
+    g.push_str("</g>\n");
+    g
+}
+
+/// Renders `spec` to SVG text: the axes and data from plotters, the legend in a strip below.
 pub fn svg(spec: &PlotSpec) -> String {
+    let (w, h) = (spec.size.0 as f64, spec.size.1 as f64);
+    let (strip, cols, entry) = legend_layout(spec, w);
+    let plot_h = (h - strip).max(h * 0.5).round() as u32;
     let mut buf = String::new();
     {
-        let root = SVGBackend::with_string(&mut buf, spec.size).into_drawing_area();
+        let root = SVGBackend::with_string(&mut buf, (spec.size.0, plot_h)).into_drawing_area();
         let _ = draw(&root, spec);
         let _ = root.present();
     }
-    buf
+    if strip == 0.0 {
+        return buf;
+    }
+    let total = plot_h as f64 + strip;
+    let doc = compose(
+        (spec.size.0, total.round() as u32),
+        &[(0.0, 0.0, w, plot_h as f64, buf)],
+        &[],
+    );
+    with_extra(&doc, &legend_svg(spec, plot_h as f64, cols, entry))
 }
 
 fn draw(root: &DrawingArea<SVGBackend, Shift>, spec: &PlotSpec) -> Result<(), String> {
@@ -171,10 +296,10 @@ fn draw(root: &DrawingArea<SVGBackend, Shift>, spec: &PlotSpec) -> Result<(), St
     let mut cb = ChartBuilder::on(root);
     cb.margin(8)
         .margin_right(22)
-        .x_label_area_size(38)
-        .y_label_area_size(58);
+        .x_label_area_size(50)
+        .y_label_area_size(76);
     if !spec.title.is_empty() {
-        cb.caption(&spec.title, ("sans-serif", 15));
+        cb.caption(&spec.title, ("sans-serif", CAPTION_FONT));
     }
     if spec.log_y {
         let mut chart = cb
@@ -186,8 +311,8 @@ fn draw(root: &DrawingArea<SVGBackend, Shift>, spec: &PlotSpec) -> Result<(), St
             .x_label_formatter(&|x: &f64| tick(*x))
             .x_desc(&spec.x_label)
             .y_desc(&spec.y_label)
-            .label_style(("sans-serif", 12))
-            .axis_desc_style(("sans-serif", 14))
+            .label_style(("sans-serif", TICK_FONT))
+            .axis_desc_style(("sans-serif", DESC_FONT))
             .draw()
             .map_err(err)?;
         draw_all(&mut chart, spec).map_err(err)?;
@@ -205,8 +330,8 @@ fn draw(root: &DrawingArea<SVGBackend, Shift>, spec: &PlotSpec) -> Result<(), St
             .y_label_formatter(&|y: &f64| tick(*y))
             .x_desc(&spec.x_label)
             .y_desc(&spec.y_label)
-            .label_style(("sans-serif", 12))
-            .axis_desc_style(("sans-serif", 14))
+            .label_style(("sans-serif", TICK_FONT))
+            .axis_desc_style(("sans-serif", DESC_FONT))
             .draw()
             .map_err(err)?;
         draw_all(&mut chart, spec).map_err(err)?;
@@ -225,7 +350,6 @@ fn draw_all<'a, Y>(
 where
     Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
 {
-    let mut any_label = false;
     for s in &spec.series {
         let c = RGBColor(s.color.0, s.color.1, s.color.2);
         let pts: Vec<(f64, f64, f64)> = s
@@ -318,26 +442,39 @@ where
                 }
             }
         };
-        if !s.label.is_empty() {
-            anno.label(s.label.clone());
-            any_label = true;
-        }
+        // The legend is drawn below the axes (legend_svg), not by plotters.
+        let _ = anno;
     }
-    if any_label {
+    for (x, y, t) in &spec.annotations {
         chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 11))
-            .position(match spec.legend {
-                Legend::Upper => SeriesLabelPosition::UpperRight,
-                Legend::Middle => SeriesLabelPosition::MiddleRight,
-                Legend::Lower => SeriesLabelPosition::LowerRight,
-            })
-            .draw()
+            .draw_series(std::iter::once(Text::new(
+                t.clone(),
+                (*x, *y),
+                ("sans-serif", TICK_FONT).into_font(),
+            )))
             .map_err(err)?;
     }
     Ok(())
+}
+
+/// A scale bar: a line `len` px long from (x, y) with `label` above it, in a group of class
+/// `scale-bar` (added to a composed figure with [`with_extra`]).
+pub fn scale_bar(x: f64, y: f64, len: f64, label: &str) -> String {
+    format!(
+        "<g class=\"scale-bar\"><line x1=\"{x}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"black\" stroke-width=\"3\"/><text x=\"{}\" y=\"{}\" font-family=\"sans-serif\" font-size=\"{LEGEND_FONT}\">{}</text></g>\n",
+        x + len,
+        x + len + 6.0,
+        y + 5.0,
+        xml_escape(label)
+    )
+}
+
+/// `doc` with the SVG elements `extra` added on top, before its closing tag.
+pub fn with_extra(doc: &str, extra: &str) -> String {
+    let mut out = doc.to_string();
+    let tail = out.rfind("</svg>").unwrap_or(out.len());
+    out.insert_str(tail, extra);
+    out
 }
 
 /// Places several SVG documents side by side (or at given offsets) in one SVG.
@@ -367,7 +504,8 @@ pub fn compose(
     }
     for (x, y, t) in labels {
         s.push_str(&format!(
-            "<text x=\"{x}\" y=\"{y}\" font-family=\"sans-serif\" font-size=\"14\" font-weight=\"bold\">{t}</text>\n"
+            "<text x=\"{x}\" y=\"{y}\" font-family=\"sans-serif\" font-size=\"17\" font-weight=\"bold\">{}</text>\n",
+            xml_escape(t)
         ));
     }
     s.push_str("</svg>\n");

@@ -429,6 +429,29 @@ pub struct SegmentSummary {
     pub columns: BTreeMap<String, crate::stats::SteadyStats>,
     /// Mean number of arches of each size per configuration over the same taps.
     pub n_s: BTreeMap<usize, f64>,
+    /// Standard error of each `n_s` value (see [`histogram_errors`]).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub n_s_err: BTreeMap<usize, f64>,
+}
+
+/// Standard error of the mean count of arches of each size over the configurations `w`:
+/// per size, the counts' series (0 where a configuration has none) through
+/// [`crate::stats::se_iat`], which widens the naive error by the integrated autocorrelation
+/// time. A frozen window gets 0 (its errors are no statistical errors; the summary says
+/// frozen).
+pub fn histogram_errors(w: &VecDeque<BTreeMap<usize, usize>>) -> BTreeMap<usize, f64> {
+    let sizes: std::collections::BTreeSet<usize> =
+        w.iter().flat_map(|h| h.keys()).copied().collect();
+    sizes
+        .into_iter()
+        .map(|s| {
+            let x: Vec<f64> = w
+                .iter()
+                .map(|h| h.get(&s).copied().unwrap_or(0) as f64)
+                .collect();
+            (s, crate::stats::se_iat(&x))
+        })
+        .collect()
 }
 
 fn mean_histogram(w: &VecDeque<BTreeMap<usize, usize>>) -> BTreeMap<usize, f64> {
@@ -660,6 +683,7 @@ fn execute(
             taps: seg.taps,
             columns,
             n_s: mean_histogram(&outcome.windows[k]),
+            n_s_err: histogram_errors(&outcome.windows[k]),
         })
         .collect();
     let last = segments.last().expect("a schedule has segments");
@@ -672,6 +696,7 @@ fn execute(
         last: spec.last,
         columns: last.columns.clone(),
         n_s: last.n_s.clone(),
+        n_s_err: last.n_s_err.clone(),
         protocol: spec.protocol.clone(),
         segments,
         model: spec.model,

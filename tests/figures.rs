@@ -411,3 +411,140 @@ fn plan_lines_and_the_slurm_script_run_as_printed() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(runs.join("pentagon-quench/s1/summary.json").exists());
 }
+
+/// Every text of an SVG document with its printed size in points, nesting included.
+fn text_sizes(svg: &str) -> Vec<(String, f64)> {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    let root = doc.root_element();
+    let width_in: f64 = root
+        .attribute("width")
+        .and_then(|w| w.strip_suffix("in"))
+        .expect("the root's width is in inches")
+        .parse()
+        .unwrap();
+    let vb = |n: roxmltree::Node| -> (f64, f64) {
+        let v: Vec<f64> = n
+            .attribute("viewBox")
+            .unwrap()
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        (v[2], v[3])
+    };
+    let mut out = Vec::new();
+    let mut stack = vec![(root, width_in * 72.0 / vb(root).0)];
+    while let Some((n, scale)) = stack.pop() {
+        for c in n.children().filter(|c| c.is_element()) {
+            match c.tag_name().name() {
+                "svg" if c.attribute("viewBox").is_some() => {
+                    let (w, h) = vb(c);
+                    let pw: f64 = c.attribute("width").unwrap().parse().unwrap();
+                    let ph: f64 = c.attribute("height").unwrap().parse().unwrap();
+                    stack.push((c, scale * (pw / w).min(ph / h)));
+                }
+                "text" => {
+                    let fs: f64 = c.attribute("font-size").unwrap().parse().unwrap();
+                    let t = c.text().unwrap_or("").trim().to_string();
+                    out.push((t, fs * scale));
+                }
+                _ => stack.push((c, scale)),
+            }
+        }
+    }
+    out
+}
+
+/// For every legend of a document: the legend's top and the bottom of the plot it belongs
+/// to, in the units of their common parent.
+fn legend_gaps(svg: &str) -> Vec<(f64, f64)> {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    let mut out = Vec::new();
+    for g in doc
+        .descendants()
+        .filter(|n| n.attribute("class") == Some("legend"))
+    {
+        let parent = g.parent().unwrap();
+        let plot = parent
+            .children()
+            .find(|c| c.tag_name().name() == "svg")
+            .expect("a legend sits beside its plot");
+        let y: f64 = plot.attribute("y").unwrap().parse().unwrap();
+        let h: f64 = plot.attribute("height").unwrap().parse().unwrap();
+        let top = g
+            .descendants()
+            .filter_map(|e| {
+                let v = e
+                    .attribute("y")
+                    .or(e.attribute("cy"))
+                    .or(e.attribute("y1"))?;
+                let v: f64 = v.parse().ok()?;
+                let half = match e.tag_name().name() {
+                    "text" => 9.0,
+                    "circle" => 5.0,
+                    _ => 0.0,
+                };
+                Some(v - half)
+            })
+            .fold(f64::INFINITY, f64::min);
+        out.push((top, y + h));
+    }
+    out
+}
+
+#[test]
+fn every_figure_prints_its_text_at_8_pt_and_its_legends_off_the_data() {
+    let d = tempfile::tempdir().unwrap();
+    let camp = d.path().join("mini.toml");
+    std::fs::write(&camp, MINI).unwrap();
+    let runs = d.path().join("runs");
+    let out = d.path().join("fig");
+    archtap_ok(&[
+        "figures",
+        "--campaign",
+        camp.to_str().unwrap(),
+        "--runs",
+        runs.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let mut legends = 0;
+    let mut seen = 0;
+    for e in std::fs::read_dir(&out).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_none_or(|x| x != "svg") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&p).unwrap();
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        seen += 1;
+        for (t, pt) in text_sizes(&text) {
+            assert!(pt >= 7.99, "{name}: '{t}' prints at {pt:.2} pt");
+        }
+        for (top, bottom) in legend_gaps(&text) {
+            legends += 1;
+            assert!(
+                top >= bottom,
+                "{name}: a legend starts at {top}, inside the plot ending at {bottom}"
+            );
+        }
+        // plotters' own legend box (drawn over the data) is gone.
+        assert!(!text.contains("opacity=\"0.85\""), "{name}");
+    }
+    assert!(
+        seen >= 8 && legends >= 6,
+        "{seen} figures, {legends} legends"
+    );
+    let fig2 = std::fs::read_to_string(out.join("fig2_snapshots.svg")).unwrap();
+    assert!(fig2.contains("class=\"scale-bar\""));
+    let fig5 = std::fs::read_to_string(out.join("fig5_quench.svg")).unwrap();
+    assert!(fig5.contains("class=\"scale-bar\"") && fig5.contains("quench at tap 4"));
+    let fig4 = std::fs::read_to_string(out.join("fig4_arch_size_distribution.csv")).unwrap();
+    assert!(fig4.starts_with("shape,amplitude,s,n_s,n_s_err\n"));
+    assert!(
+        fig4.lines().skip(1).any(|l| l
+            .rsplit(',')
+            .next()
+            .is_some_and(|e| e.parse::<f64>().is_ok_and(|e| e > 0.0))),
+        "n(s) has error bars: {fig4}"
+    );
+}
