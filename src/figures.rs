@@ -1,8 +1,8 @@
 //! The paper's figures (and ours) from finished runs: SVG with plotters, each with its data
 //! as CSV beside it, and `README.md` with the table of the paper's findings.
 
-use crate::app::{Series, Summary};
 use crate::error::{Error, Result};
+use crate::output::{Series, Summary};
 use crate::plot::{
     Line, Marker, PALETTE, PlotSpec, SeriesSpec, compose, print_size, scale_bar, svg, with_extra,
 };
@@ -437,7 +437,7 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
             let crop = (0.0, y0, w, y0 + 0.7 * w);
             let opt = RenderOptions {
                 crop: Some(crop),
-                arches: crate::app::arch_drawings(&snap),
+                arches: crate::render::arch_drawings(&snap),
                 scale: Some(24.0),
             };
             parts.push((k as f64 * 330.0, 24.0, 320.0, 224.0, bed_svg(&snap, &opt)));
@@ -643,7 +643,7 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
                 let crop = (0.0, y0, w, y0 + 0.6 * w);
                 let opt = RenderOptions {
                     crop: Some(crop),
-                    arches: crate::app::arch_drawings(&snap),
+                    arches: crate::render::arch_drawings(&snap),
                     scale: Some(12.0),
                 };
                 let (x, y, pw, ph) = (8.0 + k as f64 * 240.0, 430.0, 224.0, 134.0);

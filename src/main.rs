@@ -276,7 +276,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if last == 0 {
                 return Err(archtap::error::Error::param("--last", last, "an integer >= 1").into());
             }
-            let s = archtap::app::Series::read(&series)?;
+            let s = archtap::output::Series::read(&series)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&s.steady_stats(last))?);
             } else {

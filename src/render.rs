@@ -113,3 +113,20 @@ pub fn svg(snap: &Snapshot, opt: &RenderOptions) -> String {
     s.push_str("</g>\n</svg>\n");
     s
 }
+
+/// The arches of a snapshot, ready to draw: grains and mutually stable pairs.
+pub fn arch_drawings(snap: &Snapshot) -> Vec<ArchDrawing> {
+    let set = crate::arches::find_arches(&snap.grain_supports());
+    set.arches
+        .iter()
+        .map(|a| ArchDrawing {
+            grains: a.clone(),
+            segments: set
+                .pairs
+                .iter()
+                .filter(|p| a.binary_search(&p.0).is_ok())
+                .copied()
+                .collect(),
+        })
+        .collect()
+}

@@ -2,7 +2,7 @@
 //!
 //! A run directory holds:
 //! - `run.json`: the run's specification ([`RunSpec`]); `--resume DIR` needs nothing else;
-//! - `series.csv`: one row per tap (see [`crate::app::SERIES_COLUMNS`]), flushed as it goes;
+//! - `series.csv`: one row per tap (see [`crate::output::SERIES_COLUMNS`]), flushed as it goes;
 //! - `snapshots/tap-NNNNNN.json`: snapshots at the taps asked for;
 //! - `checkpoint.json` while running (every `checkpoint_every` taps, written atomically:
 //!   the bed with its recorded supports, the tap count, which keys the random streams, and
@@ -12,7 +12,6 @@
 //! A run killed at any moment and resumed ends with byte-identical files to an uninterrupted
 //! one: every tap is a deterministic function of the bed and the tap's number.
 
-use crate::app::{SERIES_COLUMNS, Series, Summary, series_row};
 use crate::bed::Bed;
 use crate::engine::tap::TapModel;
 use crate::engine::{DepositParams, ShapeVisitor, TapParams, deposit, dispatch, tap};
@@ -21,6 +20,7 @@ use crate::geom::Pose;
 use crate::grain::Grain;
 use crate::lock::RunLock;
 use crate::observables::{MAX_WALL_MARGIN, Observables, WALL_MARGIN, WINDOW_MARGIN, measure};
+use crate::output::{SERIES_COLUMNS, SegmentSummary, Series, Summary, series_row};
 use crate::render::{RenderOptions, svg};
 use crate::shape::ShapeSpec;
 use crate::snapshot::{Snapshot, ensure_dir, write_atomic};
@@ -359,7 +359,7 @@ impl ShapeVisitor for Runner<'_> {
             .open(&series_path)
             .map_err(write_err)?;
         let total = spec.total_taps();
-        let pb = crate::app::progress_bar(total, self.progress);
+        let pb = crate::output::progress_bar(total, self.progress);
         pb.set_position(done);
         let mut obs: Observables = measure(&mut bed, WINDOW_MARGIN, spec.window_margin);
         if !spec.snapshot_at.is_empty() {
@@ -416,22 +416,6 @@ impl ShapeVisitor for Runner<'_> {
         snapshot.taps = base_taps + total;
         Ok(Outcome { snapshot, windows })
     }
-}
-
-/// Steady statistics and n(s) of one segment of a finished run.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct SegmentSummary {
-    /// Amplitude (`None`: sequential limit).
-    pub amplitude: Option<f64>,
-    /// Taps in the segment.
-    pub taps: u64,
-    /// Steady-state statistics of every column over the segment's last taps.
-    pub columns: BTreeMap<String, crate::stats::SteadyStats>,
-    /// Mean number of arches of each size per configuration over the same taps.
-    pub n_s: BTreeMap<usize, f64>,
-    /// Standard error of each `n_s` value (see [`histogram_errors`]).
-    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
-    pub n_s_err: BTreeMap<usize, f64>,
 }
 
 /// Standard error of the mean count of arches of each size over the configurations `w`:
@@ -861,7 +845,7 @@ pub fn run_many(
             )
         })?;
     // Progress over runs on a terminal (each run's own bar would interleave).
-    let pb = crate::app::progress_bar(specs.len() as u64, true);
+    let pb = crate::output::progress_bar(specs.len() as u64, true);
     if let Ok(style) = indicatif::ProgressStyle::with_template(
         "{bar:40} {pos}/{len} runs  elapsed {elapsed}  ETA {eta}",
     ) {

@@ -1,7 +1,7 @@
 //! Stage a: the irregular base (model.md, "The die and its base").
 
+use super::params::DepositParams;
 use crate::bed::{Bed, STOP_SHORT};
-use crate::engine::DepositParams;
 use crate::geom::{Pose, v2};
 use crate::grain::{Boundary, Grain};
 use crate::rng::{Rng, Stream, stream};

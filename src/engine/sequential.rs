@@ -1,8 +1,8 @@
 //! Stage b: sequential deposition (model.md, "Initial fill").
 
 use super::base::{build_base, draw_radius};
+use super::params::DepositParams;
 use crate::bed::Bed;
-use crate::engine::DepositParams;
 use crate::error::{Error, Result};
 use crate::geom::Pose;
 use crate::grain::Grain;

@@ -4,10 +4,10 @@
 //! is positive apart and negative overlapping. Edge k runs from vertex k to vertex k + 1, and
 //! its outward normal is the edge direction turned by -90 degrees.
 
+use crate::contact::{Boundary, Cone, Contact};
 use crate::geom::{
     Sense, Vec2, closest_on_segment, cross, entering_root, perp, point_segment_distance, rotate, v2,
 };
-use crate::grain::{Boundary, Cone, Contact};
 use std::f64::consts::TAU;
 
 /// Relative tolerance on a segment's parameter when deciding that a crossing lies on it
@@ -858,7 +858,7 @@ fn releases_beyond(a_dirs: [Vec2; 2], sense: Sense, m: Vec2, angle: f64) -> bool
         return false;
     }
     let r = -m;
-    let key = |d: Vec2| crate::grain::pseudo_angle(cross(r, d), r.dot(&d));
+    let key = |d: Vec2| crate::contact::pseudo_angle(cross(r, d), r.dot(&d));
     let down = v2(0.0, -1.0);
     let ahead = match sense {
         Sense::Cw => 1.0,
@@ -888,7 +888,7 @@ fn release_from(a_dirs: [Vec2; 2], sense: Sense, b_dirs: [Vec2; 2], m: Vec2) -> 
     let [a0, a1] = a_dirs;
     let (pa0, pa1) = (psi(-a0), psi(-a1));
     let (pb0, pb1) = (psi(b_dirs[0]), psi(b_dirs[1]));
-    let eps = crate::grain::CONE_ANGLE_TOL;
+    let eps = crate::contact::CONE_ANGLE_TOL;
     match sense {
         // Clockwise: A's directions decrease in psi; the cone's upper end must pass `down`.
         Sense::Cw => {
