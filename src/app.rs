@@ -303,3 +303,83 @@ pub fn export_file(path: &Path, format: &str, out: &Path) -> Result<()> {
     let snap = Snapshot::read(path)?;
     write_atomic(out, to_extxyz(&snap).as_bytes())
 }
+
+/// Where `archtap figures` takes its runs from.
+pub enum FigureSource {
+    /// The finished runs below a directory (`--from`).
+    Finished(std::path::PathBuf),
+    /// A campaign, run (resuming what exists) into `runs` (default `runs/NAME`); `what` is
+    /// how the command named it (`--preset quick`, `--campaign FILE`).
+    Campaign {
+        /// The campaign.
+        campaign: crate::campaign::Campaign,
+        /// How the command line named it.
+        what: String,
+        /// Where its runs go.
+        runs: Option<std::path::PathBuf>,
+    },
+}
+
+/// `archtap figures`: runs the campaign if one is given (`jobs` at a time), then renders
+/// every figure the finished runs allow into `out` (default `<runs>/figures`), with
+/// `README.md`. Progress and the runs left out go to `log`. Returns the output directory and
+/// what was written.
+pub fn make_figures(
+    source: FigureSource,
+    out: Option<std::path::PathBuf>,
+    jobs: usize,
+    log: &mut dyn FnMut(String),
+) -> Result<(std::path::PathBuf, Vec<crate::figures::Written>)> {
+    let (root, command, out) = match source {
+        FigureSource::Finished(dir) => {
+            let out = out.unwrap_or_else(|| dir.join("figures"));
+            let cmd = format!(
+                "archtap figures --from {} --out {}",
+                dir.display(),
+                out.display()
+            );
+            (dir, cmd, out)
+        }
+        FigureSource::Campaign {
+            campaign: c,
+            what,
+            runs,
+        } => {
+            let root = runs.unwrap_or_else(|| std::path::PathBuf::from("runs").join(&c.name));
+            let out = out.unwrap_or_else(|| root.join("figures"));
+            let specs: Vec<_> = c
+                .runs
+                .iter()
+                .map(|r| (r.spec.clone(), root.join(&r.dir)))
+                .collect();
+            log(format!(
+                "{} runs of campaign '{}' in {} ({jobs} at a time)",
+                specs.len(),
+                c.name,
+                root.display()
+            ));
+            let t = Instant::now();
+            crate::run::run_many(&specs, jobs, true)?;
+            log(format!("runs done in {:.0} s", t.elapsed().as_secs_f64()));
+            let cmd = format!("archtap figures {what} --out {}", out.display());
+            (root, cmd, out)
+        }
+    };
+    let (found, skipped) = crate::figures::collect(&root);
+    for s in &skipped {
+        log(format!("skipped {}: {}", s.dir.display(), s.why));
+    }
+    if found.is_empty() {
+        return Err(Error::param(
+            "--from",
+            root.display(),
+            "a directory holding finished runs (run.json and summary.json)",
+        ));
+    }
+    let mut written = crate::figures::render(&found, &out)?;
+    if crate::figures::has_sides(&found) {
+        written.extend(crate::figures::render_sides(&found, &out)?);
+    }
+    crate::figures::write_readme(&out, &written, &found, &command)?;
+    Ok((out, written))
+}

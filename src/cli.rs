@@ -331,7 +331,7 @@ impl TapModelArgs {
 #[derive(Args, Debug, Clone)]
 pub struct RunArgs {
     /// PMDM step (diameters): longest fall and roll arc of one elementary move, > 0.
-    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = archtap::engine::tap::DEFAULT_DELTA, allow_negative_numbers = true)]
     pub delta: f64,
     /// Sweep cap of one deposition (0: automatic); reaching it is an error.
     #[arg(long, default_value_t = 0)]

@@ -235,6 +235,38 @@ pub fn write(out: &Path, ladders: &[(String, Option<u32>, Vec<Rung>)]) -> Result
     )
 }
 
+/// `archtap converge`: a ladder of steps for each shape of `shapes` (a fresh deposit with
+/// `deposit`'s parameters under `model`, `taps` taps at amplitude `a`), into `out/<shape>/`,
+/// then `out/converge.csv` and `out/converge.svg`. Each shape's table rows go to `emit` as
+/// they are done.
+#[allow(clippy::too_many_arguments)]
+pub fn run_ladders(
+    shapes: &[String],
+    deposit: &crate::engine::DepositParams,
+    model: crate::engine::tap::TapModel,
+    a: f64,
+    taps: u64,
+    deltas: &[f64],
+    seeds: u64,
+    out: &Path,
+    emit: &mut dyn FnMut(String),
+) -> Result<()> {
+    let mut ladders = Vec::new();
+    for shape in shapes {
+        let spec = crate::shape::ShapeSpec::lookup(shape)?;
+        let base = RunSpec::constant(shape, deposit.clone(), model, a, taps);
+        let rungs = ladder(
+            &base,
+            deltas,
+            seeds,
+            &out.join(shape.replace([':', '/'], "_")),
+        )?;
+        emit(table(&spec.name, &rungs));
+        ladders.push((spec.name.clone(), spec.sides, rungs));
+    }
+    write(out, &ladders)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -74,29 +74,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let dir = run.dir();
             let resume = run.resume.is_some();
             let summaries = if resume {
-                let mut specs = Vec::new();
-                let mut dirs: Vec<_> = std::fs::read_dir(&dir)
-                    .map_err(|e| Error::Io {
-                        what: "cannot read --resume sweep",
-                        path: dir.clone(),
-                        source: e,
-                    })?
-                    .filter_map(|e| e.ok().map(|e| e.path()))
-                    .filter(|p| p.join("run.json").exists())
-                    .collect();
-                dirs.sort();
-                if dirs.is_empty() {
-                    return Err(Error::param(
-                        "--resume",
-                        dir.display(),
-                        "a sweep's directory, holding one run per amplitude (A*/run.json); tap --resume continues a single run",
-                    )
-                    .into());
-                }
-                for d in dirs {
-                    specs.push((archtap::run::read_spec(&d)?, d));
-                }
-                archtap::run::run_many(&specs, jobs, true)?
+                archtap::run::resume_sweep(&dir, jobs)?
             } else {
                 let seg = Segment::constant(1.5, taps);
                 let base = run.spec("constant", &bed, seg)?;
@@ -147,63 +125,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             jobs,
         } => {
             let jobs = jobs_or_cores(jobs)?;
-            let (root, command, out) = match from {
-                Some(dir) => {
-                    let out = out.unwrap_or_else(|| dir.join("figures"));
-                    let cmd = format!(
-                        "archtap figures --from {} --out {}",
-                        dir.display(),
-                        out.display()
-                    );
-                    (dir, cmd, out)
-                }
-                None => {
-                    let c = match &campaign {
+            let source = match from {
+                Some(dir) => archtap::app::FigureSource::Finished(dir),
+                None => archtap::app::FigureSource::Campaign {
+                    campaign: match &campaign {
                         Some(p) => archtap::campaign::Campaign::read(p)?,
                         None => archtap::campaign::Campaign::preset(&preset)?,
-                    };
-                    let root =
-                        runs.unwrap_or_else(|| std::path::PathBuf::from("runs").join(&c.name));
-                    let out = out.unwrap_or_else(|| root.join("figures"));
-                    let specs: Vec<_> = c
-                        .runs
-                        .iter()
-                        .map(|r| (r.spec.clone(), root.join(&r.dir)))
-                        .collect();
-                    eprintln!(
-                        "archtap: {} runs of campaign '{}' in {} ({jobs} at a time)",
-                        specs.len(),
-                        c.name,
-                        root.display()
-                    );
-                    let t = std::time::Instant::now();
-                    archtap::run::run_many(&specs, jobs, true)?;
-                    eprintln!("archtap: runs done in {:.0} s", t.elapsed().as_secs_f64());
-                    let what = match &campaign {
+                    },
+                    what: match &campaign {
                         Some(p) => format!("--campaign {}", p.display()),
                         None => format!("--preset {preset}"),
-                    };
-                    let cmd = format!("archtap figures {what} --out {}", out.display());
-                    (root, cmd, out)
-                }
+                    },
+                    runs,
+                },
             };
-            let (found, skipped) = archtap::figures::collect(&root);
-            for s in &skipped {
-                eprintln!("archtap: skipped {}: {}", s.dir.display(), s.why);
-            }
-            if found.is_empty() {
-                return Err(Error::param(
-                    "--from",
-                    root.display(),
-                    "a directory holding finished runs (run.json and summary.json)",
-                )
-                .into());
-            }
-            let mut written = archtap::figures::render(&found, &out)?;
-            if archtap::figures::has_sides(&found) {
-                written.extend(archtap::figures::render_sides(&found, &out)?);
-            }
-            archtap::figures::write_readme(&out, &written, &found, &command)?;
+            let (out, written) =
+                archtap::app::make_figures(source, out, jobs, &mut |m| eprintln!("archtap: {m}"))?;
             for w in &written {
                 println!("{}", out.join(&w.svg).display());
             }
@@ -218,39 +155,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             model,
         } => {
-            let model = model.model()?;
-            let mut ladders = Vec::new();
             println!("{}", archtap::converge::TABLE_HEADER);
-            for shape in &shapes {
-                let spec = ShapeSpec::lookup(shape)?;
-                let mut b = bed.clone();
-                b.shape = shape.clone();
-                let base = archtap::run::RunSpec {
-                    protocol: "constant".into(),
-                    shape: shape.clone(),
-                    deposit: b.params(),
-                    delta: 0.01,
-                    max_sweeps: 0,
-                    step_noise: 0.0,
-                    engine: archtap::engine::tap::Engine::Fast,
-                    model,
-                    window_margin: archtap::observables::WALL_MARGIN,
-                    schedule: Segment::constant(amplitude, taps),
-                    from: None,
-                    last: 1,
-                    snapshot_at: Vec::new(),
-                    checkpoint_every: 0,
-                };
-                let rungs = archtap::converge::ladder(
-                    &base,
-                    &deltas,
-                    seeds,
-                    &out.join(shape.replace([':', '/'], "_")),
-                )?;
-                print!("{}", archtap::converge::table(&spec.name, &rungs));
-                ladders.push((spec.name.clone(), spec.sides, rungs));
-            }
-            archtap::converge::write(&out, &ladders)?;
+            archtap::converge::run_ladders(
+                &shapes,
+                &bed.params(),
+                model.model()?,
+                amplitude,
+                taps,
+                &deltas,
+                seeds,
+                &out,
+                &mut |rows| print!("{rows}"),
+            )?;
             println!("{}", out.join("converge.svg").display());
         }
         Command::Analyze { snapshot, json } => {

@@ -132,6 +132,36 @@ fn default_wall_margin() -> f64 {
 pub const MAX_TAPS: u64 = 100_000_000;
 
 impl RunSpec {
+    /// Constant tapping of a fresh deposit of `shape` with `deposit`'s parameters under
+    /// `model`: `taps` taps at amplitude `a`, with the defaults of the command line (delta
+    /// 0.01, automatic sweep cap, no step noise, the fast engine, the inner window 3 from the
+    /// walls, no snapshots, no checkpoints) and the default window of averaged taps.
+    pub fn constant(
+        shape: &str,
+        deposit: DepositParams,
+        model: TapModel,
+        a: f64,
+        taps: u64,
+    ) -> Self {
+        let schedule = Segment::constant(a, taps);
+        RunSpec {
+            protocol: "constant".into(),
+            shape: shape.into(),
+            deposit,
+            delta: crate::engine::tap::DEFAULT_DELTA,
+            max_sweeps: 0,
+            step_noise: 0.0,
+            engine: crate::engine::tap::Engine::Fast,
+            model,
+            window_margin: WALL_MARGIN,
+            last: default_last(&schedule),
+            schedule,
+            from: None,
+            snapshot_at: Vec::new(),
+            checkpoint_every: 0,
+        }
+    }
+
     /// Total taps of the schedule.
     pub fn total_taps(&self) -> u64 {
         self.schedule.iter().map(|s| s.taps).sum()
@@ -824,6 +854,28 @@ pub fn sweep(
     }
     ensure_dir(out)?;
     run_many(&specs, jobs, resume_existing)
+}
+
+/// Continues every run of the sweep in `dir` (its `A*/run.json`), `jobs` at a time.
+pub fn resume_sweep(dir: &Path, jobs: usize) -> Result<Vec<Summary>> {
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(io_err("cannot read --resume sweep", dir))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("run.json").exists())
+        .collect();
+    dirs.sort();
+    if dirs.is_empty() {
+        return Err(Error::param(
+            "--resume",
+            dir.display(),
+            "a sweep's directory, holding one run per amplitude (A*/run.json); tap --resume continues a single run",
+        ));
+    }
+    let specs = dirs
+        .into_iter()
+        .map(|d| Ok((read_spec(&d)?, d)))
+        .collect::<Result<Vec<_>>>()?;
+    run_many(&specs, jobs, true)
 }
 
 /// Runs independent runs `jobs` at a time, longest first (taps times grains); each resumes

@@ -89,6 +89,8 @@ pub struct TapModel {
 
 /// Default width factor of the all-grain horizontal noise.
 pub const X_NOISE_WIDTH: f64 = 0.5;
+/// The default PMDM step (diameters): see `docs/converge.md` for why.
+pub const DEFAULT_DELTA: f64 = 0.01;
 /// Largest wall gap accepted (diameters).
 pub const MAX_WALL_GAP: f64 = 1.0;
 
@@ -175,7 +177,7 @@ impl Default for TapParams {
     fn default() -> Self {
         TapParams {
             amplitude: 1.5,
-            delta: 0.01,
+            delta: DEFAULT_DELTA,
             max_sweeps: 0,
             step_noise: 0.0,
             engine: Engine::Fast,
