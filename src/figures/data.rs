@@ -1,0 +1,265 @@
+//! Finished runs as curves: steady values against A, one curve per shape and dispersion,
+//! seeds pooled only when their specifications differ in nothing else.
+
+use super::Finished;
+use crate::error::{Error, Result};
+use crate::output::Summary;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// Sides of the paper's polygon (a curve key's second field).
+pub const PENTAGON: Option<u32> = Some(5);
+/// Disks have no sides.
+pub const DISK: Option<u32> = None;
+/// The paper's dispersion, 0.05, in thousandths (a curve key's third field).
+pub const MAIN_DISPERSION: i64 = 50;
+/// The wide dispersion of the paper's Fig. 6, 0.5, in thousandths.
+pub const WIDE_DISPERSION: i64 = 500;
+
+/// The curve of the shape with `sides` at dispersion `disp` (thousandths), or none.
+pub fn curve(cv: &Curves, sides: Option<u32>, disp: i64) -> Vec<Point> {
+    cv.iter()
+        .find(|(k, _)| k.1 == sides && k.2 == disp)
+        .map(|(_, v)| v.clone())
+        .unwrap_or_default()
+}
+
+/// A steady value with its error, combined over seeds.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Val {
+    /// Mean.
+    pub v: f64,
+    /// Standard error.
+    pub e: f64,
+}
+
+/// Mean over seeds. Its error is the larger of the runs' own errors propagated and, with two
+/// seeds or more, the seed-to-seed standard error: each run's error (from its
+/// autocorrelation) misses the variation from one bed to another, which can be larger.
+pub(super) fn combine(vals: &[Val]) -> Val {
+    let n = vals.len().max(1) as f64;
+    let (v, between) = crate::stats::mean_over_seeds(&vals.iter().map(|x| x.v).collect::<Vec<_>>());
+    let own = vals.iter().map(|x| x.e * x.e).sum::<f64>().sqrt() / n;
+    Val {
+        v,
+        e: own.max(between),
+    }
+}
+
+/// Steady values of one constant-amplitude point.
+#[derive(Clone, Debug, Default)]
+pub struct Point {
+    /// Amplitude.
+    pub a: f64,
+    /// Window packing fraction.
+    pub phi: Val,
+    /// Mean contact number.
+    pub z: Val,
+    /// Number of arches.
+    pub arches: Val,
+    /// Fraction of grains in arches.
+    pub arch_fraction: Val,
+    /// Mean arch size.
+    pub mean_arch_size: Val,
+    /// Largest arch size per configuration.
+    pub max_arch_size: Val,
+    /// Packing fraction in the window kept clear of the walls (`phi_inner`).
+    pub phi_inner: Val,
+    /// True when, with two seeds or more, phi's seed-to-seed spread exceeds three times
+    /// the runs' own errors: each bed keeps its history (no common steady state).
+    pub seeds_disagree: bool,
+    /// n(s), averaged over seeds.
+    pub n_s: BTreeMap<usize, f64>,
+    /// Standard error of each n(s) value (runs' errors propagated; empty for runs whose
+    /// summaries predate it).
+    pub n_s_err: BTreeMap<usize, f64>,
+    /// Whether every seed's phi window was steady.
+    pub steady: bool,
+    /// Latest tap (index) from which phi looked steady, over seeds.
+    pub steady_from: usize,
+    /// Largest standard deviation of phi over the averaged taps, over seeds.
+    pub phi_std: f64,
+    /// Runs (seeds) of the point whose averaged window is frozen ([`crate::stats::is_frozen`]).
+    pub frozen_runs: usize,
+    /// Fewest distinct configurations in a frozen run's window.
+    pub configurations: usize,
+    /// Runs behind the point.
+    pub dirs: Vec<PathBuf>,
+}
+
+pub(super) fn col(s: &Summary, name: &str) -> Val {
+    s.columns.get(name).map_or(
+        Val {
+            v: f64::NAN,
+            e: 0.0,
+        },
+        |c| Val { v: c.mean, e: c.se },
+    )
+}
+
+/// Key of a curve: shape name, sides, dispersion in thousandths.
+pub type CurveKey = (String, Option<u32>, i64);
+
+/// Constant-amplitude curves by [`CurveKey`].
+pub type Curves = BTreeMap<CurveKey, Vec<Point>>;
+
+/// The runs one point of a curve pools as seeds: shape name, sides, dispersion in
+/// thousandths, amplitude in millionths.
+pub(super) type PoolKey = (String, Option<u32>, i64, i64);
+
+pub(super) fn pool_key(r: &Finished) -> PoolKey {
+    (
+        r.summary.shape.clone(),
+        r.summary.sides,
+        (r.spec.deposit.dispersion * 1000.0).round() as i64,
+        (r.summary.amplitude.unwrap_or(f64::NAN) * 1e6).round() as i64,
+    )
+}
+
+/// Refuses to pool runs that are not seeds of one experiment: constant-amplitude runs of one
+/// shape, dispersion and amplitude (which [`curves`] averages as seeds) must have the same
+/// specification but for the seed. The error names two such runs and what differs.
+pub fn check_pools(runs: &[Finished]) -> Result<()> {
+    let mut first: BTreeMap<PoolKey, (&Finished, serde_json::Value)> = BTreeMap::new();
+    for r in runs.iter().filter(|r| r.summary.protocol == "constant") {
+        let key = pool_key(r);
+        let mut spec = r.spec.clone();
+        spec.deposit.seed = 0;
+        let v = serde_json::to_value(&spec).expect("specs serialise");
+        match first.get(&key) {
+            None => {
+                first.insert(key, (r, v));
+            }
+            Some((other, w)) if *w != v => {
+                let field = differing_field(w, &v, "");
+                return Err(Error::param(
+                    "--from",
+                    format!(
+                        "{} and {} (runs of one shape and amplitude that differ in {field})",
+                        other.dir.display(),
+                        r.dir.display()
+                    ),
+                    "runs whose specifications differ only in the seed, which figures pools as seeds (put different experiments under different --from directories)",
+                ));
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
+}
+
+/// The first field (a dotted path) where two JSON values differ, with both values.
+pub(super) fn differing_field(a: &serde_json::Value, b: &serde_json::Value, at: &str) -> String {
+    use serde_json::Value;
+    if let (Value::Object(x), Value::Object(y)) = (a, b) {
+        for (k, va) in x {
+            let vb = y.get(k).unwrap_or(&Value::Null);
+            if va != vb {
+                let path = if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                };
+                return differing_field(va, vb, &path);
+            }
+        }
+    }
+    format!("{at}: {a} vs {b}")
+}
+
+/// Groups the constant runs into curves of steady values against A, seeds pooled (see
+/// [`check_pools`]).
+pub fn curves(runs: &[Finished]) -> Curves {
+    let mut groups: BTreeMap<PoolKey, Vec<&Finished>> = BTreeMap::new();
+    for r in runs.iter().filter(|r| r.summary.protocol == "constant") {
+        let key = pool_key(r);
+        groups.entry(key).or_default().push(r);
+    }
+    let mut out: Curves = BTreeMap::new();
+    for ((shape, sides, disp, _), rs) in groups {
+        let get =
+            |name: &str| combine(&rs.iter().map(|r| col(&r.summary, name)).collect::<Vec<_>>());
+        let mut n_s = BTreeMap::new();
+        let mut n_s_var = BTreeMap::new();
+        let m = rs.len() as f64;
+        for r in &rs {
+            for (&k, &v) in &r.summary.n_s {
+                *n_s.entry(k).or_insert(0.0) += v / m;
+            }
+            for (&k, &e) in &r.summary.n_s_err {
+                *n_s_var.entry(k).or_insert(0.0) += e * e / (m * m);
+            }
+        }
+        let n_s_err: BTreeMap<usize, f64> = n_s_var
+            .into_iter()
+            .map(|(k, v): (usize, f64)| (k, v.sqrt()))
+            .collect();
+        let phi_cols: Vec<_> = rs
+            .iter()
+            .filter_map(|r| r.summary.columns.get("phi"))
+            .collect();
+        out.entry((shape, sides, disp)).or_default().push(Point {
+            a: rs[0].summary.amplitude.unwrap_or(f64::NAN),
+            phi: get("phi"),
+            z: get("z"),
+            arches: get("arches"),
+            arch_fraction: get("arch_fraction"),
+            mean_arch_size: get("mean_arch_size"),
+            max_arch_size: get("max_arch_size"),
+            phi_inner: get("phi_inner"),
+            seeds_disagree: {
+                let v: Vec<Val> = rs.iter().map(|r| col(&r.summary, "phi")).collect();
+                let own = v.iter().map(|x| x.e * x.e).sum::<f64>().sqrt() / v.len() as f64;
+                let (_, between) =
+                    crate::stats::mean_over_seeds(&v.iter().map(|x| x.v).collect::<Vec<_>>());
+                v.len() >= 2 && between > 3.0 * own
+            },
+            n_s,
+            n_s_err,
+            steady: phi_cols.iter().all(|c| c.steady),
+            steady_from: phi_cols
+                .iter()
+                .filter_map(|c| c.steady_from)
+                .max()
+                .unwrap_or(0),
+            phi_std: phi_cols.iter().map(|c| c.std).fold(0.0, f64::max),
+            frozen_runs: phi_cols.iter().filter(|c| c.frozen).count(),
+            configurations: phi_cols
+                .iter()
+                .filter(|c| c.frozen)
+                .map(|c| c.distinct)
+                .min()
+                .unwrap_or(0),
+            dirs: rs.iter().map(|r| r.dir.clone()).collect(),
+        });
+    }
+    for v in out.values_mut() {
+        v.sort_by(|a, b| a.a.total_cmp(&b.a));
+    }
+    out
+}
+
+pub(super) fn closest(points: &[Point], a: f64) -> Option<&Point> {
+    points
+        .iter()
+        .min_by(|p, q| (p.a - a).abs().total_cmp(&(q.a - a).abs()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeds_combine_with_the_larger_of_their_errors_and_their_spread() {
+        let v = |v, e| Val { v, e };
+        // Three seeds far apart with tiny errors: the spread decides.
+        let c = combine(&[v(0.70, 0.001), v(0.72, 0.001), v(0.74, 0.001)]);
+        assert!((c.v - 0.72).abs() < 1e-12);
+        assert!((c.e - 0.02 / 3f64.sqrt()).abs() < 1e-12, "{}", c.e);
+        // Two seeds that agree: their own errors decide.
+        let c = combine(&[v(0.7, 0.01), v(0.7, 0.01)]);
+        assert!((c.e - 0.01 / 2f64.sqrt()).abs() < 1e-12, "{}", c.e);
+        // One seed keeps its error.
+        assert_eq!(combine(&[v(0.7, 0.003)]).e, 0.003);
+    }
+}

@@ -1,0 +1,165 @@
+//! The paper's figures (and ours) from finished runs: SVG with plotters, each with its data
+//! as CSV beside it, and `README.md` with the table of the paper's findings.
+//!
+//! - `data.rs`: the finished runs as curves of steady values against A (seeds pooled);
+//! - `paper.rs`: one function per figure of the paper (fig1 to fig8);
+//! - `findings.rs`: the paper's ten findings, each judged from the data;
+//! - `sides.rs`: the figures over the number of sides;
+//! - `readme.rs`: the README that lists the figures and the findings.
+
+mod data;
+mod findings;
+mod paper;
+mod readme;
+mod sides;
+
+pub use data::{
+    CurveKey, Curves, DISK, MAIN_DISPERSION, PENTAGON, Point, Val, WIDE_DISPERSION, check_pools,
+    curves,
+};
+pub use findings::findings;
+pub use readme::write_readme;
+pub use sides::{DISK_N, has_sides, render_sides, sides_account};
+
+use crate::error::Result;
+use crate::output::Summary;
+use crate::plot::print_size;
+use crate::run::{RunSpec, read_spec};
+use crate::snapshot::{ensure_dir, write_atomic};
+use std::path::{Path, PathBuf};
+
+/// A finished run found on disk.
+#[derive(Clone, Debug)]
+pub struct Finished {
+    /// Its directory.
+    pub dir: PathBuf,
+    /// Its specification.
+    pub spec: RunSpec,
+    /// Its summary.
+    pub summary: Summary,
+}
+
+/// A run directory below the root that [`collect`] left out, and why.
+#[derive(Clone, Debug)]
+pub struct Skipped {
+    /// Its directory.
+    pub dir: PathBuf,
+    /// Why: in progress (and who writes it), unfinished, or unreadable.
+    pub why: String,
+}
+
+/// Every finished run below `root` (directories holding run.json and summary.json), and the
+/// run directories left out: runs in progress (another process holds their lock), unfinished
+/// runs and runs whose files do not read.
+pub fn collect(root: &Path) -> (Vec<Finished>, Vec<Skipped>) {
+    let mut out = Vec::new();
+    let mut skipped = Vec::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        if d.join("run.json").exists() {
+            match read_finished(&d) {
+                Ok(f) => out.push(f),
+                Err(why) => skipped.push(Skipped {
+                    dir: d.clone(),
+                    why,
+                }),
+            }
+        }
+        if let Ok(rd) = std::fs::read_dir(&d) {
+            let mut subs: Vec<PathBuf> = rd
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.is_dir())
+                .collect();
+            subs.sort();
+            stack.extend(subs.into_iter().rev());
+        }
+    }
+    out.sort_by(|a, b| a.dir.cmp(&b.dir));
+    skipped.sort_by(|a, b| a.dir.cmp(&b.dir));
+    (out, skipped)
+}
+
+fn read_finished(d: &Path) -> std::result::Result<Finished, String> {
+    if let Some(holder) = crate::lock::holder(d) {
+        return Err(format!("in progress, written by {holder}"));
+    }
+    if !crate::run::is_complete(d) {
+        return Err("unfinished (archtap tap --resume DIR continues it)".into());
+    }
+    let spec = read_spec(d).map_err(|e| e.to_string())?;
+    let path = d.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut summary =
+        serde_json::from_str::<Summary>(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    crate::run::restat(&mut summary, &spec, d).map_err(|e| e.to_string())?;
+    Ok(Finished {
+        dir: d.to_path_buf(),
+        spec,
+        summary,
+    })
+}
+
+/// What one figure wrote.
+pub struct Written {
+    /// File name of the SVG.
+    pub svg: String,
+    /// File name of its CSV.
+    pub csv: String,
+    /// One-line description.
+    pub what: String,
+}
+
+pub(super) struct Out<'a> {
+    dir: &'a Path,
+    written: Vec<Written>,
+}
+
+impl Out<'_> {
+    fn put(&mut self, stem: &str, what: &str, svg_text: &str, csv: &str) -> Result<()> {
+        write_atomic(
+            &self.dir.join(format!("{stem}.svg")),
+            print_size(svg_text).as_bytes(),
+        )?;
+        write_atomic(&self.dir.join(format!("{stem}.csv")), csv.as_bytes())?;
+        self.written.push(Written {
+            svg: format!("{stem}.svg"),
+            csv: format!("{stem}.csv"),
+            what: what.into(),
+        });
+        Ok(())
+    }
+}
+
+pub(super) fn dispersion_label(d: i64) -> String {
+    format!("{}", d as f64 / 1000.0)
+}
+
+/// Renders every figure the runs allow into `out`; returns what was written.
+pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
+    check_pools(runs)?;
+    ensure_dir(out)?;
+    // A rendering killed in the middle of a write leaves a temporary file.
+    crate::snapshot::remove_stale_temps(out);
+    let cv = curves(runs);
+    let mut o = Out {
+        dir: out,
+        written: Vec::new(),
+    };
+    let pent = data::curve(&cv, PENTAGON, MAIN_DISPERSION);
+    paper::fig1(&mut o, &pent)?;
+    paper::fig2(&mut o, &pent)?;
+    paper::fig3(&mut o, runs, &cv)?;
+    paper::fig4(&mut o, &cv)?;
+    paper::fig5(&mut o, runs)?;
+    paper::fig6(&mut o, &cv)?;
+    paper::fig7(&mut o, runs, &cv)?;
+    paper::fig8(&mut o, &cv)?;
+    if o.written.is_empty() {
+        return Err(crate::error::Error::param(
+            "--from",
+            format!("a directory of {} finished runs", runs.len()),
+            "a directory holding finished runs a figure can be drawn from (constant-amplitude sweeps, protocols)",
+        ));
+    }
+    Ok(o.written)
+}
