@@ -47,7 +47,7 @@ impl Grid {
 
     // Casting a float to an integer truncates towards zero and saturates (NaN gives 0):
     // the floor for the non-negative values that matter, without a libm call. Through i32,
-    // whose conversion takes fewer instructions than usize's; the clamps give the same
+    // whose conversion is cheaper than usize's; the clamps give the same
     // cells (negative quotients the first, huge ones the last).
     #[inline]
     fn col(&self, x: f64) -> usize {

@@ -93,18 +93,17 @@ use std::collections::BinaryHeap;
 pub struct Margins {
     /// A member whose gap to anything outside the group falls below this leaves it:
     /// `approach + 2 tol` (what is farther cannot meet a member's fall or a visited grain's
-    /// move in one sweep), plus 1e-9. A grain joins with at least this gap too (measured
+    /// move in one sweep), plus [`GAP_SLACK`]. A grain joins with at least this gap too (measured
     /// when the sweep is over, so it holds at the next sweep's start).
     pub keep: f64,
     /// Radius of the clearance searches: `keep + 1/2`. A member that is not above the
     /// ceiling by more sleeps at most `1 / (2 approach)` sweeps between checks (16 at
     /// delta = 0.01 for pentagons). A wider search lets members sleep longer but costs more
-    /// per check: at the steady state of 1000 pentagons at A = 1.5, `keep + 1` made 5.5%
-    /// more instructions per tap, `keep + 1/4` 3.6%.
+    /// per check (the widths tried are in `docs/engine.md`).
     pub search: f64,
     /// Radius of a candidate's clearance search: `keep + 1/10`. Candidacy needs to know
     /// only whether a grain is `keep` clear; a new member is checked again within a few
-    /// sweeps (0.65% fewer instructions per tap than searching as far as `search`).
+    /// sweeps (cheaper than searching as far as `search`: `docs/engine.md`).
     pub probe: f64,
     /// The most a member and a moving grain outside the group approach each other in one
     /// sweep: `(1 + reach) delta` (the member falls `delta`).
@@ -118,7 +117,7 @@ impl Margins {
     /// (at least 1).
     pub fn new(delta: f64, tol: f64, reach: f64) -> Self {
         let approach = (1.0 + reach) * delta;
-        let keep = approach + 2.0 * tol + 1e-9;
+        let keep = approach + 2.0 * tol + GAP_SLACK;
         Margins {
             keep,
             search: keep + SEARCH_BEYOND_KEEP,
@@ -167,14 +166,12 @@ fn sleep_for(sweeps: f64) -> u64 {
     }
 }
 
-/// Headroom (diameters) a new ceiling leaves above the highest grain outside the group
-/// (1; with the ceiling lowered every 8 sweeps, 0.25, 0.5, 1 and 2 give 66.11, 64.17, 63.70
-/// and 64.53 M instructions per steady pentagon tap at A = 1.5).
+/// Headroom (diameters) a new ceiling leaves above the highest grain outside the group (1,
+/// the cheapest of the values tried: `docs/engine.md`).
 const CEILING_HEADROOM: f64 = 1.0;
 
-/// Sweeps between the recomputations that lower the ceiling (8; reading the grid's top rows,
-/// every 4, 8, 16 and 32 sweeps give 63.77, 63.70, 63.73 and 64.06 M instructions per steady
-/// pentagon tap at A = 1.5).
+/// Sweeps between the recomputations that lower the ceiling (8, the cheapest of the values
+/// tried: `docs/engine.md`).
 const CEILING_EVERY: u64 = 8;
 
 /// A ceiling over everything outside the group: at the start of sweep `s` no point of a
@@ -215,12 +212,15 @@ enum State {
 /// a multiple of `4 * 2^min(k, MAX_BACKOFF)` (8 after its first rejection, at most 1024).
 const MAX_BACKOFF: u32 = 8;
 
+/// Slack (diameters) added to the margins and subtracted from the gaps they are compared
+/// with, so that a gap's rounding error never lets a member come closer than its margin.
+const GAP_SLACK: f64 = 1e-9;
+
 /// The wait (sweeps) after a candidate's first refusal: 8.
 const BACKOFF_FIRST: u64 = 8;
 
 /// The refusals in a row a member leaving the group counts as (4: it is not evaluated
-/// before the next multiple of 64 sweeps). At the steady state of 1000 pentagons at A = 1.5,
-/// 1, 2, 4 and 8 give 66.78, 66.32, 65.93 and 65.78 M instructions per tap.
+/// before the next multiple of 64 sweeps; the values tried are in `docs/engine.md`).
 const LEAVER_REFUSALS: u32 = 4;
 
 /// The first sweep after `s` at which a candidate refused `refusals` times in a row is
@@ -314,7 +314,7 @@ impl Group {
 
     /// Writes into `out` every member whose circumcircle comes within
     /// `m.search + m.approach + 2 delta` of that of grain `i` (not a member) at frame
-    /// position `(x, fy)`, with that circle distance (less 1e-9). Members farther away are
+    /// position `(x, fy)`, with that circle distance (less [`GAP_SLACK`]). Members farther away are
     /// checked before anything moving could reach them; the `approach + 2 delta` cover the
     /// callers' uncertainty about positions mid-sweep.
     fn near<G: Grain>(
@@ -335,7 +335,7 @@ impl Group {
                 let d = ((x - self.pose[j].x).powi(2) + (fy - self.frame_y[j]).powi(2)).sqrt()
                     - ri
                     - bed.grain(j).radius()
-                    - 1e-9;
+                    - GAP_SLACK;
                 if d < radius {
                     out.push((j, d));
                 }
@@ -434,10 +434,10 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     let mut lines: Vec<SmallVec<[Line; 4]>> = vec![SmallVec::new(); n];
     // A grain farther than this from a grain about to fall can neither touch it nor meet
     // its fall.
-    let out_of_reach = delta + tol + 1e-9;
+    let out_of_reach = delta + tol + GAP_SLACK;
     // A grain farther than this from a moving one before its move cannot touch it after:
     // no point moves more than `reach delta`.
-    let closable = reach * delta + tol + 1e-9;
+    let closable = reach * delta + tol + GAP_SLACK;
     let mut ceiling = Ceiling {
         // Nothing is in the group yet: the bed's grid holds every grain.
         base: bed.top_circle() + CEILING_HEADROOM,
@@ -483,7 +483,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 // A scheduled member had at least `keep` at the last sweep's start, and nothing
                 // moves faster. (One checked because a neighbour left may touch it.)
                 debug_assert!(
-                    !scheduled || gap >= m.keep - m.approach - 1e-9,
+                    !scheduled || gap >= m.keep - m.approach - GAP_SLACK,
                     "member {i} was checked too late: clearance {gap} at sweep {s}"
                 );
                 if let Some(k) = sleep {
@@ -518,7 +518,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                         // less a margin for rounding).
                         let low = group.pose[j].y
                             - delta * (s - group.since[j]) as f64
-                            - 1e-9
+                            - GAP_SLACK
                             - bed.grain(j).radius();
                         let above = low - ceiling.base - m.keep;
                         if above < 0.0 {
@@ -562,7 +562,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     bed.set_detached_pose(i, pose);
                     let (cf, cm) = clearances(bed, i, &m, &mut bounds, &state, |_, _| false);
                     assert!(
-                        cf.min(cm) >= m.keep - 1e-9,
+                        cf.min(cm) >= m.keep - GAP_SLACK,
                         "member {i} is {} from the bed at sweep {s}",
                         cf.min(cm)
                     );
@@ -787,7 +787,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     // against the other, stays above the tolerance (above its tangent line).
                     // In that sweep each of the two moves through those relative positions.
                     let (g, u) = bed.grain(i).gap_dir(bed.grain(j));
-                    if g - delta * u.y.max(0.0) <= tol + 1e-9 {
+                    if g - delta * u.y.max(0.0) <= tol + GAP_SLACK {
                         rejected[i] = true;
                         rejected[j] = true;
                     }
@@ -906,7 +906,7 @@ fn tangent_clear<G: Grain>(
 ) -> bool {
     let y = bed.grain(i).pose().y;
     let j_moved = bed.moved_at(j);
-    let clear = |t: &Tangent| t.gap - t.u_y.max(0.0) * (t.y - y + delta) > bed.tol() + 1e-9;
+    let clear = |t: &Tangent| t.gap - t.u_y.max(0.0) * (t.y - y + delta) > bed.tol() + GAP_SLACK;
     if let Some(t) = cache.iter().find(|t| t.j == j as u32)
         && t.streak == streak
         && t.j_moved == j_moved

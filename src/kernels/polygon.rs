@@ -151,7 +151,7 @@ type Witness = (Vec2, Vec2, Vec2);
 fn sat_features(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
     // The commonest orders get code for their own number of sides, as `by_sides!` gives the
     // other kernels; matched here on both orders at once, which the separating-axis test's
-    // many calls make worth it (through `common_sides`, 0.6% more instructions per tap).
+    // many calls make worth it (measured in `docs/speed.md`).
     match (a.n(), b.n()) {
         (3, 3) => sat_bounded::<3>(a, b, stop),
         (4, 4) => sat_bounded::<4>(a, b, stop),
