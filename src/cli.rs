@@ -334,11 +334,11 @@ pub struct RunArgs {
     #[arg(long, default_value_t = archtap::engine::tap::DEFAULT_DELTA, allow_negative_numbers = true)]
     pub delta: f64,
     /// Sweep cap of one deposition (0: automatic); reaching it is an error.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = archtap::engine::TapParams::default().max_sweeps)]
     pub max_sweeps: u64,
     /// PMDM step noise f in [0, 1): each move is at most delta (1 - f u), u uniform;
     /// 0 is the model's plain PMDM.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = archtap::engine::TapParams::default().step_noise, allow_negative_numbers = true)]
     pub step_noise: f64,
     /// Deposition engine: reference (the plain sweep) or fast (grains falling freely
     /// together move as one group that is not visited, and only grains near a change are
@@ -458,22 +458,22 @@ pub struct BedArgs {
     #[arg(long, default_value = "pentagon")]
     pub shape: String,
     /// Grains in all, base included.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = DepositParams::default().grains)]
     pub grains: usize,
     /// Target die width (diameters); the base row decides the exact width.
-    #[arg(long, default_value_t = 40.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = DepositParams::default().width, allow_negative_numbers = true)]
     pub width: f64,
     /// Size dispersion x: diameters uniform on [1 - x, 1 + x], 0 <= x < 1.
-    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = DepositParams::default().dispersion, allow_negative_numbers = true)]
     pub dispersion: f64,
     /// Base grains are raised by U[0, R] (diameters), 0 <= R <= 1.
-    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = DepositParams::default().base_roughness, allow_negative_numbers = true)]
     pub base_roughness: f64,
     /// Seed of every random stream.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = DepositParams::default().seed)]
     pub seed: u64,
     /// Contact tolerance (diameters): bodies touch when their gap is at most this.
-    #[arg(long, default_value_t = 1e-9, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = DepositParams::default().contact_tol, allow_negative_numbers = true)]
     pub contact_tol: f64,
 }
 
