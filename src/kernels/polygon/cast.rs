@@ -1,0 +1,95 @@
+//! Times of impact of translations: how far a polygon can move along a direction before it
+//! touches another polygon or a boundary.
+
+use super::{Shape, common_sides, on_segment};
+use crate::contact::Boundary;
+use crate::geom::{Vec2, cross};
+
+/// Distance A can translate along the unit `dir`, at most `max`, before a vertex of one
+/// polygon enters an edge of the other. Pairs within `tol` of a line now are left to the
+/// caller's contacts.
+pub fn cast(a: &Shape, b: &Shape, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
+    // Cull with the circumcircles: B must lie ahead, within the swept strip.
+    let rel = b.c - a.c;
+    let reach = a.r + b.r + tol;
+    if cross(dir, rel).abs() > reach || dir.dot(&rel) < -reach || dir.dot(&rel) > max + reach {
+        return None;
+    }
+    by_sides!(common_sides(a, b), cast_of(a, b, dir, max, tol))
+}
+
+/// [`cast`] past its cull; `N` as in [`Shape::sides`], for both.
+#[inline(always)]
+pub(super) fn cast_of<const N: usize>(
+    a: &Shape,
+    b: &Shape,
+    dir: Vec2,
+    max: f64,
+    tol: f64,
+) -> Option<f64> {
+    let mut best = max;
+    let mut hit = false;
+    // Vertices of P moving along `d` against the edges of Q (P = A with d = dir, then
+    // P = B with d = -dir in A's frame).
+    for (p, q, d) in [(a, b, dir), (b, a, -dir)] {
+        // Only vertices whose ray passes within the circumcircle of Q can hit it (a mask
+        // for up to 64 vertices, one machine word; larger polygons test every vertex).
+        let pv = &p.v[..p.sides::<N>()];
+        let cull = pv.len() <= 64;
+        let mut mask: u64 = 0;
+        if cull {
+            for (i, &w) in pv.iter().enumerate() {
+                let rel = q.c - w;
+                if cross(d, rel).abs() <= q.r + tol && d.dot(&rel) >= -(q.r + tol) {
+                    mask |= 1u64 << i;
+                }
+            }
+            if mask == 0 {
+                continue;
+            }
+        }
+        for k in 0..q.sides::<N>() {
+            let (e0, e1, n) = q.edge_of::<N>(k);
+            let rate = n.dot(&d);
+            if rate >= 0.0 {
+                continue;
+            }
+            for (vi, &w) in pv.iter().enumerate() {
+                if cull && mask & (1u64 << vi) == 0 {
+                    continue;
+                }
+                let d0 = n.dot(&(w - e0));
+                if d0 <= tol {
+                    continue;
+                }
+                let t = d0 / -rate;
+                if t <= best && on_segment(w + d * t, e0, e1) {
+                    best = t;
+                    hit = true;
+                }
+            }
+        }
+    }
+    hit.then_some(best)
+}
+
+/// Distance A can translate along `dir` before touching a boundary.
+pub fn cast_boundary(a: &Shape, bd: Boundary, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
+    let (n, _) = bd.plane();
+    let rate = n.dot(&dir);
+    if rate >= 0.0 {
+        return None;
+    }
+    let mut best: Option<f64> = None;
+    for &w in a.v {
+        let d0 = bd.distance(w);
+        if d0 <= tol {
+            continue;
+        }
+        let t = d0 / -rate;
+        if t <= max && best.is_none_or(|b| t < b) {
+            best = Some(t);
+        }
+    }
+    best
+}

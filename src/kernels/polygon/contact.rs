@@ -1,0 +1,209 @@
+//! Contacts: tangent directions, the contact of two polygons (point or face), the shortcut
+//! that decides support without building it, and the contact with a boundary.
+
+use super::sat::{Witness, gap_after_sat, sat_features, sat_up_to, touching_gap};
+use super::{Shape, common_sides};
+use crate::contact::{Boundary, Cone, Contact};
+use crate::geom::{Vec2, closest_on_segment, cross, perp};
+
+/// Directions from `p` along the boundary of `s`: towards both neighbours when `p` is (within
+/// `tol` of) a vertex, both ways along the edge otherwise.
+pub fn tangent_dirs(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
+    by_sides!(s.n(), tangent_dirs_of(s, p, tol))
+}
+
+/// [`tangent_dirs`] for a polygon of `N` sides (see [`Shape::sides`]).
+#[inline(always)]
+pub(super) fn tangent_dirs_of<const N: usize>(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
+    let n = s.sides::<N>();
+    let v = &s.v[..n];
+    // Nearest vertex by squared distance (the same vertex whenever it lies within `tol`:
+    // no two do), then its distance.
+    let kv = v
+        .iter()
+        .enumerate()
+        .map(|(k, &w)| (k, (w - p).norm_squared()))
+        .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
+        .0;
+    if (v[kv] - p).norm() <= tol {
+        let prev = v[(kv + n - 1) % n];
+        let next = v[(kv + 1) % n];
+        let w = v[kv];
+        return [(prev - w).normalize(), (next - w).normalize()];
+    }
+    let ke = (0..n)
+        .map(|k| {
+            let (a, b, _) = s.edge_of::<N>(k);
+            (k, (p - closest_on_segment(p, a, b)).norm_squared())
+        })
+        .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
+        .0;
+    let (a, b, _) = s.edge_of::<N>(ke);
+    let e = (b - a).normalize();
+    [e, -e]
+}
+
+/// The contact between A and B when their gap is at most `tol`.
+///
+/// Face contact: the touching points spread along the tangent by more than `tol` (faces
+/// parallel to within about `tol` / side length); its points are the ends of the shared
+/// segment and its normal the separating face's. Point contact otherwise; its cone is spanned
+/// by B's boundary directions and the reversed boundary directions of A at the point, and its
+/// normal is the reversed cone axis (for a vertex on an edge: the edge's normal; for vertex on
+/// vertex: the bisector of the blocked cone, our documented choice).
+pub fn contact(a: &Shape, b: &Shape, tol: f64) -> Option<Contact> {
+    let (g, m) = touching_gap(a, b, tol)?;
+    Some(by_sides!(common_sides(a, b), contact_at(a, b, tol, g, m)))
+}
+
+/// [`contact`], with a lower bound on the gap: the circumcircles' distance when they are
+/// apart, else the largest separation along the edge normals when it is at most `skin`
+/// (the exact gap when they touch), else some lower bound above `skin`. The contact is
+/// [`contact`]'s (the same decisions in the same operations).
+pub fn contact_bounded(a: &Shape, b: &Shape, tol: f64, skin: f64) -> (Option<Contact>, f64) {
+    let dist = (a.c - b.c).norm();
+    if dist > a.r + b.r + tol {
+        return (None, dist - a.r - b.r);
+    }
+    let (sep, m, w) = sat_features(a, b, skin.max(tol));
+    if sep > tol {
+        return (None, sep);
+    }
+    let g = gap_after_sat(a, b, sep, w);
+    if g > tol {
+        return (None, g);
+    }
+    (
+        Some(by_sides!(common_sides(a, b), contact_at(a, b, tol, g, m))),
+        g,
+    )
+}
+
+/// The contact of A with B, touching with gap `g` along the separating axis `m`; `N` as in
+/// [`Shape::sides`], for both.
+#[inline(always)]
+pub(super) fn contact_at<const N: usize>(
+    a: &Shape,
+    b: &Shape,
+    tol: f64,
+    g: f64,
+    m: Vec2,
+) -> Contact {
+    let t = perp(m);
+    let mut lo = (f64::INFINITY, Vec2::zeros());
+    let mut hi = (f64::NEG_INFINITY, Vec2::zeros());
+    let mut found = false;
+    for (p, q) in [(a, b), (b, a)] {
+        for &w in &p.v[..p.sides::<N>()] {
+            if (w - q.c).norm() > q.r + tol {
+                continue;
+            }
+            if q.within::<N>(w, tol) {
+                found = true;
+                let s = t.dot(&w);
+                if s < lo.0 {
+                    lo = (s, w);
+                }
+                if s > hi.0 {
+                    hi = (s, w);
+                }
+            }
+        }
+    }
+    if !found {
+        // The closest features of touching polygons always include a vertex; reaching here
+        // means the overlap is deep. Report the separating axis at the midpoint of the centres.
+        return Contact::point(0.5 * (a.c + b.c), m, g);
+    }
+    if hi.0 - lo.0 > tol {
+        return Contact::face(lo.1, hi.1, m, g);
+    }
+    let at = 0.5 * (lo.1 + hi.1);
+    let [b0, b1] = tangent_dirs_of::<N>(b, at, tol);
+    let [a0, a1] = tangent_dirs_of::<N>(a, at, tol);
+    let cone = Cone::spanning(&[b0, b1, -a0, -a1], m);
+    Contact::in_cone(at, cone, g)
+}
+
+/// Slack of [`contact_supports`]'s shortcut: how far (diameters) the witness vertex must lie
+/// from the witness edge's ends beyond what the tolerance needs, and how far below the
+/// horizontal (in `m_y`) the separating axis must point. Far above rounding (1e-14 at
+/// coordinates of 100 diameters), far below any grain's side.
+pub(super) const SUPPORT_SLACK: f64 = 1e-6;
+
+/// True exactly when [`contact`] of A with B reports a contact that supports A
+/// ([`Contact::supports`]), mostly without building it.
+///
+/// Shortcut: the separating axis `m` (from B into A) points below the horizontal
+/// (`m_y < -SUPPORT_SLACK`), the separation is within the tolerance either way, and its
+/// witness is a vertex `w` of one polygon over the interior of the other's edge, clear of the
+/// edge's ends by `SUPPORT_SLACK + 4 tol / sin(exterior angle)` (both sides longer than
+/// 1000 tol). Then every other vertex within `tol` of the other polygon lies more than
+/// `tol` from `w` along the edge, so the contact is a face on that edge (normal `m`) or a
+/// point at `w` whose cone holds both directions along the edge (`w` is not within `tol` of
+/// its ends, and that edge is the nearest to `w`) and the directions into `w`'s polygon,
+/// which lie on one side of the edge: a half-plane, normal `m`. Either way the normal
+/// presses A from above and blocks no fall, so no support. Every other case builds the
+/// contact.
+pub fn contact_supports(a: &Shape, b: &Shape, tol: f64) -> bool {
+    let Some((sep, m, w)) = sat_up_to(a, b, tol) else {
+        return false;
+    };
+    if m.y < -SUPPORT_SLACK && sep >= -tol && clear_of_ends(a, b, tol, w) {
+        return false;
+    }
+    let g = gap_after_sat(a, b, sep, w);
+    g <= tol && by_sides!(common_sides(a, b), contact_at(a, b, tol, g, m)).supports()
+}
+
+/// True when the witness vertex `w` projects onto the witness edge `[e0, e1]` clear of both
+/// ends by `SUPPORT_SLACK + 4 tol / s`, `s` the smaller sine of the two polygons' exterior
+/// angles (a point on an edge that far from its ends is more than `3 tol` from every other
+/// edge), and both polygons' sides are longer than 1000 `tol`.
+pub(super) fn clear_of_ends(a: &Shape, b: &Shape, tol: f64, (e0, e1, w): Witness) -> bool {
+    let side2 = |s: &Shape| (s.v[1] - s.v[0]).norm_squared();
+    let sin_ext = |s: &Shape| cross(s.n[0], s.n[1]).abs();
+    let long = (1e3 * tol).powi(2);
+    if side2(a) <= long || side2(b) <= long {
+        return false;
+    }
+    let e = e1 - e0;
+    let l2 = e.norm_squared();
+    let end = (SUPPORT_SLACK + 4.0 * tol / sin_ext(a).min(sin_ext(b))) * l2.sqrt();
+    let t = (w - e0).dot(&e);
+    t > end && t < l2 - end
+}
+
+/// True exactly when [`contact`] reports a contact of A with B.
+pub fn touches(a: &Shape, b: &Shape, tol: f64) -> bool {
+    touching_gap(a, b, tol).is_some()
+}
+
+/// The contact of A with a boundary when within `tol` of it.
+pub fn contact_boundary(a: &Shape, bd: Boundary, tol: f64) -> Option<Contact> {
+    let (n, _) = bd.plane();
+    let t = perp(n);
+    let mut lo = (f64::INFINITY, Vec2::zeros());
+    let mut hi = (f64::NEG_INFINITY, Vec2::zeros());
+    let mut g = f64::INFINITY;
+    for &w in a.v {
+        let d = bd.distance(w);
+        g = g.min(d);
+        if d <= tol {
+            let s = t.dot(&w);
+            if s < lo.0 {
+                lo = (s, w);
+            }
+            if s > hi.0 {
+                hi = (s, w);
+            }
+        }
+    }
+    if g > tol {
+        return None;
+    }
+    if hi.0 - lo.0 > tol {
+        return Some(Contact::face(lo.1, hi.1, n, g));
+    }
+    Some(Contact::point(lo.1, n, g))
+}

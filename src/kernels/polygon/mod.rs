@@ -1,0 +1,409 @@
+//! Exact kernels for convex polygons (counter-clockwise vertices, world frame).
+//!
+//! Signs: `normal` points from B (the other body) into A (the grain the query is about); a gap
+//! is positive apart and negative overlapping. Edge k runs from vertex k to vertex k + 1, and
+//! its outward normal is the edge direction turned by -90 degrees.
+//!
+//! One operation per file: `sat.rs` the separating-axis test and the gap, `contact.rs` the
+//! contacts (pairs and boundaries) and the support shortcut, `cast.rs` the translations'
+//! times of impact, `rotate.rs` the rotations' and the release of a roll.
+
+/// Calls the kernel `$f` with the const argument `$n` when it is 3 to 6, else with 0 (the
+/// kernels' code with run-time lengths).
+macro_rules! by_sides {
+    ($n:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
+        match $n {
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            _ => $f::<0>($($arg),*),
+        }
+    };
+}
+
+mod cast;
+mod contact;
+mod rotate;
+mod sat;
+
+pub use cast::{cast, cast_boundary};
+pub use contact::{
+    contact, contact_boundary, contact_bounded, contact_supports, tangent_dirs, touches,
+};
+pub use rotate::{release_angle, release_angle_capped, rotate_toi, rotate_toi_boundary};
+pub use sat::{gap, gap_below, gap_dir, sat};
+
+use crate::geom::{Vec2, point_segment_distance};
+
+/// Relative tolerance on a segment's parameter when deciding that a crossing lies on it
+/// (inclusive: a hit at a segment's very end counts, which can only stop a move early).
+pub(super) const SEGMENT_EPS: f64 = 1e-12;
+/// Angle (radians) within which a rotational root is taken for the contact present now.
+pub(super) const ROOT_ANGLE_EPS: f64 = 1e-9;
+/// Slack (diameters) on the distance culls of the times of impact, far above rounding: a
+/// pair is skipped only when it is farther apart than its travel by more than this.
+pub(super) const CULL_SLACK: f64 = 1e-9;
+
+/// A polygon as the kernels see it: vertices, centre and circumradius (for culling).
+#[derive(Clone, Copy, Debug)]
+pub struct Shape<'a> {
+    /// World-frame vertices, counter-clockwise.
+    pub v: &'a [Vec2],
+    /// Unit outward normal of each edge (edge k from vertex k to vertex k + 1).
+    pub n: &'a [Vec2],
+    /// Centre.
+    pub c: Vec2,
+    /// Circumradius.
+    pub r: f64,
+    /// A lower bound on the distance from the centre to every edge's line: the inradius, less
+    /// at most a part in 1e12 of it (so that the separating-axis test's bounds, which take it
+    /// for the inradius, stay within their slack).
+    pub a: f64,
+}
+
+impl Shape<'_> {
+    #[inline]
+    fn n(&self) -> usize {
+        self.v.len()
+    }
+
+    /// Number of sides: `N` when it is not 0 (a caller that knows it when compiling), else
+    /// the slices' length.
+    #[inline(always)]
+    fn sides<const N: usize>(&self) -> usize {
+        if N > 0 { N } else { self.v.len() }
+    }
+
+    /// Edge k: start, end, outward unit normal.
+    #[inline]
+    fn edge(&self, k: usize) -> (Vec2, Vec2, Vec2) {
+        self.edge_of::<0>(k)
+    }
+
+    /// [`Shape::edge`] of a polygon of `N` sides (see [`Shape::sides`]).
+    #[inline(always)]
+    fn edge_of<const N: usize>(&self, k: usize) -> (Vec2, Vec2, Vec2) {
+        let a = self.v[k];
+        let b = self.v[if k + 1 == self.sides::<N>() { 0 } else { k + 1 }];
+        (a, b, self.n[k])
+    }
+
+    /// True when `p` lies within `tol` of the polygon of `N` sides (see [`Shape::sides`]):
+    /// inside, or outside with a distance of at most `tol` to its boundary.
+    ///
+    /// The largest edge separation `s` bounds the distance from below and decides most
+    /// points. For `0 < s <= tol`, when `p` projects onto that edge's segment the distance is
+    /// `s` (the edge's Voronoi region), and with `s` more than [`WITHIN_SLACK`] below `tol`
+    /// the answer is yes; otherwise the least distance to the edges decides. Either way the
+    /// answer is the rule's the kernels always followed (out when `s > tol`, else the least
+    /// distance decides), the rounding of both being far below the slack.
+    #[inline(always)]
+    fn within<const N: usize>(&self, p: Vec2, tol: f64) -> bool {
+        let (mut s, mut ks) = (f64::NEG_INFINITY, 0);
+        for k in 0..self.sides::<N>() {
+            let (a, _, n) = self.edge_of::<N>(k);
+            let v = n.dot(&(p - a));
+            if v > s {
+                (s, ks) = (v, k);
+            }
+        }
+        if s <= 0.0 {
+            return true;
+        }
+        if s > tol {
+            return false;
+        }
+        let (a, b, _) = self.edge_of::<N>(ks);
+        let ab = b - a;
+        let t = (p - a).dot(&ab);
+        if s < tol - WITHIN_SLACK && t >= 0.0 && t <= ab.norm_squared() {
+            return true;
+        }
+        (0..self.sides::<N>())
+            .map(|k| {
+                let (a, b, _) = self.edge_of::<N>(k);
+                point_segment_distance(p, a, b)
+            })
+            .fold(f64::INFINITY, f64::min)
+            <= tol
+    }
+}
+
+/// How far below the tolerance (diameters) an edge separation must lie for
+/// [`Shape::within`] to take it as the distance: far above the rounding of either (about
+/// 1e-14 at coordinates of 100 diameters).
+pub(super) const WITHIN_SLACK: f64 = 1e-12;
+
+/// The common number of sides of two polygons when it is one of the commonest (3 to 6), else
+/// 0: the const argument under which the kernels run for that pair.
+#[inline(always)]
+pub(super) fn common_sides(a: &Shape, b: &Shape) -> usize {
+    match (a.n(), b.n()) {
+        (n @ 3..=6, m) if n == m => n,
+        _ => 0,
+    }
+}
+
+/// True when `q` lies on the segment `[e0, e1]` up to [`SEGMENT_EPS`] of its length.
+#[inline]
+pub(super) fn on_segment(q: Vec2, e0: Vec2, e1: Vec2) -> bool {
+    let e = e1 - e0;
+    let s = (q - e0).dot(&e) / e.norm_squared();
+    (-SEGMENT_EPS..=1.0 + SEGMENT_EPS).contains(&s)
+}
+
+/// Highest y of the polygon `v` over the slab `x0 <= x <= x1`.
+pub fn top_in_slab(v: &[Vec2], x0: f64, x1: f64) -> Option<f64> {
+    let n = v.len();
+    let mut top: Option<f64> = None;
+    let mut take = |y: f64| top = Some(top.map_or(y, |t: f64| t.max(y)));
+    for k in 0..n {
+        let a = v[k];
+        let b = v[(k + 1) % n];
+        if (x0..=x1).contains(&a.x) {
+            take(a.y);
+        }
+        for x in [x0, x1] {
+            if (a.x - x) * (b.x - x) < 0.0 {
+                take(a.y + (b.y - a.y) * (x - a.x) / (b.x - a.x));
+            }
+        }
+    }
+    top
+}
+
+#[cfg(test)]
+mod tests {
+    use super::cast::*;
+    use super::contact::*;
+    use super::rotate::*;
+    use super::sat::*;
+    use super::*;
+    use crate::geom::Pose;
+    use crate::geom::{Sense, rotate, v2};
+    use crate::grain::{ContactPoints, Grain, Polygon, PolygonKind};
+    use rand::{RngExt, SeedableRng};
+
+    /// `within` answers as the largest edge separation and then the least distance to the
+    /// edges do (the answer the kernels always gave), for points inside, on and
+    /// near edges and vertices, and at the tolerance itself (where the shortcut must not
+    /// decide), with pentagons far from the origin (larger rounding).
+    #[test]
+    fn within_decides_as_the_least_distance() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let tol = 1e-9;
+        for n in [3u32, 5, 6, 12] {
+            let kind = PolygonKind::new(n).unwrap();
+            for case in 0..4000 {
+                let c = v2(rng.random_range(0.0..60.0), rng.random_range(0.0..60.0));
+                let p = Polygon::make(&kind, 0.5, Pose::new(c.x, c.y, rng.random_range(0.0..7.0)));
+                let sh = p.shape();
+                let k = rng.random_range(0..n as usize);
+                let (a, b, nk) = sh.edge(k);
+                // A point on edge k (or at its end), pushed out along its normal or along
+                // the outward bisector at the vertex.
+                let along = match case % 4 {
+                    0 => 0.0,
+                    1 => 1.0,
+                    _ => rng.random_range(0.0..1.0),
+                };
+                let on = a + (b - a) * along;
+                let out = if case % 8 < 2 {
+                    (a - c).normalize()
+                } else {
+                    nk
+                };
+                let off = match case % 5 {
+                    0 => tol,
+                    1 => tol * (1.0 + 1e-6),
+                    2 => tol * (1.0 - 1e-6),
+                    3 => -rng.random_range(0.0..0.1),
+                    _ => rng.random_range(0.0..2.0 * tol),
+                };
+                let q = on + out * off;
+                let least = (0..sh.n())
+                    .map(|j| {
+                        let (e0, e1, _) = sh.edge(j);
+                        point_segment_distance(q, e0, e1)
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                let max_sep = (0..sh.n())
+                    .map(|j| {
+                        let (e0, _, m) = sh.edge(j);
+                        m.dot(&(q - e0))
+                    })
+                    .fold(f64::NEG_INFINITY, f64::max);
+                // Past the tolerance by the largest separation, the point is out, whatever
+                // the rounding of the distances says.
+                let want = max_sep <= 0.0 || max_sep <= tol && least <= tol;
+                assert_eq!(
+                    sh.within::<0>(q, tol),
+                    want,
+                    "n {n}, case {case}, point {q:?}"
+                );
+                if n == 5 {
+                    assert_eq!(sh.within::<5>(q, tol), want, "n 5 specialised, case {case}");
+                }
+            }
+        }
+    }
+
+    /// The bounded separating-axis test gives the walk's result: the same separation, axis
+    /// and witness (also between two vertices at the same distance from an edge's line, as
+    /// parallel faces give), and an early stop above the same threshold. The kernels' code
+    /// for 3 to 6 sides gives that of run-time lengths, bit for bit.
+    #[test]
+    fn bounded_sat_equals_the_walk() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for n in 3..=BOUNDED_SAT_MAX as u32 {
+            let kind = PolygonKind::new(n).unwrap();
+            for case in 0..3000 {
+                let ra = rng.random_range(0.25..0.75);
+                let rb = rng.random_range(0.25..0.75);
+                let a = Polygon::make(&kind, ra, Pose::new(0.0, 0.0, rng.random_range(0.0..7.0)));
+                let ang: f64 = rng.random_range(0.0..7.0);
+                let dir = v2(ang.cos(), ang.sin());
+                let tb = match case % 3 {
+                    // Parallel faces: B turned so that one of its edges faces one of A's.
+                    0 => {
+                        a.pose().angle
+                            + std::f64::consts::PI * rng.random_range(0..2 * n) as f64 / n as f64
+                    }
+                    _ => rng.random_range(0.0..7.0),
+                };
+                let mut b = Polygon::make(&kind, rb, Pose::new(dir.x * 2.0, dir.y * 2.0, tb));
+                // Slide B onto A (touching, or a little apart or overlapping).
+                let (sa, sb) = (a.shape(), b.shape());
+                let g = gap(&sa, &sb);
+                let off = match case % 4 {
+                    0 => 0.0,
+                    1 => 1e-10,
+                    2 => -1e-3,
+                    _ => rng.random_range(-0.2..0.2),
+                };
+                let c = b.pose().centre() - dir * (g - off);
+                b = Polygon::make(&kind, rb, Pose::new(c.x, c.y, tb));
+                let (sa, sb) = (a.shape(), b.shape());
+                for (p, q) in [(&sa, &sb), (&sb, &sa)] {
+                    // The code of each number of sides gives the run-time-length code's
+                    // results, bit for bit: contacts (faces and points), directions along
+                    // the boundary, and times of impact.
+                    for tol in [1e-9, 0.05] {
+                        let generic =
+                            touching_gap(p, q, tol).map(|(g, m)| contact_at::<0>(p, q, tol, g, m));
+                        assert_eq!(contact(p, q, tol), generic, "n = {n}, case {case}");
+                        if let Some(c) = generic {
+                            let at = c.support_points().next().unwrap();
+                            assert_eq!(tangent_dirs(p, at, tol), tangent_dirs_of::<0>(p, at, tol));
+                        }
+                    }
+                    let towards = (q.c - p.c).normalize();
+                    let d = rotate(towards, rng.random_range(-0.5..0.5));
+                    assert_eq!(
+                        by_sides!(n as usize, cast_of(p, q, d, 0.3, 1e-9)),
+                        cast_of::<0>(p, q, d, 0.3, 1e-9),
+                        "n = {n}, case {case}"
+                    );
+                    let w = sat_walk(p, q, f64::INFINITY);
+                    let f = sat_features(p, q, f64::INFINITY);
+                    assert_eq!(f.0, w.0, "n = {n}, case {case}");
+                    assert_eq!(f.1, w.1, "n = {n}, case {case}");
+                    assert_eq!(f.2, w.2, "n = {n}, case {case}");
+                    for stop in [1e-9, 0.05] {
+                        let (ws, fs) = (sat_walk(p, q, stop).0, sat_features(p, q, stop).0);
+                        assert_eq!(ws > stop, fs > stop);
+                        if ws <= stop {
+                            assert_eq!(ws, fs);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The capped release angle is the exact one capped, bit for bit, for caps on both sides
+    /// of the release and within two margins of it, in both senses, about the points of
+    /// point contacts and the ends of face contacts of n = 3 to 12; and the shortcut is taken
+    /// when the release is clearly beyond the cap.
+    #[test]
+    fn capped_release_angle_is_the_release_capped() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let tol = 1e-9;
+        let (mut below, mut above, mut shortcuts) = (0, 0, 0);
+        for n in 3..=12u32 {
+            let kind = PolygonKind::new(n).unwrap();
+            for case in 0..1500 {
+                let ra = rng.random_range(0.25..0.75);
+                let rb = rng.random_range(0.25..0.75);
+                let a = Polygon::make(&kind, ra, Pose::new(0.0, 0.0, rng.random_range(0.0..7.0)));
+                let ang: f64 = rng.random_range(0.0..7.0);
+                let dir = v2(ang.cos(), ang.sin());
+                let tb = rng.random_range(0.0..7.0);
+                let b = Polygon::make(&kind, rb, Pose::new(dir.x * 2.0, dir.y * 2.0, tb));
+                // B moved straight towards A until they touch.
+                let t = b.cast(&a, -dir, 4.0, tol).expect("B meets A");
+                let c = b.pose().centre() - dir * t;
+                let b = Polygon::make(&kind, rb, Pose::new(c.x, c.y, tb));
+                let (sa, sb) = (a.shape(), b.shape());
+                let ct = contact(&sa, &sb, tol).expect("touching");
+                let pivot = match ct.points() {
+                    ContactPoints::Point { at, .. } => at,
+                    ContactPoints::Face { a, b } => {
+                        if case % 2 == 0 {
+                            a
+                        } else {
+                            b
+                        }
+                    }
+                };
+                let b_dirs = tangent_dirs(&sb, pivot, tol);
+                for sense in [Sense::Cw, Sense::Ccw] {
+                    let exact = release_angle(&sa, pivot, sense, b_dirs, ct.normal(), tol);
+                    let mut caps = vec![0.02, 1e-12, rng.random_range(0.0..3.5)];
+                    if exact.is_finite() {
+                        for k in [-2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0] {
+                            caps.push(exact + k * RELEASE_SHORTCUT_MARGIN);
+                            caps.push(exact * (1.0 + k * 1e-12));
+                        }
+                        caps.push(exact - 1e-6);
+                    }
+                    let a_dirs = tangent_dirs(&sa, pivot, tol);
+                    if exact.is_finite() && exact > 1e-3 && exact < 2.9 {
+                        // Taken when the release is clearly beyond the cap.
+                        let short = 0.999 * exact - 1e-6;
+                        assert!(releases_beyond(a_dirs, sense, ct.normal(), short));
+                        shortcuts += 1;
+                    }
+                    for cap in caps {
+                        let capped = release_angle_capped(
+                            &sa,
+                            pivot,
+                            sense,
+                            || b_dirs,
+                            ct.normal(),
+                            tol,
+                            cap,
+                        );
+                        assert_eq!(
+                            capped.to_bits(),
+                            exact.min(cap).to_bits(),
+                            "n = {n}, case {case}, {sense:?}: release {exact}, cap {cap}"
+                        );
+                        if exact < cap {
+                            below += 1;
+                        } else {
+                            above += 1;
+                        }
+                    }
+                }
+            }
+        }
+        // Both sides of the cap were met often.
+        assert!(
+            below > 10_000 && above > 10_000,
+            "{below} below, {above} above"
+        );
+        assert!(shortcuts > 1_000, "{shortcuts} shortcuts");
+    }
+}

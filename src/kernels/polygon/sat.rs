@@ -1,0 +1,264 @@
+//! The separating-axis test of two convex polygons and the exact gap built on it.
+
+use super::{CULL_SLACK, Shape};
+use crate::geom::{Vec2, closest_on_segment, point_segment_distance, v2};
+
+/// Separating-axis test over both polygons' edge normals: the largest separation and its axis
+/// (unit, from B into A). The separation is the exact gap when the polygons overlap or when
+/// their closest features are a vertex and an edge.
+pub fn sat(a: &Shape, b: &Shape) -> (f64, Vec2) {
+    let (s, m, _) = sat_features(a, b, f64::INFINITY);
+    (s, m)
+}
+
+/// The witness of a separating-axis result: the edge (start, end) whose normal gives the
+/// separation, and the vertex of the other polygon nearest that edge's line.
+pub(super) type Witness = (Vec2, Vec2, Vec2);
+
+/// [`sat`] with its witness; returns early, with some separation above `stop` (or a lower
+/// bound on the largest one, from the centres and radii, when that is above `stop`), once
+/// one is found.
+pub(super) fn sat_features(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
+    // The commonest orders get code for their own number of sides, as `by_sides!` gives the
+    // other kernels; matched here on both orders at once, which the separating-axis test's
+    // many calls make worth it (measured in `docs/speed.md`).
+    match (a.n(), b.n()) {
+        (3, 3) => sat_bounded::<3>(a, b, stop),
+        (4, 4) => sat_bounded::<4>(a, b, stop),
+        (5, 5) => sat_bounded::<5>(a, b, stop),
+        (6, 6) => sat_bounded::<6>(a, b, stop),
+        (na, nb) if na <= BOUNDED_SAT_MAX && nb <= BOUNDED_SAT_MAX => sat_bounded::<0>(a, b, stop),
+        _ => sat_walk(a, b, stop),
+    }
+}
+
+/// Largest number of sides for which [`sat_bounded`] keeps its bounds on the stack.
+pub(super) const BOUNDED_SAT_MAX: usize = 16;
+
+/// [`sat_features`] by bounds: along the normal `n` of an edge of P, whose line lies the
+/// inradius `a_P` from P's centre, the separation of Q is `n . (c_Q - c_P) - a_P` less Q's
+/// extent towards P, which lies between Q's inradius and its circumradius (with `a` a hair
+/// below the inradius, the upper bound stays one and the lower bound is off by far less than
+/// [`CULL_SLACK`]). The largest lower bound is a floor for the result; only
+/// the edges whose upper bound reaches it are evaluated, in the order and with the tie rule
+/// of [`sat_walk`], so the result is the same. `N` > 0: both polygons have `N` sides (the
+/// same operations, with the loops' lengths known when compiling); 0: any numbers up to
+/// [`BOUNDED_SAT_MAX`].
+#[inline(always)]
+pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
+    let mut ub = [0.0f64; 2 * BOUNDED_SAT_MAX];
+    let mut floor = f64::NEG_INFINITY;
+    for (pass, (p, q)) in [(b, a), (a, b)].into_iter().enumerate() {
+        let ub = &mut ub[pass * BOUNDED_SAT_MAX..];
+        let np = p.sides::<N>();
+        let d = q.c - p.c;
+        let aa = p.a + q.a;
+        // The largest bound, in two interleaved maxima (half the chain of dependent
+        // operations); less the extent's spread once, as rounding is monotone.
+        let (mut even, mut odd) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+        for (k, (n, u)) in p.n[..np].iter().zip(ub.iter_mut()).enumerate() {
+            *u = n.dot(&d) - aa;
+            if k % 2 == 0 {
+                even = even.max(*u);
+            } else {
+                odd = odd.max(*u);
+            }
+        }
+        floor = floor.max(even.max(odd) - (q.r - q.a));
+    }
+    let floor = floor - CULL_SLACK;
+    // A lower bound already above `stop`: some separation above it.
+    if floor > stop {
+        let z = Vec2::zeros();
+        return (floor, v2(0.0, 1.0), (z, z, z));
+    }
+    // The best separation so far, and where: pass (0: edges of B), edge, vertex of the other.
+    let mut best = (f64::NEG_INFINITY, usize::MAX, 0, 0);
+    let pairs = [(b, a), (a, b)];
+    let result = |(s, pass, k, j): (f64, usize, usize, usize)| {
+        if pass == usize::MAX {
+            let z = Vec2::zeros();
+            return (s, v2(0.0, 1.0), (z, z, z));
+        }
+        let (p, q) = pairs[pass];
+        let sign = if pass == 0 { 1.0 } else { -1.0 };
+        let (e0, e1, n) = p.edge(k);
+        (s, n * sign, (e0, e1, q.v[j]))
+    };
+    for (pass, (p, q)) in pairs.into_iter().enumerate() {
+        let (np, m) = (p.sides::<N>(), q.sides::<N>());
+        let ub = &ub[pass * BOUNDED_SAT_MAX..pass * BOUNDED_SAT_MAX + np];
+        let (pn, pv, qv) = (&p.n[..np], &p.v[..np], &q.v[..m]);
+        for (k, &u) in ub.iter().enumerate() {
+            if u < floor || u + CULL_SLACK <= best.0 {
+                continue;
+            }
+            let n = pn[k];
+            let pk = pv[k];
+            let val = |x: usize| n.dot(&(qv[x] - pk));
+            // The nearest vertex of Q, with the walk's choice between two at the same
+            // distance: the first by index for edge 0 (where the walk starts), else the
+            // first met going counter-clockwise (the last vertex before vertex 0).
+            let mut j = 0;
+            let mut s = val(0);
+            for x in 1..m {
+                let v = val(x);
+                if if k == 0 {
+                    v.total_cmp(&s).is_lt()
+                } else {
+                    v < s
+                } {
+                    s = v;
+                    j = x;
+                }
+            }
+            let last = m - 1;
+            if k > 0 && j == 0 && val(last) == s {
+                j = last;
+            }
+            if s > best.0 {
+                best = (s, pass, k, j);
+                if s > stop {
+                    return result(best);
+                }
+            }
+        }
+    }
+    result(best)
+}
+
+/// [`sat_features`] by walking: one walk around Q serves every edge of P.
+pub(super) fn sat_walk(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
+    let z = Vec2::zeros();
+    let mut best = (f64::NEG_INFINITY, v2(0.0, 1.0), (z, z, z));
+    for (p, q, sign) in [(b, a, 1.0), (a, b, -1.0)] {
+        // Edge normals of P turn counter-clockwise with k, so the vertex of Q that minimises
+        // n_k . w moves counter-clockwise too: one walk around Q serves every edge.
+        let m = q.n();
+        let val = |k: usize, j: usize| p.n[k].dot(&(q.v[j] - p.v[k]));
+        let mut j = (0..m)
+            .min_by(|&x, &y| val(0, x).total_cmp(&val(0, y)))
+            .unwrap_or(0);
+        for k in 0..p.n() {
+            let mut steps = 0;
+            while steps < m {
+                let next = if j + 1 == m { 0 } else { j + 1 };
+                if val(k, next) < val(k, j) {
+                    j = next;
+                    steps += 1;
+                } else {
+                    break;
+                }
+            }
+            let s = val(k, j);
+            if s > best.0 {
+                let (e0, e1, _) = p.edge(k);
+                best = (s, p.n[k] * sign, (e0, e1, q.v[j]));
+                if s > stop {
+                    return best;
+                }
+            }
+        }
+    }
+    best
+}
+
+/// Exact signed gap between two convex polygons.
+pub fn gap(a: &Shape, b: &Shape) -> f64 {
+    let (sep, _, w) = sat_features(a, b, f64::INFINITY);
+    gap_after_sat(a, b, sep, w)
+}
+
+/// [`gap`] when it is below `limit` (the same value), else `None`.
+pub fn gap_below(a: &Shape, b: &Shape, limit: f64) -> Option<f64> {
+    gap_up_to(a, b, limit)
+        .map(|(g, _)| g)
+        .filter(|&g| g < limit)
+}
+
+/// The gap of two polygons that do not overlap, and the unit direction from B's closest
+/// point to A's: the rate at which the gap grows as A translates along a unit vector `v` is
+/// `u . v`. When they overlap, the (negative) separation and its axis.
+pub fn gap_dir(a: &Shape, b: &Shape) -> (f64, Vec2) {
+    let (sep, m, (e0, e1, w)) = sat_features(a, b, f64::INFINITY);
+    if sep <= 0.0 {
+        return (sep, m);
+    }
+    let e = e1 - e0;
+    let t = (w - e0).dot(&e);
+    if t >= 0.0 && t <= e.norm_squared() {
+        return (sep, m);
+    }
+    // The closest pair is a vertex and a point of an edge of the other polygon.
+    let mut best = (f64::INFINITY, m);
+    for (p, q, sign) in [(a, b, 1.0), (b, a, -1.0)] {
+        for &w in p.v {
+            if (w - q.c).norm() - q.r > best.0 {
+                continue;
+            }
+            for k in 0..q.n() {
+                let (e0, e1, _) = q.edge(k);
+                let c = closest_on_segment(w, e0, e1);
+                let d = (w - c).norm();
+                if d < best.0 {
+                    // Touching (d = 0): no direction; the separating axis stands in.
+                    let u = if d > 0.0 { (w - c) * (sign / d) } else { m };
+                    best = (d, u);
+                }
+            }
+        }
+    }
+    best
+}
+
+/// The gap from a complete separating-axis result `(sep, witness)` of A and B.
+pub(super) fn gap_after_sat(a: &Shape, b: &Shape, sep: f64, (e0, e1, w): Witness) -> f64 {
+    if sep <= 0.0 {
+        return sep;
+    }
+    // The witness vertex projects inside the witness edge: the separation is attained by
+    // that vertex-edge pair, and no pair of points is closer than the separation.
+    let e = e1 - e0;
+    let t = (w - e0).dot(&e);
+    if t >= 0.0 && t <= e.norm_squared() {
+        return sep;
+    }
+    // Apart: the distance is attained between a vertex and an edge (or two vertices).
+    let mut d = f64::INFINITY;
+    for (p, q) in [(a, b), (b, a)] {
+        for &w in p.v {
+            if (w - q.c).norm() - q.r > d {
+                continue;
+            }
+            for k in 0..q.n() {
+                let (e0, e1, _) = q.edge(k);
+                d = d.min(point_segment_distance(w, e0, e1));
+            }
+        }
+    }
+    d
+}
+
+/// The gap of A to B and the separating axis when the gap is at most `tol`: the test that
+/// decides whether [`contact`] reports a contact.
+pub(super) fn touching_gap(a: &Shape, b: &Shape, tol: f64) -> Option<(f64, Vec2)> {
+    gap_up_to(a, b, tol)
+}
+
+/// The exact gap of A and B and their separating axis when the gap is at most `limit`; the
+/// circumcircles and the separating axes rule out the pairs farther apart first.
+pub(super) fn gap_up_to(a: &Shape, b: &Shape, limit: f64) -> Option<(f64, Vec2)> {
+    let (sep, m, w) = sat_up_to(a, b, limit)?;
+    let g = gap_after_sat(a, b, sep, w);
+    (g <= limit).then_some((g, m))
+}
+
+/// The complete separating-axis result of A and B (separation, axis, witness) unless their
+/// circumcircles or that test put them farther apart than `limit`.
+pub(super) fn sat_up_to(a: &Shape, b: &Shape, limit: f64) -> Option<(f64, Vec2, Witness)> {
+    if (a.c - b.c).norm() > a.r + b.r + limit {
+        return None;
+    }
+    let (sep, m, w) = sat_features(a, b, limit);
+    (sep <= limit).then_some((sep, m, w))
+}
