@@ -1,80 +1,15 @@
 //! The fast PMDM: the reference sweep, with free fall computed lazily.
 //!
-//! In the plain PMDM every mobile grain is visited every sweep, but most visits are grains
-//! falling freely together: a free grain whose every neighbour also falls a full `delta`
-//! keeps its surroundings, translated. This engine keeps such grains in a rigid
-//! free-falling *group* that is not visited at all:
-//!
-//! - At the end of a sweep, the grains that have just fallen a full `delta` join the group,
-//!   provided their gap to every grain outside it (and to the floor) is at least
-//!   [`Margins::keep`]. Touching grains join together or not at all. A grain refused is
-//!   not considered again before the next sweep that is a multiple of 8, after a second
-//!   refusal in a row of 16, and so on up to 1024 (`MAX_BACKOFF`): near the landing front
-//!   it would be refused again, and joining later changes no result, only the cost
-//!   (multiples, so that touching grains come up together). A member leaving the group
-//!   counts as refused four times (64 sweeps): it has just come within the margin of
-//!   something outside.
-//!   Before the first sweep every mobile grain is a candidate: a grain that clear of
-//!   everything would fall a full `delta` in it, so it joins at once and is never tested
-//!   (at the steady state of 1000 pentagons at A = 1.5, the first sweep's tests fall from
-//!   954 to 136).
-//! - A group member's pose is only computed when it is checked: its centre is lowered by
-//!   `delta` once per sweep, by the same floating-point operation as the reference.
-//! - No point of a grain outside the group moves more than `reach delta` per sweep
-//!   ([`Grain::roll_reach`]: 2 for disks, 2.24 for pentagons, 3 for triangles, reached by a
-//!   roll about a pivot on the grain's own face) and the group falls `delta`, so a member
-//!   and a moving grain approach by at most `(1 + reach) delta` per sweep. From a resting
-//!   grain or the floor, a member's gap shrinks at most at the rate `delta u_y` its
-//!   direction `u` gives (the gap is convex along the fall), so a member falling beside a
-//!   resting grain keeps its clearance; from a moving grain, at most at that rate plus
-//!   `reach delta`, unless that grain fell a full `delta` at its last visit: it is taken to
-//!   fall with the member (their gap stays) until it does anything else, which reschedules
-//!   the members near it. A check keeps the tangent lines it computed (a `Line` per grain)
-//!   and the next checks take a line instead of a new exact gap while it still holds (the
-//!   other grain at rest and unmoved, or falling in the same streak, or moving: its line
-//!   already counts its approach) and it neither makes the member leave nor shortens its
-//!   sleep (1900 of 8100 exact gaps per steady pentagon tap at A = 1.5). It is checked again
-//!   when the first of these could have brought a gap below [`Margins::keep`]; anything
-//!   beyond its search radius counts as approaching at
-//!   `(1 + reach) delta`, and is at least the member's height above a *ceiling* over
-//!   everything outside the group away. The ceiling rises by `reach delta` per sweep (no
-//!   point outside the group rises faster), comes down every 8 sweeps to 1 diameter above
-//!   the highest grain outside the group, and a member leaving above it raises it and
-//!   reschedules every member: members high above the landing front sleep long. When a member
-//!   leaves, a resting grain starts moving or a moving one stops falling a full `delta`, the
-//!   members near it are rescheduled by their distance to it.
-//! - A member whose clearance has dropped below [`Margins::keep`] leaves the group at the
-//!   start of a sweep and is visited by the reference rules from then on. Below that margin
-//!   nothing in the group can meet any move a visited grain makes in one sweep, so hiding
-//!   the group from the neighbour grid changes no test.
-//! - Resting grains are re-tested only when a grain that touched them moves or a move makes
-//!   a new contact (for a stable grain: a supporting one); their test depends on their
-//!   contacts alone.
-//! - A visited grain that, like every grain its test could involve, has fallen a full
-//!   `delta` at every visit since its last test falls `delta` without a test: its
-//!   surroundings are those of that test, translated (the group's margins are too wide for
-//!   the closely packed layers of a gentle tap, A near 1). Grains whose circumcircles are
-//!   farther than `delta + tol` from it do not count: they can neither touch it nor meet
-//!   its fall, so its test's result is that of the grains that do. Nor do grains (at rest
-//!   or not, unless resting on it) whose gap to it less `delta u_y` exceeds the tolerance
-//!   ([`Grain::gap_dir`]: the gap stays above its tangent line along the fall): one gap
-//!   query instead of a test, and its line serves the following sweeps while the other
-//!   grain stays put and this one keeps falling. Most grains refused by the group fall
-//!   freely past resting ones, and are spared their tests this way.
-//!   A resting grain that rests on it (a stable grain whose side it slides down, about
-//!   500 tests per steady pentagon tap at A = 1.5) does not count either when the test's
-//!   own part for the pair ([`Bed::fall_clear`]) finds no constraining contact and no
-//!   impact; that grain is then told of the move, as after a test.
-//!   A member falls `delta` at every sweep, so its streak goes on through the group and a
-//!   grain leaving it is in lockstep with the members that leave with it (without this,
-//!   about 950 of the 5800 tests of a steady pentagon tap at A = 1.5, each a full fall).
-//!   Grains joining before the first sweep, never tested, count as tested at one clock
-//!   reading before the first visit: their test in the first sweep would be a full fall.
-//!
-//! Visited grains are visited in the reference's order (centre height at the sweep's start,
-//! then id), and each visit calls the same [`Bed::step`]. The result equals the reference
-//! sweep's; a grain whose supporter has the higher centre (visited later in the reference)
-//! is never part of the group, because its own fall is not a full `delta`.
+//! Grains falling freely together move as one rigid *group* that is not visited: a member's
+//! pose is computed only when it is checked (lowered by `delta` per sweep by the reference's
+//! own floating-point operation), and it leaves the group, to be visited by the reference
+//! rules, once its clearance to anything outside falls below [`Margins::keep`], farther than
+//! anything outside can approach it in one sweep. Resting grains are re-tested only when
+//! something that touched them moves; a grain whose surroundings have all fallen a full
+//! `delta` since its last test falls without one. Visited grains are visited in the
+//! reference's order and each visit calls the same [`Bed::step`], so the result equals the
+//! reference sweep's (the tests compare poses, supports and observables on every seeded bed
+//! tried). The argument, step by step, is in `docs/engine.md`.
 
 use crate::bed::{Bed, Step};
 use crate::error::{Error, Result};
@@ -93,7 +28,7 @@ use std::collections::BinaryHeap;
 pub struct Margins {
     /// A member whose gap to anything outside the group falls below this leaves it:
     /// `approach + 2 tol` (what is farther cannot meet a member's fall or a visited grain's
-    /// move in one sweep), plus [`GAP_SLACK`]. A grain joins with at least this gap too (measured
+    /// move in one sweep), plus a slack of 1e-9 (`GAP_SLACK`). A grain joins with at least this gap too (measured
     /// when the sweep is over, so it holds at the next sweep's start).
     pub keep: f64,
     /// Radius of the clearance searches: `keep + 1/2`. A member that is not above the
@@ -314,7 +249,7 @@ impl Group {
 
     /// Writes into `out` every member whose circumcircle comes within
     /// `m.search + m.approach + 2 delta` of that of grain `i` (not a member) at frame
-    /// position `(x, fy)`, with that circle distance (less [`GAP_SLACK`]). Members farther away are
+    /// position `(x, fy)`, with that circle distance (less `GAP_SLACK`). Members farther away are
     /// checked before anything moving could reach them; the `approach + 2 delta` cover the
     /// callers' uncertainty about positions mid-sweep.
     fn near<G: Grain>(
