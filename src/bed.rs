@@ -94,11 +94,19 @@ pub struct Bed<G: Grain> {
     width: f64,
     tol: f64,
     grid: Grid,
-    contacts_buf: Vec<(Owner, Contact)>,
-    near_buf: Vec<usize>,
     clock: u64,
     /// Per grain, the clock of its last change of pose.
     moved_at: Vec<u64>,
+    cache: QueryCache,
+}
+
+/// What the bed's queries remember between calls, to answer the next ones faster: scratch
+/// buffers, the last contacts of each grain, and lower bounds on one grain's gaps. None of
+/// it is state of the physics: a bed answers the same with it emptied (except in time).
+#[derive(Clone, Debug, Default)]
+struct QueryCache {
+    contacts_buf: Vec<(Owner, Contact)>,
+    near_buf: Vec<usize>,
     /// Per grain, the clock when [`Bed::contacts`] last ran for it (0: never), and what it
     /// found: a pair neither of whose grains moved since has the same contact, or none.
     contacts_at: Vec<u64>,
@@ -127,16 +135,13 @@ impl<G: Grain> Bed<G> {
             width,
             tol,
             grid: Grid::new(width, 2.0 * max_radius + 2.0 * tol),
-            contacts_buf: Vec::new(),
-            near_buf: Vec::new(),
             clock: 0,
             moved_at: Vec::new(),
-            contacts_at: Vec::new(),
-            last_contacts: Vec::new(),
-            apart: Vec::new(),
-            apart_ids: Vec::new(),
-            apart_of: usize::MAX,
-            apart_before: usize::MAX,
+            cache: QueryCache {
+                apart_of: usize::MAX,
+                apart_before: usize::MAX,
+                ..QueryCache::default()
+            },
         }
     }
 
@@ -151,9 +156,9 @@ impl<G: Grain> Bed<G> {
         self.supports.push(Supports::new());
         self.clock += 1;
         self.moved_at.push(self.clock);
-        self.contacts_at.push(0);
-        self.last_contacts.push(Vec::new());
-        self.apart.push(f64::NEG_INFINITY);
+        self.cache.contacts_at.push(0);
+        self.cache.last_contacts.push(Vec::new());
+        self.cache.apart.push(f64::NEG_INFINITY);
         id
     }
 
@@ -166,7 +171,7 @@ impl<G: Grain> Bed<G> {
     pub fn set_width(&mut self, w: f64) {
         self.width = w;
         // Wall contacts change with it.
-        self.contacts_at.fill(0);
+        self.cache.contacts_at.fill(0);
     }
 
     /// Contact tolerance (diameters).
@@ -244,8 +249,12 @@ impl<G: Grain> Bed<G> {
         self.clock += 1;
         self.moved_at[i] = self.clock;
         // Any move may close a gap bounded before it.
-        self.apart_before = if self.apart_of == i { i } else { usize::MAX };
-        self.apart_of = usize::MAX;
+        self.cache.apart_before = if self.cache.apart_of == i {
+            i
+        } else {
+            usize::MAX
+        };
+        self.cache.apart_of = usize::MAX;
     }
 
     /// Writes into `out`, nearest first, every grain `j` in the grid whose circumcircle
@@ -294,8 +303,8 @@ impl<G: Grain> Bed<G> {
     /// the grains its contact query did not find apart). The gap now is at least this less
     /// the farthest any point of grain `i` travelled in that move.
     pub fn gap_before_move(&self, i: usize, j: usize) -> f64 {
-        if self.apart_before == i {
-            self.apart[j]
+        if self.cache.apart_before == i {
+            self.cache.apart[j]
         } else {
             f64::NEG_INFINITY
         }
@@ -335,7 +344,7 @@ impl<G: Grain> Bed<G> {
     /// In the grid's canonical order (cells row by row, ids ascending within a cell), so that
     /// results never depend on history (a bed restored from a snapshot behaves the same).
     fn near(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, skip: usize) -> Vec<usize> {
-        let mut out = std::mem::take(&mut self.near_buf);
+        let mut out = std::mem::take(&mut self.cache.near_buf);
         out.clear();
         self.grid.for_each_in(x0, y0, x1, y1, |j| {
             if j != skip {
@@ -354,20 +363,20 @@ impl<G: Grain> Bed<G> {
 
     /// Every contact of grain `i` (grains and boundaries within the tolerance).
     pub fn contacts(&mut self, i: usize) -> Vec<(Owner, Contact)> {
-        let mut out = std::mem::take(&mut self.contacts_buf);
+        let mut out = std::mem::take(&mut self.cache.contacts_buf);
         out.clear();
         let near = self.neighbours(i);
-        for j in self.apart_ids.drain(..) {
-            self.apart[j as usize] = f64::NEG_INFINITY;
+        for j in self.cache.apart_ids.drain(..) {
+            self.cache.apart[j as usize] = f64::NEG_INFINITY;
         }
-        self.apart_of = i;
-        self.apart_before = usize::MAX;
+        self.cache.apart_of = i;
+        self.cache.apart_before = usize::MAX;
         let g = &self.grains[i];
         // Contacts are functions of the two poses: while grain i has not moved since the
         // last call, a neighbour that has not moved either has the contact found then.
-        let then = self.contacts_at[i];
+        let then = self.cache.contacts_at[i];
         let still = then != 0 && self.moved_at[i] <= then;
-        let last = &self.last_contacts[i];
+        let last = &self.cache.last_contacts[i];
         for &j in &near {
             if still && self.moved_at[j] <= then {
                 if let Some(c) = last.iter().find(|(o, _)| *o == Owner::Grain(j)) {
@@ -378,12 +387,12 @@ impl<G: Grain> Bed<G> {
             match g.contact_bounded(&self.grains[j], self.tol) {
                 (Some(c), _) => out.push((Owner::Grain(j), c)),
                 (None, lb) => {
-                    self.apart[j] = lb;
-                    self.apart_ids.push(j as u32);
+                    self.cache.apart[j] = lb;
+                    self.cache.apart_ids.push(j as u32);
                 }
             }
         }
-        self.near_buf = near;
+        self.cache.near_buf = near;
         if still {
             out.extend(last.iter().filter(|(o, _)| !matches!(o, Owner::Grain(_))));
         } else {
@@ -399,8 +408,8 @@ impl<G: Grain> Bed<G> {
                 }
             }
         }
-        self.contacts_at[i] = self.clock;
-        let keep = &mut self.last_contacts[i];
+        self.cache.contacts_at[i] = self.clock;
+        let keep = &mut self.cache.last_contacts[i];
         keep.clear();
         keep.extend_from_slice(&out);
         out
@@ -409,10 +418,13 @@ impl<G: Grain> Bed<G> {
     /// The grains among the contacts the last [`Bed::step`] found; with
     /// `supporting`, only those whose contacts give support points ([`Contact::supports`]).
     pub fn last_contact_grains(&self, supporting: bool) -> impl Iterator<Item = u32> + '_ {
-        self.contacts_buf.iter().filter_map(move |(o, ct)| match o {
-            Owner::Grain(j) if !supporting || ct.supports() => Some(*j as u32),
-            _ => None,
-        })
+        self.cache
+            .contacts_buf
+            .iter()
+            .filter_map(move |(o, ct)| match o {
+                Owner::Grain(j) if !supporting || ct.supports() => Some(*j as u32),
+                _ => None,
+            })
     }
 
     /// True when grain `j` takes no part in a fall of grain `i` by `limit`: [`Bed::step`]'s
@@ -435,7 +447,7 @@ impl<G: Grain> Bed<G> {
             .iter()
             .filter(|(o, _)| matches!(o, Owner::Grain(_)))
             .count();
-        self.contacts_buf = cs;
+        self.cache.contacts_buf = cs;
         n
     }
 
@@ -447,7 +459,7 @@ impl<G: Grain> Bed<G> {
         for &j in &near {
             m = m.min(g.gap(&self.grains[j]));
         }
-        self.near_buf = near;
+        self.cache.near_buf = near;
         for b in [
             Boundary::Floor,
             Boundary::LeftWall,
@@ -466,7 +478,7 @@ impl<G: Grain> Bed<G> {
             .iter()
             .filter_map(|&j| Some((j, g.gap_below(&self.grains[j], -self.tol)?)))
             .collect();
-        self.near_buf = near;
+        self.cache.near_buf = near;
         out
     }
 
@@ -483,7 +495,7 @@ impl<G: Grain> Bed<G> {
         debug_assert!(!self.fixed[i]);
         let contacts = self.contacts(i);
         let out = self.step_with(i, &contacts, limit);
-        self.contacts_buf = contacts;
+        self.cache.contacts_buf = contacts;
         out
     }
 
@@ -568,7 +580,7 @@ impl<G: Grain> Bed<G> {
             i,
         );
         let g = &self.grains[i];
-        let apart = self.apart_of == i;
+        let apart = self.cache.apart_of == i;
         // The floor, unless out of the fall's reach.
         let floor_gap = Boundary::Floor.distance(g.pose().centre()) - g.radius();
         let mut best = if floor_gap > max + self.tol + GAP_SLACK {
@@ -579,7 +591,7 @@ impl<G: Grain> Bed<G> {
         for &j in &near {
             let cap = best.unwrap_or(max);
             // A grain farther than the cast's length cannot be met.
-            if apart && self.apart[j] > cap + self.tol + GAP_SLACK {
+            if apart && self.cache.apart[j] > cap + self.tol + GAP_SLACK {
                 continue;
             }
             if let Some(t) = g.cast(&self.grains[j], down, cap, self.tol)
@@ -588,7 +600,7 @@ impl<G: Grain> Bed<G> {
                 best = Some(t);
             }
         }
-        self.near_buf = near;
+        self.cache.near_buf = near;
         let t = match (best, limit) {
             (Some(t), _) => stop_short(t, STOP_SHORT * self.tol),
             (None, Some(d)) => d,
@@ -681,11 +693,11 @@ impl<G: Grain> Bed<G> {
                 best = Some(t);
             }
         }
-        let apart = self.apart_of == i;
+        let apart = self.cache.apart_of == i;
         for &j in &near {
             let cap = best.unwrap_or(max);
             // No point turns farther than the cap times the lever.
-            if apart && self.apart[j] > cap * lever + self.tol + GAP_SLACK {
+            if apart && self.cache.apart[j] > cap * lever + self.tol + GAP_SLACK {
                 continue;
             }
             if let Some(t) = g.rotate_toi(p, sense, &self.grains[j], cap, self.tol)
@@ -694,7 +706,7 @@ impl<G: Grain> Bed<G> {
                 best = Some(t);
             }
         }
-        self.near_buf = near;
+        self.cache.near_buf = near;
         let theta = match best {
             Some(t) => stop_short(t, STOP_SHORT * self.tol / lever),
             None => max,
@@ -747,7 +759,7 @@ impl<G: Grain> Bed<G> {
                 out.push((j as u32, p));
             }
         }
-        self.near_buf = near;
+        self.cache.near_buf = near;
     }
 
     /// True when a fall of grain `i` by `limit` cannot reach the floor and `pred` holds for
