@@ -309,8 +309,12 @@ fn runs_of_different_sizes_are_not_pooled_as_seeds() {
     let d = tempfile::tempdir().unwrap();
     let tap = |grains: &str, seed: &str, name: &str| {
         let out = d.path().join(name);
+        // Checkpoints do not change results: seeds that differ in them still pool.
+        let every = if seed == "2" { "1" } else { "0" };
         archtap_ok(&[
             "tap",
+            "--checkpoint-every",
+            every,
             "--shape",
             "disk",
             "--grains",

@@ -123,8 +123,13 @@ pub fn check_pools(runs: &[Finished]) -> Result<()> {
     let mut first: BTreeMap<PoolKey, (&Finished, serde_json::Value)> = BTreeMap::new();
     for r in runs.iter().filter(|r| r.summary.protocol == "constant") {
         let key = pool_key(r);
+        // What does not change a run's results is not compared: the seed (that is the
+        // pooling), checkpoints, snapshots, and the engine (both give the same results).
         let mut spec = r.spec.clone();
         spec.deposit.seed = 0;
+        spec.checkpoint_every = 0;
+        spec.snapshot_at.clear();
+        spec.engine = crate::engine::tap::Engine::Fast;
         let v = serde_json::to_value(&spec).expect("specs serialise");
         match first.get(&key) {
             None => {
