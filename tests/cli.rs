@@ -738,3 +738,16 @@ print("ok", len(a))
     );
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("ok 200"));
 }
+
+#[test]
+fn figures_help_lists_every_preset() {
+    let help = archtap_ok(&["figures", "--help"]);
+    for (name, _) in archtap::campaign::PRESETS {
+        assert!(
+            help.contains(name),
+            "figures --help does not name preset '{name}'"
+        );
+        // And each preset runs as named (its campaign parses).
+        assert!(archtap::campaign::Campaign::preset(name).is_ok(), "{name}");
+    }
+}
