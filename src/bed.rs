@@ -105,6 +105,9 @@ pub struct Bed<G: Grain> {
 /// it is state of the physics: a bed answers the same with it emptied (except in time).
 #[derive(Clone, Debug, Default)]
 struct QueryCache {
+    /// Whether the memos below may answer (off: every query computes afresh, for the
+    /// reference engine's independent check; the scratch buffers stay).
+    memo: bool,
     contacts_buf: Vec<(Owner, Contact)>,
     near_buf: Vec<usize>,
     /// Per grain, the clock when [`Bed::contacts`] last ran for it (0: never), and what it
@@ -138,6 +141,7 @@ impl<G: Grain> Bed<G> {
             clock: 0,
             moved_at: Vec::new(),
             cache: QueryCache {
+                memo: true,
                 apart_of: usize::MAX,
                 apart_before: usize::MAX,
                 ..QueryCache::default()
@@ -172,6 +176,20 @@ impl<G: Grain> Bed<G> {
         self.width = w;
         // Wall contacts change with it.
         self.cache.contacts_at.fill(0);
+    }
+
+    /// Turns the query memos on (the default) or off. Off, every contact query and every
+    /// move's time of impact is computed afresh from the poses, as the model states it: the
+    /// reference engine runs so, so that comparing it with the fast engine also checks that
+    /// the memos change nothing. The answers are the same either way (memos are exact).
+    pub fn set_memo(&mut self, on: bool) {
+        self.cache.memo = on;
+        self.cache.contacts_at.fill(0);
+        for j in self.cache.apart_ids.drain(..) {
+            self.cache.apart[j as usize] = f64::NEG_INFINITY;
+        }
+        self.cache.apart_of = usize::MAX;
+        self.cache.apart_before = usize::MAX;
     }
 
     /// Contact tolerance (diameters).
@@ -375,7 +393,7 @@ impl<G: Grain> Bed<G> {
         // Contacts are functions of the two poses: while grain i has not moved since the
         // last call, a neighbour that has not moved either has the contact found then.
         let then = self.cache.contacts_at[i];
-        let still = then != 0 && self.moved_at[i] <= then;
+        let still = self.cache.memo && then != 0 && self.moved_at[i] <= then;
         let last = &self.cache.last_contacts[i];
         for &j in &near {
             if still && self.moved_at[j] <= then {
@@ -580,7 +598,7 @@ impl<G: Grain> Bed<G> {
             i,
         );
         let g = &self.grains[i];
-        let apart = self.cache.apart_of == i;
+        let apart = self.cache.memo && self.cache.apart_of == i;
         // The floor, unless out of the fall's reach.
         let floor_gap = Boundary::Floor.distance(g.pose().centre()) - g.radius();
         let mut best = if floor_gap > max + self.tol + GAP_SLACK {
@@ -693,7 +711,7 @@ impl<G: Grain> Bed<G> {
                 best = Some(t);
             }
         }
-        let apart = self.cache.apart_of == i;
+        let apart = self.cache.memo && self.cache.apart_of == i;
         for &j in &near {
             let cap = best.unwrap_or(max);
             // No point turns farther than the cap times the lever.

@@ -431,58 +431,75 @@ pub fn pmdm_ordered<G: Grain>(
     if engine == Engine::Fast && !noisy && picks.is_none() {
         return super::event::pmdm_fast(bed, delta, cap);
     }
+    // The reference engine runs as the model states it, without the memos (the bed's query
+    // memos, the skipping of grains found at rest): comparing it with the fast engine then
+    // checks those too. The plain sweep behind random picks and step noise keeps them.
+    let independent = engine == Engine::Reference;
     let mut rest = RestCache::new(bed.len());
-    let mut order = Vec::new();
-    let mut moves = 0u64;
-    let limit_of = |sweep: u64, i: usize| match noise {
-        Some(n) if n.fraction > 0.0 => {
-            let u = crate::rng::keyed_uniform(n.seed, Stream::Step, n.tap, sweep, i as u64);
-            delta * (1.0 - n.fraction * u)
-        }
-        _ => delta,
-    };
-    let mobile: Vec<usize> = (0..bed.len()).filter(|&i| !bed.is_fixed(i)).collect();
-    for sweep in 1..=cap {
-        let mut moved_any = false;
-        match picks {
-            None => {
-                by_height(bed, &mut order);
-                for &i in &order {
-                    if rest.visit(bed, i, limit_of(sweep, i))? {
-                        moved_any = true;
-                        moves += 1;
-                    }
-                }
-                if !moved_any {
-                    return Ok((sweep, moves));
-                }
-            }
-            Some(k) => {
-                let m = mobile.len();
-                for pick in 0..m as u64 {
-                    let u = crate::rng::keyed_uniform(k.seed, Stream::Pick, k.tap, sweep, pick);
-                    let i = mobile[((u * m as f64) as usize).min(m - 1)];
-                    if rest.visit(bed, i, limit_of(sweep, i))? {
-                        moved_any = true;
-                        moves += 1;
-                    }
-                }
-                // A sweep of picks that moved nothing may have missed a grain that can move:
-                // the deposition ends only when every grain is checked to be at rest (and
-                // its supports recorded).
-                if !moved_any && rest.all_at_rest(bed, &mobile, delta)? {
-                    return Ok((sweep, moves));
-                }
-            }
-        }
+    rest.enabled = !independent;
+    if independent {
+        bed.set_memo(false);
     }
-    Err(Error::SweepCap { sweeps: cap })
+    let result = (|| -> Result<(u64, u64)> {
+        let mut order = Vec::new();
+        let mut moves = 0u64;
+        let limit_of = |sweep: u64, i: usize| match noise {
+            Some(n) if n.fraction > 0.0 => {
+                let u = crate::rng::keyed_uniform(n.seed, Stream::Step, n.tap, sweep, i as u64);
+                delta * (1.0 - n.fraction * u)
+            }
+            _ => delta,
+        };
+        let mobile: Vec<usize> = (0..bed.len()).filter(|&i| !bed.is_fixed(i)).collect();
+        for sweep in 1..=cap {
+            let mut moved_any = false;
+            match picks {
+                None => {
+                    by_height(bed, &mut order);
+                    for &i in &order {
+                        if rest.visit(bed, i, limit_of(sweep, i))? {
+                            moved_any = true;
+                            moves += 1;
+                        }
+                    }
+                    if !moved_any {
+                        return Ok((sweep, moves));
+                    }
+                }
+                Some(k) => {
+                    let m = mobile.len();
+                    for pick in 0..m as u64 {
+                        let u = crate::rng::keyed_uniform(k.seed, Stream::Pick, k.tap, sweep, pick);
+                        let i = mobile[((u * m as f64) as usize).min(m - 1)];
+                        if rest.visit(bed, i, limit_of(sweep, i))? {
+                            moved_any = true;
+                            moves += 1;
+                        }
+                    }
+                    // A sweep of picks that moved nothing may have missed a grain that can move:
+                    // the deposition ends only when every grain is checked to be at rest (and
+                    // its supports recorded).
+                    if !moved_any && rest.all_at_rest(bed, &mobile, delta)? {
+                        return Ok((sweep, moves));
+                    }
+                }
+            }
+        }
+        Err(Error::SweepCap { sweeps: cap })
+    })();
+    if independent {
+        bed.set_memo(true);
+    }
+    result
 }
 
 /// What the plain sweep knows of the grains found at rest: a resting grain's test is a
 /// function of the poses of the grains that can touch it, so while none of them moved it
 /// needs no new test.
 struct RestCache {
+    /// Whether a grain found at rest may be skipped (off for the reference engine: every
+    /// grain is tested at every sweep, as the model states it).
+    enabled: bool,
     /// Clock reading at which each grain was last found at rest (None: must be tested).
     rested_at: Vec<Option<u64>>,
     /// The grains that could touch each resting grain, with their poses, when last tested.
@@ -493,6 +510,7 @@ struct RestCache {
 impl RestCache {
     fn new(n: usize) -> Self {
         RestCache {
+            enabled: true,
             rested_at: vec![None; n],
             near: vec![Vec::new(); n],
             scratch: Vec::new(),
@@ -501,7 +519,7 @@ impl RestCache {
 
     /// True when grain `i` was found at rest and nothing that could touch it moved since.
     fn still_at_rest<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize) -> bool {
-        let Some(t) = self.rested_at[i] else {
+        let Some(t) = self.rested_at[i].filter(|_| self.enabled) else {
             return false;
         };
         if !bed.moved_near_since(i, t) {
