@@ -480,47 +480,18 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 }
             }
             let falling = group.members as u64;
-            // Debug builds audit a rotating sample of grains at the sweep's start: a member must
-            // be at least `keep` from everything outside the group, and due no later than a
-            // check now would make it; any other grain must lie below the ceiling.
             #[cfg(debug_assertions)]
-            for k in 0..16u64 {
-                let i = ((s * 16 + k) % n as u64) as usize;
-                // Nothing outside the group reaches above the ceiling.
-                assert!(
-                    state[i] == State::Falling || bed.grain(i).y_extent().1 <= ceiling.at(s),
-                    "grain {i} reaches {} above the ceiling at sweep {s}",
-                    bed.grain(i).y_extent().1 - ceiling.at(s)
-                );
-                if state[i] == State::Falling {
-                    let pose = group.pose_at(i, s, delta);
-                    bed.set_detached_pose(i, pose);
-                    let (cf, cm) = clearances(bed, i, &m, &mut bounds, &state, |_, _| false);
-                    assert!(
-                        cf.min(cm) >= m.keep - GAP_SLACK,
-                        "member {i} is {} from the bed at sweep {s}",
-                        cf.min(cm)
-                    );
-                    // No later than a check now would schedule it: the sleeps' bounds only
-                    // loosen as the sweeps pass, unless something reschedules the member.
-                    let (_, fresh) = member_check(
-                        bed,
-                        i,
-                        pose,
-                        &m,
-                        &mut bounds,
-                        Outside::at(&state, &streak, &ceiling, s),
-                        None,
-                    );
-                    let fresh = fresh.expect("a member within the margin was not checked");
-                    assert!(
-                        group.wake[i] <= s + fresh,
-                        "member {i} sleeps until sweep {}, but a check at sweep {s} gives {fresh} \
-                         sweeps",
-                        group.wake[i]
-                    );
-                }
-            }
+            audit(
+                bed,
+                s,
+                &state,
+                &mut group,
+                &ceiling,
+                &m,
+                delta,
+                &streak,
+                &mut bounds,
+            );
 
             // B. The sweep over the visited grains, in increasing height at the sweep's start.
             queue.clear();
@@ -861,6 +832,62 @@ fn tangent_clear<G: Grain>(
     cache.retain(|c| c.j != j as u32 && c.streak == streak);
     cache.push(t);
     clear(&t)
+}
+
+/// Debug builds' audit of a rotating sample of 16 grains at the start of sweep `s`: a member
+/// must be at least `keep` from everything outside the group, and due no later than a check
+/// now would make it; any other grain must lie below the ceiling. (Release builds skip it;
+/// the engine's results do not depend on it.)
+#[cfg(debug_assertions)]
+#[allow(clippy::too_many_arguments)]
+fn audit<G: Grain>(
+    bed: &mut Bed<G>,
+    s: u64,
+    state: &[State],
+    group: &mut Group,
+    ceiling: &Ceiling,
+    m: &Margins,
+    delta: f64,
+    streak: &[u64],
+    bounds: &mut Vec<(f64, u32)>,
+) {
+    for k in 0..16u64 {
+        let i = ((s * 16 + k) % state.len() as u64) as usize;
+        // Nothing outside the group reaches above the ceiling.
+        assert!(
+            state[i] == State::Falling || bed.grain(i).y_extent().1 <= ceiling.at(s),
+            "grain {i} reaches {} above the ceiling at sweep {s}",
+            bed.grain(i).y_extent().1 - ceiling.at(s)
+        );
+        if state[i] == State::Falling {
+            let pose = group.pose_at(i, s, delta);
+            bed.set_detached_pose(i, pose);
+            let (cf, cm) = clearances(bed, i, m, bounds, state, |_, _| false);
+            assert!(
+                cf.min(cm) >= m.keep - GAP_SLACK,
+                "member {i} is {} from the bed at sweep {s}",
+                cf.min(cm)
+            );
+            // No later than a check now would schedule it: the sleeps' bounds only
+            // loosen as the sweeps pass, unless something reschedules the member.
+            let (_, fresh) = member_check(
+                bed,
+                i,
+                pose,
+                m,
+                bounds,
+                Outside::at(state, streak, ceiling, s),
+                None,
+            );
+            let fresh = fresh.expect("a member within the margin was not checked");
+            assert!(
+                group.wake[i] <= s + fresh,
+                "member {i} sleeps until sweep {}, but a check at sweep {s} gives {fresh} \
+                 sweeps",
+                group.wake[i]
+            );
+        }
+    }
 }
 
 /// What a member's check knows of the grains outside the group: their states, the visit
