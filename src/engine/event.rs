@@ -293,6 +293,86 @@ impl Group {
     }
 }
 
+/// What the fast engine knows of resting grains: the grains touching each when it was last
+/// tested (for a stable grain, those that support it), and whether it was stable.
+struct Resting {
+    touch: Vec<SmallVec<[u32; 6]>>,
+    stable: Vec<bool>,
+}
+
+impl Resting {
+    fn new(n: usize) -> Self {
+        Resting {
+            touch: vec![SmallVec::new(); n],
+            stable: vec![false; n],
+        }
+    }
+}
+
+/// The sweep in which each grain was last queued, visited, or marked dirty.
+struct SweepMarks {
+    queued: Vec<u64>,
+    visited: Vec<u64>,
+    marked: Vec<u64>,
+}
+
+impl SweepMarks {
+    fn new(n: usize) -> Self {
+        SweepMarks {
+            queued: vec![0; n],
+            visited: vec![0; n],
+            marked: vec![0; n],
+        }
+    }
+}
+
+/// The tangent lines the engine keeps in place of exact gaps: per grain, those of its gaps
+/// to grains it falls past (see `tangent_clear`); per member, the bounds its checks found
+/// on its gaps to grains outside the group.
+struct KeptLines {
+    tangents: Vec<SmallVec<[Tangent; 2]>>,
+    members: Vec<SmallVec<[Line; 4]>>,
+}
+
+impl KeptLines {
+    fn new(n: usize) -> Self {
+        KeptLines {
+            tangents: vec![SmallVec::new(); n],
+            members: vec![SmallVec::new(); n],
+        }
+    }
+}
+
+/// What the fast engine knows of the grains that may join the group: per grain, whether it
+/// is a candidate now and whether it was refused, its clearance to everything outside the
+/// group (and to resting bodies and the floor alone) when last evaluated and the sweep of
+/// that evaluation, and its refusals in a row with the sweep before which it is not
+/// evaluated again (twice as long after each refusal: most would be refused again, near the
+/// landing front, and joining later changes no result, only the cost).
+struct Candidates {
+    is_candidate: Vec<bool>,
+    rejected: Vec<bool>,
+    clear: Vec<f64>,
+    clear_fixed: Vec<f64>,
+    evaluated: Vec<u64>,
+    rejections: Vec<u32>,
+    retry: Vec<u64>,
+}
+
+impl Candidates {
+    fn new(n: usize) -> Self {
+        Candidates {
+            is_candidate: vec![false; n],
+            rejected: vec![false; n],
+            clear: vec![f64::INFINITY; n],
+            clear_fixed: vec![0.0; n],
+            evaluated: vec![0; n],
+            rejections: vec![0; n],
+            retry: vec![0; n],
+        }
+    }
+}
+
 /// The fast PMDM (see the module's documentation). Returns (sweeps, moves), the moves
 /// counting each member's fall in each sweep, as the reference counts them.
 pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u64, u64)> {
@@ -322,17 +402,11 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         wheel: Group::wheel(),
         members: 0,
     };
-    // The grains touching each resting grain when it was last tested (for a stable grain,
-    // those that support it).
-    let mut rest_touch: Vec<SmallVec<[u32; 6]>> = vec![SmallVec::new(); n];
-    let mut stable = vec![false; n];
+    let mut resting = Resting::new(n);
     let mut awake: Vec<usize> = (0..n).filter(|&i| !bed.is_fixed(i)).collect();
     let mut next_awake: Vec<usize> = Vec::new();
     let mut dirty: Vec<usize> = Vec::new();
-    // The sweep in which each grain was last queued, visited, or marked dirty.
-    let mut queued = vec![0u64; n];
-    let mut visited = vec![0u64; n];
-    let mut marked = vec![0u64; n];
+    let mut sweep_of = SweepMarks::new(n);
     // The sweep's order: the grains visited from its start, sorted, and those a move queues
     // later in it (resting grains it touched, higher up), merged in by height.
     let mut order: Vec<(u64, u32)> = Vec::new();
@@ -345,28 +419,14 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
     let mut now = 0u64;
     let mut streak = vec![NEVER; n];
     let mut tested_at = vec![0u64; n];
-    let mut is_candidate = vec![false; n];
-    let mut rejected = vec![false; n];
-    // Each candidate's clearance to everything outside the group (and to resting bodies
-    // and the floor alone) when last evaluated, and the sweep of that evaluation.
-    let mut clear = vec![f64::INFINITY; n];
-    let mut clear_fixed = vec![0.0f64; n];
-    let mut evaluated = vec![0u64; n];
-    // Rejected candidates wait before their next evaluation, twice as long after each
-    // rejection in a row: most would be rejected again (they are near the landing front),
-    // and joining later changes no result, only the cost.
-    let mut rejections = vec![0u32; n];
-    let mut retry = vec![0u64; n];
+    let mut cand = Candidates::new(n);
     let mut edges: Vec<(u32, f64)> = Vec::new();
     let mut span = vec![(0usize, 0usize); n];
     let mut spread: Vec<usize> = Vec::new();
     let mut bounds: Vec<(f64, u32)> = Vec::new();
     let mut touched: Vec<(usize, f64)> = Vec::new();
     let mut around: Vec<usize> = Vec::new();
-    // Per grain, the tangent lines of its gaps to grains it falls past (see `tangent_clear`).
-    let mut tangents: Vec<SmallVec<[Tangent; 2]>> = vec![SmallVec::new(); n];
-    // Per member, the bounds its checks found on its gaps to grains outside the group.
-    let mut lines: Vec<SmallVec<[Line; 4]>> = vec![SmallVec::new(); n];
+    let mut kept = KeptLines::new(n);
     // A grain farther than this from a grain about to fall can neither touch it nor meet
     // its fall.
     let out_of_reach = delta + tol + GAP_SLACK;
@@ -413,7 +473,7 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     &m,
                     &mut bounds,
                     Outside::at(&state, &streak, &ceiling, s),
-                    Some(&mut lines[i]),
+                    Some(&mut kept.members[i]),
                 );
                 // A scheduled member had at least `keep` at the last sweep's start, and nothing
                 // moves faster. (One checked because a neighbour left may touch it.)
@@ -435,10 +495,10 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 // the landing front): as a candidate it counts as refused `LEAVER_REFUSALS`
                 // times in a row (joining later changes no result; evaluated at once, it was
                 // refused about 2200 times per steady pentagon tap).
-                clear[i] = gap;
-                evaluated[i] = s;
-                rejections[i] = LEAVER_REFUSALS;
-                retry[i] = retry_after(s, LEAVER_REFUSALS);
+                cand.clear[i] = gap;
+                cand.evaluated[i] = s;
+                cand.rejections[i] = LEAVER_REFUSALS;
+                cand.retry[i] = retry_after(s, LEAVER_REFUSALS);
                 // Above the ceiling: raise it, and reschedule every member by the new one.
                 let top = bed.grain(i).y_extent().1;
                 if top > ceiling.at(s) {
@@ -497,8 +557,8 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             queue.clear();
             order.clear();
             for &i in awake.iter().chain(dirty.iter()) {
-                if queued[i] != s && state[i] != State::Falling {
-                    queued[i] = s;
+                if sweep_of.queued[i] != s && state[i] != State::Falling {
+                    sweep_of.queued[i] = s;
                     order.push((height_key(bed.grain(i).pose().y), i as u32));
                 }
             }
@@ -522,8 +582,11 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 };
                 let i = i as usize;
                 // `queued` lets each grain into the sweep's order once.
-                debug_assert!(visited[i] != s, "grain {i} visited twice in sweep {s}");
-                visited[i] = s;
+                debug_assert!(
+                    sweep_of.visited[i] != s,
+                    "grain {i} visited twice in sweep {s}"
+                );
+                sweep_of.visited[i] = s;
                 now += 1;
                 let old = bed.grain(i).pose();
                 let was_resting = state[i] == State::Resting;
@@ -542,8 +605,15 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                         if streak[j] <= t0 || bed.circle_gap(i, j) > out_of_reach {
                             return true;
                         }
-                        if !rest_touch[j].contains(&(i as u32)) {
-                            return tangent_clear(bed, i, j, &mut tangents[i], streak[i], delta);
+                        if !resting.touch[j].contains(&(i as u32)) {
+                            return tangent_clear(
+                                bed,
+                                i,
+                                j,
+                                &mut kept.tangents[i],
+                                streak[i],
+                                delta,
+                            );
                         }
                         let clear = bed.fall_clear(i, j, delta);
                         carries |= clear;
@@ -592,9 +662,9 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                         // A stable grain's test depends on its supporting contacts alone; a
                         // wedged grain's rolls on all of them.
                         state[i] = State::Resting;
-                        stable[i] = step == Step::Rest;
-                        rest_touch[i].clear();
-                        rest_touch[i].extend(bed.last_contact_grains(stable[i]));
+                        resting.stable[i] = step == Step::Rest;
+                        resting.touch[i].clear();
+                        resting.touch[i].extend(bed.last_contact_grains(resting.stable[i]));
                     }
                     Step::Fell(_) | Step::Rolled(_) => {
                         moved_any = true;
@@ -604,8 +674,8 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                         // A candidate for the group, unless it cannot have come clear of
                         // everything since it was last found too close.
                         if step == Step::Fell(delta)
-                            && s >= retry[i]
-                            && m.could_join(clear[i], evaluated[i], s)
+                            && s >= cand.retry[i]
+                            && m.could_join(cand.clear[i], cand.evaluated[i], s)
                         {
                             candidates.push(i);
                         }
@@ -635,12 +705,12 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                             // After a move in lockstep nothing else touches it: every resting
                             // grain its test could involve but those resting on it was found
                             // out of reach or clear of the fall by its tangent line.
-                            if (later && queued[j] == s)
-                                || (!later && marked[j] == s)
-                                || !(rest_touch[j].contains(&(i as u32))
+                            if (later && sweep_of.queued[j] == s)
+                                || (!later && sweep_of.marked[j] == s)
+                                || !(resting.touch[j].contains(&(i as u32))
                                     || !lockstep
                                         && bed.gap_before_move(i, j) <= closable
-                                        && if stable[j] {
+                                        && if resting.stable[j] {
                                             // A new contact matters to a stable grain only
                                             // when it supports it.
                                             bed.grain(j).supported_by(bed.grain(i), tol)
@@ -651,10 +721,10 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                                 continue;
                             }
                             if later {
-                                queued[j] = s;
+                                sweep_of.queued[j] = s;
                                 queue.push(Reverse(kj));
                             } else {
-                                marked[j] = s;
+                                sweep_of.marked[j] = s;
                                 dirty.push(j);
                             }
                         }
@@ -670,15 +740,15 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         // C. Grains that fell a full delta join the group if they are clear of everything
         // outside it; touching grains join together or not at all.
         for &i in &candidates {
-            is_candidate[i] = true;
-            rejected[i] = false;
+            cand.is_candidate[i] = true;
+            cand.rejected[i] = false;
         }
         edges.clear();
         for &i in &candidates {
             let first = edges.len();
-            evaluated[i] = s;
+            cand.evaluated[i] = s;
             let (cf, cm) = clearances(bed, i, &m, &mut bounds, &state, |j, lb| {
-                if !is_candidate[j] {
+                if !cand.is_candidate[j] {
                     return false;
                 }
                 // Pairs of candidates: exact gaps only where they decide a rejection.
@@ -694,8 +764,8 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                     // In that sweep each of the two moves through those relative positions.
                     let (g, u) = bed.grain(i).gap_dir(bed.grain(j));
                     if g - delta * u.y.max(0.0) <= tol + GAP_SLACK {
-                        rejected[i] = true;
-                        rejected[j] = true;
+                        cand.rejected[i] = true;
+                        cand.rejected[j] = true;
                     }
                     g
                 } else {
@@ -705,22 +775,22 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
                 true
             });
             span[i] = (first, edges.len());
-            clear[i] = cf.min(cm);
-            clear_fixed[i] = cf;
-            if clear[i] < m.keep {
-                rejected[i] = true;
+            cand.clear[i] = cf.min(cm);
+            cand.clear_fixed[i] = cf;
+            if cand.clear[i] < m.keep {
+                cand.rejected[i] = true;
             }
         }
         // Rejection spreads along pairs closer than the joining margin (the pair relation
         // is symmetric: each candidate lists the others near it).
         spread.clear();
-        spread.extend(candidates.iter().copied().filter(|&i| rejected[i]));
+        spread.extend(candidates.iter().copied().filter(|&i| cand.rejected[i]));
         while let Some(r) = spread.pop() {
             let (a, b) = span[r];
             for &(q, gap) in &edges[a..b] {
                 let q = q as usize;
-                if gap < m.keep && !rejected[q] {
-                    rejected[q] = true;
+                if gap < m.keep && !cand.rejected[q] {
+                    cand.rejected[q] = true;
                     spread.push(q);
                 }
             }
@@ -730,8 +800,8 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         for &i in &candidates {
             let (a, b) = span[i];
             for &(q, gap) in &edges[a..b] {
-                if rejected[q as usize] {
-                    clear[i] = clear[i].min(gap);
+                if cand.rejected[q as usize] {
+                    cand.clear[i] = cand.clear[i].min(gap);
                 }
             }
         }
@@ -742,18 +812,18 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             now += 1;
         }
         for &i in &candidates {
-            is_candidate[i] = false;
-            if rejected[i] {
+            cand.is_candidate[i] = false;
+            if cand.rejected[i] {
                 // Most grains refused before the first sweep lacked only the evidence of a
                 // sweep: they come up again at its end.
                 if s == 0 {
                     continue;
                 }
-                rejections[i] = (rejections[i] + 1).min(MAX_BACKOFF);
-                retry[i] = retry_after(s, rejections[i]);
+                cand.rejections[i] = (cand.rejections[i] + 1).min(MAX_BACKOFF);
+                cand.retry[i] = retry_after(s, cand.rejections[i]);
                 continue;
             }
-            rejections[i] = 0;
+            cand.rejections[i] = 0;
             if s == 0 {
                 streak[i] = now;
                 tested_at[i] = now;
@@ -766,8 +836,8 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
             group.since[i] = s + 1;
             group.frame_y[i] = pose.y + delta * (s + 1) as f64;
             group.grid.insert(i, pose.x, group.frame_y[i]);
-            lines[i].clear();
-            group.schedule(i, s + 1 + m.sleep(clear_fixed[i], clear[i]));
+            kept.members[i].clear();
+            group.schedule(i, s + 1 + m.sleep(cand.clear_fixed[i], cand.clear[i]));
         }
         candidates.clear();
         std::mem::swap(&mut awake, &mut next_awake);
