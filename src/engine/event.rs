@@ -373,435 +373,535 @@ impl Candidates {
     }
 }
 
-/// The fast PMDM (see the module's documentation). Returns (sweeps, moves), the moves
-/// counting each member's fall in each sweep, as the reference counts them.
-pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u64, u64)> {
-    let n = bed.len();
-    let tol = bed.tol();
-    let reach = bed
-        .grains()
-        .iter()
-        .map(|g| g.roll_reach())
-        .fold(1.0, f64::max);
-    let m = Margins::new(delta, tol, reach);
-    let mut state: Vec<State> = (0..n)
-        .map(|i| {
-            if bed.is_fixed(i) {
-                State::Fixed
-            } else {
-                State::Awake
-            }
-        })
-        .collect();
-    let mut group = Group {
-        grid: Grid::new(bed.width(), bed.cell()),
-        pose: vec![Pose::new(0.0, 0.0, 0.0); n],
-        since: vec![0; n],
-        frame_y: vec![0.0; n],
-        wake: vec![0; n],
-        wheel: Group::wheel(),
-        members: 0,
-    };
-    let mut resting = Resting::new(n);
-    let mut awake: Vec<usize> = (0..n).filter(|&i| !bed.is_fixed(i)).collect();
-    let mut next_awake: Vec<usize> = Vec::new();
-    let mut dirty: Vec<usize> = Vec::new();
-    let mut sweep_of = SweepMarks::new(n);
-    // The sweep's order: the grains visited from its start, sorted, and those a move queues
-    // later in it (resting grains it touched, higher up), merged in by height.
-    let mut order: Vec<(u64, u32)> = Vec::new();
-    let mut queue: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
-    let mut candidates: Vec<usize> = Vec::new();
-    let mut check: Vec<(usize, bool)> = Vec::new();
-    let mut moves = 0u64;
-    // Visit clock; for each grain the visit since which it has fallen a full delta at every
-    // visit (NEVER: it has not), and the visit of its last test.
-    let mut now = 0u64;
-    let mut streak = vec![NEVER; n];
-    let mut tested_at = vec![0u64; n];
-    let mut cand = Candidates::new(n);
-    let mut edges: Vec<(u32, f64)> = Vec::new();
-    let mut span = vec![(0usize, 0usize); n];
-    let mut spread: Vec<usize> = Vec::new();
-    let mut bounds: Vec<(f64, u32)> = Vec::new();
-    let mut touched: Vec<(usize, f64)> = Vec::new();
-    let mut around: Vec<usize> = Vec::new();
-    let mut kept = KeptLines::new(n);
-    // A grain farther than this from a grain about to fall can neither touch it nor meet
-    // its fall.
-    let out_of_reach = delta + tol + GAP_SLACK;
-    // A grain farther than this from a moving one before its move cannot touch it after:
-    // no point moves more than `reach delta`.
-    let closable = reach * delta + tol + GAP_SLACK;
-    let mut ceiling = Ceiling {
-        // Nothing is in the group yet: the bed's grid holds every grain.
-        base: bed.top_circle() + CEILING_HEADROOM,
-        since: 1,
-        rise: m.approach - delta,
-    };
+/// The fast PMDM's state through one deposition: the bed, the margins, the group, and what
+/// the engine tracks of every grain. One method per stage of a sweep.
+struct FastPmdm<'b, G: Grain> {
+    bed: &'b mut Bed<G>,
+    delta: f64,
+    tol: f64,
+    m: Margins,
+    /// A grain farther than this from a grain about to fall can neither touch it nor meet
+    /// its fall.
+    out_of_reach: f64,
+    /// A grain farther than this from a moving one before its move cannot touch it after:
+    /// no point moves more than `reach delta`.
+    closable: f64,
+    state: Vec<State>,
+    group: Group,
+    resting: Resting,
+    awake: Vec<usize>,
+    next_awake: Vec<usize>,
+    dirty: Vec<usize>,
+    sweep_of: SweepMarks,
+    /// The sweep's order: the grains visited from its start, sorted, and those a move
+    /// queues later in it (resting grains it touched, higher up), merged in by height.
+    order: Vec<(u64, u32)>,
+    queue: BinaryHeap<Reverse<(u64, u32)>>,
+    candidates: Vec<usize>,
+    check: Vec<(usize, bool)>,
+    moves: u64,
+    /// Visit clock; for each grain the visit since which it has fallen a full delta at
+    /// every visit (NEVER: it has not), and the visit of its last test.
+    now: u64,
+    streak: Vec<u64>,
+    tested_at: Vec<u64>,
+    cand: Candidates,
+    edges: Vec<(u32, f64)>,
+    span: Vec<(usize, usize)>,
+    spread: Vec<usize>,
+    bounds: Vec<(f64, u32)>,
+    touched: Vec<(usize, f64)>,
+    around: Vec<usize>,
+    kept: KeptLines,
+    ceiling: Ceiling,
+}
 
-    for s in 0..=cap {
-        if s == 0 {
-            // Before the first sweep every mobile grain is a candidate: those clear of
-            // everything join at once (they would fall a full delta in it) and are never
-            // tested in it.
-            candidates.extend(awake.iter().copied());
-            next_awake.extend(awake.iter().copied());
-        } else {
-            // A. Members due for a check, at the sweep's start. In the first sweep and every
-            // few sweeps after it, the ceiling comes down to the highest grain outside the
-            // group (never up: members' sleeps rely on it).
-            if s % CEILING_EVERY == 0 || s == 1 {
-                let base = ceiling
-                    .at(s)
-                    // The members are detached from the bed's grid: it holds what is
-                    // outside the group.
-                    .min(bed.top_circle() + CEILING_HEADROOM);
-                ceiling.base = base;
-                ceiling.since = s;
-            }
-            group.due(s, &mut check);
-            while let Some((i, scheduled)) = check.pop() {
-                if state[i] != State::Falling {
-                    continue;
-                }
-                let pose = group.pose_at(i, s, delta);
-                let (gap, sleep) = member_check(
-                    bed,
-                    i,
-                    pose,
-                    &m,
-                    &mut bounds,
-                    Outside::at(&state, &streak, &ceiling, s),
-                    Some(&mut kept.members[i]),
-                );
-                // A scheduled member had at least `keep` at the last sweep's start, and nothing
-                // moves faster. (One checked because a neighbour left may touch it.)
-                debug_assert!(
-                    !scheduled || gap >= m.keep - m.approach - GAP_SLACK,
-                    "member {i} was checked too late: clearance {gap} at sweep {s}"
-                );
-                if let Some(k) = sleep {
-                    group.schedule(i, s + k);
-                    continue;
-                }
-                // Leave the group: back into the bed's grid, visited from this sweep on.
-                group.grid.remove(i, pose.x, group.frame_y[i]);
-                group.members -= 1;
-                bed.attach(i, pose);
-                state[i] = State::Awake;
-                awake.push(i);
-                // It has just come within the margin of something outside the group (near
-                // the landing front): as a candidate it counts as refused `LEAVER_REFUSALS`
-                // times in a row (joining later changes no result; evaluated at once, it was
-                // refused about 2200 times per steady pentagon tap).
-                cand.clear[i] = gap;
-                cand.evaluated[i] = s;
-                cand.rejections[i] = LEAVER_REFUSALS;
-                cand.retry[i] = retry_after(s, LEAVER_REFUSALS);
-                // Above the ceiling: raise it, and reschedule every member by the new one.
-                let top = bed.grain(i).y_extent().1;
-                if top > ceiling.at(s) {
-                    ceiling.base = top + CEILING_HEADROOM;
-                    ceiling.since = s;
-                    for (j, _) in state
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, t)| **t == State::Falling)
-                    {
-                        // Its lowest point now, from below (the fall of its centre so far,
-                        // less a margin for rounding).
-                        let low = group.pose[j].y
-                            - delta * (s - group.since[j]) as f64
-                            - GAP_SLACK
-                            - bed.grain(j).radius();
-                        let above = low - ceiling.base - m.keep;
-                        if above < 0.0 {
-                            check.push((j, false));
-                        } else {
-                            let at = s + sleep_for(above / m.approach);
-                            if at < group.wake[j] {
-                                group.schedule(j, at);
-                            }
-                        }
-                    }
-                }
-                // Members near it no longer move with it: reschedule them by their distance.
-                group.near(bed, i, pose.x, group.frame_y[i], &m, &mut touched);
-                for &(j, d) in &touched {
-                    if d < m.keep {
-                        check.push((j, false));
-                    } else {
-                        let at = s + m.sleep(d, d);
-                        if at < group.wake[j] {
-                            group.schedule(j, at);
-                        }
-                    }
-                }
-            }
-            let falling = group.members as u64;
-            #[cfg(debug_assertions)]
-            audit(
-                bed,
-                s,
-                &state,
-                &mut group,
-                &ceiling,
-                &m,
-                delta,
-                &streak,
-                &mut bounds,
-            );
-
-            // B. The sweep over the visited grains, in increasing height at the sweep's start.
-            queue.clear();
-            order.clear();
-            for &i in awake.iter().chain(dirty.iter()) {
-                if sweep_of.queued[i] != s && state[i] != State::Falling {
-                    sweep_of.queued[i] = s;
-                    order.push((height_key(bed.grain(i).pose().y), i as u32));
-                }
-            }
-            order.sort_unstable();
-            let mut next = 0;
-            dirty.clear();
-            awake.clear();
-            let mut moved_any = falling > 0;
-            loop {
-                // The lower of the two heads.
-                let from_queue = queue
-                    .peek()
-                    .is_some_and(|Reverse(b)| order.get(next).is_none_or(|a| b < a));
-                let (key, i) = if from_queue {
-                    queue.pop().expect("peeked").0
-                } else if let Some(&a) = order.get(next) {
-                    next += 1;
-                    a
+impl<'b, G: Grain> FastPmdm<'b, G> {
+    fn new(bed: &'b mut Bed<G>, delta: f64) -> Self {
+        let n = bed.len();
+        let tol = bed.tol();
+        let reach = bed
+            .grains()
+            .iter()
+            .map(|g| g.roll_reach())
+            .fold(1.0, f64::max);
+        let m = Margins::new(delta, tol, reach);
+        let state: Vec<State> = (0..n)
+            .map(|i| {
+                if bed.is_fixed(i) {
+                    State::Fixed
                 } else {
-                    break;
-                };
-                let i = i as usize;
-                // `queued` lets each grain into the sweep's order once.
-                debug_assert!(
-                    sweep_of.visited[i] != s,
-                    "grain {i} visited twice in sweep {s}"
-                );
-                sweep_of.visited[i] = s;
-                now += 1;
-                let old = bed.grain(i).pose();
-                let was_resting = state[i] == State::Resting;
-                // Lockstep: when it and every grain its test could involve have fallen a full
-                // delta at every visit since its last test, its surroundings are those of that
-                // test translated, and so is the result. Grains out of reach do not count, nor
-                // grains its fall by delta cannot bring within the tolerance (the gap stays
-                // above its tangent line), unless resting on it. Nor do grains for which the
-                // test's own part for the pair finds no contact that constrains it and no
-                // impact in the fall (grains it slides past, or that rest on it: those are
-                // then told of its move, as after a test).
-                let t0 = tested_at[i];
-                let mut carries = false;
-                let lockstep = streak[i] <= t0
-                    && bed.circle_region_all(i, delta, out_of_reach, |j| {
-                        if streak[j] <= t0 || bed.circle_gap(i, j) > out_of_reach {
+                    State::Awake
+                }
+            })
+            .collect();
+        let group = Group {
+            grid: Grid::new(bed.width(), bed.cell()),
+            pose: vec![Pose::new(0.0, 0.0, 0.0); n],
+            since: vec![0; n],
+            frame_y: vec![0.0; n],
+            wake: vec![0; n],
+            wheel: Group::wheel(),
+            members: 0,
+        };
+        let resting = Resting::new(n);
+        let awake: Vec<usize> = (0..n).filter(|&i| !bed.is_fixed(i)).collect();
+        let next_awake: Vec<usize> = Vec::new();
+        let dirty: Vec<usize> = Vec::new();
+        let sweep_of = SweepMarks::new(n);
+        // The sweep's order: the grains visited from its start, sorted, and those a move queues
+        // later in it (resting grains it touched, higher up), merged in by height.
+        let order: Vec<(u64, u32)> = Vec::new();
+        let queue: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
+        let candidates: Vec<usize> = Vec::new();
+        let check: Vec<(usize, bool)> = Vec::new();
+        let moves = 0u64;
+        // Visit clock; for each grain the visit since which it has fallen a full delta at every
+        // visit (NEVER: it has not), and the visit of its last test.
+        let now = 0u64;
+        let streak = vec![NEVER; n];
+        let tested_at = vec![0u64; n];
+        let cand = Candidates::new(n);
+        let edges: Vec<(u32, f64)> = Vec::new();
+        let span = vec![(0usize, 0usize); n];
+        let spread: Vec<usize> = Vec::new();
+        let bounds: Vec<(f64, u32)> = Vec::new();
+        let touched: Vec<(usize, f64)> = Vec::new();
+        let around: Vec<usize> = Vec::new();
+        let kept = KeptLines::new(n);
+        // A grain farther than this from a grain about to fall can neither touch it nor meet
+        // its fall.
+        let out_of_reach = delta + tol + GAP_SLACK;
+        // A grain farther than this from a moving one before its move cannot touch it after:
+        // no point moves more than `reach delta`.
+        let closable = reach * delta + tol + GAP_SLACK;
+        let ceiling = Ceiling {
+            // Nothing is in the group yet: the bed's grid holds every grain.
+            base: bed.top_circle() + CEILING_HEADROOM,
+            since: 1,
+            rise: m.approach - delta,
+        };
+        FastPmdm {
+            bed,
+            delta,
+            tol,
+            m,
+            out_of_reach,
+            closable,
+            state,
+            group,
+            resting,
+            awake,
+            next_awake,
+            dirty,
+            sweep_of,
+            order,
+            queue,
+            candidates,
+            check,
+            moves,
+            now,
+            streak,
+            tested_at,
+            cand,
+            edges,
+            span,
+            spread,
+            bounds,
+            touched,
+            around,
+            kept,
+            ceiling,
+        }
+    }
+
+    /// Before the first sweep every mobile grain is a candidate: those clear of everything
+    /// join at once (they would fall a full delta in it) and are never tested in it.
+    fn seed(&mut self) {
+        self.candidates.extend(self.awake.iter().copied());
+        self.next_awake.extend(self.awake.iter().copied());
+    }
+
+    /// Stage A: the members due for a check at the start of sweep `s` are checked; those
+    /// within the margin of something outside leave the group.
+    fn check_members(&mut self, s: u64) {
+        // A. Members due for a check, at the sweep's start. In the first sweep and every
+        // few sweeps after it, the ceiling comes down to the highest grain outside the
+        // group (never up: members' sleeps rely on it).
+        if s.is_multiple_of(CEILING_EVERY) || s == 1 {
+            let base = self
+                .ceiling
+                .at(s)
+                // The members are detached from the bed's grid: it holds what is
+                // outside the group.
+                .min(self.bed.top_circle() + CEILING_HEADROOM);
+            self.ceiling.base = base;
+            self.ceiling.since = s;
+        }
+        self.group.due(s, &mut self.check);
+        while let Some((i, scheduled)) = self.check.pop() {
+            if self.state[i] != State::Falling {
+                continue;
+            }
+            let pose = self.group.pose_at(i, s, self.delta);
+            let (gap, sleep) = member_check(
+                self.bed,
+                i,
+                pose,
+                &self.m,
+                &mut self.bounds,
+                Outside::at(&self.state, &self.streak, &self.ceiling, s),
+                Some(&mut self.kept.members[i]),
+            );
+            // A scheduled member had at least `keep` at the last sweep's start, and nothing
+            // moves faster. (One checked because a neighbour left may touch it.)
+            debug_assert!(
+                !scheduled || gap >= self.m.keep - self.m.approach - GAP_SLACK,
+                "member {i} was checked too late: clearance {gap} at sweep {s}"
+            );
+            if let Some(k) = sleep {
+                self.group.schedule(i, s + k);
+                continue;
+            }
+            // Leave the group: back into the bed's grid, visited from this sweep on.
+            self.group.grid.remove(i, pose.x, self.group.frame_y[i]);
+            self.group.members -= 1;
+            self.bed.attach(i, pose);
+            self.state[i] = State::Awake;
+            self.awake.push(i);
+            // It has just come within the margin of something outside the group (near
+            // the landing front): as a candidate it counts as refused `LEAVER_REFUSALS`
+            // times in a row (joining later changes no result; evaluated at once, it was
+            // refused about 2200 times per steady pentagon tap).
+            self.cand.clear[i] = gap;
+            self.cand.evaluated[i] = s;
+            self.cand.rejections[i] = LEAVER_REFUSALS;
+            self.cand.retry[i] = retry_after(s, LEAVER_REFUSALS);
+            // Above the ceiling: raise it, and reschedule every member by the new one.
+            let top = self.bed.grain(i).y_extent().1;
+            if top > self.ceiling.at(s) {
+                self.ceiling.base = top + CEILING_HEADROOM;
+                self.ceiling.since = s;
+                for (j, _) in self
+                    .state
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, t)| **t == State::Falling)
+                {
+                    // Its lowest point now, from below (the fall of its centre so far,
+                    // less a margin for rounding).
+                    let low = self.group.pose[j].y
+                        - self.delta * (s - self.group.since[j]) as f64
+                        - GAP_SLACK
+                        - self.bed.grain(j).radius();
+                    let above = low - self.ceiling.base - self.m.keep;
+                    if above < 0.0 {
+                        self.check.push((j, false));
+                    } else {
+                        let at = s + sleep_for(above / self.m.approach);
+                        if at < self.group.wake[j] {
+                            self.group.schedule(j, at);
+                        }
+                    }
+                }
+            }
+            // Members near it no longer move with it: reschedule them by their distance.
+            self.group.near(
+                self.bed,
+                i,
+                pose.x,
+                self.group.frame_y[i],
+                &self.m,
+                &mut self.touched,
+            );
+            for &(j, d) in &self.touched {
+                if d < self.m.keep {
+                    self.check.push((j, false));
+                } else {
+                    let at = s + self.m.sleep(d, d);
+                    if at < self.group.wake[j] {
+                        self.group.schedule(j, at);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Stage B: the sweep over the visited grains, in increasing height at its start, each
+    /// visit the reference's [`Bed::step`] or a fall it would give. Returns whether anything
+    /// moved (the members' falls included).
+    fn sweep(&mut self, s: u64) -> Result<bool> {
+        let falling = self.group.members as u64;
+        // B. The sweep over the visited grains, in increasing height at the sweep's start.
+        self.queue.clear();
+        self.order.clear();
+        for &i in self.awake.iter().chain(self.dirty.iter()) {
+            if self.sweep_of.queued[i] != s && self.state[i] != State::Falling {
+                self.sweep_of.queued[i] = s;
+                self.order
+                    .push((height_key(self.bed.grain(i).pose().y), i as u32));
+            }
+        }
+        self.order.sort_unstable();
+        let mut next = 0;
+        self.dirty.clear();
+        self.awake.clear();
+        let mut moved_any = falling > 0;
+        loop {
+            // The lower of the two heads.
+            let from_queue = self
+                .queue
+                .peek()
+                .is_some_and(|Reverse(b)| self.order.get(next).is_none_or(|a| b < a));
+            let (key, i) = if from_queue {
+                self.queue.pop().expect("peeked").0
+            } else if let Some(&a) = self.order.get(next) {
+                next += 1;
+                a
+            } else {
+                break;
+            };
+            let i = i as usize;
+            // `queued` lets each grain into the sweep's order once.
+            debug_assert!(
+                self.sweep_of.visited[i] != s,
+                "grain {i} visited twice in sweep {s}"
+            );
+            self.sweep_of.visited[i] = s;
+            self.now += 1;
+            let old = self.bed.grain(i).pose();
+            let was_resting = self.state[i] == State::Resting;
+            // Lockstep: when it and every grain its test could involve have fallen a full
+            // delta at every visit since its last test, its surroundings are those of that
+            // test translated, and so is the result. Grains out of reach do not count, nor
+            // grains its fall by delta cannot bring within the tolerance (the gap stays
+            // above its tangent line), unless resting on it. Nor do grains for which the
+            // test's own part for the pair finds no contact that constrains it and no
+            // impact in the fall (grains it slides past, or that rest on it: those are
+            // then told of its move, as after a test).
+            let t0 = self.tested_at[i];
+            let mut carries = false;
+            let lockstep = self.streak[i] <= t0
+                && self
+                    .bed
+                    .circle_region_all(i, self.delta, self.out_of_reach, |j| {
+                        if self.streak[j] <= t0 || self.bed.circle_gap(i, j) > self.out_of_reach {
                             return true;
                         }
-                        if !resting.touch[j].contains(&(i as u32)) {
+                        if !self.resting.touch[j].contains(&(i as u32)) {
                             return tangent_clear(
-                                bed,
+                                self.bed,
                                 i,
                                 j,
-                                &mut kept.tangents[i],
-                                streak[i],
-                                delta,
+                                &mut self.kept.tangents[i],
+                                self.streak[i],
+                                self.delta,
                             );
                         }
-                        let clear = bed.fall_clear(i, j, delta);
+                        let clear = self.bed.fall_clear(i, j, self.delta);
                         carries |= clear;
                         clear
                     });
-                let step = if lockstep {
-                    bed.set_pose(i, old.translated(v2(0.0, -delta)));
-                    Step::Fell(delta)
-                } else {
-                    tested_at[i] = now;
-                    bed.step(i, Some(delta))?
-                };
-                // Members near a grain that moves in other ways than they do (a resting grain
-                // that starts moving, or one that stops falling a full delta, which members
-                // take to fall with them) must expect it to approach at `approach` from the
-                // next sweep on.
-                let moved = matches!(step, Step::Fell(_) | Step::Rolled(_));
-                let broke = streak[i] != NEVER && step != Step::Fell(delta);
-                if step == Step::Fell(delta) {
-                    if streak[i] == NEVER {
-                        streak[i] = now;
-                    }
-                } else {
-                    streak[i] = NEVER;
+            let step = if lockstep {
+                self.bed.set_pose(i, old.translated(v2(0.0, -self.delta)));
+                Step::Fell(self.delta)
+            } else {
+                self.tested_at[i] = self.now;
+                self.bed.step(i, Some(self.delta))?
+            };
+            // Members near a grain that moves in other ways than they do (a resting grain
+            // that starts moving, or one that stops falling a full delta, which members
+            // take to fall with them) must expect it to approach at `approach` from the
+            // next sweep on.
+            let moved = matches!(step, Step::Fell(_) | Step::Rolled(_));
+            let broke = self.streak[i] != NEVER && step != Step::Fell(self.delta);
+            if step == Step::Fell(self.delta) {
+                if self.streak[i] == NEVER {
+                    self.streak[i] = self.now;
                 }
-                if (was_resting && moved) || broke {
-                    // Its frame position; members may have fallen this sweep already
-                    // (delta), and both move until the sweep ends (approach).
-                    let fy = old.y + delta * s as f64;
-                    group.near(bed, i, old.x, fy, &m, &mut touched);
-                    for &(j, d) in &touched {
-                        // Its clearance at the next sweep's start is at least d.
-                        let d = d - delta - m.approach;
-                        let at = if d < m.keep {
-                            s + 1
-                        } else {
-                            s + 1 + m.sleep(d, d)
-                        };
-                        if at < group.wake[j] {
-                            group.schedule(j, at);
-                        }
+            } else {
+                self.streak[i] = NEVER;
+            }
+            if (was_resting && moved) || broke {
+                // Its frame position; members may have fallen this sweep already
+                // (delta), and both move until the sweep ends (approach).
+                let fy = old.y + self.delta * s as f64;
+                self.group
+                    .near(self.bed, i, old.x, fy, &self.m, &mut self.touched);
+                for &(j, d) in &self.touched {
+                    // Its clearance at the next sweep's start is at least d.
+                    let d = d - self.delta - self.m.approach;
+                    let at = if d < self.m.keep {
+                        s + 1
+                    } else {
+                        s + 1 + self.m.sleep(d, d)
+                    };
+                    if at < self.group.wake[j] {
+                        self.group.schedule(j, at);
                     }
                 }
-                match step {
-                    Step::Rest | Step::Wedged => {
-                        // A stable grain's test depends on its supporting contacts alone; a
-                        // wedged grain's rolls on all of them.
-                        state[i] = State::Resting;
-                        resting.stable[i] = step == Step::Rest;
-                        resting.touch[i].clear();
-                        resting.touch[i].extend(bed.last_contact_grains(resting.stable[i]));
+            }
+            match step {
+                Step::Rest | Step::Wedged => {
+                    // A stable grain's test depends on its supporting contacts alone; a
+                    // wedged grain's rolls on all of them.
+                    self.state[i] = State::Resting;
+                    self.resting.stable[i] = step == Step::Rest;
+                    self.resting.touch[i].clear();
+                    self.resting.touch[i]
+                        .extend(self.bed.last_contact_grains(self.resting.stable[i]));
+                }
+                Step::Fell(_) | Step::Rolled(_) => {
+                    moved_any = true;
+                    self.moves += 1;
+                    self.state[i] = State::Awake;
+                    self.next_awake.push(i);
+                    // A candidate for the group, unless it cannot have come clear of
+                    // everything since it was last found too close.
+                    if step == Step::Fell(self.delta)
+                        && s >= self.cand.retry[i]
+                        && self
+                            .m
+                            .could_join(self.cand.clear[i], self.cand.evaluated[i], s)
+                    {
+                        self.candidates.push(i);
                     }
-                    Step::Fell(_) | Step::Rolled(_) => {
-                        moved_any = true;
-                        moves += 1;
-                        state[i] = State::Awake;
-                        next_awake.push(i);
-                        // A candidate for the group, unless it cannot have come clear of
-                        // everything since it was last found too close.
-                        if step == Step::Fell(delta)
-                            && s >= cand.retry[i]
-                            && m.could_join(cand.clear[i], cand.evaluated[i], s)
-                        {
-                            candidates.push(i);
-                        }
-                        // Resting grains it touched before or touches now: their test depends
-                        // on their contacts alone. Visited later in this sweep if they come
-                        // after it in the order, else in the next. (After a move in lockstep,
-                        // none but those resting on it: it touches nothing new.)
-                        if lockstep && !carries {
+                    // Resting grains it touched before or touches now: their test depends
+                    // on their contacts alone. Visited later in this sweep if they come
+                    // after it in the order, else in the next. (After a move in lockstep,
+                    // none but those resting on it: it touches nothing new.)
+                    if lockstep && !carries {
+                        continue;
+                    }
+                    // One query covers the grains around both places, each once.
+                    let new = self.bed.grain(i).pose();
+                    let h = self.bed.cell();
+                    self.bed.for_each_in(
+                        old.x.min(new.x) - h,
+                        old.y.min(new.y) - h,
+                        old.x.max(new.x) + h,
+                        old.y.max(new.y) + h,
+                        |j| self.around.push(j),
+                    );
+                    for j in self.around.drain(..) {
+                        if self.state[j] != State::Resting {
                             continue;
                         }
-                        // One query covers the grains around both places, each once.
-                        let new = bed.grain(i).pose();
-                        let h = bed.cell();
-                        bed.for_each_in(
-                            old.x.min(new.x) - h,
-                            old.y.min(new.y) - h,
-                            old.x.max(new.x) + h,
-                            old.y.max(new.y) + h,
-                            |j| around.push(j),
-                        );
-                        for j in around.drain(..) {
-                            if state[j] != State::Resting {
-                                continue;
-                            }
-                            let kj = (height_key(bed.grain(j).pose().y), j as u32);
-                            let later = kj > (key, i as u32);
-                            // After a move in lockstep nothing else touches it: every resting
-                            // grain its test could involve but those resting on it was found
-                            // out of reach or clear of the fall by its tangent line.
-                            if (later && sweep_of.queued[j] == s)
-                                || (!later && sweep_of.marked[j] == s)
-                                || !(resting.touch[j].contains(&(i as u32))
-                                    || !lockstep
-                                        && bed.gap_before_move(i, j) <= closable
-                                        && if resting.stable[j] {
-                                            // A new contact matters to a stable grain only
-                                            // when it supports it.
-                                            bed.grain(j).supported_by(bed.grain(i), tol)
-                                        } else {
-                                            bed.grain(j).touches(bed.grain(i), tol)
-                                        })
-                            {
-                                continue;
-                            }
-                            if later {
-                                sweep_of.queued[j] = s;
-                                queue.push(Reverse(kj));
-                            } else {
-                                sweep_of.marked[j] = s;
-                                dirty.push(j);
-                            }
+                        let kj = (height_key(self.bed.grain(j).pose().y), j as u32);
+                        let later = kj > (key, i as u32);
+                        // After a move in lockstep nothing else touches it: every resting
+                        // grain its test could involve but those resting on it was found
+                        // out of reach or clear of the fall by its tangent line.
+                        if (later && self.sweep_of.queued[j] == s)
+                            || (!later && self.sweep_of.marked[j] == s)
+                            || !(self.resting.touch[j].contains(&(i as u32))
+                                || !lockstep
+                                    && self.bed.gap_before_move(i, j) <= self.closable
+                                    && if self.resting.stable[j] {
+                                        // A new contact matters to a stable grain only
+                                        // when it supports it.
+                                        self.bed.grain(j).supported_by(self.bed.grain(i), self.tol)
+                                    } else {
+                                        self.bed.grain(j).touches(self.bed.grain(i), self.tol)
+                                    })
+                        {
+                            continue;
+                        }
+                        if later {
+                            self.sweep_of.queued[j] = s;
+                            self.queue.push(Reverse(kj));
+                        } else {
+                            self.sweep_of.marked[j] = s;
+                            self.dirty.push(j);
                         }
                     }
                 }
             }
-            moves += falling;
-            if !moved_any {
-                return Ok((s, moves));
-            }
         }
+        self.moves += falling;
+        Ok(moved_any)
+    }
 
+    /// Stage C: the grains that fell a full delta join the group if they are clear of
+    /// everything outside it; touching grains join together or not at all.
+    fn join(&mut self, s: u64) {
         // C. Grains that fell a full delta join the group if they are clear of everything
         // outside it; touching grains join together or not at all.
-        for &i in &candidates {
-            cand.is_candidate[i] = true;
-            cand.rejected[i] = false;
+        for &i in &self.candidates {
+            self.cand.is_candidate[i] = true;
+            self.cand.rejected[i] = false;
         }
-        edges.clear();
-        for &i in &candidates {
-            let first = edges.len();
-            cand.evaluated[i] = s;
-            let (cf, cm) = clearances(bed, i, &m, &mut bounds, &state, |j, lb| {
-                if !cand.is_candidate[j] {
-                    return false;
-                }
-                // Pairs of candidates: exact gaps only where they decide a rejection.
-                if lb >= m.keep {
-                    edges.push((j as u32, lb));
-                    return true;
-                }
-                let first = |k: usize| (height_key(bed.grain(k).pose().y), k);
-                let gap = if s == 0 && first(i) < first(j) {
-                    // Before the first sweep nothing says that near candidates fall together:
-                    // they do when the gap of the first visited (i), lowered by up to delta
-                    // against the other, stays above the tolerance (above its tangent line).
-                    // In that sweep each of the two moves through those relative positions.
-                    let (g, u) = bed.grain(i).gap_dir(bed.grain(j));
-                    if g - delta * u.y.max(0.0) <= tol + GAP_SLACK {
-                        cand.rejected[i] = true;
-                        cand.rejected[j] = true;
+        self.edges.clear();
+        for &i in &self.candidates {
+            let first = self.edges.len();
+            self.cand.evaluated[i] = s;
+            let (cf, cm) = clearances(
+                self.bed,
+                i,
+                &self.m,
+                &mut self.bounds,
+                &self.state,
+                |j, lb| {
+                    if !self.cand.is_candidate[j] {
+                        return false;
                     }
-                    g
-                } else {
-                    bed.grain(i).gap(bed.grain(j))
-                };
-                edges.push((j as u32, gap));
-                true
-            });
-            span[i] = (first, edges.len());
-            cand.clear[i] = cf.min(cm);
-            cand.clear_fixed[i] = cf;
-            if cand.clear[i] < m.keep {
-                cand.rejected[i] = true;
+                    // Pairs of candidates: exact gaps only where they decide a rejection.
+                    if lb >= self.m.keep {
+                        self.edges.push((j as u32, lb));
+                        return true;
+                    }
+                    let first = |k: usize| (height_key(self.bed.grain(k).pose().y), k);
+                    let gap = if s == 0 && first(i) < first(j) {
+                        // Before the first sweep nothing says that near candidates fall together:
+                        // they do when the gap of the first visited (i), lowered by up to delta
+                        // against the other, stays above the tolerance (above its tangent line).
+                        // In that sweep each of the two moves through those relative positions.
+                        let (g, u) = self.bed.grain(i).gap_dir(self.bed.grain(j));
+                        if g - self.delta * u.y.max(0.0) <= self.tol + GAP_SLACK {
+                            self.cand.rejected[i] = true;
+                            self.cand.rejected[j] = true;
+                        }
+                        g
+                    } else {
+                        self.bed.grain(i).gap(self.bed.grain(j))
+                    };
+                    self.edges.push((j as u32, gap));
+                    true
+                },
+            );
+            self.span[i] = (first, self.edges.len());
+            self.cand.clear[i] = cf.min(cm);
+            self.cand.clear_fixed[i] = cf;
+            if self.cand.clear[i] < self.m.keep {
+                self.cand.rejected[i] = true;
             }
         }
         // Rejection spreads along pairs closer than the joining margin (the pair relation
         // is symmetric: each candidate lists the others near it).
-        spread.clear();
-        spread.extend(candidates.iter().copied().filter(|&i| cand.rejected[i]));
-        while let Some(r) = spread.pop() {
-            let (a, b) = span[r];
-            for &(q, gap) in &edges[a..b] {
+        self.spread.clear();
+        self.spread.extend(
+            self.candidates
+                .iter()
+                .copied()
+                .filter(|&i| self.cand.rejected[i]),
+        );
+        while let Some(r) = self.spread.pop() {
+            let (a, b) = self.span[r];
+            for &(q, gap) in &self.edges[a..b] {
                 let q = q as usize;
-                if gap < m.keep && !cand.rejected[q] {
-                    cand.rejected[q] = true;
-                    spread.push(q);
+                if gap < self.m.keep && !self.cand.rejected[q] {
+                    self.cand.rejected[q] = true;
+                    self.spread.push(q);
                 }
             }
         }
         // Every candidate's clearance counts the rejected candidates near it too (for a
         // rejected one, this is what keeps it from being evaluated again too soon).
-        for &i in &candidates {
-            let (a, b) = span[i];
-            for &(q, gap) in &edges[a..b] {
-                if cand.rejected[q as usize] {
-                    cand.clear[i] = cand.clear[i].min(gap);
+        for &i in &self.candidates {
+            let (a, b) = self.span[i];
+            for &(q, gap) in &self.edges[a..b] {
+                if self.cand.rejected[q as usize] {
+                    self.cand.clear[i] = self.cand.clear[i].min(gap);
                 }
             }
         }
@@ -809,48 +909,85 @@ pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u6
         // give a full fall (that is what joining says): a virtual test at one clock reading,
         // before every visit of the first sweep, from which their streaks begin.
         if s == 0 {
-            now += 1;
+            self.now += 1;
         }
-        for &i in &candidates {
-            cand.is_candidate[i] = false;
-            if cand.rejected[i] {
+        for &i in &self.candidates {
+            self.cand.is_candidate[i] = false;
+            if self.cand.rejected[i] {
                 // Most grains refused before the first sweep lacked only the evidence of a
                 // sweep: they come up again at its end.
                 if s == 0 {
                     continue;
                 }
-                cand.rejections[i] = (cand.rejections[i] + 1).min(MAX_BACKOFF);
-                cand.retry[i] = retry_after(s, cand.rejections[i]);
+                self.cand.rejections[i] = (self.cand.rejections[i] + 1).min(MAX_BACKOFF);
+                self.cand.retry[i] = retry_after(s, self.cand.rejections[i]);
                 continue;
             }
-            cand.rejections[i] = 0;
+            self.cand.rejections[i] = 0;
             if s == 0 {
-                streak[i] = now;
-                tested_at[i] = now;
+                self.streak[i] = self.now;
+                self.tested_at[i] = self.now;
             }
-            let pose = bed.grain(i).pose();
-            bed.detach(i);
-            state[i] = State::Falling;
-            group.members += 1;
-            group.pose[i] = pose;
-            group.since[i] = s + 1;
-            group.frame_y[i] = pose.y + delta * (s + 1) as f64;
-            group.grid.insert(i, pose.x, group.frame_y[i]);
-            kept.members[i].clear();
-            group.schedule(i, s + 1 + m.sleep(cand.clear_fixed[i], cand.clear[i]));
+            let pose = self.bed.grain(i).pose();
+            self.bed.detach(i);
+            self.state[i] = State::Falling;
+            self.group.members += 1;
+            self.group.pose[i] = pose;
+            self.group.since[i] = s + 1;
+            self.group.frame_y[i] = pose.y + self.delta * (s + 1) as f64;
+            self.group.grid.insert(i, pose.x, self.group.frame_y[i]);
+            self.kept.members[i].clear();
+            self.group.schedule(
+                i,
+                s + 1 + self.m.sleep(self.cand.clear_fixed[i], self.cand.clear[i]),
+            );
         }
-        candidates.clear();
-        std::mem::swap(&mut awake, &mut next_awake);
-        awake.retain(|&i| state[i] == State::Awake);
-        next_awake.clear();
+        self.candidates.clear();
+        std::mem::swap(&mut self.awake, &mut self.next_awake);
+        self.awake.retain(|&i| self.state[i] == State::Awake);
+        self.next_awake.clear();
+    }
+
+    /// Leaves no grain detached (after the sweep cap).
+    fn release(&mut self, cap: u64) {
+        for (i, st) in self.state.iter().enumerate() {
+            if *st == State::Falling {
+                let pose = self.group.pose_at(i, cap + 1, self.delta);
+                self.bed.attach(i, pose);
+            }
+        }
+    }
+}
+
+/// The fast PMDM (see the module's documentation). Returns (sweeps, moves), the moves
+/// counting each member's fall in each sweep, as the reference counts them.
+pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u64, u64)> {
+    let mut e = FastPmdm::new(bed, delta);
+    for s in 0..=cap {
+        if s == 0 {
+            e.seed();
+        } else {
+            e.check_members(s);
+            #[cfg(debug_assertions)]
+            audit(
+                e.bed,
+                s,
+                &e.state,
+                &mut e.group,
+                &e.ceiling,
+                &e.m,
+                e.delta,
+                &e.streak,
+                &mut e.bounds,
+            );
+            if !e.sweep(s)? {
+                return Ok((s, e.moves));
+            }
+        }
+        e.join(s);
     }
     // Leave no grain detached, even on an error.
-    for (i, st) in state.iter().enumerate() {
-        if *st == State::Falling {
-            let pose = group.pose_at(i, cap + 1, delta);
-            bed.attach(i, pose);
-        }
-    }
+    e.release(cap);
     Err(Error::SweepCap { sweeps: cap })
 }
 
