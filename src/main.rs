@@ -33,18 +33,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             taps,
             run,
         } => {
-            if !(step.is_finite() && step > 0.0) {
-                return Err(Error::param("--step", step, "a number > 0").into());
-            }
-            if to_amplitude.is_nan() || to_amplitude < from_amplitude {
-                return Err(Error::param(
-                    "--to-amplitude",
-                    to_amplitude,
-                    "a number >= --from-amplitude",
-                )
-                .into());
-            }
-            let seg = Segment::anneal(from_amplitude, to_amplitude, step, taps);
+            let seg = Segment::anneal_checked(from_amplitude, to_amplitude, step, taps)?;
             protocol(&run, run.spec("anneal", &bed, seg)?)?
         }
         Command::Quench {
@@ -68,54 +57,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             taps,
             jobs,
             run,
-        } => {
-            let jobs = jobs_or_cores(jobs)?;
-            run.check_out()?;
-            let dir = run.dir();
-            let resume = run.resume.is_some();
-            let summaries = if resume {
-                archtap::run::resume_sweep(&dir, jobs)?
-            } else {
-                let seg = Segment::constant(1.5, taps);
-                let base = run.spec("constant", &bed, seg)?;
-                archtap::run::sweep(&base, &amplitudes, &dir, jobs, false)?
-            };
-            for s in summaries {
-                let phi = s.mean_text("phi");
-                println!(
-                    "A = {}: phi {phi} over the last {} of {} taps",
-                    s.amplitude.unwrap_or(f64::NAN),
-                    s.last.min(s.taps),
-                    s.taps
-                );
-            }
-        }
+        } => sweep(&bed, &amplitudes, taps, jobs, &run)?,
         Command::Plan {
             campaign,
             runs,
             binary,
             slurm,
-        } => {
-            let c = archtap::campaign::Campaign::read(&campaign)?;
-            let binary = binary.unwrap_or_else(|| {
-                std::env::current_exe()
-                    .map_or_else(|_| "archtap".into(), |p| p.display().to_string())
-            });
-            let text = if slurm {
-                archtap::campaign::slurm_script(&c, &runs, &binary)
-            } else {
-                c.runs
-                    .iter()
-                    .map(|r| archtap::campaign::command(r, &runs, &binary) + "\n")
-                    .collect()
-            };
-            // A reader that stops early (`| head`) closes the pipe: stop quietly.
-            if let Err(e) = std::io::stdout().lock().write_all(text.as_bytes())
-                && e.kind() != std::io::ErrorKind::BrokenPipe
-            {
-                return Err(e.into());
-            }
-        }
+        } => plan(&campaign, &runs, binary, slurm)?,
         Command::Figures {
             preset,
             campaign,
@@ -123,28 +71,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             from,
             out,
             jobs,
-        } => {
-            let jobs = jobs_or_cores(jobs)?;
-            let source = match from {
-                Some(dir) => archtap::app::FigureSource::Finished(dir),
-                None => archtap::app::FigureSource::Campaign {
-                    campaign: match &campaign {
-                        Some(p) => archtap::campaign::Campaign::read(p)?,
-                        None => archtap::campaign::Campaign::preset(&preset)?,
-                    },
-                    what: match &campaign {
-                        Some(p) => format!("--campaign {}", p.display()),
-                        None => format!("--preset {preset}"),
-                    },
-                    runs,
-                },
-            };
-            let (out, written) =
-                archtap::app::make_figures(source, out, jobs, &mut |m| eprintln!("archtap: {m}"))?;
-            for w in &written {
-                println!("{}", out.join(&w.svg).display());
-            }
-        }
+        } => figures(&preset, campaign, runs, from, out, jobs)?,
         Command::Converge {
             bed,
             shapes,
@@ -247,4 +174,96 @@ fn main() -> ExitCode {
             ExitCode::from(if input { 2 } else { 1 })
         }
     }
+}
+
+/// `archtap sweep`: constant tapping at each amplitude (or `--resume` of a sweep), one line
+/// per amplitude.
+fn sweep(
+    bed: &cli::BedArgs,
+    amplitudes: &[f64],
+    taps: u64,
+    jobs: Option<usize>,
+    run: &cli::RunArgs,
+) -> anyhow::Result<()> {
+    let jobs = jobs_or_cores(jobs)?;
+    run.check_out()?;
+    let dir = run.dir();
+    let resume = run.resume.is_some();
+    let summaries = if resume {
+        archtap::run::resume_sweep(&dir, jobs)?
+    } else {
+        let seg = Segment::constant(1.5, taps);
+        let base = run.spec("constant", bed, seg)?;
+        archtap::run::sweep(&base, amplitudes, &dir, jobs, false)?
+    };
+    for s in summaries {
+        let phi = s.mean_text("phi");
+        println!(
+            "A = {}: phi {phi} over the last {} of {} taps",
+            s.amplitude.unwrap_or(f64::NAN),
+            s.last.min(s.taps),
+            s.taps
+        );
+    }
+    Ok(())
+}
+
+/// `archtap plan`: one command per run of a campaign, or a Slurm job-array script.
+fn plan(
+    campaign: &std::path::Path,
+    runs: &std::path::Path,
+    binary: Option<String>,
+    slurm: bool,
+) -> anyhow::Result<()> {
+    let c = archtap::campaign::Campaign::read(campaign)?;
+    let binary = binary.unwrap_or_else(|| {
+        std::env::current_exe().map_or_else(|_| "archtap".into(), |p| p.display().to_string())
+    });
+    let text = if slurm {
+        archtap::campaign::slurm_script(&c, runs, &binary)
+    } else {
+        c.runs
+            .iter()
+            .map(|r| archtap::campaign::command(r, runs, &binary) + "\n")
+            .collect()
+    };
+    // A reader that stops early (`| head`) closes the pipe: stop quietly.
+    if let Err(e) = std::io::stdout().lock().write_all(text.as_bytes())
+        && e.kind() != std::io::ErrorKind::BrokenPipe
+    {
+        return Err(e.into());
+    }
+    Ok(())
+}
+
+/// `archtap figures`: runs (or reuses) a campaign, or reads finished runs, and renders.
+fn figures(
+    preset: &str,
+    campaign: Option<std::path::PathBuf>,
+    runs: Option<std::path::PathBuf>,
+    from: Option<std::path::PathBuf>,
+    out: Option<std::path::PathBuf>,
+    jobs: Option<usize>,
+) -> anyhow::Result<()> {
+    let jobs = jobs_or_cores(jobs)?;
+    let source = match from {
+        Some(dir) => archtap::app::FigureSource::Finished(dir),
+        None => archtap::app::FigureSource::Campaign {
+            campaign: match &campaign {
+                Some(p) => archtap::campaign::Campaign::read(p)?,
+                None => archtap::campaign::Campaign::preset(preset)?,
+            },
+            what: match &campaign {
+                Some(p) => format!("--campaign {}", p.display()),
+                None => format!("--preset {preset}"),
+            },
+            runs,
+        },
+    };
+    let (out, written) =
+        archtap::app::make_figures(source, out, jobs, &mut |m| eprintln!("archtap: {m}"))?;
+    for w in &written {
+        println!("{}", out.join(&w.svg).display());
+    }
+    Ok(())
 }

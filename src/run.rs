@@ -63,6 +63,22 @@ impl Segment {
         ]
     }
 
+    /// [`Segment::anneal`], refusing a step that is not positive or a top amplitude below
+    /// the first (the error names the flag).
+    pub fn anneal_checked(from: f64, to: f64, step: f64, taps: u64) -> Result<Vec<Segment>> {
+        if !(step.is_finite() && step > 0.0) {
+            return Err(Error::param("--step", step, "a number > 0"));
+        }
+        if to.is_nan() || to < from {
+            return Err(Error::param(
+                "--to-amplitude",
+                to,
+                "a number >= --from-amplitude",
+            ));
+        }
+        Ok(Segment::anneal(from, to, step, taps))
+    }
+
     /// Annealing: `taps` taps at each amplitude of [`anneal_amplitudes`].
     pub fn anneal(from: f64, to: f64, step: f64, taps: u64) -> Vec<Segment> {
         anneal_amplitudes(from, to, step)
