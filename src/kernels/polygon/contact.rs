@@ -65,11 +65,12 @@ pub fn contact_bounded(a: &Shape, b: &Shape, tol: f64, skin: f64) -> (Option<Con
     if dist > a.r + b.r + tol {
         return (None, dist - a.r - b.r);
     }
-    let (sep, m, w) = sat_features(a, b, skin.max(tol));
+    let r = sat_features(a, b, skin.max(tol));
+    let (sep, m) = (r.sep, r.axis);
     if sep > tol {
         return (None, sep);
     }
-    let g = gap_after_sat(a, b, sep, w);
+    let g = gap_after_sat(a, b, sep, r.witness);
     if g > tol {
         return (None, g);
     }
@@ -146,13 +147,15 @@ pub(super) const SUPPORT_SLACK: f64 = 1e-6;
 /// presses A from above and blocks no fall, so no support. Every other case builds the
 /// contact.
 pub fn contact_supports(a: &Shape, b: &Shape, tol: f64) -> bool {
-    let Some((sep, m, w)) = sat_up_to(a, b, tol) else {
+    let Some(r) = sat_up_to(a, b, tol) else {
         return false;
     };
-    if m.y < -SUPPORT_SLACK && sep >= -tol && clear_of_ends(a, b, tol, w) {
+    let (sep, m) = (r.sep, r.axis);
+    if m.y < -SUPPORT_SLACK && sep >= -tol && r.witness.is_some_and(|w| clear_of_ends(a, b, tol, w))
+    {
         return false;
     }
-    let g = gap_after_sat(a, b, sep, w);
+    let g = gap_after_sat(a, b, sep, r.witness);
     g <= tol && by_sides!(common_sides(a, b), contact_at(a, b, tol, g, m)).supports()
 }
 
@@ -160,7 +163,8 @@ pub fn contact_supports(a: &Shape, b: &Shape, tol: f64) -> bool {
 /// ends by `SUPPORT_SLACK + 4 tol / s`, `s` the smaller sine of the two polygons' exterior
 /// angles (a point on an edge that far from its ends is more than `3 tol` from every other
 /// edge), and both polygons' sides are longer than 1000 `tol`.
-pub(super) fn clear_of_ends(a: &Shape, b: &Shape, tol: f64, (e0, e1, w): Witness) -> bool {
+pub(super) fn clear_of_ends(a: &Shape, b: &Shape, tol: f64, wit: Witness) -> bool {
+    let Witness { e0, e1, vertex: w } = wit;
     let side2 = |s: &Shape| (s.v[1] - s.v[0]).norm_squared();
     let sin_ext = |s: &Shape| cross(s.n[0], s.n[1]).abs();
     let long = (1e3 * tol).powi(2);

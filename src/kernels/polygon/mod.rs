@@ -307,11 +307,9 @@ mod tests {
                     );
                     let w = sat_walk(p, q, f64::INFINITY);
                     let f = sat_features(p, q, f64::INFINITY);
-                    assert_eq!(f.0, w.0, "n = {n}, case {case}");
-                    assert_eq!(f.1, w.1, "n = {n}, case {case}");
-                    assert_eq!(f.2, w.2, "n = {n}, case {case}");
+                    assert_eq!(f, w, "n = {n}, case {case}");
                     for stop in [1e-9, 0.05] {
-                        let (ws, fs) = (sat_walk(p, q, stop).0, sat_features(p, q, stop).0);
+                        let (ws, fs) = (sat_walk(p, q, stop).sep, sat_features(p, q, stop).sep);
                         assert_eq!(ws > stop, fs > stop);
                         if ws <= stop {
                             assert_eq!(ws, fs);

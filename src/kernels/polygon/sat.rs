@@ -7,18 +7,33 @@ use crate::geom::{Vec2, closest_on_segment, point_segment_distance, v2};
 /// (unit, from B into A). The separation is the exact gap when the polygons overlap or when
 /// their closest features are a vertex and an edge.
 pub fn sat(a: &Shape, b: &Shape) -> (f64, Vec2) {
-    let (s, m, _) = sat_features(a, b, f64::INFINITY);
-    (s, m)
+    let r = sat_features(a, b, f64::INFINITY);
+    (r.sep, r.axis)
 }
 
-/// The witness of a separating-axis result: the edge (start, end) whose normal gives the
-/// separation, and the vertex of the other polygon nearest that edge's line.
-pub(super) type Witness = (Vec2, Vec2, Vec2);
+/// The witness of a separating-axis result: the edge (start `e0`, end `e1`) whose normal
+/// gives the separation, and the vertex of the other polygon nearest that edge's line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Witness {
+    pub(super) e0: Vec2,
+    pub(super) e1: Vec2,
+    pub(super) vertex: Vec2,
+}
+
+/// A separating-axis result: the largest separation found (diameters), its axis (unit, from
+/// B into A), and its witness, absent when the test stopped at a bound above its `stop`
+/// before evaluating an edge (the separation is then only known to exceed `stop`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Separation {
+    pub(super) sep: f64,
+    pub(super) axis: Vec2,
+    pub(super) witness: Option<Witness>,
+}
 
 /// [`sat`] with its witness; returns early, with some separation above `stop` (or a lower
 /// bound on the largest one, from the centres and radii, when that is above `stop`), once
 /// one is found.
-pub(super) fn sat_features(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
+pub(super) fn sat_features(a: &Shape, b: &Shape, stop: f64) -> Separation {
     // The commonest orders get code for their own number of sides, as `by_sides!` gives the
     // other kernels; matched here on both orders at once, which the separating-axis test's
     // many calls make worth it (measured in `docs/speed.md`).
@@ -45,7 +60,7 @@ pub(super) const BOUNDED_SAT_MAX: usize = 16;
 /// same operations, with the loops' lengths known when compiling); 0: any numbers up to
 /// [`BOUNDED_SAT_MAX`].
 #[inline(always)]
-pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
+pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> Separation {
     let mut ub = [0.0f64; 2 * BOUNDED_SAT_MAX];
     let mut floor = f64::NEG_INFINITY;
     for (pass, (p, q)) in [(b, a), (a, b)].into_iter().enumerate() {
@@ -69,21 +84,36 @@ pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> (f
     let floor = floor - CULL_SLACK;
     // A lower bound already above `stop`: some separation above it.
     if floor > stop {
-        let z = Vec2::zeros();
-        return (floor, v2(0.0, 1.0), (z, z, z));
+        return Separation {
+            sep: floor,
+            axis: v2(0.0, 1.0),
+            witness: None,
+        };
     }
-    // The best separation so far, and where: pass (0: edges of B), edge, vertex of the other.
-    let mut best = (f64::NEG_INFINITY, usize::MAX, 0, 0);
+    // The best separation so far, and where (none before an edge is evaluated): pass (0:
+    // edges of B), edge, vertex of the other.
+    let mut best: (f64, Option<(usize, usize, usize)>) = (f64::NEG_INFINITY, None);
     let pairs = [(b, a), (a, b)];
-    let result = |(s, pass, k, j): (f64, usize, usize, usize)| {
-        if pass == usize::MAX {
-            let z = Vec2::zeros();
-            return (s, v2(0.0, 1.0), (z, z, z));
-        }
+    let result = |(s, at): (f64, Option<(usize, usize, usize)>)| {
+        let Some((pass, k, j)) = at else {
+            return Separation {
+                sep: s,
+                axis: v2(0.0, 1.0),
+                witness: None,
+            };
+        };
         let (p, q) = pairs[pass];
         let sign = if pass == 0 { 1.0 } else { -1.0 };
         let (e0, e1, n) = p.edge(k);
-        (s, n * sign, (e0, e1, q.v[j]))
+        Separation {
+            sep: s,
+            axis: n * sign,
+            witness: Some(Witness {
+                e0,
+                e1,
+                vertex: q.v[j],
+            }),
+        }
     };
     for (pass, (p, q)) in pairs.into_iter().enumerate() {
         let (np, m) = (p.sides::<N>(), q.sides::<N>());
@@ -117,7 +147,7 @@ pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> (f
                 j = last;
             }
             if s > best.0 {
-                best = (s, pass, k, j);
+                best = (s, Some((pass, k, j)));
                 if s > stop {
                     return result(best);
                 }
@@ -128,9 +158,12 @@ pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> (f
 }
 
 /// [`sat_features`] by walking: one walk around Q serves every edge of P.
-pub(super) fn sat_walk(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) {
-    let z = Vec2::zeros();
-    let mut best = (f64::NEG_INFINITY, v2(0.0, 1.0), (z, z, z));
+pub(super) fn sat_walk(a: &Shape, b: &Shape, stop: f64) -> Separation {
+    let mut best = Separation {
+        sep: f64::NEG_INFINITY,
+        axis: v2(0.0, 1.0),
+        witness: None,
+    };
     for (p, q, sign) in [(b, a, 1.0), (a, b, -1.0)] {
         // Edge normals of P turn counter-clockwise with k, so the vertex of Q that minimises
         // n_k . w moves counter-clockwise too: one walk around Q serves every edge.
@@ -151,9 +184,17 @@ pub(super) fn sat_walk(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) 
                 }
             }
             let s = val(k, j);
-            if s > best.0 {
+            if s > best.sep {
                 let (e0, e1, _) = p.edge(k);
-                best = (s, p.n[k] * sign, (e0, e1, q.v[j]));
+                best = Separation {
+                    sep: s,
+                    axis: p.n[k] * sign,
+                    witness: Some(Witness {
+                        e0,
+                        e1,
+                        vertex: q.v[j],
+                    }),
+                };
                 if s > stop {
                     return best;
                 }
@@ -165,8 +206,8 @@ pub(super) fn sat_walk(a: &Shape, b: &Shape, stop: f64) -> (f64, Vec2, Witness) 
 
 /// Exact signed gap between two convex polygons.
 pub fn gap(a: &Shape, b: &Shape) -> f64 {
-    let (sep, _, w) = sat_features(a, b, f64::INFINITY);
-    gap_after_sat(a, b, sep, w)
+    let r = sat_features(a, b, f64::INFINITY);
+    gap_after_sat(a, b, r.sep, r.witness)
 }
 
 /// [`gap`] when it is below `limit` (the same value), else `None`.
@@ -180,13 +221,15 @@ pub fn gap_below(a: &Shape, b: &Shape, limit: f64) -> Option<f64> {
 /// point to A's: the rate at which the gap grows as A translates along a unit vector `v` is
 /// `u . v`. When they overlap, the (negative) separation and its axis.
 pub fn gap_dir(a: &Shape, b: &Shape) -> (f64, Vec2) {
-    let (sep, m, (e0, e1, w)) = sat_features(a, b, f64::INFINITY);
+    let Separation {
+        sep,
+        axis: m,
+        witness,
+    } = sat_features(a, b, f64::INFINITY);
     if sep <= 0.0 {
         return (sep, m);
     }
-    let e = e1 - e0;
-    let t = (w - e0).dot(&e);
-    if t >= 0.0 && t <= e.norm_squared() {
+    if witness.is_some_and(|w| w.projects_inside()) {
         return (sep, m);
     }
     // The closest pair is a vertex and a point of an edge of the other polygon.
@@ -211,16 +254,23 @@ pub fn gap_dir(a: &Shape, b: &Shape) -> (f64, Vec2) {
     best
 }
 
-/// The gap from a complete separating-axis result `(sep, witness)` of A and B.
-pub(super) fn gap_after_sat(a: &Shape, b: &Shape, sep: f64, (e0, e1, w): Witness) -> f64 {
+impl Witness {
+    /// True when the witness vertex projects inside the witness edge: the separation is
+    /// then attained by that vertex-edge pair, and no pair of points is closer.
+    fn projects_inside(&self) -> bool {
+        let e = self.e1 - self.e0;
+        let t = (self.vertex - self.e0).dot(&e);
+        t >= 0.0 && t <= e.norm_squared()
+    }
+}
+
+/// The gap from a separating-axis result `(sep, witness)` of A and B (without a witness,
+/// the gap is found from the vertex-edge distances).
+pub(super) fn gap_after_sat(a: &Shape, b: &Shape, sep: f64, witness: Option<Witness>) -> f64 {
     if sep <= 0.0 {
         return sep;
     }
-    // The witness vertex projects inside the witness edge: the separation is attained by
-    // that vertex-edge pair, and no pair of points is closer than the separation.
-    let e = e1 - e0;
-    let t = (w - e0).dot(&e);
-    if t >= 0.0 && t <= e.norm_squared() {
+    if witness.is_some_and(|w| w.projects_inside()) {
         return sep;
     }
     // Apart: the distance is attained between a vertex and an edge (or two vertices).
@@ -248,17 +298,17 @@ pub(super) fn touching_gap(a: &Shape, b: &Shape, tol: f64) -> Option<(f64, Vec2)
 /// The exact gap of A and B and their separating axis when the gap is at most `limit`; the
 /// circumcircles and the separating axes rule out the pairs farther apart first.
 pub(super) fn gap_up_to(a: &Shape, b: &Shape, limit: f64) -> Option<(f64, Vec2)> {
-    let (sep, m, w) = sat_up_to(a, b, limit)?;
-    let g = gap_after_sat(a, b, sep, w);
-    (g <= limit).then_some((g, m))
+    let r = sat_up_to(a, b, limit)?;
+    let g = gap_after_sat(a, b, r.sep, r.witness);
+    (g <= limit).then_some((g, r.axis))
 }
 
 /// The complete separating-axis result of A and B (separation, axis, witness) unless their
 /// circumcircles or that test put them farther apart than `limit`.
-pub(super) fn sat_up_to(a: &Shape, b: &Shape, limit: f64) -> Option<(f64, Vec2, Witness)> {
+pub(super) fn sat_up_to(a: &Shape, b: &Shape, limit: f64) -> Option<Separation> {
     if (a.c - b.c).norm() > a.r + b.r + limit {
         return None;
     }
-    let (sep, m, w) = sat_features(a, b, limit);
-    (sep <= limit).then_some((sep, m, w))
+    let r = sat_features(a, b, limit);
+    (r.sep <= limit).then_some(r)
 }
