@@ -79,7 +79,7 @@ pub struct Summary {
     pub n_s: std::collections::BTreeMap<usize, f64>,
     /// Standard error of each `n_s` value, from the spread of the counts over the
     /// configurations and their integrated autocorrelation time (absent from summaries
-    /// written before 0.1 kept it).
+    /// written before it was kept).
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub n_s_err: std::collections::BTreeMap<usize, f64>,
     /// Protocol of the run (`constant`, `anneal`, `quench`, `seqlimit`).

@@ -259,7 +259,7 @@ impl RunSpec {
 struct Checkpoint {
     schema: String,
     /// The specification the run had when the checkpoint was written (absent from
-    /// checkpoints of versions before 0.1 kept it): a resume refuses an edited `run.json`.
+    /// checkpoints written before it was kept): a resume refuses an edited `run.json`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     spec: Option<RunSpec>,
     taps_done: u64,
