@@ -2,10 +2,11 @@
 //! times, and (fast engine) from the steady state, a bed tapped `STEADY` times at the
 //! amplitude measured, where long runs spend nearly all their time: that bed's next tap, and
 //! the mean of its next `RUN` taps (taps differ in cost; long runs pay the mean).
-//! `cargo bench --bench tap`; the setup prints the elementary moves per tap.
+//! Random-order rows (`--pmdm-order random`, the plain sweep) stand beside them. `cargo
+//! bench --bench tap`; the setup prints the elementary moves per tap.
 
 use archtap::bed::Bed;
-use archtap::engine::tap::Engine;
+use archtap::engine::tap::{Engine, PmdmOrder, TapModel};
 use archtap::engine::{DepositParams, TapParams, deposit, tap};
 use archtap::grain::{Disk, Grain, Polygon, PolygonKind};
 use archtap::shape::ShapeSpec;
@@ -57,6 +58,27 @@ fn bench_tap(c: &mut Criterion) {
         group(
             c,
             &format!("tap 1000 delta=0.01 {name}"),
+            &q,
+            &disks,
+            &pent,
+            6,
+            1,
+        );
+    }
+    // Random picks (`--pmdm-order random`), run by the plain sweep until a fast engine for
+    // them exists: from the same beds, at both amplitudes, beside the height-order rows.
+    for a in [1.5, 3.0] {
+        let q = TapParams {
+            amplitude: a,
+            model: TapModel {
+                pmdm_order: PmdmOrder::Random,
+                ..p.model
+            },
+            ..p.clone()
+        };
+        group(
+            c,
+            &format!("tap 1000 delta=0.01 random order A={a}"),
             &q,
             &disks,
             &pent,
