@@ -469,15 +469,25 @@ impl<G: Grain> Bed<G> {
         n
     }
 
+    /// Calls `f` with every grain that may touch grain `i` now (centres in adjacent cells),
+    /// in the grid's order: the read-only twin of the buffered neighbour query.
+    fn for_each_neighbour(&self, i: usize, f: impl FnMut(usize)) {
+        let p = self.grains[i].pose();
+        let h = self.grid.cell();
+        let mut f = f;
+        self.grid
+            .for_each_in(p.x - h, p.y - h, p.x + h, p.y + h, |j| {
+                if j != i {
+                    f(j)
+                }
+            });
+    }
+
     /// Smallest gap between grain `i` and anything (negative: overlap depth).
-    pub fn min_gap(&mut self, i: usize) -> f64 {
-        let near = self.neighbours(i);
+    pub fn min_gap(&self, i: usize) -> f64 {
         let g = &self.grains[i];
         let mut m = f64::INFINITY;
-        for &j in &near {
-            m = m.min(g.gap(&self.grains[j]));
-        }
-        self.cache.near_buf = near;
+        self.for_each_neighbour(i, |j| m = m.min(g.gap(&self.grains[j])));
         for b in [
             Boundary::Floor,
             Boundary::LeftWall,
@@ -489,19 +499,19 @@ impl<G: Grain> Bed<G> {
     }
 
     /// Grains near grain `i` overlapping it by more than the tolerance, and their gaps.
-    pub fn overlapping(&mut self, i: usize) -> Vec<(usize, f64)> {
-        let near = self.neighbours(i);
+    pub fn overlapping(&self, i: usize) -> Vec<(usize, f64)> {
         let g = &self.grains[i];
-        let out = near
-            .iter()
-            .filter_map(|&j| Some((j, g.gap_below(&self.grains[j], -self.tol)?)))
-            .collect();
-        self.cache.near_buf = near;
+        let mut out = Vec::new();
+        self.for_each_neighbour(i, |j| {
+            if let Some(d) = g.gap_below(&self.grains[j], -self.tol) {
+                out.push((j, d));
+            }
+        });
         out
     }
 
     /// True when grain `i` overlaps another grain or a boundary by more than the tolerance.
-    pub fn overlaps_anything(&mut self, i: usize) -> bool {
+    pub fn overlaps_anything(&self, i: usize) -> bool {
         self.min_gap(i) < -self.tol
     }
 

@@ -304,7 +304,7 @@ fn the_fast_engine_reproduces_the_reference_on_hand_built_scenes() {
     let level = poly(5, 0.5, past_x, inr + 0.1, 0.0);
     assert!((level.gap(&scenes[4][0]) - 0.02).abs() < 1e-9);
     for (k, grains) in scenes.into_iter().enumerate() {
-        let mut bed = bed_of(pent(), k5(), 6.0, grains, 1);
+        let bed = bed_of(pent(), k5(), 6.0, grains, 1);
         for i in 0..bed.len() {
             assert!(
                 bed.min_gap(i) >= 0.0,
