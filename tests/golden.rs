@@ -85,3 +85,43 @@ fn a_seeded_run_is_pinned_at_one_and_two_jobs() {
 const GOLDEN_SERIES: u64 = 0x8073_e9b3_fb34_0f01;
 const GOLDEN_FINAL: u64 = 0xb469_7934_ec7c_9f4f;
 const GOLDEN_FULL_SERIES: u64 = 0x4d3a_c4b9_53ee_6997;
+
+/// The default tap model (height order, noise on every grain), which made the committed
+/// `figures/`: a 300-pentagon bed, 12 taps at A = 1.5, and a 300-disk bed at A = 3, pinned
+/// by the hash of each series.
+#[test]
+fn the_default_tap_model_is_pinned() {
+    let t = tempfile::tempdir().unwrap();
+    let mut got = Vec::new();
+    for (shape, a) in [("pentagon", "1.5"), ("disk", "3")] {
+        let out = t.path().join(shape);
+        let o = Command::new(env!("CARGO_BIN_EXE_archtap"))
+            .args([
+                "tap",
+                "--shape",
+                shape,
+                "--grains",
+                "300",
+                "--width",
+                "12",
+                "--taps",
+                "12",
+                "--amplitude",
+                a,
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        got.push(fnv(&std::fs::read(out.join("series.csv")).unwrap()));
+    }
+    println!(
+        "default model: pentagons {:#018x} disks {:#018x}",
+        got[0], got[1]
+    );
+    assert_eq!(got, [GOLDEN_DEFAULT_PENTAGONS, GOLDEN_DEFAULT_DISKS]);
+}
+
+const GOLDEN_DEFAULT_PENTAGONS: u64 = 0xe9e6_770e_8228_0a51;
+const GOLDEN_DEFAULT_DISKS: u64 = 0x630e_e5b8_42e4_4cd1;
