@@ -567,19 +567,7 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary> {
             path,
             msg: e.to_string(),
         })?;
-        let rows = series_taps(dir)?;
-        let total = spec.total_taps();
-        let consecutive = rows.windows(2).all(|w| w[1] == w[0] + 1);
-        if rows.len() as u64 != total || !consecutive {
-            return Err(Error::Inconsistent {
-                dir: dir.to_path_buf(),
-                msg: format!(
-                    "it is marked finished, but series.csv holds {} {}rows for the {total} taps of run.json (rerun it with --force)",
-                    rows.len(),
-                    if consecutive { "" } else { "non-consecutive " }
-                ),
-            });
-        }
+        check_finished(dir, &spec)?;
         return Ok(summary);
     }
     let cp_path = dir.join("checkpoint.json");
@@ -635,6 +623,26 @@ fn series_taps(dir: &Path) -> Result<Vec<u64>> {
                 })
         })
         .collect()
+}
+
+/// Refuses a run marked finished whose `series.csv` does not hold one row per tap of its
+/// specification, numbered consecutively (a truncated or edited series).
+pub fn check_finished(dir: &Path, spec: &RunSpec) -> Result<()> {
+    let rows = series_taps(dir)?;
+    let total = spec.total_taps();
+    let consecutive = rows.windows(2).all(|w| w[1] == w[0] + 1);
+    if rows.len() as u64 == total && consecutive {
+        return Ok(());
+    }
+    Err(Error::RunFile {
+        what: "series",
+        path: dir.join("series.csv"),
+        msg: format!(
+            "the run is marked finished, but it holds {} {}rows for the {total} taps of run.json (rerun it with --force)",
+            rows.len(),
+            if consecutive { "" } else { "non-consecutive " }
+        ),
+    })
 }
 
 /// Refuses a checkpoint that the run directory's other files contradict: a `run.json`
@@ -764,18 +772,8 @@ fn segment_columns(spec: &RunSpec, series: &Series) -> Vec<BTreeMap<String, Stea
 /// version's statistics (a summary written by an older version may lack the freeze verdict);
 /// n(s), which needs the configurations, is kept.
 pub fn restat(summary: &mut Summary, spec: &RunSpec, dir: &Path) -> Result<()> {
+    check_finished(dir, spec)?;
     let series = Series::read(&dir.join("series.csv"))?;
-    if series.rows.len() as u64 != spec.total_taps() {
-        return Err(Error::RunFile {
-            what: "series",
-            path: dir.join("series.csv"),
-            msg: format!(
-                "the run is marked finished, but its series holds {} rows for the {} taps of run.json",
-                series.rows.len(),
-                spec.total_taps()
-            ),
-        });
-    }
     let mut columns = segment_columns(spec, &series);
     if summary.segments.is_empty() {
         // A summary from before segments were kept: only the last segment's columns.
