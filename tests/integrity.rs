@@ -93,6 +93,25 @@ fn assert_same(
     assert!(differ.is_empty(), "{ctx}: {differ:?} differ");
 }
 
+/// `figures --from root`, whose only run is left out: it exits 2 (nothing to draw), and says
+/// it skipped the run and why (`why` in its message).
+fn figures_skip_only(root: &Path, why: &str) {
+    let fig = root.join("fig");
+    let o = archtap(&[
+        "figures",
+        "--from",
+        root.to_str().unwrap(),
+        "--out",
+        fig.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("skipped") && stderr(&o).contains(why),
+        "{}",
+        stderr(&o)
+    );
+}
+
 /// Keeps the header and the first `rows` rows of a series.
 fn keep_rows(series: &Path, rows: usize) {
     let text = std::fs::read_to_string(series).unwrap();
@@ -211,21 +230,8 @@ fn a_finished_run_short_of_its_taps_is_reported_not_declared_done() {
         "{msg}"
     );
     // A reader leaves it out, and says why.
-    let fig = d.path().join("fig");
-    let o = archtap(&[
-        "figures",
-        "--from",
-        d.path().to_str().unwrap(),
-        "--out",
-        fig.to_str().unwrap(),
-    ]);
     // It was the only run: nothing is left to draw, which is an error.
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("skipped") && stderr(&o).contains("13 rows for the 20 taps"),
-        "{}",
-        stderr(&o)
-    );
+    figures_skip_only(d.path(), "13 rows for the 20 taps");
 }
 
 #[test]
@@ -264,20 +270,7 @@ fn a_second_writer_is_refused_and_readers_skip_the_run_in_progress() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains(&holder), "{}", stderr(&o));
     // A reader says which run it skipped.
-    let fig = d.path().join("fig");
-    let o = archtap(&[
-        "figures",
-        "--from",
-        d.path().to_str().unwrap(),
-        "--out",
-        fig.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("skipped") && stderr(&o).contains("in progress"),
-        "{}",
-        stderr(&o)
-    );
+    figures_skip_only(d.path(), "in progress");
     // The directory still belongs to the first run (seed 1).
     let spec = std::fs::read_to_string(dir.join("run.json")).unwrap();
     assert!(spec.contains("\"seed\": 1,"), "{spec}");
