@@ -167,7 +167,7 @@ pub struct Contact {
     points: ContactPoints,
 }
 
-/// How far from `CONE_ANGLE_TOL` (in the normal's y) [`Contact::supports`] decides from the
+/// How far from `CONE_ANGLE_TOL` (in the normal's y) [`Contact::normal_not_from_above`] decides from the
 /// cone's bisector without the exact normal: far above the bisector's rounding (about 1e-13
 /// for the cones it is taken on) and far below the tolerance.
 const BISECTOR_SLACK: f64 = 1e-10;
@@ -245,18 +245,12 @@ impl Contact {
         self.blocks_motion(|_| Vec2::new(0.0, -1.0))
     }
 
-    /// True when the contact gives support points: its normal does not press from above
-    /// (`n_y >= 0`, side contacts and walls included).
-    pub fn supports(&self) -> bool {
-        self.normal_presses_up() || self.constrains()
-    }
-
     /// `normal().y >= -CONE_ANGLE_TOL`, decided for a cone's normal without the exact axis's
     /// trigonometry when an estimate is clear of the threshold by its error bound and
     /// [`BISECTOR_SLACK`]: the bisector `lo + hi` normalised for a cone well short of a
     /// half-plane (`|lo + hi| >= 1e-3`, `lo` to `hi` counter-clockwise), else `lo` turned by
     /// a right angle, which is off the axis by `asin(|lo + hi| / 2) <= 0.8 |lo + hi|`.
-    fn normal_presses_up(&self) -> bool {
+    pub fn normal_not_from_above(&self) -> bool {
         if let (None, ContactPoints::Point { cone, .. }) = (self.normal, self.points) {
             let b = cone.lo + cone.hi;
             let len = b.norm();

@@ -29,3 +29,4 @@ pub mod run;
 pub mod shape;
 pub mod snapshot;
 pub mod stats;
+pub mod support;

@@ -6,6 +6,7 @@ mod common;
 
 use archtap::geom::{Pose, Sense, Vec2, rotate, v2};
 use archtap::grain::{CONE_ANGLE_TOL, Cone, Contact, Disk, Grain, Polygon};
+use archtap::support::gives_support;
 use common::*;
 use parry2d_f64::math::{Pose as PPose, Vector as PVec};
 use parry2d_f64::shape::ConvexPolygon;
@@ -165,7 +166,7 @@ proptest! {
                                                  k in 0usize..64, l in 0usize..64, off in -2.0..2.0f64) {
         let agree = |p: &Polygon, q: &Polygon| -> Result<(), TestCaseError> {
             for (x, y) in [(p, q), (q, p)] {
-                let full = x.contact(y, TOL).is_some_and(|c| c.supports());
+                let full = x.contact(y, TOL).is_some_and(|c| gives_support(&c));
                 prop_assert_eq!(x.supported_by(y, TOL), full, "{:?} on {:?}", x.pose(), y.pose());
             }
             Ok(())
@@ -207,7 +208,7 @@ proptest! {
         let cone = Cone { lo: rotate(axis, -0.5 * span), hi: rotate(axis, 0.5 * span) };
         let c = Contact::in_cone(v2(0.3, -0.2), cone, 0.0);
         let exact = c.normal().y >= -CONE_ANGLE_TOL || c.constrains();
-        prop_assert_eq!(c.supports(), exact, "{:?}, normal {:?}", cone, c.normal());
+        prop_assert_eq!(c.normal_not_from_above() || c.constrains(), exact, "{:?}, normal {:?}", cone, c.normal());
     }
 
     #[test]

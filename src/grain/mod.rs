@@ -17,6 +17,7 @@ pub use polygon::{Polygon, PolygonKind};
 
 pub use crate::contact::{Boundary, CONE_ANGLE_TOL, Cone, Contact, ContactPoints, STILL_SPEED};
 use crate::geom::{Pose, Sense, Vec2};
+use crate::support::gives_support;
 
 /// A grain shape with its size and pose, as the engine drives it.
 ///
@@ -73,10 +74,10 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
         self.contact(other, tol).is_some()
     }
     /// True exactly when [`Grain::contact`] with the same arguments is a contact that
-    /// supports this grain ([`Contact::supports`]); shapes may decide it without building
+    /// supports this grain ([`crate::support::gives_support`]); shapes may decide it without building
     /// the contact.
     fn supported_by(&self, other: &Self, tol: f64) -> bool {
-        self.contact(other, tol).is_some_and(|c| c.supports())
+        self.contact(other, tol).is_some_and(|c| gives_support(&c))
     }
     /// [`Grain::contact`], with a lower bound (diameters) on the gap, at least `tol` when
     /// there is no contact. Shapes return what their test met on the way (a circumcircle

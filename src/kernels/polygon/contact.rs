@@ -5,6 +5,7 @@ use super::sat::{Witness, gap_after_sat, sat_features, sat_up_to, touching_gap};
 use super::{Shape, common_sides};
 use crate::contact::{Boundary, Cone, Contact};
 use crate::geom::{Vec2, closest_on_segment, cross, perp};
+use crate::support::gives_support;
 
 /// Directions from `p` along the boundary of `s`: towards both neighbours when `p` is (within
 /// `tol` of) a vertex, both ways along the edge otherwise.
@@ -133,7 +134,7 @@ pub(super) fn contact_at<const N: usize>(
 pub(super) const SUPPORT_SLACK: f64 = 1e-6;
 
 /// True exactly when [`contact`] of A with B reports a contact that supports A
-/// ([`Contact::supports`]), mostly without building it.
+/// ([`gives_support`]), mostly without building it.
 ///
 /// Shortcut: the separating axis `m` (from B into A) points below the horizontal
 /// (`m_y < -SUPPORT_SLACK`), the separation is within the tolerance either way, and its
@@ -156,7 +157,7 @@ pub fn contact_supports(a: &Shape, b: &Shape, tol: f64) -> bool {
         return false;
     }
     let g = gap_after_sat(a, b, sep, r.witness);
-    g <= tol && by_sides!(common_sides(a, b), contact_at(a, b, tol, g, m)).supports()
+    g <= tol && gives_support(&by_sides!(common_sides(a, b), contact_at(a, b, tol, g, m)))
 }
 
 /// True when the witness vertex `w` projects onto the witness edge `[e0, e1]` clear of both

@@ -1,36 +1,15 @@
-//! A bed: the die, its grains, and the elementary moves every deposition is made of.
-//!
-//! Moves follow `shared/docs/model.md` ("Contacts, support points, rolling"):
-//! - a grain that no contact constrains **falls** straight down to its first contact;
-//! - a constrained grain whose support points straddle its centre's x is **stable**;
-//! - otherwise it **rolls** about its lowest constraining contact (the paper's rule), or about
-//!   the next one if that roll is blocked at once, until a new contact forms or the pivot
-//!   contact releases it. Walls are frictionless: never a pivot.
-//!
-//! Every move stops [`STOP_SHORT`] contact tolerances short of its time of impact, so no
-//! move ever creates an overlap.
+//! The die and its grains: poses, fixed flags, recorded supports, the grid, and the queries
+//! that read them (neighbours, contacts, gaps). The moves live in `moves.rs`.
 
-use crate::error::{Error, Result};
-use crate::geom::{Pose, Sense, Vec2, perp, v2};
-use crate::grain::{Boundary, Contact, ContactPoints, Grain};
+use crate::geom::{Pose, Vec2, v2};
+use crate::grain::{Boundary, Contact, Grain};
 use crate::grid::Grid;
 use crate::shape::ShapeSpec;
-use smallvec::{SmallVec, smallvec};
-use std::f64::consts::{FRAC_PI_2, TAU};
-
-/// Fraction of the contact tolerance by which a move stops short of its time of impact, so
-/// that the gap it leaves lies in (0, contact_tol].
-pub const STOP_SHORT: f64 = 0.25;
+use smallvec::SmallVec;
 
 /// Margin (diameters) by which a gap's lower bound must exceed a move's reach before the
 /// move's time-of-impact test with that grain is skipped: far above rounding.
-const GAP_SLACK: f64 = 1e-9;
-
-/// Length (diameters) of the trial move [`Bed::is_at_rest`] makes and undoes.
-const PROBE_MOVE: f64 = 1e-12;
-
-/// Cap on the moves one grain may make in one sequential settle.
-pub const MAX_SETTLE_MOVES: usize = 200_000;
+pub(super) const GAP_SLACK: f64 = 1e-9;
 
 /// The owners of a resting grain's support points (at most two: one on each side of its
 /// centre, or one face or point under it), kept inline.
@@ -60,27 +39,6 @@ impl Owner {
     }
 }
 
-/// What one call of [`Bed::step`] did.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Step {
-    /// The grain is stable; its supports were recorded.
-    Rest,
-    /// It fell by this distance (diameters).
-    Fell(f64),
-    /// It rolled; its centre travelled this arc length (diameters).
-    Rolled(f64),
-    /// Constrained, not stable, and every roll blocked at once: it stays where it is and its
-    /// constraining contacts are recorded as supports.
-    Wedged,
-}
-
-impl Step {
-    /// True for the outcomes in which the grain moved.
-    pub fn moved(self) -> bool {
-        matches!(self, Step::Fell(_) | Step::Rolled(_))
-    }
-}
-
 /// The die with its grains (base grains first).
 #[derive(Clone, Debug)]
 pub struct Bed<G: Grain> {
@@ -88,28 +46,28 @@ pub struct Bed<G: Grain> {
     pub spec: ShapeSpec,
     /// Shared shape data.
     pub kind: G::Kind,
-    grains: Vec<G>,
-    fixed: Vec<bool>,
-    supports: Vec<Supports>,
-    width: f64,
-    tol: f64,
-    grid: Grid,
-    clock: u64,
+    pub(super) grains: Vec<G>,
+    pub(super) fixed: Vec<bool>,
+    pub(super) supports: Vec<Supports>,
+    pub(super) width: f64,
+    pub(super) tol: f64,
+    pub(super) grid: Grid,
+    pub(super) clock: u64,
     /// Per grain, the clock of its last change of pose.
-    moved_at: Vec<u64>,
-    cache: QueryCache,
+    pub(super) moved_at: Vec<u64>,
+    pub(super) cache: QueryCache,
 }
 
 /// What the bed's queries remember between calls, to answer the next ones faster: scratch
 /// buffers, the last contacts of each grain, and lower bounds on one grain's gaps. None of
 /// it is state of the physics: a bed answers the same with it emptied (except in time).
 #[derive(Clone, Debug, Default)]
-struct QueryCache {
+pub(super) struct QueryCache {
     /// Whether the memos below may answer (off: every query computes afresh, for the
     /// reference engine's independent check; the scratch buffers stay).
-    memo: bool,
-    contacts_buf: Vec<(Owner, Contact)>,
-    near_buf: Vec<usize>,
+    pub(super) memo: bool,
+    pub(super) contacts_buf: Vec<(Owner, Contact)>,
+    pub(super) near_buf: Vec<usize>,
     /// Per grain, the clock when [`Bed::contacts`] last ran for it (0: never), and what it
     /// found: a pair neither of whose grains moved since has the same contact, or none.
     contacts_at: Vec<u64>,
@@ -117,9 +75,9 @@ struct QueryCache {
     /// Lower bounds on the gaps of grain `apart_of` to the neighbours its last contact
     /// query found apart (minus infinity elsewhere), listed in `apart_ids`: the moves that
     /// follow skip time-of-impact tests with grains the move cannot reach.
-    apart: Vec<f64>,
+    pub(super) apart: Vec<f64>,
     apart_ids: Vec<u32>,
-    apart_of: usize,
+    pub(super) apart_of: usize,
     /// The grain whose own move was the last change of pose, when its contact query came
     /// just before it: `apart` then bounds its gaps before that move.
     apart_before: usize,
@@ -361,7 +319,7 @@ impl<G: Grain> Bed<G> {
     /// Ids of the grains whose centres lie in cells meeting the rectangle.
     /// In the grid's canonical order (cells row by row, ids ascending within a cell), so that
     /// results never depend on history (a bed restored from a snapshot behaves the same).
-    fn near(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, skip: usize) -> Vec<usize> {
+    pub(super) fn near(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, skip: usize) -> Vec<usize> {
         let mut out = std::mem::take(&mut self.cache.near_buf);
         out.clear();
         self.grid.for_each_in(x0, y0, x1, y1, |j| {
@@ -434,13 +392,15 @@ impl<G: Grain> Bed<G> {
     }
 
     /// The grains among the contacts the last [`Bed::step`] found; with
-    /// `supporting`, only those whose contacts give support points ([`Contact::supports`]).
+    /// `supporting`, only those whose contacts give support points ([`crate::support::gives_support`]).
     pub fn last_contact_grains(&self, supporting: bool) -> impl Iterator<Item = u32> + '_ {
         self.cache
             .contacts_buf
             .iter()
             .filter_map(move |(o, ct)| match o {
-                Owner::Grain(j) if !supporting || ct.supports() => Some(*j as u32),
+                Owner::Grain(j) if !supporting || crate::support::gives_support(ct) => {
+                    Some(*j as u32)
+                }
                 _ => None,
             })
     }
@@ -513,264 +473,6 @@ impl<G: Grain> Bed<G> {
     /// True when grain `i` overlaps another grain or a boundary by more than the tolerance.
     pub fn overlaps_anything(&self, i: usize) -> bool {
         self.min_gap(i) < -self.tol
-    }
-
-    /// One elementary move of mobile grain `i`: a fall, a roll, or nothing if it is stable.
-    ///
-    /// `limit` caps the move (PMDM: a fall of at most `delta`, a roll of arc length `delta` of
-    /// its centre); `None` moves to the next event (sequential deposition).
-    pub fn step(&mut self, i: usize, limit: Option<f64>) -> Result<Step> {
-        debug_assert!(!self.fixed[i]);
-        let contacts = self.contacts(i);
-        let out = self.step_with(i, &contacts, limit);
-        self.cache.contacts_buf = contacts;
-        out
-    }
-
-    fn step_with(
-        &mut self,
-        i: usize,
-        contacts: &[(Owner, Contact)],
-        limit: Option<f64>,
-    ) -> Result<Step> {
-        let c = self.grains[i].pose().centre();
-        let constrained = contacts.iter().any(|(_, ct)| ct.constrains());
-        if !constrained {
-            self.supports[i].clear();
-            return self.fall(i, contacts, limit);
-        }
-        if let Some(sup) = straddling_supports(c.x, contacts, self.tol) {
-            self.supports[i] = sup;
-            return Ok(Step::Rest);
-        }
-        self.supports[i].clear();
-        // Pivot candidates: constraining contacts other than walls, lowest first. A face
-        // contact pivots about its end nearest the centre's x.
-        let mut pivots: SmallVec<[(f64, Owner, Vec2); 4]> = contacts
-            .iter()
-            .filter(|(o, ct)| !matches!(o, Owner::Left | Owner::Right) && ct.constrains())
-            .map(|(o, ct)| {
-                let q = match ct.points() {
-                    ContactPoints::Point { at, .. } => at,
-                    ContactPoints::Face { a, b } => {
-                        if (a.x - c.x).abs() <= (b.x - c.x).abs() {
-                            a
-                        } else {
-                            b
-                        }
-                    }
-                };
-                (q.y, *o, q)
-            })
-            .collect();
-        pivots.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut wedge: Option<Supports> = None;
-        for &(_, owner, q) in &pivots {
-            match self.roll(i, owner, q, contacts, limit) {
-                Ok(arc) => return Ok(Step::Rolled(arc)),
-                Err(blocker) => {
-                    if wedge.is_none() {
-                        wedge = Some(match blocker {
-                            Some(b) if b != owner => smallvec![owner, b],
-                            _ => smallvec![owner],
-                        });
-                    }
-                }
-            }
-        }
-        // Wedged: held by its lowest pivot and what blocks the roll about it.
-        self.supports[i] = wedge.unwrap_or_default();
-        Ok(Step::Wedged)
-    }
-
-    fn fall(
-        &mut self,
-        i: usize,
-        contacts: &[(Owner, Contact)],
-        limit: Option<f64>,
-    ) -> Result<Step> {
-        let down = v2(0.0, -1.0);
-        if contacts.iter().any(|(_, ct)| ct.blocks_motion(|_| down)) {
-            return Ok(Step::Wedged);
-        }
-        let g = &self.grains[i];
-        let (x0, x1) = g.x_extent();
-        let (y0, y1) = g.y_extent();
-        // A grain the fall can meet has its extent within `tol` of the swept box, so its
-        // centre within its radius more: half a cell.
-        let reach = self.grid.cell() * 0.5;
-        let max = limit.unwrap_or(f64::INFINITY);
-        let near = self.near(
-            x0 - reach,
-            y0 - max.min(1e9) - reach,
-            x1 + reach,
-            y1 + reach,
-            i,
-        );
-        let g = &self.grains[i];
-        let apart = self.cache.memo && self.cache.apart_of == i;
-        // The floor, unless out of the fall's reach.
-        let floor_gap = Boundary::Floor.distance(g.pose().centre()) - g.radius();
-        let mut best = if floor_gap > max + self.tol + GAP_SLACK {
-            None
-        } else {
-            g.cast_boundary(Boundary::Floor, down, max, self.tol)
-        };
-        for &j in &near {
-            let cap = best.unwrap_or(max);
-            // A grain farther than the cast's length cannot be met.
-            if apart && self.cache.apart[j] > cap + self.tol + GAP_SLACK {
-                continue;
-            }
-            if let Some(t) = g.cast(&self.grains[j], down, cap, self.tol)
-                && best.is_none_or(|b| t < b)
-            {
-                best = Some(t);
-            }
-        }
-        self.cache.near_buf = near;
-        let t = match (best, limit) {
-            (Some(t), _) => stop_short(t, STOP_SHORT * self.tol),
-            (None, Some(d)) => d,
-            (None, None) => {
-                return Err(Error::NoSettle { grain: i, moves: 0 });
-            }
-        };
-        let p = self.grains[i].pose();
-        self.set_pose(i, p.translated(v2(0.0, -t)));
-        Ok(Step::Fell(t))
-    }
-
-    /// Tries a roll about the contact at `q` with `owner`; returns the centre's arc length,
-    /// or, when the roll cannot start, the contact that blocks it (if any).
-    fn roll(
-        &mut self,
-        i: usize,
-        owner: Owner,
-        q: Vec2,
-        contacts: &[(Owner, Contact)],
-        limit: Option<f64>,
-    ) -> std::result::Result<f64, Option<Owner>> {
-        let g = &self.grains[i];
-        let c = g.pose().centre();
-        let r = g.radius();
-        let other = match owner {
-            Owner::Grain(j) => Some(&self.grains[j]),
-            _ => None,
-        };
-        let p = g.pivot(q, other);
-        let sense = Sense::lowering(c, p).ok_or(None)?;
-        let s = sense.sign();
-        let vel = |x: Vec2| perp(x - p) * s;
-        if let Some((o, _)) = contacts.iter().find(|(_, ct)| ct.blocks_motion(vel)) {
-            return Err(Some(*o));
-        }
-        let arm = (c - p).norm();
-        let at = match (other, contacts.iter().find(|(o, _)| *o == owner)) {
-            (Some(o), Some((_, ct))) => Some((o, ct)),
-            _ => None,
-        };
-        let step = limit.map_or(f64::INFINITY, |d| d / arm);
-        let mut max = if other.is_some() && at.is_none() {
-            g.release_angle(p, sense, other, self.tol).min(step)
-        } else {
-            g.release_angle_capped(p, sense, at, self.tol, step)
-        };
-        // At most the turn that brings the centre straight below the pivot: at least a
-        // quarter turn while the centre is not below the pivot's level, so it matters only
-        // when the rest allow more than 1.5 rad.
-        if c.y < p.y || max >= 1.5 {
-            let phi = (c.y - p.y).atan2(c.x - p.x);
-            let cap = match sense {
-                Sense::Cw => (phi + FRAC_PI_2).rem_euclid(TAU),
-                Sense::Ccw => (-FRAC_PI_2 - phi).rem_euclid(TAU),
-            };
-            max = max.min(cap);
-        }
-        if max <= 0.0 {
-            return Err(None);
-        }
-        // Swept region: the grain's box grown by the farthest any point travels.
-        let lever = arm + r;
-        let sweep = (max * lever).min(2.0 * lever);
-        let (x0, x1) = g.x_extent();
-        let (y0, y1) = g.y_extent();
-        let reach = self.grid.cell() * 0.5;
-        let near = self.near(
-            x0 - sweep - reach,
-            y0 - sweep - reach,
-            x1 + sweep + reach,
-            y1 + sweep + reach,
-            i,
-        );
-        let g = &self.grains[i];
-        let mut best: Option<f64> = None;
-        for b in [
-            Boundary::Floor,
-            Boundary::LeftWall,
-            Boundary::RightWall(self.width),
-        ] {
-            let cap = best.unwrap_or(max);
-            // Out of the turn's reach.
-            if b.distance(c) - r > cap * lever + self.tol + GAP_SLACK {
-                continue;
-            }
-            if let Some(t) = g.rotate_toi_boundary(p, sense, b, cap, self.tol)
-                && best.is_none_or(|x| t < x)
-            {
-                best = Some(t);
-            }
-        }
-        let apart = self.cache.memo && self.cache.apart_of == i;
-        for &j in &near {
-            let cap = best.unwrap_or(max);
-            // No point turns farther than the cap times the lever.
-            if apart && self.cache.apart[j] > cap * lever + self.tol + GAP_SLACK {
-                continue;
-            }
-            if let Some(t) = g.rotate_toi(p, sense, &self.grains[j], cap, self.tol)
-                && best.is_none_or(|x| t < x)
-            {
-                best = Some(t);
-            }
-        }
-        self.cache.near_buf = near;
-        let theta = match best {
-            Some(t) => stop_short(t, STOP_SHORT * self.tol / lever),
-            None => max,
-        };
-        let pose = self.grains[i].pose().rotated_about(p, s * theta);
-        self.set_pose(i, pose);
-        Ok(theta * arm)
-    }
-
-    /// Moves grain `i` by steepest descent until it is stable (sequential deposition).
-    /// Returns the number of elementary moves.
-    pub fn settle(&mut self, i: usize) -> Result<usize> {
-        for n in 0..MAX_SETTLE_MOVES {
-            match self.step(i, None)? {
-                Step::Rest | Step::Wedged => return Ok(n),
-                Step::Fell(_) | Step::Rolled(_) => {}
-            }
-        }
-        Err(Error::NoSettle {
-            grain: i,
-            moves: MAX_SETTLE_MOVES,
-        })
-    }
-
-    /// True when grain `i` is at rest now: one more step would not move it (it is stable, or
-    /// wedged with every roll blocked). Leaves the grain and its recorded supports unchanged.
-    pub fn is_at_rest(&mut self, i: usize) -> bool {
-        let pose = self.grains[i].pose();
-        let sup = self.supports[i].clone();
-        let moved = self
-            .step(i, Some(PROBE_MOVE))
-            .map(|s| s.moved())
-            .unwrap_or(true);
-        self.set_pose(i, pose);
-        self.supports[i] = sup;
-        !moved
     }
 
     /// Writes into `out` every grain whose circumcircle comes within the tolerance of grain
@@ -846,71 +548,5 @@ impl<G: Grain> Bed<G> {
             .iter()
             .map(|g| g.y_extent().1)
             .fold(0.0, f64::max)
-    }
-}
-
-/// Moves stop `margin` short of a time of impact `t`; a time shorter than twice the margin is
-/// halved instead, so that a grain always gets closer to a contact it is heading for.
-#[inline]
-fn stop_short(t: f64, margin: f64) -> f64 {
-    if t > 2.0 * margin {
-        t - margin
-    } else {
-        0.5 * t
-    }
-}
-
-/// The supports of a grain with centre x `cx` when its support points straddle it.
-///
-/// Support points are those of contacts that do not press from above. The grain is held when
-/// one lies left of `cx` and one right of it, or one lies within `tol` of `cx` on a
-/// constraining contact. On each side the point nearest `cx` is chosen, constraining contacts
-/// first; a face spanning `cx` gives a single support.
-pub fn straddling_supports(cx: f64, contacts: &[(Owner, Contact)], tol: f64) -> Option<Supports> {
-    // (not constraining, distance from cx, owner) for each side.
-    let mut left: Option<(bool, f64, Owner)> = None;
-    let mut right: Option<(bool, f64, Owner)> = None;
-    let mut middle: Option<Owner> = None;
-    let better = |cur: &Option<(bool, f64, Owner)>, cand: (bool, f64, Owner)| {
-        cur.is_none_or(|c| (cand.0, cand.1) < (c.0, c.1))
-    };
-    for (o, ct) in contacts {
-        if !ct.supports() {
-            continue;
-        }
-        let cons = ct.constrains();
-        for p in ct.support_points() {
-            let dx = p.x - cx;
-            if dx.abs() <= tol {
-                if cons && middle.is_none() {
-                    middle = Some(*o);
-                }
-            } else if dx < 0.0 {
-                let cand = (!cons, -dx, *o);
-                if better(&left, cand) {
-                    left = Some(cand);
-                }
-            } else {
-                let cand = (!cons, dx, *o);
-                if better(&right, cand) {
-                    right = Some(cand);
-                }
-            }
-        }
-    }
-    match (left, right, middle) {
-        (Some(l), Some(r), _) => {
-            // At least one side must hold the grain up.
-            if l.0 && r.0 {
-                return middle.map(|m| smallvec![m]);
-            }
-            Some(if l.2 == r.2 {
-                smallvec![l.2]
-            } else {
-                smallvec![l.2, r.2]
-            })
-        }
-        (_, _, Some(m)) => Some(smallvec![m]),
-        _ => None,
     }
 }

@@ -1,0 +1,11 @@
+//! A bed: the die, its grains, and the elementary moves every deposition is made of.
+//!
+//! - `state.rs`: the grains, their recorded supports, the grid and the queries that read them;
+//! - `moves.rs`: the moves (fall, roll, rest) of model.md, "Contacts, support points,
+//!   rolling"; which contacts support a grain is `crate::support`.
+
+mod moves;
+mod state;
+
+pub use moves::{MAX_SETTLE_MOVES, STOP_SHORT, Step};
+pub use state::{Bed, Owner, Supports};

@@ -1,0 +1,319 @@
+//! The elementary moves every deposition is made of (model.md, "Contacts, support points,
+//! rolling"): a grain that no contact constrains **falls** straight down to its first
+//! contact; a constrained grain whose support points straddle its centre's x is **stable**
+//! (the rule is `crate::support`); otherwise it **rolls** about its lowest constraining
+//! contact, or about the next one if that roll is blocked at once, until a new contact forms
+//! or the pivot contact releases it. Walls are frictionless: never a pivot.
+//!
+//! Every move stops [`STOP_SHORT`] contact tolerances short of its time of impact, so no
+//! move ever creates an overlap.
+
+use super::state::{Bed, GAP_SLACK, Owner, Supports};
+use crate::error::{Error, Result};
+use crate::geom::{Sense, Vec2, perp, v2};
+use crate::grain::{Boundary, Contact, ContactPoints, Grain};
+use crate::support::straddling;
+use smallvec::{SmallVec, smallvec};
+use std::f64::consts::{FRAC_PI_2, TAU};
+
+/// Fraction of the contact tolerance by which a move stops short of its time of impact, so
+/// that the gap it leaves lies in (0, contact_tol].
+pub const STOP_SHORT: f64 = 0.25;
+
+/// Length (diameters) of the trial move [`Bed::is_at_rest`] makes and undoes.
+const PROBE_MOVE: f64 = 1e-12;
+
+/// Cap on the moves one grain may make in one sequential settle.
+pub const MAX_SETTLE_MOVES: usize = 200_000;
+
+/// What one call of [`Bed::step`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Step {
+    /// The grain is stable; its supports were recorded.
+    Rest,
+    /// It fell by this distance (diameters).
+    Fell(f64),
+    /// It rolled; its centre travelled this arc length (diameters).
+    Rolled(f64),
+    /// Constrained, not stable, and every roll blocked at once: it stays where it is and its
+    /// constraining contacts are recorded as supports.
+    Wedged,
+}
+
+impl Step {
+    /// True for the outcomes in which the grain moved.
+    pub fn moved(self) -> bool {
+        matches!(self, Step::Fell(_) | Step::Rolled(_))
+    }
+}
+
+impl<G: Grain> Bed<G> {
+    /// One elementary move of mobile grain `i`: a fall, a roll, or nothing if it is stable.
+    ///
+    /// `limit` caps the move (PMDM: a fall of at most `delta`, a roll of arc length `delta` of
+    /// its centre); `None` moves to the next event (sequential deposition).
+    pub fn step(&mut self, i: usize, limit: Option<f64>) -> Result<Step> {
+        debug_assert!(!self.fixed[i]);
+        let contacts = self.contacts(i);
+        let out = self.step_with(i, &contacts, limit);
+        self.cache.contacts_buf = contacts;
+        out
+    }
+
+    fn step_with(
+        &mut self,
+        i: usize,
+        contacts: &[(Owner, Contact)],
+        limit: Option<f64>,
+    ) -> Result<Step> {
+        let c = self.grains[i].pose().centre();
+        let constrained = contacts.iter().any(|(_, ct)| ct.constrains());
+        if !constrained {
+            self.supports[i].clear();
+            return self.fall(i, contacts, limit);
+        }
+        if let Some(sup) = straddling(c.x, contacts, self.tol) {
+            self.supports[i] = sup;
+            return Ok(Step::Rest);
+        }
+        self.supports[i].clear();
+        // Pivot candidates: constraining contacts other than walls, lowest first. A face
+        // contact pivots about its end nearest the centre's x.
+        let mut pivots: SmallVec<[(f64, Owner, Vec2); 4]> = contacts
+            .iter()
+            .filter(|(o, ct)| !matches!(o, Owner::Left | Owner::Right) && ct.constrains())
+            .map(|(o, ct)| {
+                let q = match ct.points() {
+                    ContactPoints::Point { at, .. } => at,
+                    ContactPoints::Face { a, b } => {
+                        if (a.x - c.x).abs() <= (b.x - c.x).abs() {
+                            a
+                        } else {
+                            b
+                        }
+                    }
+                };
+                (q.y, *o, q)
+            })
+            .collect();
+        pivots.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut wedge: Option<Supports> = None;
+        for &(_, owner, q) in &pivots {
+            match self.roll(i, owner, q, contacts, limit) {
+                Ok(arc) => return Ok(Step::Rolled(arc)),
+                Err(blocker) => {
+                    if wedge.is_none() {
+                        wedge = Some(match blocker {
+                            Some(b) if b != owner => smallvec![owner, b],
+                            _ => smallvec![owner],
+                        });
+                    }
+                }
+            }
+        }
+        // Wedged: held by its lowest pivot and what blocks the roll about it.
+        self.supports[i] = wedge.unwrap_or_default();
+        Ok(Step::Wedged)
+    }
+
+    fn fall(
+        &mut self,
+        i: usize,
+        contacts: &[(Owner, Contact)],
+        limit: Option<f64>,
+    ) -> Result<Step> {
+        let down = v2(0.0, -1.0);
+        if contacts.iter().any(|(_, ct)| ct.blocks_motion(|_| down)) {
+            return Ok(Step::Wedged);
+        }
+        let g = &self.grains[i];
+        let (x0, x1) = g.x_extent();
+        let (y0, y1) = g.y_extent();
+        // A grain the fall can meet has its extent within `tol` of the swept box, so its
+        // centre within its radius more: half a cell.
+        let reach = self.grid.cell() * 0.5;
+        let max = limit.unwrap_or(f64::INFINITY);
+        let near = self.near(
+            x0 - reach,
+            y0 - max.min(1e9) - reach,
+            x1 + reach,
+            y1 + reach,
+            i,
+        );
+        let g = &self.grains[i];
+        let apart = self.cache.memo && self.cache.apart_of == i;
+        // The floor, unless out of the fall's reach.
+        let floor_gap = Boundary::Floor.distance(g.pose().centre()) - g.radius();
+        let mut best = if floor_gap > max + self.tol + GAP_SLACK {
+            None
+        } else {
+            g.cast_boundary(Boundary::Floor, down, max, self.tol)
+        };
+        for &j in &near {
+            let cap = best.unwrap_or(max);
+            // A grain farther than the cast's length cannot be met.
+            if apart && self.cache.apart[j] > cap + self.tol + GAP_SLACK {
+                continue;
+            }
+            if let Some(t) = g.cast(&self.grains[j], down, cap, self.tol)
+                && best.is_none_or(|b| t < b)
+            {
+                best = Some(t);
+            }
+        }
+        self.cache.near_buf = near;
+        let t = match (best, limit) {
+            (Some(t), _) => stop_short(t, STOP_SHORT * self.tol),
+            (None, Some(d)) => d,
+            (None, None) => {
+                return Err(Error::NoSettle { grain: i, moves: 0 });
+            }
+        };
+        let p = self.grains[i].pose();
+        self.set_pose(i, p.translated(v2(0.0, -t)));
+        Ok(Step::Fell(t))
+    }
+
+    /// Tries a roll about the contact at `q` with `owner`; returns the centre's arc length,
+    /// or, when the roll cannot start, the contact that blocks it (if any).
+    fn roll(
+        &mut self,
+        i: usize,
+        owner: Owner,
+        q: Vec2,
+        contacts: &[(Owner, Contact)],
+        limit: Option<f64>,
+    ) -> std::result::Result<f64, Option<Owner>> {
+        let g = &self.grains[i];
+        let c = g.pose().centre();
+        let r = g.radius();
+        let other = match owner {
+            Owner::Grain(j) => Some(&self.grains[j]),
+            _ => None,
+        };
+        let p = g.pivot(q, other);
+        let sense = Sense::lowering(c, p).ok_or(None)?;
+        let s = sense.sign();
+        let vel = |x: Vec2| perp(x - p) * s;
+        if let Some((o, _)) = contacts.iter().find(|(_, ct)| ct.blocks_motion(vel)) {
+            return Err(Some(*o));
+        }
+        let arm = (c - p).norm();
+        let at = match (other, contacts.iter().find(|(o, _)| *o == owner)) {
+            (Some(o), Some((_, ct))) => Some((o, ct)),
+            _ => None,
+        };
+        let step = limit.map_or(f64::INFINITY, |d| d / arm);
+        let mut max = if other.is_some() && at.is_none() {
+            g.release_angle(p, sense, other, self.tol).min(step)
+        } else {
+            g.release_angle_capped(p, sense, at, self.tol, step)
+        };
+        // At most the turn that brings the centre straight below the pivot: at least a
+        // quarter turn while the centre is not below the pivot's level, so it matters only
+        // when the rest allow more than 1.5 rad.
+        if c.y < p.y || max >= 1.5 {
+            let phi = (c.y - p.y).atan2(c.x - p.x);
+            let cap = match sense {
+                Sense::Cw => (phi + FRAC_PI_2).rem_euclid(TAU),
+                Sense::Ccw => (-FRAC_PI_2 - phi).rem_euclid(TAU),
+            };
+            max = max.min(cap);
+        }
+        if max <= 0.0 {
+            return Err(None);
+        }
+        // Swept region: the grain's box grown by the farthest any point travels.
+        let lever = arm + r;
+        let sweep = (max * lever).min(2.0 * lever);
+        let (x0, x1) = g.x_extent();
+        let (y0, y1) = g.y_extent();
+        let reach = self.grid.cell() * 0.5;
+        let near = self.near(
+            x0 - sweep - reach,
+            y0 - sweep - reach,
+            x1 + sweep + reach,
+            y1 + sweep + reach,
+            i,
+        );
+        let g = &self.grains[i];
+        let mut best: Option<f64> = None;
+        for b in [
+            Boundary::Floor,
+            Boundary::LeftWall,
+            Boundary::RightWall(self.width),
+        ] {
+            let cap = best.unwrap_or(max);
+            // Out of the turn's reach.
+            if b.distance(c) - r > cap * lever + self.tol + GAP_SLACK {
+                continue;
+            }
+            if let Some(t) = g.rotate_toi_boundary(p, sense, b, cap, self.tol)
+                && best.is_none_or(|x| t < x)
+            {
+                best = Some(t);
+            }
+        }
+        let apart = self.cache.memo && self.cache.apart_of == i;
+        for &j in &near {
+            let cap = best.unwrap_or(max);
+            // No point turns farther than the cap times the lever.
+            if apart && self.cache.apart[j] > cap * lever + self.tol + GAP_SLACK {
+                continue;
+            }
+            if let Some(t) = g.rotate_toi(p, sense, &self.grains[j], cap, self.tol)
+                && best.is_none_or(|x| t < x)
+            {
+                best = Some(t);
+            }
+        }
+        self.cache.near_buf = near;
+        let theta = match best {
+            Some(t) => stop_short(t, STOP_SHORT * self.tol / lever),
+            None => max,
+        };
+        let pose = self.grains[i].pose().rotated_about(p, s * theta);
+        self.set_pose(i, pose);
+        Ok(theta * arm)
+    }
+
+    /// Moves grain `i` by steepest descent until it is stable (sequential deposition).
+    /// Returns the number of elementary moves.
+    pub fn settle(&mut self, i: usize) -> Result<usize> {
+        for n in 0..MAX_SETTLE_MOVES {
+            match self.step(i, None)? {
+                Step::Rest | Step::Wedged => return Ok(n),
+                Step::Fell(_) | Step::Rolled(_) => {}
+            }
+        }
+        Err(Error::NoSettle {
+            grain: i,
+            moves: MAX_SETTLE_MOVES,
+        })
+    }
+
+    /// True when grain `i` is at rest now: one more step would not move it (it is stable, or
+    /// wedged with every roll blocked). Leaves the grain and its recorded supports unchanged.
+    pub fn is_at_rest(&mut self, i: usize) -> bool {
+        let pose = self.grains[i].pose();
+        let sup = self.supports[i].clone();
+        let moved = self
+            .step(i, Some(PROBE_MOVE))
+            .map(|s| s.moved())
+            .unwrap_or(true);
+        self.set_pose(i, pose);
+        self.supports[i] = sup;
+        !moved
+    }
+}
+
+/// Moves stop `margin` short of a time of impact `t`; a time shorter than twice the margin is
+/// halved instead, so that a grain always gets closer to a contact it is heading for.
+#[inline]
+fn stop_short(t: f64, margin: f64) -> f64 {
+    if t > 2.0 * margin {
+        t - margin
+    } else {
+        0.5 * t
+    }
+}
