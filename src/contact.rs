@@ -247,7 +247,7 @@ impl Contact {
 
     /// `normal().y >= -CONE_ANGLE_TOL`, decided for a cone's normal without the exact axis's
     /// trigonometry when an estimate is clear of the threshold by its error bound and
-    /// [`BISECTOR_SLACK`]: the bisector `lo + hi` normalised for a cone well short of a
+    /// `BISECTOR_SLACK`: the bisector `lo + hi` normalised for a cone well short of a
     /// half-plane (`|lo + hi| >= 1e-3`, `lo` to `hi` counter-clockwise), else `lo` turned by
     /// a right angle, which is off the axis by `asin(|lo + hi| / 2) <= 0.8 |lo + hi|`.
     pub fn normal_not_from_above(&self) -> bool {

@@ -1,0 +1,401 @@
+use super::files::{
+    CHECKPOINT_SCHEMA, Checkpoint, check_checkpoint, check_finished, io_err, is_complete,
+    read_spec, series_taps, truncate_series,
+};
+use super::spec::RunSpec;
+use crate::bed::Bed;
+use crate::engine::{ShapeVisitor, deposit, dispatch, tap};
+use crate::error::{Error, Result};
+use crate::geom::Pose;
+use crate::grain::Grain;
+use crate::lock::RunLock;
+use crate::observables::{Observables, WINDOW_MARGIN, measure};
+use crate::output::{SERIES_COLUMNS, SegmentSummary, Series, Summary, series_row};
+use crate::render::{RenderOptions, svg};
+use crate::shape::ShapeSpec;
+use crate::snapshot::{Snapshot, ensure_dir, write_atomic};
+use crate::stats::SteadyStats;
+
+use std::collections::{BTreeMap, VecDeque};
+use std::path::Path;
+
+/// Raises every mobile grain far above the pile, keeping their order of height, then
+/// deposits them one at a time, lowest first (the paper's sequential limiting case).
+pub fn sequential_limit<G: Grain>(bed: &mut Bed<G>) -> Result<()> {
+    let mut order: Vec<usize> = (0..bed.len()).filter(|&i| !bed.is_fixed(i)).collect();
+    order.sort_by(|&a, &b| {
+        bed.grain(a)
+            .pose()
+            .y
+            .total_cmp(&bed.grain(b).pose().y)
+            .then(a.cmp(&b))
+    });
+    let top = bed.top();
+    let step = 2.0 * bed.grains().iter().map(|g| g.radius()).fold(0.0, f64::max) + 0.5;
+    for (k, &i) in order.iter().enumerate() {
+        let p = bed.grain(i).pose();
+        bed.set_pose(i, Pose::new(p.x, top + step * (k + 1) as f64, p.angle));
+    }
+    for &i in &order {
+        bed.settle(i)?;
+    }
+    Ok(())
+}
+
+struct Runner<'a> {
+    spec: &'a RunSpec,
+    out: &'a Path,
+    resume: Option<Checkpoint>,
+    start: Option<Snapshot>,
+    progress: bool,
+}
+
+struct Outcome {
+    snapshot: Snapshot,
+    windows: Vec<VecDeque<BTreeMap<usize, usize>>>,
+}
+
+impl ShapeVisitor for Runner<'_> {
+    type Output = Result<Outcome>;
+    fn visit<G: Grain>(self, spec_shape: &ShapeSpec, kind: G::Kind) -> Result<Outcome> {
+        let spec = self.spec;
+        let out = self.out;
+        let series_path = out.join("series.csv");
+        let (mut bed, params, base_taps, done, mut windows) = match self.resume {
+            Some(cp) => {
+                let bed = cp
+                    .snapshot
+                    .to_bed::<G>(kind, &out.join("checkpoint.json"))?;
+                truncate_series(&series_path, cp.taps_done)?;
+                let base = cp.snapshot.taps - cp.taps_done;
+                (
+                    bed,
+                    cp.snapshot.params.clone(),
+                    base,
+                    cp.taps_done,
+                    cp.windows,
+                )
+            }
+            None => {
+                let (bed, params, base) = match &self.start {
+                    Some(s) => (
+                        s.to_bed::<G>(kind, spec.from.as_deref().unwrap_or(Path::new("")))?,
+                        s.params.clone(),
+                        s.taps,
+                    ),
+                    None => (
+                        deposit::<G>(spec_shape, kind, &spec.deposit)?,
+                        spec.deposit.clone(),
+                        0,
+                    ),
+                };
+                write_atomic(
+                    &series_path,
+                    format!("{}\n", SERIES_COLUMNS.join(",")).as_bytes(),
+                )?;
+                (
+                    bed,
+                    params,
+                    base,
+                    0,
+                    vec![VecDeque::new(); spec.schedule.len()],
+                )
+            }
+        };
+        windows.resize(spec.schedule.len(), VecDeque::new());
+        let write_err = |e| Error::Write {
+            path: series_path.clone(),
+            source: e,
+        };
+        let mut series = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&series_path)
+            .map_err(write_err)?;
+        let total = spec.total_taps();
+        let pb = crate::output::progress_bar(total, self.progress);
+        pb.set_position(done);
+        let mut obs: Observables = measure(&mut bed, WINDOW_MARGIN, spec.window_margin);
+        if !spec.snapshot_at.is_empty() {
+            ensure_dir(&out.join("snapshots"))?;
+        }
+        for t in done + 1..=total {
+            let (k, seg) = spec.segment_of(t);
+            let number = base_taps + t;
+            let stats = match seg.amplitude {
+                Some(a) => tap(&mut bed, &spec.tap_params(a), params.seed, number)?,
+                None => {
+                    sequential_limit(&mut bed)?;
+                    Default::default()
+                }
+            };
+            obs = measure(&mut bed, WINDOW_MARGIN, spec.window_margin);
+            let w = &mut windows[k];
+            if w.len() == spec.last {
+                w.pop_front();
+            }
+            w.push_back(obs.arch_sizes.clone());
+            let amp = seg.amplitude.unwrap_or(f64::INFINITY);
+            // One whole row per write, so that a kill leaves at most one partial last line.
+            let row = format!("{}\n", series_row(number, amp, &obs, &stats));
+            crate::fault::write_all(&mut series, "series.csv", row.as_bytes())
+                .map_err(write_err)?;
+            let snap_now = || {
+                let mut s = Snapshot::from_bed(&bed, &params, obs.clone());
+                s.taps = number;
+                s
+            };
+            if spec.snapshot_at.contains(&t) {
+                let s = snap_now();
+                write_atomic(
+                    &out.join("snapshots").join(format!("tap-{t:06}.json")),
+                    s.to_json().as_bytes(),
+                )?;
+            }
+            if spec.checkpoint_every > 0 && t % spec.checkpoint_every == 0 && t < total {
+                let cp = Checkpoint {
+                    schema: CHECKPOINT_SCHEMA.into(),
+                    spec: Some(spec.clone()),
+                    taps_done: t,
+                    snapshot: snap_now(),
+                    windows: windows.clone(),
+                };
+                let text = serde_json::to_string(&cp).expect("checkpoints serialise");
+                write_atomic(&out.join("checkpoint.json"), text.as_bytes())?;
+            }
+            pb.inc(1);
+        }
+        pb.finish_and_clear();
+        let mut snapshot = Snapshot::from_bed(&bed, &params, obs);
+        snapshot.taps = base_taps + total;
+        Ok(Outcome { snapshot, windows })
+    }
+}
+
+/// Standard error of the mean count of arches of each size over the configurations `w`:
+/// per size, the counts' series (0 where a configuration has none) through
+/// [`crate::stats::se_iat`], which widens the naive error by the integrated autocorrelation
+/// time. A frozen window gets 0 (its errors are no statistical errors; the summary says
+/// frozen).
+pub fn histogram_errors(w: &VecDeque<BTreeMap<usize, usize>>) -> BTreeMap<usize, f64> {
+    let sizes: std::collections::BTreeSet<usize> =
+        w.iter().flat_map(|h| h.keys()).copied().collect();
+    sizes
+        .into_iter()
+        .map(|s| {
+            let x: Vec<f64> = w
+                .iter()
+                .map(|h| h.get(&s).copied().unwrap_or(0) as f64)
+                .collect();
+            (s, crate::stats::se_iat(&x))
+        })
+        .collect()
+}
+
+fn mean_histogram(w: &VecDeque<BTreeMap<usize, usize>>) -> BTreeMap<usize, f64> {
+    let n = w.len().max(1) as f64;
+    let mut out = BTreeMap::new();
+    for h in w {
+        for (&s, &c) in h {
+            *out.entry(s).or_insert(0.0) += c as f64 / n;
+        }
+    }
+    out
+}
+
+/// Runs `spec` into `out` (a fresh run).
+pub fn run(spec: &RunSpec, out: &Path, progress: bool) -> Result<Summary> {
+    spec.validate()?;
+    let start = match &spec.from {
+        Some(p) => Some(Snapshot::read(p)?),
+        None => None,
+    };
+    let created = !out.exists();
+    ensure_dir(out)?;
+    let lock = RunLock::acquire(out)?;
+    // A run replaced with --force must not leave the old run's results beside the new
+    // specification (they would make the new run look finished).
+    for f in ["checkpoint.json", "final.json", "final.svg", "summary.json"] {
+        let _ = std::fs::remove_file(out.join(f));
+    }
+    let _ = std::fs::remove_dir_all(out.join("snapshots"));
+    crate::snapshot::remove_stale_temps(out);
+    let text = serde_json::to_string_pretty(spec).expect("specs serialise");
+    write_atomic(&out.join("run.json"), text.as_bytes())?;
+    let result = execute(spec, out, None, start, progress);
+    if let Err(e) = &result
+        && e.is_input_error()
+        && !series_taps(out).is_ok_and(|rows| !rows.is_empty())
+    {
+        // Refused before its first tap (a deposit the parameters do not allow): no run
+        // is left behind, and no directory this call made.
+        for f in ["run.json", "series.csv"] {
+            let _ = std::fs::remove_file(out.join(f));
+        }
+        drop(lock);
+        if created {
+            let _ = std::fs::remove_file(out.join(crate::lock::LOCK_FILE));
+            let _ = std::fs::remove_dir(out);
+        }
+    }
+    result
+}
+
+/// Continues the run in `dir` from its last checkpoint (from the start when it has none;
+/// nothing when it is complete).
+pub fn resume(dir: &Path, progress: bool) -> Result<Summary> {
+    let spec = read_spec(dir)?;
+    spec.validate()?;
+    let _lock = RunLock::acquire(dir)?;
+    // A killed run may have left a half-written temporary file.
+    crate::snapshot::remove_stale_temps(dir);
+    if is_complete(dir) {
+        let path = dir.join("summary.json");
+        let text = std::fs::read_to_string(&path).map_err(io_err("cannot read", &path))?;
+        let summary: Summary = serde_json::from_str(&text).map_err(|e| Error::RunFile {
+            what: "summary",
+            path,
+            msg: e.to_string(),
+        })?;
+        check_finished(dir, &spec)?;
+        return Ok(summary);
+    }
+    let cp_path = dir.join("checkpoint.json");
+    let cp = match std::fs::read_to_string(&cp_path) {
+        Ok(text) => {
+            let cp: Checkpoint = serde_json::from_str(&text).map_err(|e| Error::RunFile {
+                what: "checkpoint",
+                path: cp_path.clone(),
+                msg: e.to_string(),
+            })?;
+            if cp.schema != CHECKPOINT_SCHEMA {
+                return Err(Error::RunFile {
+                    what: "checkpoint",
+                    path: cp_path,
+                    msg: format!("schema is '{}', expected '{CHECKPOINT_SCHEMA}'", cp.schema),
+                });
+            }
+            check_checkpoint(dir, &spec, &cp)?;
+            Some(cp)
+        }
+        Err(_) => None,
+    };
+    let start = match (&cp, &spec.from) {
+        (None, Some(p)) => Some(Snapshot::read(p)?),
+        _ => None,
+    };
+    execute(&spec, dir, cp, start, progress)
+}
+
+fn execute(
+    spec: &RunSpec,
+    out: &Path,
+    cp: Option<Checkpoint>,
+    start: Option<Snapshot>,
+    progress: bool,
+) -> Result<Summary> {
+    let shape = match (&cp, &start) {
+        (Some(c), _) => c.snapshot.shape_spec()?,
+        (None, Some(s)) => s.shape_spec()?,
+        (None, None) => ShapeSpec::lookup(&spec.shape)?,
+    };
+    let outcome = dispatch(
+        &shape,
+        Runner {
+            spec,
+            out,
+            resume: cp,
+            start,
+            progress,
+        },
+    )?;
+    let snap = outcome.snapshot;
+    let series = Series::read(&out.join("series.csv"))?;
+    let segments: Vec<SegmentSummary> = segment_columns(spec, &series)
+        .into_iter()
+        .zip(&spec.schedule)
+        .enumerate()
+        .map(|(k, (columns, seg))| SegmentSummary {
+            amplitude: seg.amplitude,
+            taps: seg.taps,
+            columns,
+            n_s: mean_histogram(&outcome.windows[k]),
+            n_s_err: histogram_errors(&outcome.windows[k]),
+        })
+        .collect();
+    let last = segments.last().expect("a schedule has segments");
+    let summary = Summary {
+        schema: "archtap.summary.v1".into(),
+        shape: snap.shape.clone(),
+        sides: snap.sides,
+        amplitude: last.amplitude,
+        taps: series.rows.len(),
+        last: spec.last,
+        columns: last.columns.clone(),
+        n_s: last.n_s.clone(),
+        n_s_err: last.n_s_err.clone(),
+        protocol: spec.protocol.clone(),
+        segments,
+        model: spec.model,
+    };
+    let text = serde_json::to_string_pretty(&summary).expect("summaries serialise");
+    write_atomic(&out.join("final.json"), snap.to_json().as_bytes())?;
+    write_atomic(
+        &out.join("final.svg"),
+        svg(&snap, &RenderOptions::default()).as_bytes(),
+    )?;
+    write_atomic(&out.join("summary.json"), text.as_bytes())?;
+    let _ = std::fs::remove_file(out.join("checkpoint.json"));
+    Ok(summary)
+}
+
+/// The steady statistics of every column over each segment's last taps.
+fn segment_columns(spec: &RunSpec, series: &Series) -> Vec<BTreeMap<String, SteadyStats>> {
+    let mut first = 0usize;
+    let n = series.rows.len();
+    spec.schedule
+        .iter()
+        .map(|seg| {
+            let end = first + seg.taps as usize;
+            let part = Series {
+                columns: series.columns.clone(),
+                rows: series.rows[first.min(n)..end.min(n)].to_vec(),
+            };
+            first = end;
+            part.steady_stats(spec.last)
+        })
+        .collect()
+}
+
+/// Recomputes the statistics of a finished run's summary from its `series.csv` with this
+/// version's statistics (a summary written by an older version may lack the freeze verdict);
+/// n(s), which needs the configurations, is kept.
+pub fn restat(summary: &mut Summary, spec: &RunSpec, dir: &Path) -> Result<()> {
+    check_finished(dir, spec)?;
+    let series = Series::read(&dir.join("series.csv"))?;
+    let mut columns = segment_columns(spec, &series);
+    if summary.segments.is_empty() {
+        // A summary from before segments were kept: only the last segment's columns.
+        summary.columns = columns.pop().unwrap_or_default();
+        summary.model = spec.model;
+        return Ok(());
+    }
+    if columns.len() != summary.segments.len() {
+        return Err(Error::RunFile {
+            what: "summary",
+            path: dir.join("summary.json"),
+            msg: format!(
+                "{} segments, the run's schedule has {}",
+                summary.segments.len(),
+                columns.len()
+            ),
+        });
+    }
+    for (seg, c) in summary.segments.iter_mut().zip(columns) {
+        seg.columns = c;
+    }
+    if let Some(last) = summary.segments.last() {
+        summary.columns = last.columns.clone();
+    }
+    summary.model = spec.model;
+    Ok(())
+}
