@@ -26,8 +26,8 @@
 //! `step` and `taps` (per amplitude); seqlimit runs `taps` repetitions. Run directories are
 //! `<runs>/<name>/A<a>-s<seed>` (constant) or `<runs>/<name>/s<seed>`.
 
-use crate::engine::DepositParams;
 use crate::engine::tap::{PmdmOrder, TapModel, XNoise};
+use crate::engine::{DepositParams, TapParams};
 use crate::error::{Error, Result};
 use crate::run::{RunSpec, Segment, amplitude_dir};
 use serde::Deserialize;
@@ -166,125 +166,7 @@ impl Campaign {
             if r.name.is_empty() || r.name.contains(['/', '\\']) || r.name.starts_with('.') {
                 return Err(fail("'name' must be a plain directory name".into()));
             }
-            let k =
-                |f: fn(&Keys) -> Option<f64>, d: f64| f(&r.keys).or(f(&file.defaults)).unwrap_or(d);
-            let deposit = DepositParams {
-                grains: r.keys.grains.or(file.defaults.grains).unwrap_or(1000),
-                width: k(|x| x.width, 40.0),
-                dispersion: k(|x| x.dispersion, 0.05),
-                base_roughness: k(|x| x.base_roughness, 0.5),
-                contact_tol: k(|x| x.contact_tol, 1e-9),
-                seed: 1,
-            };
-            let taps = r.keys.taps.or(file.defaults.taps).unwrap_or(100);
-            let seeds = r
-                .keys
-                .seeds
-                .clone()
-                .or(file.defaults.seeds.clone())
-                .unwrap_or(vec![1]);
-            if seeds.is_empty() {
-                return Err(fail("'seeds' is empty".into()));
-            }
-            let base = RunSpec {
-                protocol: r.protocol.clone(),
-                shape: r.shape.clone(),
-                deposit,
-                delta: k(|x| x.delta, 0.01),
-                max_sweeps: r.keys.max_sweeps.or(file.defaults.max_sweeps).unwrap_or(0),
-                step_noise: k(|x| x.step_noise, 0.0),
-                engine: Default::default(),
-                model: TapModel {
-                    pmdm_order: r
-                        .keys
-                        .pmdm_order
-                        .or(file.defaults.pmdm_order)
-                        .unwrap_or_default(),
-                    x_noise: r.keys.x_noise.or(file.defaults.x_noise).unwrap_or_default(),
-                    x_noise_width: k(|x| x.x_noise_width, crate::engine::tap::X_NOISE_WIDTH),
-                    wall_gap: r.keys.wall_gap.or(file.defaults.wall_gap),
-                },
-                window_margin: k(|x| x.window_margin, crate::observables::WALL_MARGIN),
-                schedule: Vec::new(),
-                from: None,
-                last: 0,
-                snapshot_at: Vec::new(),
-                checkpoint_every: r
-                    .keys
-                    .checkpoint_every
-                    .or(file.defaults.checkpoint_every)
-                    .unwrap_or(0),
-            };
-            let need = |v: Option<f64>, key: &str| {
-                v.ok_or_else(|| fail(format!("'{key}' is required for protocol {}", r.protocol)))
-            };
-            let needt = |v: Option<u64>, key: &str| {
-                v.ok_or_else(|| fail(format!("'{key}' is required for protocol {}", r.protocol)))
-            };
-            let variants: Vec<(Option<f64>, Vec<Segment>, Vec<u64>)> = match r.protocol.as_str() {
-                "constant" => {
-                    let amps = r.amplitudes.clone().ok_or_else(|| {
-                        fail("'amplitudes' is required for protocol constant".into())
-                    })?;
-                    if amps.is_empty() {
-                        return Err(fail("'amplitudes' is empty".into()));
-                    }
-                    amps.iter()
-                        .map(|&a| (Some(a), Segment::constant(a, taps), Vec::new()))
-                        .collect()
-                }
-                "quench" => {
-                    let (a1, t1, a2, t2) = (
-                        need(r.a1, "a1")?,
-                        needt(r.t1, "t1")?,
-                        need(r.a2, "a2")?,
-                        needt(r.t2, "t2")?,
-                    );
-                    vec![(None, Segment::quench(a1, t1, a2, t2), vec![t1, t1 + t2])]
-                }
-                "anneal" => {
-                    let (f, t, s) = (
-                        need(r.from_amplitude, "from_amplitude")?,
-                        need(r.to_amplitude, "to_amplitude")?,
-                        need(r.step, "step")?,
-                    );
-                    if !(s.is_finite() && s > 0.0 && t >= f) {
-                        return Err(fail(
-                            "'step' must be > 0 and 'to_amplitude' >= 'from_amplitude'".into(),
-                        ));
-                    }
-                    vec![(None, Segment::anneal(f, t, s, taps), Vec::new())]
-                }
-                "seqlimit" => vec![(None, Segment::seqlimit(taps), Vec::new())],
-                other => {
-                    return Err(fail(format!(
-                        "protocol '{other}': must be constant, anneal, quench or seqlimit"
-                    )));
-                }
-            };
-            for (amp, schedule, snaps) in variants {
-                for &seed in &seeds {
-                    let mut spec = base.clone();
-                    spec.deposit.seed = seed;
-                    spec.schedule = schedule.clone();
-                    spec.last = r
-                        .keys
-                        .last
-                        .or(file.defaults.last)
-                        .unwrap_or_else(|| crate::run::default_last(&spec.schedule));
-                    spec.snapshot_at = snaps.clone();
-                    spec.validate().map_err(|e| fail(e.to_string()))?;
-                    let leaf = match amp {
-                        Some(a) => format!("{}-s{seed}", amplitude_dir(a)),
-                        None => format!("s{seed}"),
-                    };
-                    runs.push(PlannedRun {
-                        dir: PathBuf::from(&r.name).join(leaf),
-                        spec,
-                        amplitude: amp,
-                    });
-                }
-            }
+            runs.extend(r.plan(&r.keys.or(&file.defaults)).map_err(fail)?);
         }
         if runs.is_empty() {
             return Err(bad(1, "no [[run]] listed".into()));
@@ -292,6 +174,161 @@ impl Campaign {
         Ok(Campaign {
             name: file.name,
             runs,
+        })
+    }
+}
+
+impl Keys {
+    /// These keys, each missing one taken from `defaults`.
+    fn or(&self, defaults: &Keys) -> Keys {
+        let d = defaults.clone();
+        Keys {
+            grains: self.grains.or(d.grains),
+            width: self.width.or(d.width),
+            dispersion: self.dispersion.or(d.dispersion),
+            base_roughness: self.base_roughness.or(d.base_roughness),
+            contact_tol: self.contact_tol.or(d.contact_tol),
+            delta: self.delta.or(d.delta),
+            max_sweeps: self.max_sweeps.or(d.max_sweeps),
+            step_noise: self.step_noise.or(d.step_noise),
+            pmdm_order: self.pmdm_order.or(d.pmdm_order),
+            x_noise: self.x_noise.or(d.x_noise),
+            x_noise_width: self.x_noise_width.or(d.x_noise_width),
+            wall_gap: self.wall_gap.or(d.wall_gap),
+            window_margin: self.window_margin.or(d.window_margin),
+            taps: self.taps.or(d.taps),
+            last: self.last.or(d.last),
+            seeds: self.seeds.clone().or(d.seeds),
+            checkpoint_every: self.checkpoint_every.or(d.checkpoint_every),
+        }
+    }
+
+    /// The specification these keys give a run of `protocol` on `shape`, before its
+    /// schedule and seed (every key not set at its documented default).
+    fn base_spec(&self, protocol: &str, shape: &str) -> RunSpec {
+        let dep = DepositParams::default();
+        let tap = TapParams::default();
+        RunSpec {
+            protocol: protocol.into(),
+            shape: shape.into(),
+            deposit: DepositParams {
+                grains: self.grains.unwrap_or(dep.grains),
+                width: self.width.unwrap_or(dep.width),
+                dispersion: self.dispersion.unwrap_or(dep.dispersion),
+                base_roughness: self.base_roughness.unwrap_or(dep.base_roughness),
+                contact_tol: self.contact_tol.unwrap_or(dep.contact_tol),
+                seed: dep.seed,
+            },
+            delta: self.delta.unwrap_or(tap.delta),
+            max_sweeps: self.max_sweeps.unwrap_or(tap.max_sweeps),
+            step_noise: self.step_noise.unwrap_or(0.0),
+            engine: Default::default(),
+            model: TapModel {
+                pmdm_order: self.pmdm_order.unwrap_or_default(),
+                x_noise: self.x_noise.unwrap_or_default(),
+                x_noise_width: self
+                    .x_noise_width
+                    .unwrap_or(crate::engine::tap::X_NOISE_WIDTH),
+                wall_gap: self.wall_gap,
+            },
+            window_margin: self
+                .window_margin
+                .unwrap_or(crate::observables::WALL_MARGIN),
+            schedule: Vec::new(),
+            from: None,
+            last: 0,
+            snapshot_at: Vec::new(),
+            checkpoint_every: self.checkpoint_every.unwrap_or(0),
+        }
+    }
+}
+
+impl RunEntry {
+    /// The runs of this entry under keys `k` (its own, with the campaign's defaults): one per
+    /// schedule variant and seed. Errors are messages about this entry.
+    fn plan(&self, k: &Keys) -> std::result::Result<Vec<PlannedRun>, String> {
+        let seeds = k.seeds.clone().unwrap_or(vec![1]);
+        if seeds.is_empty() {
+            return Err("'seeds' is empty".into());
+        }
+        let base = k.base_spec(&self.protocol, &self.shape);
+        let mut runs = Vec::new();
+        for (amp, schedule, snaps) in self.variants(k.taps.unwrap_or(100))? {
+            for &seed in &seeds {
+                let mut spec = base.clone();
+                spec.deposit.seed = seed;
+                spec.schedule = schedule.clone();
+                spec.last = k
+                    .last
+                    .unwrap_or_else(|| crate::run::default_last(&spec.schedule));
+                spec.snapshot_at = snaps.clone();
+                spec.validate().map_err(|e| e.to_string())?;
+                let leaf = match amp {
+                    Some(a) => format!("{}-s{seed}", amplitude_dir(a)),
+                    None => format!("s{seed}"),
+                };
+                runs.push(PlannedRun {
+                    dir: PathBuf::from(&self.name).join(leaf),
+                    spec,
+                    amplitude: amp,
+                });
+            }
+        }
+        Ok(runs)
+    }
+
+    /// The schedules of this entry's protocol (`taps` per amplitude), each with the
+    /// amplitude that names a constant run and the taps to snapshot.
+    #[allow(clippy::type_complexity)]
+    fn variants(
+        &self,
+        taps: u64,
+    ) -> std::result::Result<Vec<(Option<f64>, Vec<Segment>, Vec<u64>)>, String> {
+        let need = |v: Option<f64>, key: &str| {
+            v.ok_or_else(|| format!("'{key}' is required for protocol {}", self.protocol))
+        };
+        let needt = |v: Option<u64>, key: &str| {
+            v.ok_or_else(|| format!("'{key}' is required for protocol {}", self.protocol))
+        };
+        Ok(match self.protocol.as_str() {
+            "constant" => {
+                let amps = self
+                    .amplitudes
+                    .clone()
+                    .ok_or("'amplitudes' is required for protocol constant")?;
+                if amps.is_empty() {
+                    return Err("'amplitudes' is empty".into());
+                }
+                amps.iter()
+                    .map(|&a| (Some(a), Segment::constant(a, taps), Vec::new()))
+                    .collect()
+            }
+            "quench" => {
+                let (a1, t1, a2, t2) = (
+                    need(self.a1, "a1")?,
+                    needt(self.t1, "t1")?,
+                    need(self.a2, "a2")?,
+                    needt(self.t2, "t2")?,
+                );
+                vec![(None, Segment::quench(a1, t1, a2, t2), vec![t1, t1 + t2])]
+            }
+            "anneal" => {
+                let (f, t, s) = (
+                    need(self.from_amplitude, "from_amplitude")?,
+                    need(self.to_amplitude, "to_amplitude")?,
+                    need(self.step, "step")?,
+                );
+                if !(s.is_finite() && s > 0.0 && t >= f) {
+                    return Err("'step' must be > 0 and 'to_amplitude' >= 'from_amplitude'".into());
+                }
+                vec![(None, Segment::anneal(f, t, s, taps), Vec::new())]
+            }
+            "seqlimit" => vec![(None, Segment::seqlimit(taps), Vec::new())],
+            other => {
+                return Err(format!(
+                    "protocol '{other}': must be constant, anneal, quench or seqlimit"
+                ));
+            }
         })
     }
 }

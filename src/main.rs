@@ -96,14 +96,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             )?;
             println!("{}", out.join("converge.svg").display());
         }
-        Command::Analyze { snapshot, json } => {
-            let (snap, obs) = archtap::app::analyze(&snapshot)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&obs)?);
-            } else {
-                print!("{}", archtap::app::analyze_report(&snap, &obs));
-            }
-        }
+        Command::Analyze { snapshot, json } => analyze(&snapshot, json)?,
         Command::Render {
             snapshot,
             out,
@@ -115,17 +108,32 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             format,
             out,
         } => archtap::app::export_file(&snapshot, &format, &out)?,
-        Command::Stats { series, last, json } => {
-            if last == 0 {
-                return Err(archtap::error::Error::param("--last", last, "an integer >= 1").into());
-            }
-            let s = archtap::output::Series::read(&series)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&s.steady_stats(last))?);
-            } else {
-                print!("{}", archtap::app::stats_table(&s, last));
-            }
-        }
+        Command::Stats { series, last, json } => stats(&series, last, json)?,
+    }
+    Ok(())
+}
+
+/// `analyze`: the observables of a snapshot, as a report or JSON.
+fn analyze(snapshot: &std::path::Path, json: bool) -> anyhow::Result<()> {
+    let (snap, obs) = archtap::app::analyze(snapshot)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&obs)?);
+    } else {
+        print!("{}", archtap::app::analyze_report(&snap, &obs));
+    }
+    Ok(())
+}
+
+/// `stats`: the steady statistics of a series over its last `last` rows.
+fn stats(series: &std::path::Path, last: usize, json: bool) -> anyhow::Result<()> {
+    if last == 0 {
+        return Err(Error::param("--last", last, "an integer >= 1").into());
+    }
+    let s = archtap::output::Series::read(series)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&s.steady_stats(last))?);
+    } else {
+        print!("{}", archtap::app::stats_table(&s, last));
     }
     Ok(())
 }

@@ -142,6 +142,32 @@ proptest! {
         }
     }
 
+    /// The provided methods a shape overrides to answer faster give what their definitions
+    /// give (`Grain`'s doc): `touches` is whether a contact is reported, and the capped
+    /// release is the release capped, bit for bit, about the contact point of pairs slid
+    /// together.
+    #[test]
+    fn fast_overrides_equal_their_definitions((a, b) in pair(), cap in 0.0..3.0f64) {
+        let dir = (b.pose().centre() - a.pose().centre()).normalize();
+        if a.gap(&b) > 1e-6 && let Some(t) = a.cast(&b, dir, 10.0, TOL) {
+            for back in [0.25 * TOL, 2.0 * TOL] {
+                let mut a2 = a.clone();
+                a2.set_pose(a.pose().translated(dir * (t - back)));
+                let ct = a2.contact(&b, TOL);
+                prop_assert_eq!(a2.touches(&b, TOL), ct.is_some());
+                let Some(ct) = ct else { continue };
+                let q = ct.support_points().next().expect("a contact has a point");
+                let p = a2.pivot(q, Some(&b));
+                for sense in [Sense::Cw, Sense::Ccw] {
+                    let full = a2.release_angle(p, sense, Some(&b), TOL);
+                    prop_assert_eq!(a2.release_angle_at(p, sense, Some((&b, &ct)), TOL), full);
+                    let capped = a2.release_angle_capped(p, sense, Some((&b, &ct)), TOL, cap);
+                    prop_assert_eq!(capped.to_bits(), full.min(cap).to_bits());
+                }
+            }
+        }
+    }
+
     #[test]
     fn contacts_are_symmetric((a, b) in pair()) {
         // Slide a onto b so that many cases touch.

@@ -49,10 +49,28 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
         dir: out,
         written: Vec::new(),
     };
+    let (csv, panels) = (observables_csv(&by_n), observables_panels(&by_n, &amps));
+    let rows = panels.len().div_ceil(2) as u32;
+    o.put("sides_observables_vs_n", "φ, ⟨z⟩, number of arches, fraction of grains in arches, mean and largest arch size against the number of sides n, one curve per A (disks at the right end, n = ∞)", &compose((960, 380 * rows), &panels, &[]), &csv)?;
+    let (plot, csv2) = phi_vs_a(&by_n);
+    o.put(
+        "sides_phi_vs_A",
+        "steady φ against A for each number of sides",
+        &plot,
+        &csv2,
+    )?;
+    Ok(o.written)
+}
+
+/// The curves of one figure, by number of sides (disks last).
+type ByN<'a> = [(&'a CurveKey, &'a Vec<Point>)];
+
+/// The data of `sides_observables_vs_n`: one row per shape and amplitude.
+fn observables_csv(by_n: &ByN) -> String {
     let mut csv = String::from(
         "sides,shape,amplitude,phi,phi_err,arches,arches_err,z,z_err,arch_fraction,arch_fraction_err,mean_arch_size,mean_arch_size_err,max_arch_size,max_arch_size_err\n",
     );
-    for ((shape, sides, _), pts) in &by_n {
+    for ((shape, sides, _), pts) in by_n {
         for p in pts.iter() {
             let _ = writeln!(
                 csv,
@@ -74,6 +92,11 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
             );
         }
     }
+    csv
+}
+
+/// The panels of `sides_observables_vs_n`, two per row: (x, y, width, height, svg).
+fn observables_panels(by_n: &ByN, amps: &[f64]) -> Vec<(f64, f64, f64, f64, String)> {
     type Get = fn(&Point) -> Val;
     let panels: [(&str, Get); 6] = [
         ("φ", |p| p.phi),
@@ -117,8 +140,11 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
             svg(&p),
         ));
     }
-    let rows = panels.len().div_ceil(2) as u32;
-    o.put("sides_observables_vs_n", "φ, ⟨z⟩, number of arches, fraction of grains in arches, mean and largest arch size against the number of sides n, one curve per A (disks at the right end, n = ∞)", &compose((960, 380 * rows), &parts, &[]), &csv)?;
+    parts
+}
+
+/// `sides_phi_vs_A`: the plot and its data.
+fn phi_vs_a(by_n: &ByN) -> (String, String) {
     let mut p = base_plot("A", "φ");
     let mut csv2 = String::from("sides,shape,amplitude,phi,phi_err\n");
     for (k, ((shape, sides, _), pts)) in by_n.iter().enumerate() {
@@ -145,13 +171,7 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
         ));
     }
     p.size = (480, 480);
-    o.put(
-        "sides_phi_vs_A",
-        "steady φ against A for each number of sides",
-        &svg(&p),
-        &csv2,
-    )?;
-    Ok(o.written)
+    (svg(&p), csv2)
 }
 
 /// The short account of what changes with n (markdown), computed from the data.

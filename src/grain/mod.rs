@@ -23,6 +23,11 @@ use crate::support::gives_support;
 ///
 /// Implementations: [`Disk`] and [`Polygon`] (regular n-gons). Every method is exact (closed
 /// form); `tol` is the contact tolerance (diameters, default 1e-9).
+///
+/// A new shape implements the required methods. The provided ones (`gap_below`, `touches`,
+/// `supported_by`, `contact_bounded`, `release_angle_at`, `release_angle_capped`) are
+/// defined from them; a shape overrides one only to answer the same faster (the polygons
+/// do), and `tests/properties.rs` checks every override against its definition.
 pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     /// What is shared by every grain of one simulation (the number of sides, tables).
     type Kind: Clone + std::fmt::Debug + Send + Sync;

@@ -283,7 +283,6 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
     /// moved (the members' falls included).
     fn sweep(&mut self, s: u64) -> Result<bool> {
         let falling = self.group.members as u64;
-        // B. The sweep over the visited grains, in increasing height at the sweep's start.
         self.queue.clear();
         self.order.clear();
         for &i in self.awake.iter().chain(self.dirty.iter()) {
@@ -299,7 +298,8 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
         self.awake.clear();
         let mut moved_any = falling > 0;
         loop {
-            // The lower of the two heads.
+            // The lower of the two heads: the order at the sweep's start, and the resting
+            // grains woken above the grain visited.
             let from_queue = self
                 .queue
                 .peek()
@@ -312,172 +312,200 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
             } else {
                 break;
             };
-            let i = i as usize;
-            // `queued` lets each grain into the sweep's order once.
-            debug_assert!(
-                self.sweep_of.visited[i] != s,
-                "grain {i} visited twice in sweep {s}"
-            );
-            self.sweep_of.visited[i] = s;
-            self.now += 1;
-            let old = self.bed.grain(i).pose();
-            let was_resting = self.state[i] == State::Resting;
-            // Lockstep: when it and every grain its test could involve have fallen a full
-            // delta at every visit since its last test, its surroundings are those of that
-            // test translated, and so is the result. Grains out of reach do not count, nor
-            // grains its fall by delta cannot bring within the tolerance (the gap stays
-            // above its tangent line), unless resting on it. Nor do grains for which the
-            // test's own part for the pair finds no contact that constrains it and no
-            // impact in the fall (grains it slides past, or that rest on it: those are
-            // then told of its move, as after a test).
-            let t0 = self.tested_at[i];
-            let mut carries = false;
-            let lockstep = self.streak[i] <= t0
-                && self
-                    .bed
-                    .circle_region_all(i, self.delta, self.out_of_reach, |j| {
-                        if self.streak[j] <= t0 || self.bed.circle_gap(i, j) > self.out_of_reach {
-                            return true;
-                        }
-                        if !self.resting.touch[j].contains(&(i as u32)) {
-                            return tangent_clear(
-                                self.bed,
-                                i,
-                                j,
-                                &mut self.kept.tangents[i],
-                                self.streak[i],
-                                self.delta,
-                            );
-                        }
-                        let clear = self.bed.fall_clear(i, j, self.delta);
-                        carries |= clear;
-                        clear
-                    });
-            let step = if lockstep {
-                self.bed.set_pose(i, old.translated(v2(0.0, -self.delta)));
-                Step::Fell(self.delta)
-            } else {
-                self.tested_at[i] = self.now;
-                self.bed.step(i, Some(self.delta))?
-            };
-            // Members near a grain that moves in other ways than they do (a resting grain
-            // that starts moving, or one that stops falling a full delta, which members
-            // take to fall with them) must expect it to approach at `approach` from the
-            // next sweep on.
-            let moved = matches!(step, Step::Fell(_) | Step::Rolled(_));
-            let broke = self.streak[i] != NEVER && step != Step::Fell(self.delta);
-            if step == Step::Fell(self.delta) {
-                if self.streak[i] == NEVER {
-                    self.streak[i] = self.now;
-                }
-            } else {
-                self.streak[i] = NEVER;
-            }
-            if (was_resting && moved) || broke {
-                // Its frame position; members may have fallen this sweep already
-                // (delta), and both move until the sweep ends (approach).
-                let fy = old.y + self.delta * s as f64;
-                self.group
-                    .near(self.bed, i, old.x, fy, &self.m, &mut self.touched);
-                for &(j, d) in &self.touched {
-                    // Its clearance at the next sweep's start is at least d.
-                    let d = d - self.delta - self.m.approach;
-                    let at = if d < self.m.keep {
-                        s + 1
-                    } else {
-                        s + 1 + self.m.sleep(d, d)
-                    };
-                    if at < self.group.wake[j] {
-                        self.group.schedule(j, at);
-                    }
-                }
-            }
-            match step {
-                Step::Rest | Step::Wedged => {
-                    // A stable grain's test depends on its supporting contacts alone; a
-                    // wedged grain's rolls on all of them.
-                    self.state[i] = State::Resting;
-                    self.resting.stable[i] = step == Step::Rest;
-                    self.resting.touch[i].clear();
-                    self.resting.touch[i]
-                        .extend(self.bed.last_contact_grains(self.resting.stable[i]));
-                }
-                Step::Fell(_) | Step::Rolled(_) => {
-                    moved_any = true;
-                    self.moves += 1;
-                    self.state[i] = State::Awake;
-                    self.next_awake.push(i);
-                    // A candidate for the group, unless it cannot have come clear of
-                    // everything since it was last found too close.
-                    if step == Step::Fell(self.delta)
-                        && s >= self.cand.retry[i]
-                        && self
-                            .m
-                            .could_join(self.cand.clear[i], self.cand.evaluated[i], s)
-                    {
-                        self.candidates.push(i);
-                    }
-                    // Resting grains it touched before or touches now: their test depends
-                    // on their contacts alone. Visited later in this sweep if they come
-                    // after it in the order, else in the next. (After a move in lockstep,
-                    // none but those resting on it: it touches nothing new.)
-                    if lockstep && !carries {
-                        continue;
-                    }
-                    // One query covers the grains around both places, each once.
-                    let new = self.bed.grain(i).pose();
-                    let h = self.bed.cell();
-                    self.bed.for_each_in(
-                        old.x.min(new.x) - h,
-                        old.y.min(new.y) - h,
-                        old.x.max(new.x) + h,
-                        old.y.max(new.y) + h,
-                        |j| self.around.push(j),
-                    );
-                    for j in self.around.drain(..) {
-                        if self.state[j] != State::Resting {
-                            continue;
-                        }
-                        let kj = (height_key(self.bed.grain(j).pose().y), j as u32);
-                        let later = kj > (key, i as u32);
-                        // After a move in lockstep nothing else touches it: every resting
-                        // grain its test could involve but those resting on it was found
-                        // out of reach or clear of the fall by its tangent line.
-                        if (later && self.sweep_of.queued[j] == s)
-                            || (!later && self.sweep_of.marked[j] == s)
-                            || !(self.resting.touch[j].contains(&(i as u32))
-                                || !lockstep
-                                    && self.bed.gap_before_move(i, j) <= self.closable
-                                    && if self.resting.stable[j] {
-                                        // A new contact matters to a stable grain only
-                                        // when it supports it.
-                                        self.bed.grain(j).supported_by(self.bed.grain(i), self.tol)
-                                    } else {
-                                        self.bed.grain(j).touches(self.bed.grain(i), self.tol)
-                                    })
-                        {
-                            continue;
-                        }
-                        if later {
-                            self.sweep_of.queued[j] = s;
-                            self.queue.push(Reverse(kj));
-                        } else {
-                            self.sweep_of.marked[j] = s;
-                            self.dirty.push(j);
-                        }
-                    }
-                }
-            }
+            moved_any |= self.visit(s, key, i as usize)?;
         }
         self.moves += falling;
         Ok(moved_any)
     }
 
+    /// One visit of grain `i` (height key `key`) in sweep `s`: its step, or the fall by
+    /// delta the step would give in lockstep, and what the visit tells the others. Returns
+    /// whether it moved.
+    fn visit(&mut self, s: u64, key: u64, i: usize) -> Result<bool> {
+        // `queued` lets each grain into the sweep's order once.
+        debug_assert!(
+            self.sweep_of.visited[i] != s,
+            "grain {i} visited twice in sweep {s}"
+        );
+        self.sweep_of.visited[i] = s;
+        self.now += 1;
+        let old = self.bed.grain(i).pose();
+        let was_resting = self.state[i] == State::Resting;
+        let (lockstep, carries) = self.in_lockstep(i);
+        let step = if lockstep {
+            self.bed.set_pose(i, old.translated(v2(0.0, -self.delta)));
+            Step::Fell(self.delta)
+        } else {
+            self.tested_at[i] = self.now;
+            self.bed.step(i, Some(self.delta))?
+        };
+        // Members near a grain that moves in other ways than they do (a resting grain
+        // that starts moving, or one that stops falling a full delta, which members
+        // take to fall with them) must expect it to approach at `approach` from the
+        // next sweep on.
+        let moved = matches!(step, Step::Fell(_) | Step::Rolled(_));
+        let broke = self.streak[i] != NEVER && step != Step::Fell(self.delta);
+        if step == Step::Fell(self.delta) {
+            if self.streak[i] == NEVER {
+                self.streak[i] = self.now;
+            }
+        } else {
+            self.streak[i] = NEVER;
+        }
+        if (was_resting && moved) || broke {
+            self.warn_members(s, i, old);
+        }
+        if !moved {
+            // A stable grain's test depends on its supporting contacts alone; a
+            // wedged grain's rolls on all of them.
+            self.state[i] = State::Resting;
+            self.resting.stable[i] = step == Step::Rest;
+            self.resting.touch[i].clear();
+            self.resting.touch[i].extend(self.bed.last_contact_grains(self.resting.stable[i]));
+            return Ok(false);
+        }
+        self.moves += 1;
+        self.state[i] = State::Awake;
+        self.next_awake.push(i);
+        // A candidate for the group, unless it cannot have come clear of
+        // everything since it was last found too close.
+        if step == Step::Fell(self.delta)
+            && s >= self.cand.retry[i]
+            && self
+                .m
+                .could_join(self.cand.clear[i], self.cand.evaluated[i], s)
+        {
+            self.candidates.push(i);
+        }
+        // Resting grains it touched before or touches now: their test depends
+        // on their contacts alone. Visited later in this sweep if they come
+        // after it in the order, else in the next. (After a move in lockstep,
+        // none but those resting on it: it touches nothing new.)
+        if !lockstep || carries {
+            self.wake_resting(s, key, i, old, lockstep);
+        }
+        Ok(true)
+    }
+
+    /// Whether grain `i` moves in lockstep (and whether some resting grain it carries
+    /// counted as clear).
+    ///
+    /// Lockstep: when it and every grain its test could involve have fallen a full
+    /// delta at every visit since its last test, its surroundings are those of that
+    /// test translated, and so is the result. Grains out of reach do not count, nor
+    /// grains its fall by delta cannot bring within the tolerance (the gap stays
+    /// above its tangent line), unless resting on it. Nor do grains for which the
+    /// test's own part for the pair finds no contact that constrains it and no
+    /// impact in the fall (grains it slides past, or that rest on it: those are
+    /// then told of its move, as after a test).
+    fn in_lockstep(&mut self, i: usize) -> (bool, bool) {
+        let t0 = self.tested_at[i];
+        let mut carries = false;
+        let lockstep = self.streak[i] <= t0
+            && self
+                .bed
+                .circle_region_all(i, self.delta, self.out_of_reach, |j| {
+                    if self.streak[j] <= t0 || self.bed.circle_gap(i, j) > self.out_of_reach {
+                        return true;
+                    }
+                    if !self.resting.touch[j].contains(&(i as u32)) {
+                        return tangent_clear(
+                            self.bed,
+                            i,
+                            j,
+                            &mut self.kept.tangents[i],
+                            self.streak[i],
+                            self.delta,
+                        );
+                    }
+                    let clear = self.bed.fall_clear(i, j, self.delta);
+                    carries |= clear;
+                    clear
+                });
+        (lockstep, carries)
+    }
+
+    /// Tells the members near grain `i`, which left `old` other than by a fall of delta in
+    /// sweep `s`, when to check themselves again.
+    fn warn_members(&mut self, s: u64, i: usize, old: Pose) {
+        // Its frame position; members may have fallen this sweep already
+        // (delta), and both move until the sweep ends (approach).
+        let fy = old.y + self.delta * s as f64;
+        self.group
+            .near(self.bed, i, old.x, fy, &self.m, &mut self.touched);
+        for &(j, d) in &self.touched {
+            // Its clearance at the next sweep's start is at least d.
+            let d = d - self.delta - self.m.approach;
+            let at = if d < self.m.keep {
+                s + 1
+            } else {
+                s + 1 + self.m.sleep(d, d)
+            };
+            if at < self.group.wake[j] {
+                self.group.schedule(j, at);
+            }
+        }
+    }
+
+    /// Marks for a visit the resting grains around grain `i`'s old place `old` and its new
+    /// one whose tests its move may change: later in this sweep if they come after it
+    /// (`key`) in the order, else in the next.
+    fn wake_resting(&mut self, s: u64, key: u64, i: usize, old: Pose, lockstep: bool) {
+        // One query covers the grains around both places, each once.
+        let new = self.bed.grain(i).pose();
+        let h = self.bed.cell();
+        self.bed.for_each_in(
+            old.x.min(new.x) - h,
+            old.y.min(new.y) - h,
+            old.x.max(new.x) + h,
+            old.y.max(new.y) + h,
+            |j| self.around.push(j),
+        );
+        for j in self.around.drain(..) {
+            if self.state[j] != State::Resting {
+                continue;
+            }
+            let kj = (height_key(self.bed.grain(j).pose().y), j as u32);
+            let later = kj > (key, i as u32);
+            // After a move in lockstep nothing else touches it: every resting
+            // grain its test could involve but those resting on it was found
+            // out of reach or clear of the fall by its tangent line.
+            if (later && self.sweep_of.queued[j] == s)
+                || (!later && self.sweep_of.marked[j] == s)
+                || !(self.resting.touch[j].contains(&(i as u32))
+                    || !lockstep
+                        && self.bed.gap_before_move(i, j) <= self.closable
+                        && if self.resting.stable[j] {
+                            // A new contact matters to a stable grain only
+                            // when it supports it.
+                            self.bed.grain(j).supported_by(self.bed.grain(i), self.tol)
+                        } else {
+                            self.bed.grain(j).touches(self.bed.grain(i), self.tol)
+                        })
+            {
+                continue;
+            }
+            if later {
+                self.sweep_of.queued[j] = s;
+                self.queue.push(Reverse(kj));
+            } else {
+                self.sweep_of.marked[j] = s;
+                self.dirty.push(j);
+            }
+        }
+    }
+
     /// Stage C: the grains that fell a full delta join the group if they are clear of
     /// everything outside it; touching grains join together or not at all.
     fn join(&mut self, s: u64) {
-        // C. Grains that fell a full delta join the group if they are clear of everything
-        // outside it; touching grains join together or not at all.
+        self.evaluate_candidates(s);
+        self.spread_rejections();
+        self.admit(s);
+    }
+
+    /// Each candidate's clearances to everything outside the group, and its gaps to the
+    /// other candidates near it; a candidate too close to a non-candidate is rejected.
+    fn evaluate_candidates(&mut self, s: u64) {
         for &i in &self.candidates {
             self.cand.is_candidate[i] = true;
             self.cand.rejected[i] = false;
@@ -527,8 +555,11 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
                 self.cand.rejected[i] = true;
             }
         }
-        // Rejection spreads along pairs closer than the joining margin (the pair relation
-        // is symmetric: each candidate lists the others near it).
+    }
+
+    /// Rejection spreads along pairs of candidates closer than the joining margin.
+    fn spread_rejections(&mut self) {
+        // The pair relation is symmetric: each candidate lists the others near it.
         self.spread.clear();
         self.spread.extend(
             self.candidates
@@ -556,6 +587,11 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
                 }
             }
         }
+    }
+
+    /// The candidates not rejected join the group; the rejected ones wait before they are
+    /// evaluated again. Ends the sweep: the grains that moved are the next one's awake.
+    fn admit(&mut self, s: u64) {
         // Grains joining before the first sweep were not tested, but their test in it would
         // give a full fall (that is what joining says): a virtual test at one clock reading,
         // before every visit of the first sweep, from which their streaks begin.
