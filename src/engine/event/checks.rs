@@ -1,25 +1,12 @@
 //! The checks the fast PMDM makes: a member's clearance and sleep, a falling grain's
 //! tangent lines, and the debug-only audit.
 
+use super::lines::{Kind, Line, Tangent};
 use super::tracking::*;
 use crate::bed::Bed;
 use crate::geom::Pose;
 use crate::grain::{Boundary, Grain};
 use smallvec::SmallVec;
-
-/// The tangent line of a falling grain's gap to grain `j`, measured when the grain's centre
-/// was at height `y`, in its streak of full falls that began at visit `streak`, and `j` had
-/// last moved at clock `j_moved`: the gap is at least `gap - u_y (y - y')` at any lower
-/// height `y'` of the same streak while `j` stays put.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Tangent {
-    pub(super) j: u32,
-    pub(super) gap: f64,
-    pub(super) u_y: f64,
-    pub(super) y: f64,
-    pub(super) streak: u64,
-    pub(super) j_moved: u64,
-}
 
 /// True when grain `i`, falling a full delta at every visit of its streak (begun at visit
 /// `streak`), can fall `delta` more without coming within the tolerance of grain `j`: from
@@ -135,31 +122,6 @@ impl<'a> Outside<'a> {
             sweep: s,
         }
     }
-}
-
-/// How a grain outside the group moves, as a member's check sees it: at rest, falling with
-/// the member (it fell a full delta at its last visit), or moving otherwise.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Kind {
-    Fixed,
-    With,
-    Moving,
-}
-
-/// A bound a member's check found on the member's gap to grain `j`: at least
-/// `gap - rate (s - sweep)` at the start of any later sweep `s` while the member stays in
-/// the group and, for a resting grain (`Kind::Fixed`), `j` has not moved since (`stamp`, its
-/// move clock), for a grain falling with it (`Kind::With`), `j` is in the same streak of
-/// full falls (`stamp`, the streak's start). For a moving grain it holds whatever `j` does:
-/// no point outside the group moves faster than `approach - delta` per sweep.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Line {
-    pub(super) j: u32,
-    pub(super) kind: Kind,
-    pub(super) stamp: u64,
-    pub(super) gap: f64,
-    pub(super) rate: f64,
-    pub(super) sweep: u64,
 }
 
 /// A member's check: its clearance to everything outside the group (at most `m.search`),

@@ -12,6 +12,7 @@
 //! tried). The argument, step by step, is in `docs/engine.md`.
 
 mod checks;
+mod lines;
 mod tracking;
 
 use crate::bed::{Bed, Step};
@@ -20,6 +21,7 @@ use crate::geom::{Pose, v2};
 use crate::grain::Grain;
 use crate::grid::Grid;
 use checks::*;
+use lines::KeptLines;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use tracking::*;

@@ -1,7 +1,6 @@
 //! What the fast PMDM tracks between sweeps: the margins, the ceiling, the free-falling
 //! group, and per grain its candidacy, its rest and the tangent lines kept for it.
 
-use super::checks::{Line, Tangent};
 use crate::bed::Bed;
 use crate::geom::{Pose, lowered};
 use crate::grain::Grain;
@@ -310,23 +309,6 @@ impl SweepMarks {
             queued: vec![0; n],
             visited: vec![0; n],
             marked: vec![0; n],
-        }
-    }
-}
-
-/// The tangent lines the engine keeps in place of exact gaps: per grain, those of its gaps
-/// to grains it falls past (see `tangent_clear`); per member, the bounds its checks found
-/// on its gaps to grains outside the group.
-pub(super) struct KeptLines {
-    pub(super) tangents: Vec<SmallVec<[Tangent; 2]>>,
-    pub(super) members: Vec<SmallVec<[Line; 4]>>,
-}
-
-impl KeptLines {
-    pub(super) fn new(n: usize) -> Self {
-        KeptLines {
-            tangents: vec![SmallVec::new(); n],
-            members: vec![SmallVec::new(); n],
         }
     }
 }
