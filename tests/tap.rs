@@ -398,3 +398,83 @@ fn the_fast_engine_reproduces_the_reference_over_a_long_gentle_run() {
         assert_eq!(r.supports(i), f.supports(i), "grain {i}");
     }
 }
+
+/// The free-fall certificates behind random picks and step noise (`engine/freefall.rs`)
+/// against the reference: the same tap statistics, poses bit for bit, supports and
+/// observables, on disks, pentagons, squares and a high-dispersion pentagon bed, at a gentle,
+/// a middle and a strong amplitude, with the wall shake alone and with the all-grain noise,
+/// and with step noise under height order.
+#[test]
+fn free_fall_certificates_reproduce_the_reference() {
+    use archtap::engine::tap::{Engine, PmdmOrder, TapModel, XNoise};
+    fn agree<G: Grain>(bed: &Bed<G>, a: f64, model: TapModel, step_noise: f64, what: &str) {
+        let run = |engine: Engine| {
+            let mut b = bed.clone();
+            let p = TapParams {
+                amplitude: a,
+                delta: 0.02,
+                step_noise,
+                engine,
+                model,
+                ..Default::default()
+            };
+            let stats: Vec<_> = (1..=2).map(|k| tap(&mut b, &p, 3, k).unwrap()).collect();
+            (b, stats)
+        };
+        let (mut r, rs) = run(Engine::Reference);
+        let (mut f, fs) = run(Engine::Fast);
+        assert_eq!(rs, fs, "{what}, A = {a}: tap statistics");
+        for i in 0..r.len() {
+            assert_eq!(
+                r.grain(i).pose(),
+                f.grain(i).pose(),
+                "{what}, A = {a}, grain {i}"
+            );
+            assert_eq!(r.supports(i), f.supports(i), "{what}, A = {a}, grain {i}");
+        }
+        let (mr, mf) = (measure(&mut r, 1.0, 3.0), measure(&mut f, 1.0, 3.0));
+        assert_eq!(
+            (mr.phi, mr.z, mr.arches),
+            (mf.phi, mf.z, mf.arches),
+            "{what}"
+        );
+        assert!(f.grid_is_consistent());
+    }
+    let model = |pmdm_order, x_noise| TapModel {
+        pmdm_order,
+        x_noise,
+        ..Default::default()
+    };
+    let random = model(PmdmOrder::Random, XNoise::All);
+    let p = DepositParams {
+        grains: 150,
+        width: 8.0,
+        ..Default::default()
+    };
+    let disks = deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap();
+    let pentagons = polygon_bed(5, &p);
+    for a in [1.2, 1.5, 3.0] {
+        agree(&disks, a, random, 0.0, "disks");
+        agree(&pentagons, a, random, 0.0, "pentagons");
+    }
+    agree(&polygon_bed(4, &p), 1.5, random, 0.0, "squares");
+    let wide = DepositParams {
+        dispersion: 0.6,
+        ..p.clone()
+    };
+    agree(&polygon_bed(5, &wide), 2.0, random, 0.0, "dispersion 0.6");
+    agree(
+        &disks,
+        2.0,
+        model(PmdmOrder::Random, XNoise::Wall),
+        0.0,
+        "disks, wall shake",
+    );
+    agree(
+        &pentagons,
+        1.5,
+        model(PmdmOrder::Height, XNoise::All),
+        0.5,
+        "step noise",
+    );
+}

@@ -53,11 +53,83 @@ impl<G: Grain> Bed<G> {
     /// `limit` caps the move (PMDM: a fall of at most `delta`, a roll of arc length `delta` of
     /// its centre); `None` moves to the next event (sequential deposition).
     pub fn step(&mut self, i: usize, limit: Option<f64>) -> Result<Step> {
+        self.step_free(i, limit).map(|(step, _)| step)
+    }
+
+    /// [`Bed::step`], also telling whether grain `i` had no contact at all before it (a free
+    /// grain, whose fall only times of impact limit).
+    pub fn step_free(&mut self, i: usize, limit: Option<f64>) -> Result<(Step, bool)> {
         debug_assert!(!self.fixed[i]);
         let contacts = self.contacts(i);
+        let free = contacts.is_empty();
         let out = self.step_with(i, &contacts, limit);
         self.cache.contacts_buf = contacts;
-        out
+        Ok((out?, free))
+    }
+
+    /// How far grain `i` can fall straight down from where it is (diameters, at most
+    /// `horizon`) while staying more than `tol + margin` from everything: from the tangent
+    /// line of its gap to each grain the fall can meet ([`Grain::gap_dir`]: the gap after a
+    /// fall `t` is at least `gap - u_y t`, the gap being convex in the translation), and from
+    /// its gaps to the floor and the walls. 0 when something is that close now.
+    pub fn fall_clearance(&mut self, i: usize, horizon: f64, margin: f64) -> f64 {
+        let near_gap = self.tol + margin;
+        let g = &self.grains[i];
+        let (x0, x1) = g.x_extent();
+        let (y0, y1) = g.y_extent();
+        if x0 <= near_gap || self.width - x1 <= near_gap || y0 <= near_gap {
+            return 0.0;
+        }
+        let mut best = horizon.min(y0 - near_gap);
+        // As in a fall: a grain the fall can meet has its centre within half a cell of the
+        // swept box.
+        let reach = self.grid.cell() * 0.5;
+        let (c, r) = (g.pose().centre(), g.radius());
+        let near = self.near(x0 - reach, y0 - horizon - reach, x1 + reach, y1 + reach, i);
+        for &j in &near {
+            // A grain whose circumcircle stays farther than `tol + margin` from the fall's
+            // cannot shorten it.
+            let o = &self.grains[j];
+            let q = o.pose().centre();
+            let dy = if q.y > c.y {
+                q.y - c.y
+            } else {
+                (c.y - best - q.y).max(0.0)
+            };
+            let reach = r + o.radius() + near_gap;
+            if (q.x - c.x).powi(2) + dy * dy > reach * reach {
+                continue;
+            }
+            best = best.min(self.pair_fall_clearance(i, j, margin));
+            if best <= 0.0 {
+                break;
+            }
+        }
+        self.cache.near_buf = near;
+        best
+    }
+
+    /// How far grain `i` can fall straight down (diameters) while staying more than
+    /// `tol + margin` from grain `j` where it is, by the tangent line of their gap; infinite
+    /// when the fall does not close the gap, 0 when the gap is that small now.
+    pub fn pair_fall_clearance(&self, i: usize, j: usize, margin: f64) -> f64 {
+        let near_gap = self.tol + margin;
+        let (gap, u) = self.grains[i].gap_dir(&self.grains[j]);
+        if gap <= near_gap {
+            0.0
+        } else if u.y > 0.0 {
+            (gap - near_gap) / u.y
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// A free fall of grain `i` by `d` (diameters) that the caller knows [`Bed::step`] would
+    /// make (`Step::Fell(d)`): the pose translated as a fall translates it, no supports.
+    pub fn fall_by(&mut self, i: usize, d: f64) {
+        debug_assert!(self.supports[i].is_empty());
+        let p = self.grains[i].pose();
+        self.set_pose(i, p.translated(v2(0.0, -d)));
     }
 
     fn step_with(

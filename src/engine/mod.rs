@@ -2,6 +2,7 @@
 
 mod base;
 pub mod event;
+pub mod freefall;
 mod params;
 mod sequential;
 pub mod tap;

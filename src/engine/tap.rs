@@ -4,6 +4,7 @@
 //! Valluzzi & Valluzzi (Phys. Rev. E 73, 051302, 2006) and for pentagons by Vidales,
 //! Pugnaloni & Ippolito (arXiv:0710.1612).
 
+use super::freefall::FreeFalls;
 use crate::bed::{Bed, STOP_SHORT, Step};
 use crate::error::{Error, Result};
 use crate::geom::{Pose, v2};
@@ -437,6 +438,7 @@ pub fn pmdm_ordered<G: Grain>(
     let independent = engine == Engine::Reference;
     let mut rest = RestCache::new(bed.len());
     rest.enabled = !independent;
+    rest.falls.enabled = !independent;
     if independent {
         bed.set_memo(false);
     }
@@ -505,6 +507,8 @@ struct RestCache {
     /// The grains that could touch each resting grain, with their poses, when last tested.
     near: Vec<Vec<(u32, crate::geom::Pose)>>,
     scratch: Vec<(u32, crate::geom::Pose)>,
+    /// The free-fall certificates (off for the reference engine).
+    falls: FreeFalls,
 }
 
 impl RestCache {
@@ -514,6 +518,7 @@ impl RestCache {
             rested_at: vec![None; n],
             near: vec![Vec::new(); n],
             scratch: Vec::new(),
+            falls: FreeFalls::new(n, true),
         }
     }
 
@@ -541,15 +546,22 @@ impl RestCache {
         if self.still_at_rest(bed, i) {
             return Ok(false);
         }
+        if self.falls.try_fall(bed, i, limit) {
+            return Ok(true);
+        }
         Ok(self.step(bed, i, limit)?.moved())
     }
 
     /// One elementary move of grain `i` of at most `limit`, remembered if it rests.
     fn step<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize, limit: f64) -> Result<Step> {
         let before = bed.clock();
-        let step = bed.step(i, Some(limit))?;
+        let (step, free) = bed.step_free(i, Some(limit))?;
         if step.moved() {
             self.rested_at[i] = None;
+            if self.falls.enabled {
+                let fell = step == Step::Fell(limit);
+                self.falls.after_move(bed, i, limit, fell, free);
+            }
         } else {
             self.rested_at[i] = Some(before);
             bed.near_poses(i, &mut self.near[i]);
