@@ -44,6 +44,44 @@ fn kernels(c: &mut Criterion) {
     });
 }
 
+/// The pair kernels against the number of sides n (a pair apart, as in `kernels`, and for
+/// the contact a pair slid into touch): their cost grows with n, which is what bounds
+/// `shape::MAX_SIDES`. `cargo bench --bench kernels -- sides`.
+fn sides(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sides");
+    g.sample_size(10);
+    g.warm_up_time(std::time::Duration::from_millis(200));
+    g.measurement_time(std::time::Duration::from_secs(1));
+    for n in [3u32, 5, 8, 16, 32, 64, 128, 256] {
+        let k = PolygonKind::new(n).unwrap();
+        let a = Polygon::make(&k, 0.5, Pose::new(0.31, 0.83, 0.4));
+        let b = Polygon::make(&k, 0.48, Pose::new(0.0, 0.0, 1.1));
+        let towards = (b.pose().centre() - a.pose().centre()).normalize();
+        let t = a.cast(&b, towards, 10.0, TOL).unwrap();
+        let mut touching = a.clone();
+        touching.set_pose(a.pose().translated(towards * (t - 0.25 * TOL)));
+        let pivot = a.vertices()[(3 * n / 5) as usize];
+        let down = v2(0.0, -1.0);
+        g.bench_function(format!("n={n} gap"), |bn| {
+            bn.iter(|| black_box(&a).gap(black_box(&b)))
+        });
+        g.bench_function(format!("n={n} contact"), |bn| {
+            bn.iter(|| black_box(&touching).contact(black_box(&b), TOL))
+        });
+        g.bench_function(format!("n={n} fall toi"), |bn| {
+            bn.iter(|| black_box(&a).cast(black_box(&b), down, 10.0, TOL))
+        });
+        g.bench_function(format!("n={n} rotation toi, one step"), |bn| {
+            bn.iter(|| black_box(&a).rotate_toi(pivot, Sense::Cw, black_box(&b), 0.02, TOL))
+        });
+        g.bench_function(format!("n={n} set pose"), |bn| {
+            let mut m = a.clone();
+            bn.iter(|| m.set_pose(black_box(Pose::new(0.3, 0.8, 0.41))))
+        });
+    }
+    g.finish();
+}
+
 fn deposits(c: &mut Criterion) {
     let mut g = c.benchmark_group("deposit 1000");
     g.sample_size(20);
@@ -59,5 +97,5 @@ fn deposits(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, kernels, deposits);
+criterion_group!(benches, kernels, sides, deposits);
 criterion_main!(benches);

@@ -65,8 +65,8 @@ fn bench_tap(c: &mut Criterion) {
             1,
         );
     }
-    // Random picks (`--pmdm-order random`), run by the plain sweep until a fast engine for
-    // them exists: from the same beds, at both amplitudes, beside the height-order rows.
+    // Random picks (`--pmdm-order random`): the plain sweep with its memos and the free-fall
+    // certificates, from the same beds, at both amplitudes, beside the height-order rows.
     for a in [1.5, 3.0] {
         let q = TapParams {
             amplitude: a,

@@ -188,6 +188,11 @@ pub enum Command {
         /// Output directory.
         #[arg(long, default_value = "runs/converge")]
         out: PathBuf,
+        /// PMDM orders to run each ladder under, comma separated (`height`, `random`); each
+        /// then gets its own curve and the time per tap against delta of both [default: the
+        /// one of --pmdm-order]
+        #[arg(long, value_delimiter = ',', value_enum)]
+        orders: Vec<OrderArg>,
         #[command(flatten)]
         model: TapModelArgs,
     },
@@ -297,10 +302,20 @@ pub struct TapModelArgs {
     pub wall_gap: Option<f64>,
 }
 
+impl OrderArg {
+    /// The engine's order.
+    pub fn order(self) -> archtap::engine::tap::PmdmOrder {
+        match self {
+            OrderArg::Height => archtap::engine::tap::PmdmOrder::Height,
+            OrderArg::Random => archtap::engine::tap::PmdmOrder::Random,
+        }
+    }
+}
+
 impl TapModelArgs {
     /// The validated tap model; a width given without `--x-noise all` is refused.
     pub fn model(&self) -> Result<archtap::engine::tap::TapModel, archtap::error::Error> {
-        use archtap::engine::tap::{PmdmOrder, TapModel, X_NOISE_WIDTH, XNoise};
+        use archtap::engine::tap::{TapModel, X_NOISE_WIDTH, XNoise};
         let x_noise = match self.x_noise {
             XNoiseArg::Wall => XNoise::Wall,
             XNoiseArg::All => XNoise::All,
@@ -315,10 +330,7 @@ impl TapModelArgs {
             ));
         }
         let m = TapModel {
-            pmdm_order: match self.pmdm_order {
-                OrderArg::Height => PmdmOrder::Height,
-                OrderArg::Random => PmdmOrder::Random,
-            },
+            pmdm_order: self.pmdm_order.order(),
             x_noise,
             x_noise_width: self.x_noise_width.unwrap_or(X_NOISE_WIDTH),
             wall_gap: self.wall_gap,

@@ -1,6 +1,7 @@
 //! Speed against error: steady observables at a ladder of PMDM steps delta, the time each
 //! costs, and an estimate of the delta -> 0 limit (`archtap converge`).
 
+use crate::engine::tap::PmdmOrder;
 use crate::error::{Error, Result};
 use crate::plot::{Line, Marker, PALETTE, PlotSpec, SeriesSpec, svg};
 use crate::run::{RunSpec, Segment};
@@ -152,14 +153,47 @@ pub fn combine(runs: &[Rung]) -> Rung {
     }
 }
 
+/// One ladder: a shape under one PMDM order.
+#[derive(Clone, Debug)]
+pub struct Ladder {
+    /// The shape's name.
+    pub shape: String,
+    /// Its number of sides (`None`: disks).
+    pub sides: Option<u32>,
+    /// The PMDM order the ladder ran under.
+    pub order: PmdmOrder,
+    /// Its rungs, one per step.
+    pub rungs: Vec<Rung>,
+}
+
+impl Ladder {
+    /// The ladder's name in a figure: the shape, and the order when `orders` say several ran.
+    fn label(&self, orders: usize) -> String {
+        if orders > 1 {
+            format!("{}, {} order", self.shape, order_name(self.order))
+        } else {
+            self.shape.clone()
+        }
+    }
+}
+
+/// `height` or `random`, as `--pmdm-order` names it.
+pub fn order_name(o: PmdmOrder) -> &'static str {
+    match o {
+        PmdmOrder::Height => "height",
+        PmdmOrder::Random => "random",
+    }
+}
+
 /// The table (CSV) of a ladder with each step's error against the limit.
-pub fn table(shape: &str, rungs: &[Rung]) -> String {
+pub fn table(ladder: &Ladder) -> String {
+    let (shape, rungs) = (&ladder.shape, &ladder.rungs);
     let (l, le) = limit(rungs);
     let mut s = String::new();
     for r in rungs {
         let _ = writeln!(
             s,
-            "{shape},{},{},{},{},{},{},{},{},{:.3},{},{}",
+            "{shape},{},{},{},{},{},{},{},{},{:.3},{},{},{}",
             r.delta,
             r.taps,
             r.phi.0,
@@ -170,30 +204,40 @@ pub fn table(shape: &str, rungs: &[Rung]) -> String {
             r.z.1,
             r.ms_per_tap,
             r.phi.0 - l,
-            le
+            le,
+            order_name(ladder.order)
         );
     }
     s
 }
 
 /// Header of [`table`].
-pub const TABLE_HEADER: &str =
-    "shape,delta,taps,phi,phi_err,arches,arches_err,z,z_err,ms_per_tap,phi_minus_limit,limit_err";
+pub const TABLE_HEADER: &str = "shape,delta,taps,phi,phi_err,arches,arches_err,z,z_err,ms_per_tap,phi_minus_limit,limit_err,pmdm_order";
 
-/// Error against time per tap, one curve per shape (log-log would hide zero errors, so the
-/// y axis is |phi - phi0| with its error bar).
-pub fn figure(ladders: &[(String, Option<u32>, Vec<Rung>)]) -> String {
-    let mut p = PlotSpec {
+/// Two panels: error against time per tap, one curve per ladder (log-log would hide zero
+/// errors, so the y axis is |phi - phi0| with its error bar); and time per tap against the
+/// step (log y), one curve per ladder.
+pub fn figure(ladders: &[Ladder]) -> String {
+    let orders = {
+        let mut o: Vec<_> = ladders.iter().map(|l| order_name(l.order)).collect();
+        o.sort_unstable();
+        o.dedup();
+        o.len()
+    };
+    let panel = |x_label: &str, y_label: &str, log_y: bool| PlotSpec {
         title: String::new(),
-        x_label: "ms per tap".into(),
-        y_label: "|φ(δ) − φ(δ→0)|".into(),
-        log_y: false,
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        log_y,
         series: Vec::new(),
         size: (480, 360),
         annotations: Vec::new(),
         x_infinity: None,
     };
-    for (k, (shape, sides, rungs)) in ladders.iter().enumerate() {
+    let mut err = panel("ms per tap", "|φ(δ) − φ(δ→0)|", false);
+    let mut cost = panel("δ (diameters)", "ms per tap", true);
+    for (k, ladder) in ladders.iter().enumerate() {
+        let rungs = &ladder.rungs;
         let (l, le) = limit(rungs);
         let pts = rungs
             .iter()
@@ -205,28 +249,49 @@ pub fn figure(ladders: &[(String, Option<u32>, Vec<Rung>)]) -> String {
                 )
             })
             .collect::<Vec<(f64, f64, f64)>>();
-        // Each point says which delta it is.
-        for (r, pt) in rungs.iter().zip(&pts) {
-            p.annotations
-                .push((pt.0, pt.1, format!(" δ = {}", crate::plot::tick(r.delta))));
-        }
-        p.series.push(SeriesSpec {
-            label: shape.clone(),
-            points: pts,
-            marker: sides.map_or(Marker::Circle, Marker::Polygon),
-            filled: true,
-            line: Line::Solid,
-            color: PALETTE[k % PALETTE.len()],
+        // Each point says which delta it is; with more than two curves only the ends of
+        // each (the right panel gives the rest).
+        let (lo, hi) = rungs.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
+            (lo.min(r.delta), hi.max(r.delta))
         });
+        for (r, pt) in rungs.iter().zip(&pts) {
+            if ladders.len() <= 2 || r.delta == lo || r.delta == hi {
+                err.annotations
+                    .push((pt.0, pt.1, format!(" δ = {}", r.delta)));
+            }
+        }
+        let series = |points: Vec<(f64, f64, f64)>| SeriesSpec {
+            label: ladder.label(orders),
+            points,
+            marker: ladder.sides.map_or(Marker::Circle, Marker::Polygon),
+            filled: ladder.order == PmdmOrder::Height,
+            line: if ladder.order == PmdmOrder::Height {
+                Line::Solid
+            } else {
+                Line::Dashed
+            },
+            color: PALETTE[k % PALETTE.len()],
+        };
+        err.series.push(series(pts));
+        cost.series.push(series(
+            rungs.iter().map(|r| (r.delta, r.ms_per_tap, 0.0)).collect(),
+        ));
     }
-    svg(&p)
+    crate::plot::compose(
+        (960, 360),
+        &[
+            (0.0, 0.0, 480.0, 360.0, svg(&err)),
+            (480.0, 0.0, 480.0, 360.0, svg(&cost)),
+        ],
+        &[],
+    )
 }
 
 /// Writes `converge.csv` and `converge.svg` in `out`.
-pub fn write(out: &Path, ladders: &[(String, Option<u32>, Vec<Rung>)]) -> Result<()> {
+pub fn write(out: &Path, ladders: &[Ladder]) -> Result<()> {
     let mut csv = format!("{TABLE_HEADER}\n");
-    for (shape, _, r) in ladders {
-        csv.push_str(&table(shape, r));
+    for l in ladders {
+        csv.push_str(&table(l));
     }
     write_atomic(&out.join("converge.csv"), csv.as_bytes())?;
     write_atomic(
@@ -235,15 +300,17 @@ pub fn write(out: &Path, ladders: &[(String, Option<u32>, Vec<Rung>)]) -> Result
     )
 }
 
-/// `archtap converge`: a ladder of steps for each shape of `shapes` (a fresh deposit with
-/// `deposit`'s parameters under `model`, `taps` taps at amplitude `a`), into `out/<shape>/`,
-/// then `out/converge.csv` and `out/converge.svg`. Each shape's table rows go to `emit` as
-/// they are done.
+/// `archtap converge`: a ladder of steps for each shape of `shapes` and each PMDM order of
+/// `orders` (none given: `model`'s), each a fresh deposit with `deposit`'s parameters under
+/// `model`, `taps` taps at amplitude `a`, into `out/<shape>/` (several orders:
+/// `out/<shape>-<order>/`), then `out/converge.csv` and `out/converge.svg`. Each ladder's
+/// table rows go to `emit` as they are done.
 #[allow(clippy::too_many_arguments)]
 pub fn run_ladders(
     shapes: &[String],
     deposit: &crate::engine::DepositParams,
     model: crate::engine::tap::TapModel,
+    orders: &[PmdmOrder],
     a: f64,
     taps: u64,
     deltas: &[f64],
@@ -251,18 +318,33 @@ pub fn run_ladders(
     out: &Path,
     emit: &mut dyn FnMut(String),
 ) -> Result<()> {
+    let orders = if orders.is_empty() {
+        vec![model.pmdm_order]
+    } else {
+        orders.to_vec()
+    };
     let mut ladders = Vec::new();
     for shape in shapes {
         let spec = crate::shape::ShapeSpec::lookup(shape)?;
-        let base = RunSpec::constant(shape, deposit.clone(), model, a, taps);
-        let rungs = ladder(
-            &base,
-            deltas,
-            seeds,
-            &out.join(shape.replace([':', '/'], "_")),
-        )?;
-        emit(table(&spec.name, &rungs));
-        ladders.push((spec.name.clone(), spec.sides, rungs));
+        for &order in &orders {
+            let m = crate::engine::tap::TapModel {
+                pmdm_order: order,
+                ..model
+            };
+            let base = RunSpec::constant(shape, deposit.clone(), m, a, taps);
+            let mut dir = shape.replace([':', '/'], "_");
+            if orders.len() > 1 {
+                dir = format!("{dir}-{}", order_name(order));
+            }
+            let ladder = Ladder {
+                shape: spec.name.clone(),
+                sides: spec.sides,
+                order,
+                rungs: self::ladder(&base, deltas, seeds, &out.join(dir))?,
+            };
+            emit(table(&ladder));
+            ladders.push(ladder);
+        }
     }
     write(out, &ladders)
 }

@@ -80,13 +80,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             deltas,
             seeds,
             out,
+            orders,
             model,
         } => {
             println!("{}", archtap::converge::TABLE_HEADER);
+            let orders: Vec<_> = orders.iter().map(|o| o.order()).collect();
             archtap::converge::run_ladders(
                 &shapes,
                 &bed.params(),
                 model.model()?,
+                &orders,
                 amplitude,
                 taps,
                 &deltas,

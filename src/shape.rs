@@ -53,10 +53,11 @@ impl ShapeSpec {
         }
     }
 
-    /// A regular polygon with `n` sides (named by the catalogue when it has one).
+    /// A regular polygon with `n` sides (named by the catalogue when it has one), `n` in
+    /// `[3, MAX_SIDES]`.
     pub fn polygon(n: u32) -> Result<Self> {
-        if n < 3 {
-            return Err(Error::param("sides", n, "an integer >= 3"));
+        if !(3..=MAX_SIDES).contains(&n) {
+            return Err(Error::param("sides", n, SIDES_RANGE));
         }
         let name = BUILT_IN
             .iter()
@@ -75,9 +76,8 @@ impl ShapeSpec {
         if let Some(n) = arg.strip_prefix("polygon:") {
             let n: u32 = n
                 .parse()
-                .map_err(|_| Error::param("--shape polygon:N", n, "an integer N >= 3"))?;
-            return Self::polygon(n)
-                .map_err(|_| Error::param("--shape polygon:N", n, "an integer N >= 3"));
+                .map_err(|_| Error::param("--shape polygon:N", n, SIDES_RANGE))?;
+            return Self::polygon(n).map_err(|_| Error::param("--shape polygon:N", n, SIDES_RANGE));
         }
         if let Some((_, text)) = BUILT_IN.iter().find(|(name, _)| *name == arg) {
             return parse(text, arg);
@@ -109,11 +109,15 @@ impl ShapeSpec {
                 name: name.to_string(),
                 sides: None,
             }),
-            Some(n) if n >= 3 => Ok(ShapeSpec {
+            Some(n) if (3..=MAX_SIDES).contains(&n) => Ok(ShapeSpec {
                 name: name.to_string(),
                 sides: Some(n),
             }),
-            Some(n) => Err(Error::param("sides", n, "null (disk) or an integer >= 3")),
+            Some(n) => Err(Error::param(
+                "sides",
+                n,
+                format!("null (disk) or {SIDES_RANGE}"),
+            )),
         }
     }
 }
@@ -152,6 +156,15 @@ pub fn known_names() -> Vec<String> {
     names
 }
 
+/// The most sides a polygon may have. The pair kernels walk a polygon's vertices and edges,
+/// so their cost grows with the number of sides (as n^2 for contacts, falls and rolls: see
+/// `docs/speed.md`, "Many-sided polygons"); beyond this a deposit would run for hours
+/// without a word, so it is refused at once.
+pub const MAX_SIDES: u32 = 256;
+
+/// The valid range of a polygon's number of sides, as error messages state it.
+const SIDES_RANGE: &str = "an integer in [3, 256] (more sides cost too much: docs/speed.md)";
+
 fn parse(text: &str, origin: &str) -> Result<ShapeSpec> {
     let bad = |msg: String| Error::ShapeFile {
         path: origin.to_string(),
@@ -164,13 +177,13 @@ fn parse(text: &str, origin: &str) -> Result<ShapeSpec> {
             sides: None,
         }),
         ("disk", Some(_)) => Err(bad("a disk has no 'sides'".into())),
-        ("polygon", Some(n)) if n >= 3 => Ok(ShapeSpec {
+        ("polygon", Some(n)) if (3..=MAX_SIDES).contains(&n) => Ok(ShapeSpec {
             name: f.name,
             sides: Some(n),
         }),
-        ("polygon", _) => Err(bad(
-            "'sides' must be an integer >= 3 for kind = \"polygon\"".into(),
-        )),
+        ("polygon", _) => Err(bad(format!(
+            "'sides' must be {SIDES_RANGE} for kind = \"polygon\""
+        ))),
         (k, _) => Err(bad(format!(
             "kind = \"{k}\": must be \"disk\" or \"polygon\""
         ))),

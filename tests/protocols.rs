@@ -213,6 +213,94 @@ fn bad_protocol_input_exits_2() {
     }
 }
 
+/// `converge --orders height,random`: one ladder per shape and order, in its own directory,
+/// the order in the last column, the height ladder the same as `converge` alone gives (but
+/// for the times), and the figure's second panel the time per tap against delta.
+#[test]
+fn converge_runs_each_order_and_plots_the_cost_against_delta() {
+    let d = tempfile::tempdir().unwrap();
+    let run = |out: &std::path::Path, orders: &[&str]| {
+        let mut args = vec![
+            "converge",
+            "--shapes",
+            "disk",
+            "--grains",
+            "60",
+            "--width",
+            "5",
+            "--taps",
+            "4",
+            "--deltas",
+            "0.2,0.1",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(orders);
+        archtap_ok(&args)
+    };
+    let both = d.path().join("both");
+    let text = run(&both, &["--orders", "height,random"]);
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .filter(|l| l.starts_with("disk,"))
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 4, "{text}");
+    assert_eq!(rows.iter().filter(|r| r[12] == "height").count(), 2);
+    assert_eq!(rows.iter().filter(|r| r[12] == "random").count(), 2);
+    assert!(
+        rows.iter().all(|r| r[9].parse::<f64>().unwrap() > 0.0),
+        "ms per tap"
+    );
+    assert!(
+        both.join("disk-height")
+            .join("d0.200")
+            .join("summary.json")
+            .exists()
+    );
+    assert!(
+        both.join("disk-random")
+            .join("d0.100")
+            .join("summary.json")
+            .exists()
+    );
+    // The height ladder is the one `converge` gives alone (phi, arches, z; not the times).
+    let alone = d.path().join("alone");
+    let text = run(&alone, &[]);
+    let alone_rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .filter(|l| l.starts_with("disk,"))
+        .map(|l| l.split(',').collect())
+        .collect();
+    for (a, b) in alone_rows
+        .iter()
+        .zip(rows.iter().filter(|r| r[12] == "height"))
+    {
+        assert_eq!(a[..9], b[..9]);
+    }
+    // The random picks give another bed (another history).
+    let random: Vec<_> = rows.iter().filter(|r| r[12] == "random").collect();
+    assert_ne!(
+        random[0][3], rows[0][3],
+        "random and height orders gave the same phi"
+    );
+    let svg = std::fs::read_to_string(both.join("converge.svg")).unwrap();
+    assert!(
+        svg.contains("random order") && svg.contains("δ (diameters)"),
+        "second panel"
+    );
+    let r = archtap(&[
+        "converge",
+        "--orders",
+        "sideways",
+        "--out",
+        both.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+}
+
 #[test]
 fn converge_reports_each_step_against_the_limit() {
     let d = tempfile::tempdir().unwrap();
@@ -233,7 +321,7 @@ fn converge_reports_each_step_against_the_limit() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(
         lines[0],
-        "shape,delta,taps,phi,phi_err,arches,arches_err,z,z_err,ms_per_tap,phi_minus_limit,limit_err"
+        "shape,delta,taps,phi,phi_err,arches,arches_err,z,z_err,ms_per_tap,phi_minus_limit,limit_err,pmdm_order"
     );
     assert_eq!(lines.iter().filter(|l| l.starts_with("disk,")).count(), 3);
     assert_eq!(
