@@ -278,7 +278,7 @@ fn a_miniature_sides_campaign_plots_observables_against_n() {
     let svg = std::fs::read_to_string(out.join("sides_observables_vs_n.svg")).unwrap();
     roxmltree::Document::parse(&svg).unwrap();
     for l in [
-        "∞",
+        "1/n (n sides; disks at 0)",
         "⟨z⟩",
         "mean arch size",
         "largest arch size",

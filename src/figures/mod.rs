@@ -19,7 +19,7 @@ pub use data::{
 };
 pub use findings::findings;
 pub use readme::write_readme;
-pub use sides::{DISK_N, has_sides, render_sides, sides_account};
+pub use sides::{has_sides, render_sides, sides_account};
 
 use crate::error::Result;
 use crate::output::Summary;

@@ -1,5 +1,6 @@
-//! The figures over the number of sides n: every observable against n for each A (disks at
-//! the right end, n = ∞), φ against A for each n, and a short account of what changes.
+//! The figures over the number of sides n: every observable against 1/n for each A (disks at
+//! 1/n = 0, where the polygons tend), φ against A for each n, and a short account of what
+//! changes.
 
 use super::data::{CurveKey, Point, Val, check_pools, curves};
 use super::findings::{fmt, trend};
@@ -11,11 +12,15 @@ use crate::snapshot::ensure_dir;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Position of disks on an axis of polygon orders (labelled ∞).
-pub const DISK_N: f64 = 30.0;
-
+/// The number of sides as an order (disks: infinite), to sort curves by.
 fn order_of(sides: Option<u32>) -> f64 {
-    sides.map_or(DISK_N, f64::from)
+    sides.map_or(f64::INFINITY, f64::from)
+}
+
+/// The figures' x: 1/n (disks: 0). A polygon's observables tend to the disks' as 1/n^2
+/// (`tests/sides.rs`), so on this axis they approach the disks' point flat.
+fn inverse_order(sides: Option<u32>) -> f64 {
+    sides.map_or(0.0, |n| 1.0 / f64::from(n))
 }
 
 /// True when the runs hold constant-amplitude curves for at least three polygon orders.
@@ -28,8 +33,8 @@ pub fn has_sides(runs: &[Finished]) -> bool {
     orders.iter().filter(|o| o.is_some()).count() >= 3
 }
 
-/// The figures over polygon orders: every observable against n for each A (disks at the
-/// right end as n = ∞), and φ against A for each n. Returns what was written.
+/// The figures over polygon orders: every observable against 1/n for each A (disks at 0),
+/// and φ against A for each n. Returns what was written.
 pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     check_pools(runs)?;
     ensure_dir(out)?;
@@ -51,7 +56,7 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     };
     let (csv, panels) = (observables_csv(&by_n), observables_panels(&by_n, &amps));
     let rows = panels.len().div_ceil(2) as u32;
-    o.put("sides_observables_vs_n", "φ, ⟨z⟩, number of arches, fraction of grains in arches, mean and largest arch size against the number of sides n, one curve per A (disks at the right end, n = ∞)", &compose((960, 380 * rows), &panels, &[]), &csv)?;
+    o.put("sides_observables_vs_n", "φ, ⟨z⟩, number of arches, fraction of grains in arches, mean and largest arch size against 1/n (n the number of sides), one curve per A (disks at 1/n = 0)", &compose((960, 380 * rows), &panels, &[]), &csv)?;
     let (plot, csv2) = phi_vs_a(&by_n);
     o.put(
         "sides_phi_vs_A",
@@ -108,8 +113,7 @@ fn observables_panels(by_n: &ByN, amps: &[f64]) -> Vec<(f64, f64, f64, f64, Stri
     ];
     let mut parts = Vec::new();
     for (k, (label, get)) in panels.iter().enumerate() {
-        let mut p = base_plot("n (sides; ∞: disks)", label);
-        p.x_infinity = Some(DISK_N);
+        let mut p = base_plot("1/n (n sides; disks at 0)", label);
         p.size = (480, 380);
         for (j, &a) in amps.iter().enumerate() {
             let pts: Vec<(f64, f64, f64)> = by_n
@@ -117,7 +121,7 @@ fn observables_panels(by_n: &ByN, amps: &[f64]) -> Vec<(f64, f64, f64, f64, Stri
                 .filter_map(|((_, sides, _), pts)| {
                     pts.iter()
                         .find(|q| (q.a - a).abs() < 1e-9)
-                        .map(|q| (order_of(*sides), get(q).v, get(q).e))
+                        .map(|q| (inverse_order(*sides), get(q).v, get(q).e))
                 })
                 .collect();
             // Every panel carries its legend, so that all panels have one size.
