@@ -1,7 +1,7 @@
 //! Times of impact of translations: how far a polygon can move along a direction before it
 //! touches another polygon or a boundary.
 
-use super::{Shape, common_sides, on_segment};
+use super::{CULL_SLACK, Shape, WINDOW_MIN_SIDES, common_sides, on_segment};
 use crate::contact::Boundary;
 use crate::geom::{Vec2, cross};
 
@@ -32,6 +32,13 @@ pub(super) fn cast_of<const N: usize>(
     // Vertices of P moving along `d` against the edges of Q (P = A with d = dir, then
     // P = B with d = -dir in A's frame).
     for (p, q, d) in [(a, b, dir), (b, a, -dir)] {
+        if q.n() >= WINDOW_MIN_SIDES {
+            if let Some(t) = cast_windowed(p, q, d, best, tol) {
+                best = t;
+                hit = true;
+            }
+            continue;
+        }
         // Only vertices whose ray passes within the circumcircle of Q can hit it (a mask
         // for up to 64 vertices, one machine word; larger polygons test every vertex).
         let pv = &p.v[..p.sides::<N>()];
@@ -69,6 +76,58 @@ pub(super) fn cast_of<const N: usize>(
                 }
             }
         }
+    }
+    hit.then_some(best)
+}
+
+/// [`cast_of`]'s vertices of P moving along the unit `d`, at most `max`, against the edges
+/// of Q, for Q of at least [`WINDOW_MIN_SIDES`] sides: the same crossings, each vertex tested
+/// only against the edges near where its ray can first meet Q. That is on the ray's stretch
+/// between its entry into Q's circumcircle (grown by the tolerance) and its entry into Q's
+/// incircle (or its exit from the circumcircle, when it misses the incircle), since Q lies
+/// between the two circles: a stretch at most `r sin(pi / n)` long, so a few edges.
+/// Returns the least crossing found below `max`, if any.
+fn cast_windowed(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<f64> {
+    let mut best = max;
+    let mut hit = false;
+    let outer = q.r + tol + CULL_SLACK;
+    let inner = (q.a - CULL_SLACK).max(0.0);
+    for &w in p.v {
+        // The ray w + t d against the circles about Q's centre: t = m -+ sqrt(r^2 - h^2).
+        let rel = q.c - w;
+        let m = d.dot(&rel);
+        let h2 = (rel.norm_squared() - m * m).max(0.0);
+        if h2 > outer * outer {
+            continue;
+        }
+        let out_half = (outer * outer - h2).sqrt();
+        let t_in = (m - out_half).max(0.0);
+        let t_end = if h2 < inner * inner {
+            m - (inner * inner - h2).sqrt()
+        } else {
+            m + out_half
+        }
+        .min(best);
+        if t_end < t_in {
+            continue;
+        }
+        let mid = w + d * (0.5 * (t_in + t_end));
+        q.for_edges_near(mid, 0.5 * (t_end - t_in) + tol, |k| {
+            let (e0, e1, n) = q.edge(k);
+            let rate = n.dot(&d);
+            if rate >= 0.0 {
+                return;
+            }
+            let d0 = n.dot(&(w - e0));
+            if d0 <= tol {
+                return;
+            }
+            let t = d0 / -rate;
+            if t <= best && on_segment(w + d * t, e0, e1) {
+                best = t;
+                hit = true;
+            }
+        });
     }
     hit.then_some(best)
 }

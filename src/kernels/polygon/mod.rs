@@ -35,6 +35,8 @@ pub use rotate::{release_angle, release_angle_capped, rotate_toi, rotate_toi_bou
 pub use sat::{gap, gap_below, gap_dir, sat};
 
 use crate::geom::{Vec2, point_segment_distance};
+use smallvec::SmallVec;
+use std::f64::consts::TAU;
 
 /// Relative tolerance on a segment's parameter when deciding that a crossing lies on it
 /// (inclusive: a hit at a segment's very end counts, which can only stop a move early).
@@ -100,6 +102,9 @@ impl Shape<'_> {
     /// distance decides), the rounding of both being far below the slack.
     #[inline(always)]
     fn within<const N: usize>(&self, p: Vec2, tol: f64) -> bool {
+        if N == 0 && self.n() >= WINDOW_MIN_SIDES {
+            return self.within_windowed(p, tol);
+        }
         let (mut s, mut ks) = (f64::NEG_INFINITY, 0);
         for k in 0..self.sides::<N>() {
             let (a, _, n) = self.edge_of::<N>(k);
@@ -127,6 +132,93 @@ impl Shape<'_> {
             })
             .fold(f64::INFINITY, f64::min)
             <= tol
+    }
+}
+
+/// Sides from which the times of impact visit only the edges of the other polygon near a
+/// point (its angular window, [`Shape::for_edges_near`]) instead of every edge: every
+/// polygon the kernels meet is regular. Below it every edge is visited, as always.
+pub(super) const WINDOW_MIN_SIDES: usize = 17;
+
+/// Slack (diameters, radians) of the edge window, far above rounding.
+const WINDOW_SLACK: f64 = 1e-9;
+
+impl Shape<'_> {
+    /// Calls `f(k)` for every edge `k` that has a point within `reach` (diameters) of `w`,
+    /// and a few more: for a regular polygon of at least [`WINDOW_MIN_SIDES`] sides, the
+    /// edges whose arc of polar angle about the centre meets the angle `asin(reach / rho)`
+    /// either side of `w`'s (`rho` its distance from the centre: a point within `reach` of
+    /// `w` is seen from the centre within that angle of it), one more on each side for
+    /// rounding; every edge otherwise, or when that window is wide. The order of the calls
+    /// is no contract: callers take the least of what they find.
+    #[inline]
+    pub(super) fn for_edges_near(&self, w: Vec2, reach: f64, mut f: impl FnMut(usize)) {
+        let n = self.n();
+        let rel = w - self.c;
+        let rho = rel.norm();
+        let reach = reach + WINDOW_SLACK;
+        if n < WINDOW_MIN_SIDES || reach >= 0.5 * rho {
+            (0..n).for_each(f);
+            return;
+        }
+        let step = TAU / n as f64;
+        let half = (reach / rho).asin() + WINDOW_SLACK;
+        let r0 = self.v[0] - self.c;
+        let theta0 = r0.y.atan2(r0.x);
+        let phi = rel.y.atan2(rel.x);
+        let lo = ((phi - half - theta0) / step).floor() as i64 - 1;
+        let hi = ((phi + half - theta0) / step).floor() as i64 + 1;
+        if hi - lo + 1 >= n as i64 {
+            (0..n).for_each(f);
+            return;
+        }
+        for k in lo..=hi {
+            f(k.rem_euclid(n as i64) as usize);
+        }
+    }
+}
+
+impl Shape<'_> {
+    /// [`Shape::within`] for a regular polygon of at least [`WINDOW_MIN_SIDES`] sides, the
+    /// same answer from the edges near `p`. The largest edge separation of a point belongs to
+    /// the edge whose normal is nearest its direction from the centre, that is to the edge
+    /// whose arc of polar angle holds it (the window of [`Shape::for_edges_near`] with no
+    /// reach, which takes one more edge either side), the first by index among equals as the
+    /// full scan takes it; the least distance to the edges is at most `tol` only through an
+    /// edge with a point within `tol` of `p`. Points inside the incircle are inside.
+    fn within_windowed(&self, p: Vec2, tol: f64) -> bool {
+        if (p - self.c).norm() <= self.a {
+            return true;
+        }
+        let mut ks: SmallVec<[usize; 4]> = SmallVec::new();
+        self.for_edges_near(p, 0.0, |k| ks.push(k));
+        ks.sort_unstable();
+        let (mut s, mut best) = (f64::NEG_INFINITY, 0);
+        for &k in &ks {
+            let (a, _, n) = self.edge(k);
+            let v = n.dot(&(p - a));
+            if v > s {
+                (s, best) = (v, k);
+            }
+        }
+        if s <= 0.0 {
+            return true;
+        }
+        if s > tol {
+            return false;
+        }
+        let (a, b, _) = self.edge(best);
+        let ab = b - a;
+        let t = (p - a).dot(&ab);
+        if s < tol - WITHIN_SLACK && t >= 0.0 && t <= ab.norm_squared() {
+            return true;
+        }
+        let mut least = f64::INFINITY;
+        self.for_edges_near(p, tol, |k| {
+            let (a, b, _) = self.edge(k);
+            least = least.min(point_segment_distance(p, a, b));
+        });
+        least <= tol
     }
 }
 
@@ -193,7 +285,7 @@ mod tests {
     fn within_decides_as_the_least_distance() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let tol = 1e-9;
-        for n in [3u32, 5, 6, 12] {
+        for n in [3u32, 5, 6, 12, 17, 32, 100, 256] {
             let kind = PolygonKind::new(n).unwrap();
             for case in 0..4000 {
                 let c = v2(rng.random_range(0.0..60.0), rng.random_range(0.0..60.0));
@@ -403,5 +495,162 @@ mod tests {
             "{below} below, {above} above"
         );
         assert!(shortcuts > 1_000, "{shortcuts} shortcuts");
+    }
+
+    /// The edge windows of many-sided polygons change no result: the fall and rotation
+    /// times of impact equal, bit for bit, those of every vertex against every edge (the
+    /// kernels' loops before the windows), for pairs of 17- to 256-gons placed at random
+    /// near each other, touching, sliding into touch and turning about a vertex, with short
+    /// and long travels.
+    #[test]
+    fn edge_windows_change_no_time_of_impact() {
+        fn brute_cast(a: &Shape, b: &Shape, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
+            let mut best = max;
+            let mut hit = false;
+            for (p, q, d) in [(a, b, dir), (b, a, -dir)] {
+                for k in 0..q.n() {
+                    let (e0, e1, n) = q.edge(k);
+                    let rate = n.dot(&d);
+                    if rate >= 0.0 {
+                        continue;
+                    }
+                    for &w in p.v {
+                        let d0 = n.dot(&(w - e0));
+                        if d0 <= tol {
+                            continue;
+                        }
+                        let t = d0 / -rate;
+                        if t <= best && on_segment(w + d * t, e0, e1) {
+                            best = t;
+                            hit = true;
+                        }
+                    }
+                }
+            }
+            hit.then_some(best)
+        }
+        fn brute_rotate(
+            a: &Shape,
+            pivot: Vec2,
+            sense: Sense,
+            b: &Shape,
+            max: f64,
+            tol: f64,
+        ) -> Option<f64> {
+            let s = sense.sign();
+            let mut best = max;
+            let mut hit = false;
+            for (p, q, sp) in [(a, b, s), (b, a, -s)] {
+                for &w in p.v {
+                    let u = w - pivot;
+                    if u.norm() <= tol {
+                        continue;
+                    }
+                    for k in 0..q.n() {
+                        let (e0, e1, n) = q.edge(k);
+                        if let Some(t) = turning_point_root(w, pivot, sp, e0, n, tol)
+                            && t <= best
+                            && on_segment(pivot + rotate(u, sp * t), e0, e1)
+                        {
+                            best = t;
+                            hit = true;
+                        }
+                    }
+                }
+            }
+            hit.then_some(best)
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+        let tol = 1e-9;
+        let (mut casts, mut turns) = (0, 0);
+        for n in [17u32, 24, 32, 64, 65, 100, 128, 256] {
+            let kind = PolygonKind::new(n).unwrap();
+            for _ in 0..150 {
+                let pa = Pose::new(
+                    rng.random_range(0.0..50.0),
+                    rng.random_range(0.0..50.0),
+                    rng.random_range(0.0..7.0),
+                );
+                let a = Polygon::make(&kind, rng.random_range(0.4..0.6), pa);
+                let ang = rng.random_range(0.0..7.0);
+                let dist = rng.random_range(0.8..1.3);
+                let pb = Pose::new(
+                    pa.x + dist * f64::cos(ang),
+                    pa.y + dist * f64::sin(ang),
+                    rng.random_range(0.0..7.0),
+                );
+                let b = Polygon::make(&kind, rng.random_range(0.4..0.6), pb);
+                let (sa, sb) = (a.shape(), b.shape());
+                for _ in 0..4 {
+                    let t: f64 = rng.random_range(0.0..7.0);
+                    let dir = v2(t.cos(), t.sin());
+                    let max = [0.01, 0.3, 10.0][rng.random_range(0..3)];
+                    let got = cast(&sa, &sb, dir, max, tol);
+                    assert_eq!(got, brute_cast(&sa, &sb, dir, max, tol), "n {n} cast");
+                    casts += got.is_some() as usize;
+                    // Slid into touch along dir: a pair in contact, then the same turned.
+                    if let Some(t) = got {
+                        let mut a2 = a.clone();
+                        a2.set_pose(pa.translated(dir * (t - 0.25 * tol)));
+                        let s2 = a2.shape();
+                        let k = rng.random_range(0..n as usize);
+                        let pivot = s2.v[k];
+                        for sense in [Sense::Cw, Sense::Ccw] {
+                            let max = [0.02, 0.5, 3.0][rng.random_range(0..3)];
+                            let r = rotate_toi(&s2, pivot, sense, &sb, max, tol);
+                            assert_eq!(
+                                r,
+                                brute_rotate(&s2, pivot, sense, &sb, max, tol),
+                                "n {n} rotate"
+                            );
+                            turns += r.is_some() as usize;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            casts > 200 && turns > 100,
+            "too few hits to compare: {casts} casts, {turns} turns"
+        );
+        // The gap of separated pairs: every vertex against every edge, as before the windows.
+        let mut apart = 0;
+        for n in [17u32, 32, 64, 100, 256] {
+            let kind = PolygonKind::new(n).unwrap();
+            for _ in 0..300 {
+                let pa = Pose::new(
+                    rng.random_range(0.0..50.0),
+                    rng.random_range(0.0..50.0),
+                    rng.random_range(0.0..7.0),
+                );
+                let a = Polygon::make(&kind, rng.random_range(0.4..0.6), pa);
+                let ang: f64 = rng.random_range(0.0..7.0);
+                let dist = rng.random_range(0.9..1.2);
+                let pb = Pose::new(
+                    pa.x + dist * ang.cos(),
+                    pa.y + dist * ang.sin(),
+                    rng.random_range(0.0..7.0),
+                );
+                let b = Polygon::make(&kind, rng.random_range(0.4..0.6), pb);
+                let (sa, sb) = (a.shape(), b.shape());
+                let r = sat_features(&sa, &sb, f64::INFINITY);
+                if r.sep <= 0.0 || r.witness.is_some_and(|w| w.projects_inside()) {
+                    continue;
+                }
+                let got = gap_after_sat(&sa, &sb, r.sep, r.witness);
+                apart += 1;
+                let mut d = f64::INFINITY;
+                for (p, q) in [(&sa, &sb), (&sb, &sa)] {
+                    for &w in p.v {
+                        for k in 0..q.n() {
+                            let (e0, e1, _) = q.edge(k);
+                            d = d.min(point_segment_distance(w, e0, e1));
+                        }
+                    }
+                }
+                assert_eq!(got.to_bits(), d.to_bits(), "n {n}: gap {got} against {d}");
+            }
+        }
+        assert!(apart > 100, "too few vertex-vertex gaps: {apart}");
     }
 }

@@ -1,7 +1,7 @@
 //! Times of impact of rotations about a pivot, and the angle at which a roll releases.
 
 use super::contact::tangent_dirs;
-use super::{CULL_SLACK, ROOT_ANGLE_EPS, Shape, on_segment};
+use super::{CULL_SLACK, ROOT_ANGLE_EPS, Shape, WINDOW_MIN_SIDES, on_segment};
 use crate::contact::Boundary;
 use crate::geom::{Sense, Vec2, cross, entering_root, rotate, v2};
 use std::f64::consts::TAU;
@@ -60,7 +60,23 @@ pub fn rotate_toi(
     // A's vertices turn with sign s against B's edges; in A's frame B's vertices turn with
     // sign -s against A's edges.
     for (p, q, sp) in [(a, b, s), (b, a, -s)] {
-        for &w in p.v {
+        // Many-sided: the vertices from the one nearest Q on, so that the first hits narrow
+        // the later vertices' edge windows (a hit beyond the best so far is no use).
+        let np = p.v.len();
+        let (first, windowed) = if q.n() >= WINDOW_MIN_SIDES {
+            let near = (0..np)
+                .min_by(|&x, &y| {
+                    (p.v[x] - q.c)
+                        .norm_squared()
+                        .total_cmp(&(p.v[y] - q.c).norm_squared())
+                })
+                .unwrap_or(0);
+            (near, true)
+        } else {
+            (0, false)
+        };
+        for idx in 0..np {
+            let w = p.v[(first + idx) % np];
             let u = w - pivot;
             let lever = u.norm();
             if lever <= tol {
@@ -74,18 +90,30 @@ pub fn rotate_toi(
             if (w - q.c).norm() - q.r > lever * max.min(std::f64::consts::PI) + tol {
                 continue;
             }
-            // A point turning by at most `max` travels at most `lever max` (arc >= chord).
-            let travel = lever * max + tol + CULL_SLACK;
-            for k in 0..q.n() {
+            // A point turning by at most `max` travels at most `lever max` (arc >= chord):
+            // only edges with a point that near can be met; many-sided, by the best so far.
+            let turn = if windowed { best } else { max };
+            let travel = lever * turn + tol + CULL_SLACK;
+            // Many-sided: only the edges near the stretch of the arc where it can first meet
+            // Q ([`arc_stretch`]).
+            let (centre, reach) = if windowed {
+                match arc_stretch(w, pivot, sp, q, best, tol) {
+                    Some(x) => x,
+                    None => continue,
+                }
+            } else {
+                (w, travel)
+            };
+            q.for_edges_near(centre, reach, |k| {
                 let (e0, e1, n) = q.edge(k);
                 // Farther from the edge's line than it travels: it cannot cross that line.
                 if n.dot(&(w - e0)).abs() > travel {
-                    continue;
+                    return;
                 }
                 // A circle about the pivot that encloses the whole edge never meets it.
                 let far = (e0 - pivot).norm_squared().max((e1 - pivot).norm_squared());
                 if lever * lever > far + 2.0 * tol * lever + tol * tol {
-                    continue;
+                    return;
                 }
                 if let Some(t) = turning_point_root(w, pivot, sp, e0, n, tol)
                     && t <= best
@@ -94,11 +122,96 @@ pub fn rotate_toi(
                     best = t;
                     hit = true;
                 }
-            }
+            });
         }
     }
     hit.then_some(best)
 }
+
+/// Where on its arc a point `w` turning about `pivot` with sign `s`, by at most `max`, can
+/// first meet the regular polygon Q: a point of the arc and a distance within which every
+/// such meeting lies; `None` when the arc cannot meet Q within `max`.
+///
+/// Q lies between its incircle and its circumcircle (grown by the tolerance), so the first
+/// meeting lies on the arc between its entry into the circumcircle (or its start, inside it)
+/// and its entry into the incircle (or its exit from the circumcircle, or `max`). Two circles
+/// meet at two points at most: the arc's circle is inside the circumcircle over an interval
+/// of polar angle about the pivot, centred on Q's direction. The stretch's middle point and
+/// half its arc length (which bounds the chord to either end) are returned; when the circle
+/// lies wholly inside the circumcircle, `w` and the whole travel.
+fn arc_stretch(w: Vec2, pivot: Vec2, s: f64, q: &Shape, max: f64, tol: f64) -> Option<(Vec2, f64)> {
+    let u = w - pivot;
+    let lever = u.norm();
+    let to_q = q.c - pivot;
+    let d = to_q.norm();
+    let whole = (w, lever * max + tol + CULL_SLACK);
+    // Half-width of the interval of polar angle (about the pivot) of the arc's circle inside
+    // the circle of radius `rad` about Q's centre: None if none of it, PI if all of it.
+    let inside = |rad: f64| -> Option<f64> {
+        if d >= lever + rad || lever >= d + rad {
+            return None;
+        }
+        if d + lever <= rad {
+            return Some(std::f64::consts::PI);
+        }
+        let c = ((lever * lever + d * d - rad * rad) / (2.0 * lever * d)).clamp(-1.0, 1.0);
+        Some(c.acos())
+    };
+    let outer = q.r + tol + CULL_SLACK;
+    let half_out = inside(outer)?;
+    // A turn of half a revolution or more could leave the circumcircle and come back.
+    if half_out >= std::f64::consts::PI || d <= CULL_SLACK || max >= std::f64::consts::PI {
+        return Some(whole);
+    }
+    let psi = to_q.y.atan2(to_q.x);
+    let beta = u.y.atan2(u.x);
+    // Turning angle (>= 0, in the sense s) from the start to the polar angle `a`.
+    let ahead = |a: f64| (s * (a - beta)).rem_euclid(TAU);
+    // Entry into (and exit from) the interval [psi - h, psi + h] along the turn.
+    let enter_exit = |h: f64| -> (f64, f64) {
+        let (first, last) = if s > 0.0 {
+            (psi - h, psi + h)
+        } else {
+            (psi + h, psi - h)
+        };
+        let exit = ahead(last);
+        let entry = ahead(first);
+        // Inside already when the exit comes before the entry.
+        if exit <= entry {
+            (0.0, exit)
+        } else {
+            (entry, exit)
+        }
+    };
+    let slack = WINDOW_ANGLE_SLACK;
+    let (t_in, t_out) = enter_exit(half_out + slack);
+    if t_in > max {
+        return None;
+    }
+    let mut t_end = t_out.min(max);
+    let inner = q.a - CULL_SLACK;
+    if inner > 0.0
+        && let Some(half_in) = inside(inner)
+        && half_in < std::f64::consts::PI
+    {
+        let (i_in, _) = enter_exit((half_in - slack).max(0.0));
+        if i_in >= t_in {
+            t_end = t_end.min(i_in);
+        }
+    }
+    if t_end < t_in {
+        return None;
+    }
+    let mid = 0.5 * (t_in + t_end);
+    Some((
+        pivot + rotate(u, s * mid),
+        lever * 0.5 * (t_end - t_in) + tol + CULL_SLACK,
+    ))
+}
+
+/// Slack (radians) of [`arc_stretch`]'s angles, far above the rounding of `acos` near its
+/// ends.
+const WINDOW_ANGLE_SLACK: f64 = 1e-7;
 
 /// Angle A can turn about `pivot` before touching a boundary.
 pub fn rotate_toi_boundary(

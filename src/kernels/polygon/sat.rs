@@ -1,6 +1,6 @@
 //! The separating-axis test of two convex polygons and the exact gap built on it.
 
-use super::{CULL_SLACK, Shape};
+use super::{CULL_SLACK, Shape, WINDOW_MIN_SIDES};
 use crate::geom::{Vec2, closest_on_segment, point_segment_distance, v2};
 
 /// Separating-axis test over both polygons' edge normals: the largest separation and its axis
@@ -257,7 +257,7 @@ pub fn gap_dir(a: &Shape, b: &Shape) -> (f64, Vec2) {
 impl Witness {
     /// True when the witness vertex projects inside the witness edge: the separation is
     /// then attained by that vertex-edge pair, and no pair of points is closer.
-    fn projects_inside(&self) -> bool {
+    pub(super) fn projects_inside(&self) -> bool {
         let e = self.e1 - self.e0;
         let t = (self.vertex - self.e0).dot(&e);
         t >= 0.0 && t <= e.norm_squared()
@@ -276,6 +276,29 @@ pub(super) fn gap_after_sat(a: &Shape, b: &Shape, sep: f64, witness: Option<Witn
     // Apart: the distance is attained between a vertex and an edge (or two vertices).
     let mut d = f64::INFINITY;
     for (p, q) in [(a, b), (b, a)] {
+        if q.n() >= WINDOW_MIN_SIDES {
+            // Many-sided: the vertices nearest Q first, each against the edges within the
+            // least distance found so far (no other can be nearer).
+            let np = p.v.len();
+            let first = (0..np)
+                .min_by(|&x, &y| {
+                    (p.v[x] - q.c)
+                        .norm_squared()
+                        .total_cmp(&(p.v[y] - q.c).norm_squared())
+                })
+                .unwrap_or(0);
+            for idx in 0..np {
+                let w = p.v[(first + idx) % np];
+                if (w - q.c).norm() - q.r > d {
+                    continue;
+                }
+                q.for_edges_near(w, d, |k| {
+                    let (e0, e1, _) = q.edge(k);
+                    d = d.min(point_segment_distance(w, e0, e1));
+                });
+            }
+            continue;
+        }
         for &w in p.v {
             if (w - q.c).norm() - q.r > d {
                 continue;
