@@ -156,10 +156,10 @@ pub fn known_names() -> Vec<String> {
     names
 }
 
-/// The most sides a polygon may have. The pair kernels walk a polygon's vertices and edges,
-/// so their cost grows with the number of sides (as n^2 for contacts, falls and rolls: see
-/// `docs/speed.md`, "Many-sided polygons"); beyond this a deposit would run for hours
-/// without a word, so it is refused at once.
+/// The most sides a polygon may have. The pair kernels walk a polygon's vertices, so their
+/// cost grows as the number of sides (`docs/speed.md`, "Many-sided polygons": a 400-grain
+/// deposit and 20 taps of 256-gons take 30 times the pentagons' time); more sides are
+/// refused at once rather than left to run for hours.
 pub const MAX_SIDES: u32 = 256;
 
 /// The valid range of a polygon's number of sides, as error messages state it.
