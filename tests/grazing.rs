@@ -30,19 +30,17 @@ fn slot(above: f64) -> Bed<Disk> {
     bed_of(ShapeSpec::disk(), (), 4.0, grains, 4)
 }
 
-#[test]
-fn a_disk_dropped_into_a_slot_of_its_width_reaches_the_pocket() {
-    let mut bed = slot(3.0);
-    bed.settle(4).unwrap();
-    let g = bed.grain(4).pose();
+/// Asserts that the slot's disk ended in the pocket: within the tolerance of all four
+/// neighbours, held by the two below.
+fn assert_in_pocket(bed: &Bed<Disk>, what: &str) {
     let h = 0.5 + (1.0f64 - 0.25).sqrt();
+    let y = bed.grain(4).pose().y;
     for j in 0..4 {
         let gap = bed.grain(4).gap(bed.grain(j));
         assert!(
             (-1e-9..=1e-9).contains(&gap),
-            "gap to grain {j}: {gap:e} (the disk ended at y = {}, {:e} above the pocket)",
-            g.y,
-            g.y - h
+            "{what}: gap to grain {j}: {gap:e} (the disk ended {:e} above the pocket)",
+            y - h
         );
     }
     let mut sup = bed.supports(4).to_vec();
@@ -50,8 +48,15 @@ fn a_disk_dropped_into_a_slot_of_its_width_reaches_the_pocket() {
     assert_eq!(
         sup,
         vec![Owner::Grain(0), Owner::Grain(1)],
-        "held by the two below"
+        "{what}: held by the two below"
     );
+}
+
+#[test]
+fn a_disk_dropped_into_a_slot_of_its_width_reaches_the_pocket() {
+    let mut bed = slot(3.0);
+    bed.settle(4).unwrap();
+    assert_in_pocket(&bed, "settle");
 }
 
 /// The same slot, the disk lowered by PMDM steps of delta (as every tap lowers it) from a
@@ -67,19 +72,7 @@ fn a_disk_stepped_into_a_slot_of_its_width_reaches_the_pocket() {
             steps += 1;
             assert!(steps < 100_000);
         }
-        let g = bed.grain(4).pose();
-        let h = 0.5 + (1.0f64 - 0.25).sqrt();
-        for j in 0..4 {
-            let gap = bed.grain(4).gap(bed.grain(j));
-            assert!(
-                (-1e-9..=1e-9).contains(&gap),
-                "delta {delta}: gap to grain {j}: {gap:e} (the disk ended {:e} above the pocket)",
-                g.y - h
-            );
-        }
-        let mut sup = bed.supports(4).to_vec();
-        sup.sort();
-        assert_eq!(sup, vec![Owner::Grain(0), Owner::Grain(1)], "delta {delta}");
+        assert_in_pocket(&bed, &format!("delta {delta}"));
     }
 }
 

@@ -65,12 +65,7 @@ pub(super) fn cast_of<const N: usize>(
                 if cull && mask & (1u64 << vi) == 0 {
                     continue;
                 }
-                let d0 = n.dot(&(w - e0));
-                if d0 <= tol {
-                    continue;
-                }
-                let t = d0 / -rate;
-                if t <= best && on_segment(w + d * t, e0, e1) {
+                if let Some(t) = crossing(w, d, rate, e0, e1, n, tol, best) {
                     best = t;
                     hit = true;
                 }
@@ -115,21 +110,39 @@ fn cast_windowed(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<f6
         q.for_edges_near(mid, 0.5 * (t_end - t_in) + tol, |k| {
             let (e0, e1, n) = q.edge(k);
             let rate = n.dot(&d);
-            if rate >= 0.0 {
-                return;
-            }
-            let d0 = n.dot(&(w - e0));
-            if d0 <= tol {
-                return;
-            }
-            let t = d0 / -rate;
-            if t <= best && on_segment(w + d * t, e0, e1) {
+            if rate < 0.0
+                && let Some(t) = crossing(w, d, rate, e0, e1, n, tol, best)
+            {
                 best = t;
                 hit = true;
             }
         });
     }
     hit.then_some(best)
+}
+
+/// When the vertex `w`, moving along the unit `d` at the rate `rate` (< 0) towards the line
+/// of the edge `[e0, e1]` (outward normal `n`), crosses it on the segment no later than
+/// `best`: the distance it travels. A vertex within `tol` of the line now is left to the
+/// contacts.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn crossing(
+    w: Vec2,
+    d: Vec2,
+    rate: f64,
+    e0: Vec2,
+    e1: Vec2,
+    n: Vec2,
+    tol: f64,
+    best: f64,
+) -> Option<f64> {
+    let d0 = n.dot(&(w - e0));
+    if d0 <= tol {
+        return None;
+    }
+    let t = d0 / -rate;
+    (t <= best && on_segment(w + d * t, e0, e1)).then_some(t)
 }
 
 /// Distance A can translate along `dir` before touching a boundary.

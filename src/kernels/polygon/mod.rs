@@ -35,7 +35,6 @@ pub use rotate::{release_angle, release_angle_capped, rotate_toi, rotate_toi_bou
 pub use sat::{gap, gap_below, gap_dir, sat};
 
 use crate::geom::{Vec2, point_segment_distance};
-use smallvec::SmallVec;
 use std::f64::consts::TAU;
 
 /// Relative tolerance on a segment's parameter when deciding that a crossing lies on it
@@ -100,18 +99,32 @@ impl Shape<'_> {
     /// the answer is yes; otherwise the least distance to the edges decides. Either way the
     /// answer is the rule's the kernels always followed (out when `s > tol`, else the least
     /// distance decides), the rounding of both being far below the slack.
+    ///
+    /// From [`WINDOW_MIN_SIDES`] sides, the same answer from the edges near `p`: the largest
+    /// separation belongs to the edge whose normal is nearest `p`'s direction from the
+    /// centre, that is to the edge whose arc of polar angle holds it (the window of
+    /// [`Shape::for_edges_near`] with no reach, one more edge either side), the first by
+    /// index among equals as the full scan takes it; the least distance is at most `tol`
+    /// only through an edge with a point within `tol` of `p`; points inside the incircle
+    /// are inside.
     #[inline(always)]
     fn within<const N: usize>(&self, p: Vec2, tol: f64) -> bool {
-        if N == 0 && self.n() >= WINDOW_MIN_SIDES {
-            return self.within_windowed(p, tol);
+        let windowed = N == 0 && self.n() >= WINDOW_MIN_SIDES;
+        if windowed && (p - self.c).norm() <= self.a {
+            return true;
         }
         let (mut s, mut ks) = (f64::NEG_INFINITY, 0);
-        for k in 0..self.sides::<N>() {
+        let mut largest = |k: usize| {
             let (a, _, n) = self.edge_of::<N>(k);
             let v = n.dot(&(p - a));
-            if v > s {
+            if v > s || (windowed && v == s && k < ks) {
                 (s, ks) = (v, k);
             }
+        };
+        if windowed {
+            self.for_edges_near(p, 0.0, &mut largest);
+        } else {
+            (0..self.sides::<N>()).for_each(&mut largest);
         }
         if s <= 0.0 {
             return true;
@@ -125,13 +138,17 @@ impl Shape<'_> {
         if s < tol - WITHIN_SLACK && t >= 0.0 && t <= ab.norm_squared() {
             return true;
         }
-        (0..self.sides::<N>())
-            .map(|k| {
-                let (a, b, _) = self.edge_of::<N>(k);
-                point_segment_distance(p, a, b)
-            })
-            .fold(f64::INFINITY, f64::min)
-            <= tol
+        let mut least = f64::INFINITY;
+        let mut nearest = |k: usize| {
+            let (a, b, _) = self.edge_of::<N>(k);
+            least = least.min(point_segment_distance(p, a, b));
+        };
+        if windowed {
+            self.for_edges_near(p, tol, &mut nearest);
+        } else {
+            (0..self.sides::<N>()).for_each(&mut nearest);
+        }
+        least <= tol
     }
 }
 
@@ -175,50 +192,6 @@ impl Shape<'_> {
         for k in lo..=hi {
             f(k.rem_euclid(n as i64) as usize);
         }
-    }
-}
-
-impl Shape<'_> {
-    /// [`Shape::within`] for a regular polygon of at least [`WINDOW_MIN_SIDES`] sides, the
-    /// same answer from the edges near `p`. The largest edge separation of a point belongs to
-    /// the edge whose normal is nearest its direction from the centre, that is to the edge
-    /// whose arc of polar angle holds it (the window of [`Shape::for_edges_near`] with no
-    /// reach, which takes one more edge either side), the first by index among equals as the
-    /// full scan takes it; the least distance to the edges is at most `tol` only through an
-    /// edge with a point within `tol` of `p`. Points inside the incircle are inside.
-    fn within_windowed(&self, p: Vec2, tol: f64) -> bool {
-        if (p - self.c).norm() <= self.a {
-            return true;
-        }
-        let mut ks: SmallVec<[usize; 4]> = SmallVec::new();
-        self.for_edges_near(p, 0.0, |k| ks.push(k));
-        ks.sort_unstable();
-        let (mut s, mut best) = (f64::NEG_INFINITY, 0);
-        for &k in &ks {
-            let (a, _, n) = self.edge(k);
-            let v = n.dot(&(p - a));
-            if v > s {
-                (s, best) = (v, k);
-            }
-        }
-        if s <= 0.0 {
-            return true;
-        }
-        if s > tol {
-            return false;
-        }
-        let (a, b, _) = self.edge(best);
-        let ab = b - a;
-        let t = (p - a).dot(&ab);
-        if s < tol - WITHIN_SLACK && t >= 0.0 && t <= ab.norm_squared() {
-            return true;
-        }
-        let mut least = f64::INFINITY;
-        self.for_edges_near(p, tol, |k| {
-            let (a, b, _) = self.edge(k);
-            least = least.min(point_segment_distance(p, a, b));
-        });
-        least <= tol
     }
 }
 
