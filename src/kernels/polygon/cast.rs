@@ -83,26 +83,40 @@ pub(super) fn cast_of<const N: usize>(
 /// between the two circles: a stretch at most `r sin(pi / n)` long, so a few edges.
 /// Returns the least crossing found below `max`, if any.
 fn cast_windowed(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<f64> {
-    let mut best = max;
-    let mut hit = false;
     let outer = q.r + tol + CULL_SLACK;
     let inner = (q.a - CULL_SLACK).max(0.0);
-    for &w in p.v {
-        // The ray w + t d against the circles about Q's centre: t = m -+ sqrt(r^2 - h^2).
+    // The ray w + t d against the circles about Q's centre (t = m -+ sqrt(r^2 - h^2)): the
+    // stretch [t_in, t_end] where its first meeting with Q can lie, if any.
+    let stretch = |w: Vec2| -> Option<(f64, f64)> {
         let rel = q.c - w;
         let m = d.dot(&rel);
         let h2 = (rel.norm_squared() - m * m).max(0.0);
         if h2 > outer * outer {
-            continue;
+            return None;
         }
         let out_half = (outer * outer - h2).sqrt();
-        let t_in = (m - out_half).max(0.0);
         let t_end = if h2 < inner * inner {
             m - (inner * inner - h2).sqrt()
         } else {
             m + out_half
-        }
-        .min(best);
+        };
+        Some(((m - out_half).max(0.0), t_end))
+    };
+    // The vertex whose ray enters the circumcircle first goes first: its meeting, if any,
+    // bounds the others', most of which then enter too late to need their edges.
+    let np = p.v.len();
+    let first = (0..np)
+        .filter_map(|k| stretch(p.v[k]).map(|(t_in, _)| (t_in, k)))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map_or(0, |(_, k)| k);
+    let mut best = max;
+    let mut hit = false;
+    for idx in 0..np {
+        let w = p.v[(first + idx) % np];
+        let Some((t_in, t_end)) = stretch(w) else {
+            continue;
+        };
+        let t_end = t_end.min(best);
         if t_end < t_in {
             continue;
         }
