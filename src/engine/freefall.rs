@@ -51,10 +51,10 @@ pub struct FreeFalls {
 }
 
 impl FreeFalls {
-    /// No certificates for a bed of `n` grains.
-    pub fn new(n: usize, enabled: bool) -> Self {
+    /// No certificates yet for a bed of `n` grains, certificates made.
+    pub fn new(n: usize) -> Self {
         FreeFalls {
-            enabled,
+            enabled: true,
             left: vec![0.0; n],
             near: Vec::new(),
         }
@@ -84,9 +84,12 @@ impl FreeFalls {
         fell: bool,
         free: bool,
     ) {
+        if !self.enabled {
+            return;
+        }
         self.left[i] = 0.0;
         self.update_near(bed, i);
-        if self.enabled && fell && free {
+        if fell && free {
             let c = bed.fall_clearance(i, HORIZON, MARGIN);
             if c - limit > MARGIN {
                 self.left[i] = c;

@@ -518,7 +518,7 @@ impl RestCache {
             rested_at: vec![None; n],
             near: vec![Vec::new(); n],
             scratch: Vec::new(),
-            falls: FreeFalls::new(n, true),
+            falls: FreeFalls::new(n),
         }
     }
 
@@ -558,10 +558,8 @@ impl RestCache {
         let (step, free) = bed.step_free(i, Some(limit))?;
         if step.moved() {
             self.rested_at[i] = None;
-            if self.falls.enabled {
-                let fell = step == Step::Fell(limit);
-                self.falls.after_move(bed, i, limit, fell, free);
-            }
+            self.falls
+                .after_move(bed, i, limit, step == Step::Fell(limit), free);
         } else {
             self.rested_at[i] = Some(before);
             bed.near_poses(i, &mut self.near[i]);

@@ -533,26 +533,36 @@ mod tests {
             }
             hit.then_some(best)
         }
+        // Two polygons of circumradii in [0.4, 0.6], anywhere in a 50-wide square at any
+        // angle, their centres `dist` apart.
+        fn random_pair(
+            rng: &mut rand_chacha::ChaCha8Rng,
+            kind: &PolygonKind,
+            dist: std::ops::Range<f64>,
+        ) -> (Polygon, Polygon) {
+            let pa = Pose::new(
+                rng.random_range(0.0..50.0),
+                rng.random_range(0.0..50.0),
+                rng.random_range(0.0..7.0),
+            );
+            let a = Polygon::make(kind, rng.random_range(0.4..0.6), pa);
+            let ang: f64 = rng.random_range(0.0..7.0);
+            let dist = rng.random_range(dist);
+            let pb = Pose::new(
+                pa.x + dist * ang.cos(),
+                pa.y + dist * ang.sin(),
+                rng.random_range(0.0..7.0),
+            );
+            (a, Polygon::make(kind, rng.random_range(0.4..0.6), pb))
+        }
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
         let tol = 1e-9;
         let (mut casts, mut turns) = (0, 0);
         for n in [17u32, 24, 32, 64, 65, 100, 128, 256] {
             let kind = PolygonKind::new(n).unwrap();
             for _ in 0..150 {
-                let pa = Pose::new(
-                    rng.random_range(0.0..50.0),
-                    rng.random_range(0.0..50.0),
-                    rng.random_range(0.0..7.0),
-                );
-                let a = Polygon::make(&kind, rng.random_range(0.4..0.6), pa);
-                let ang = rng.random_range(0.0..7.0);
-                let dist = rng.random_range(0.8..1.3);
-                let pb = Pose::new(
-                    pa.x + dist * f64::cos(ang),
-                    pa.y + dist * f64::sin(ang),
-                    rng.random_range(0.0..7.0),
-                );
-                let b = Polygon::make(&kind, rng.random_range(0.4..0.6), pb);
+                let (a, b) = random_pair(&mut rng, &kind, 0.8..1.3);
+                let pa = a.pose();
                 let (sa, sb) = (a.shape(), b.shape());
                 for _ in 0..4 {
                     let t: f64 = rng.random_range(0.0..7.0);
@@ -591,20 +601,7 @@ mod tests {
         for n in [17u32, 32, 64, 100, 256] {
             let kind = PolygonKind::new(n).unwrap();
             for _ in 0..300 {
-                let pa = Pose::new(
-                    rng.random_range(0.0..50.0),
-                    rng.random_range(0.0..50.0),
-                    rng.random_range(0.0..7.0),
-                );
-                let a = Polygon::make(&kind, rng.random_range(0.4..0.6), pa);
-                let ang: f64 = rng.random_range(0.0..7.0);
-                let dist = rng.random_range(0.9..1.2);
-                let pb = Pose::new(
-                    pa.x + dist * ang.cos(),
-                    pa.y + dist * ang.sin(),
-                    rng.random_range(0.0..7.0),
-                );
-                let b = Polygon::make(&kind, rng.random_range(0.4..0.6), pb);
+                let (a, b) = random_pair(&mut rng, &kind, 0.9..1.2);
                 let (sa, sb) = (a.shape(), b.shape());
                 let r = sat_features(&sa, &sb, f64::INFINITY);
                 if r.sep <= 0.0 || r.witness.is_some_and(|w| w.projects_inside()) {
