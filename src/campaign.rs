@@ -30,6 +30,7 @@ use crate::engine::tap::{PmdmOrder, TapModel, XNoise};
 use crate::engine::{DepositParams, TapParams};
 use crate::error::{Error, Result};
 use crate::run::{RunSpec, Segment, amplitude_dir};
+use crate::support::ContactRule;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -41,6 +42,7 @@ struct Keys {
     dispersion: Option<f64>,
     base_roughness: Option<f64>,
     contact_tol: Option<f64>,
+    contact_rule: Option<ContactRule>,
     delta: Option<f64>,
     max_sweeps: Option<u64>,
     step_noise: Option<f64>,
@@ -188,6 +190,7 @@ impl Keys {
             dispersion: self.dispersion.or(d.dispersion),
             base_roughness: self.base_roughness.or(d.base_roughness),
             contact_tol: self.contact_tol.or(d.contact_tol),
+            contact_rule: self.contact_rule.or(d.contact_rule),
             delta: self.delta.or(d.delta),
             max_sweeps: self.max_sweeps.or(d.max_sweeps),
             step_noise: self.step_noise.or(d.step_noise),
@@ -217,6 +220,7 @@ impl Keys {
                 dispersion: self.dispersion.unwrap_or(dep.dispersion),
                 base_roughness: self.base_roughness.unwrap_or(dep.base_roughness),
                 contact_tol: self.contact_tol.unwrap_or(dep.contact_tol),
+                contact_rule: self.contact_rule.unwrap_or(dep.contact_rule),
                 seed: dep.seed,
             },
             delta: self.delta.unwrap_or(tap.delta),
@@ -350,7 +354,7 @@ pub fn command(run: &PlannedRun, root: &Path, binary: &str) -> String {
     let d = &s.deposit;
     let mut c = format!("{} ", shell_quote(binary));
     let common = format!(
-        "--shape {} --grains {} --width {} --dispersion {} --base-roughness {} --seed {} --contact-tol {} --delta {} --max-sweeps {} --last {} --checkpoint-every {}",
+        "--shape {} --grains {} --width {} --dispersion {} --base-roughness {} --seed {} --contact-tol {} --contact-rule {} --delta {} --max-sweeps {} --last {} --checkpoint-every {}",
         s.shape,
         d.grains,
         d.width,
@@ -358,6 +362,7 @@ pub fn command(run: &PlannedRun, root: &Path, binary: &str) -> String {
         d.base_roughness,
         d.seed,
         d.contact_tol,
+        d.contact_rule.name(),
         s.delta,
         s.max_sweeps,
         s.last,

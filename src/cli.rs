@@ -3,6 +3,7 @@
 
 use archtap::engine::DepositParams;
 use archtap::error::Error;
+use archtap::support::ContactRule;
 use clap::parser::ValueSource;
 use clap::{ArgMatches, Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -487,6 +488,29 @@ pub struct BedArgs {
     /// Contact tolerance (diameters): bodies touch when their gap is at most this.
     #[arg(long, default_value_t = DepositParams::default().contact_tol, allow_negative_numbers = true)]
     pub contact_tol: f64,
+    /// Which touching bodies block a move: `travel`, those the move would overlap within one
+    /// contact tolerance of travel; `cone`, every contact whose cone holds the move's
+    /// direction (the model as first written; disks can stop up to 3e-5 short of a contact).
+    #[arg(long, value_enum, default_value = "travel")]
+    pub contact_rule: RuleArg,
+}
+
+/// `--contact-rule` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum RuleArg {
+    /// Blocked only when continuing the move by one tolerance would overlap (default).
+    Travel,
+    /// Blocked whenever the contact's cone holds the move's direction.
+    Cone,
+}
+
+impl RuleArg {
+    fn rule(self) -> ContactRule {
+        match self {
+            RuleArg::Travel => ContactRule::Travel,
+            RuleArg::Cone => ContactRule::Cone,
+        }
+    }
 }
 
 impl BedArgs {
@@ -499,6 +523,7 @@ impl BedArgs {
             base_roughness: self.base_roughness,
             seed: self.seed,
             contact_tol: self.contact_tol,
+            contact_rule: self.contact_rule.rule(),
         }
     }
 }
@@ -512,6 +537,7 @@ const BED_FLAGS: &[(&str, &str)] = &[
     ("base_roughness", "--base-roughness"),
     ("seed", "--seed"),
     ("contact_tol", "--contact-tol"),
+    ("contact_rule", "--contact-rule"),
 ];
 
 /// The options (argument id, flag) of a run that its `run.json` decides on `--resume`.

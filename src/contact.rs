@@ -165,6 +165,9 @@ pub struct Contact {
     pub gap: f64,
     /// Contact point(s).
     points: ContactPoints,
+    /// Set when the bed's contact rule finds that a straight fall would slide past the
+    /// other body although the cone blocks it ([`Contact::slide_past`]).
+    slides: bool,
 }
 
 /// How far from `CONE_ANGLE_TOL` (in the normal's y) [`Contact::normal_not_from_above`] decides from the
@@ -182,6 +185,7 @@ impl Contact {
                 at,
                 cone: Cone::half_plane(normal),
             },
+            slides: false,
         }
     }
 
@@ -192,6 +196,7 @@ impl Contact {
             normal: None,
             gap,
             points: ContactPoints::Point { at, cone },
+            slides: false,
         }
     }
 
@@ -201,6 +206,7 @@ impl Contact {
             normal: Some(normal),
             gap,
             points: ContactPoints::Face { a, b },
+            slides: false,
         }
     }
 
@@ -240,9 +246,17 @@ impl Contact {
         }
     }
 
-    /// True when a straight downward move is blocked: the contact constrains the grain.
+    /// True when a straight downward move is blocked: the contact constrains the grain. The
+    /// cone decides, unless the bed's contact rule found that the fall slides past the other
+    /// body ([`Contact::slide_past`]).
     pub fn constrains(&self) -> bool {
-        self.blocks_motion(|_| Vec2::new(0.0, -1.0))
+        !self.slides && self.blocks_motion(|_| Vec2::new(0.0, -1.0))
+    }
+
+    /// Marks the contact as one a straight fall slides past: it no longer constrains the
+    /// grain (`crate::support::ContactRule::Travel`).
+    pub fn slide_past(&mut self) {
+        self.slides = true;
     }
 
     /// `normal().y >= -CONE_ANGLE_TOL`, decided for a cone's normal without the exact axis's

@@ -178,6 +178,7 @@ impl Snapshot {
             self.params.contact_tol,
         );
         bed.set_width(self.die.width);
+        bed.set_contact_rule(self.params.contact_rule);
         let w = self.die.width;
         for (k, g) in self.grains.iter().enumerate() {
             if g.id != k {

@@ -8,12 +8,64 @@
 //!    within the tolerance of it on a constraining contact ([`straddling`]). Its supports are
 //!    the owners of the chosen points, at most two.
 //!
+//! Which contacts **block** a move is the bed's contact rule ([`ContactRule`]): by the cone of
+//! the contact alone (`cone`, the model as first written), or only when continuing the move by
+//! one contact tolerance of travel would make the two bodies overlap (`travel`, the default),
+//! so that a body the move slides past, whose gap would not become negative, never blocks it.
+//!
 //! The polygon kernels answer rule 1 for a pair without building the contact when a
 //! separating axis settles it (`kernels::polygon::contact_supports`); `tests/properties.rs`
 //! checks that shortcut against this rule.
 
 use crate::contact::Contact;
 use smallvec::{SmallVec, smallvec};
+
+/// Which contacts block a move (model.md, "Contacts, support points, rolling").
+///
+/// Under both rules two bodies *touch* when their gap is at most the contact tolerance. They
+/// differ in which touching bodies *block* a fall or a roll:
+/// - `Cone`: every contact whose cone of blocked directions holds the move's direction at
+///   the contact point (beyond `CONE_ANGLE_TOL`). A disk passing another tangentially is
+///   within the tolerance over a stretch of about `sqrt(2 tol r)` (3e-5 diameters for the
+///   default tolerance) with its normal tilted up by as much, so it can stop that far short
+///   of its true first contact and rest on side contacts (issue 23).
+/// - `Travel` (default): such a contact blocks only when the move, continued by one contact
+///   tolerance of travel (an angle of `tol / lever` for a roll), would make the bodies
+///   overlap; the others are left to the move's time of impact, in which a tangency (the
+///   move passing within [`GRAZE_TOL`] of touching) is not a hit. For polygons the two rules
+///   coincide (flat contacts' gaps change linearly along a move); they differ for disks.
+///
+/// Runs and snapshots written before the rule existed name no rule and are read as `Cone`,
+/// the rule they were made with.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactRule {
+    /// A contact blocks every move its cone blocks.
+    Cone,
+    /// A contact blocks a move only when continuing it by one tolerance would overlap.
+    #[default]
+    Travel,
+}
+
+impl ContactRule {
+    /// The rule of runs and snapshots that name none: `Cone`.
+    pub fn unnamed() -> ContactRule {
+        ContactRule::Cone
+    }
+
+    /// The name used in `run.json` and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactRule::Cone => "cone",
+            ContactRule::Travel => "travel",
+        }
+    }
+}
+
+/// How close (diameters) to tangency a move may pass a body and still slide past it under
+/// [`ContactRule::Travel`]: the deepest overlap the passing could make, at the level of
+/// rounding for coordinates of a few thousand diameters, far below the contact tolerance.
+pub const GRAZE_TOL: f64 = 1e-12;
 
 /// True when contact `ct` gives support points (rule 1 above).
 #[inline]

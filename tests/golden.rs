@@ -4,6 +4,9 @@
 //! The tap-model change (issue 20) added the `phi_inner` and `noise_accepted` columns and the
 //! `phi_inner` observable; the original constants still pin everything else, byte for byte.
 //! It also made `--x-noise all` the default: the pin runs the paper's protocol as written.
+//! The contact rule (issue 23) added `contact_rule` to the snapshot's parameters, left out of
+//! the final snapshot's pin, and changed disks only: the old disk pin holds under
+//! `--contact-rule cone`, the default `travel` has its own.
 
 use std::process::Command;
 
@@ -26,11 +29,17 @@ fn original_columns(series: &str) -> String {
         .collect()
 }
 
-/// The final snapshot without the observable added after the pin (`phi_inner`, one line).
+/// The final snapshot without the lines added after the pin (the `phi_inner` observable and
+/// the `contact_rule` parameter, after `contact_tol`, whose line then ends with a comma).
 fn original_final(text: &str) -> String {
-    text.split_inclusive('\n')
-        .filter(|l| !l.trim_start().starts_with("\"phi_inner\""))
-        .collect()
+    let kept: String = text
+        .split_inclusive('\n')
+        .filter(|l| {
+            let l = l.trim_start();
+            !l.starts_with("\"phi_inner\"") && !l.starts_with("\"contact_rule\"")
+        })
+        .collect();
+    kept.replace("\"contact_tol\": 1e-9,\n", "\"contact_tol\": 1e-9\n")
 }
 
 fn run(jobs: &str, dir: &std::path::Path) -> (u64, u64, u64) {
@@ -86,15 +95,19 @@ const GOLDEN_SERIES: u64 = 0x8073_e9b3_fb34_0f01;
 const GOLDEN_FINAL: u64 = 0xb469_7934_ec7c_9f4f;
 const GOLDEN_FULL_SERIES: u64 = 0x4d3a_c4b9_53ee_6997;
 
-/// The default tap model (height order, noise on every grain), which made the committed
-/// `figures/`: a 300-pentagon bed, 12 taps at A = 1.5, and a 300-disk bed at A = 3, pinned
-/// by the hash of each series.
+/// The default tap model (height order, noise on every grain): a 300-pentagon bed, 12 taps at
+/// A = 1.5, and a 300-disk bed at A = 3, pinned by the hash of each series; the disks also
+/// under `--contact-rule cone`, the rule of the figures made before it existed.
 #[test]
 fn the_default_tap_model_is_pinned() {
     let t = tempfile::tempdir().unwrap();
     let mut got = Vec::new();
-    for (shape, a) in [("pentagon", "1.5"), ("disk", "3")] {
-        let out = t.path().join(shape);
+    for (shape, a, rule) in [
+        ("pentagon", "1.5", "travel"),
+        ("disk", "3", "travel"),
+        ("disk", "3", "cone"),
+    ] {
+        let out = t.path().join(format!("{shape}-{rule}"));
         let o = Command::new(env!("CARGO_BIN_EXE_archtap"))
             .args([
                 "tap",
@@ -108,6 +121,8 @@ fn the_default_tap_model_is_pinned() {
                 "12",
                 "--amplitude",
                 a,
+                "--contact-rule",
+                rule,
                 "--out",
                 out.to_str().unwrap(),
             ])
@@ -117,11 +132,19 @@ fn the_default_tap_model_is_pinned() {
         got.push(fnv(&std::fs::read(out.join("series.csv")).unwrap()));
     }
     println!(
-        "default model: pentagons {:#018x} disks {:#018x}",
-        got[0], got[1]
+        "default model: pentagons {:#018x} disks {:#018x} disks (cone) {:#018x}",
+        got[0], got[1], got[2]
     );
-    assert_eq!(got, [GOLDEN_DEFAULT_PENTAGONS, GOLDEN_DEFAULT_DISKS]);
+    assert_eq!(
+        got,
+        [
+            GOLDEN_DEFAULT_PENTAGONS,
+            GOLDEN_DEFAULT_DISKS,
+            GOLDEN_DEFAULT_DISKS_CONE
+        ]
+    );
 }
 
 const GOLDEN_DEFAULT_PENTAGONS: u64 = 0xe9e6_770e_8228_0a51;
-const GOLDEN_DEFAULT_DISKS: u64 = 0x630e_e5b8_42e4_4cd1;
+const GOLDEN_DEFAULT_DISKS: u64 = 0x21e9_ccf9_3ae7_718a;
+const GOLDEN_DEFAULT_DISKS_CONE: u64 = 0x630e_e5b8_42e4_4cd1;

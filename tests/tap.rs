@@ -176,30 +176,37 @@ fn expansion_lifts_remove_every_overlap() {
     assert!(lifts + total > 0);
 }
 
+/// Steady phi of 200 disks under the default (height-order) PMDM at delta = 0.04, 0.02 and
+/// 0.01, from the same start, two tap seeds each: it must not depend on delta beyond the
+/// seed-to-seed noise (about 0.003 per run here). Under random picks it rises by about 0.02
+/// over the same range (`figures/converge`), which this bound would catch.
 #[test]
-fn steady_phi_converges_as_delta_halves() {
-    // 200 disks: steady phi at delta = 0.04, 0.02, 0.01 from the same start and seeds.
+fn steady_phi_does_not_depend_on_delta() {
     let start = deposit::<Disk>(&ShapeSpec::disk(), (), &small()).unwrap();
     let steady = |delta: f64| {
-        let mut bed = start.clone();
         let p = TapParams {
             amplitude: 1.5,
             delta,
             ..Default::default()
         };
         let mut acc = Vec::new();
-        for k in 1..=120 {
-            tap(&mut bed, &p, 11, k).unwrap();
-            if k > 20 {
-                acc.push(measure(&mut bed, 1.0, 3.0).phi_bulk.unwrap());
+        for seed in [11, 12] {
+            let mut bed = start.clone();
+            for k in 1..=120 {
+                tap(&mut bed, &p, seed, k).unwrap();
+                if k > 20 {
+                    acc.push(measure(&mut bed, 1.0, 3.0).phi_bulk.unwrap());
+                }
             }
         }
         acc.iter().sum::<f64>() / acc.len() as f64
     };
-    let (a, b, c) = (steady(0.04), steady(0.02), steady(0.01));
+    let phi = [steady(0.04), steady(0.02), steady(0.01)];
+    let spread =
+        phi.iter().cloned().fold(f64::MIN, f64::max) - phi.iter().cloned().fold(f64::MAX, f64::min);
     assert!(
-        (c - b).abs() < (b - a).abs(),
-        "phi {a} {b} {c}: the change does not shrink"
+        spread < 0.006,
+        "steady phi at delta 0.04, 0.02, 0.01: {phi:?}, spread {spread}"
     );
 }
 
@@ -477,4 +484,45 @@ fn free_fall_certificates_reproduce_the_reference() {
         0.5,
         "step noise",
     );
+}
+
+/// The contact rule changes nothing for polygons (their contacts are flat, and the shape
+/// keeps the cone's answers, `Grain`'s defaults): squares, pentagons and hexagons with
+/// dispersion 0.3, deposited and tapped 6 times at A = 1.3 and 2.5 under each rule, end in
+/// the same poses bit for bit, with the same supports; disks do not (the rule is for them).
+#[test]
+fn the_contact_rule_changes_nothing_for_polygons() {
+    use archtap::support::ContactRule;
+    fn run<G: Grain>(spec: &ShapeSpec, kind: G::Kind, rule: ContactRule) -> Bed<G> {
+        let p = DepositParams {
+            grains: 150,
+            width: 8.0,
+            dispersion: 0.3,
+            contact_rule: rule,
+            ..Default::default()
+        };
+        let mut bed = deposit::<G>(spec, kind, &p).unwrap();
+        for (k, a) in [1.3, 2.5, 1.3, 2.5, 1.3, 2.5].into_iter().enumerate() {
+            let t = TapParams {
+                amplitude: a,
+                ..Default::default()
+            };
+            tap(&mut bed, &t, 5, k as u64 + 1).unwrap();
+        }
+        bed
+    }
+    fn same<G: Grain>(a: &Bed<G>, b: &Bed<G>) -> bool {
+        (0..a.len())
+            .all(|i| a.grain(i).pose() == b.grain(i).pose() && a.supports(i) == b.supports(i))
+    }
+    for n in [4, 5, 6] {
+        let spec = ShapeSpec::polygon(n).unwrap();
+        let kind = PolygonKind::new(n).unwrap();
+        let cone = run::<Polygon>(&spec, kind.clone(), ContactRule::Cone);
+        let travel = run::<Polygon>(&spec, kind, ContactRule::Travel);
+        assert!(same(&cone, &travel), "{n}-gons differ between the rules");
+    }
+    let cone = run::<Disk>(&ShapeSpec::disk(), (), ContactRule::Cone);
+    let travel = run::<Disk>(&ShapeSpec::disk(), (), ContactRule::Travel);
+    assert!(!same(&cone, &travel), "disks do not depend on the rule");
 }

@@ -12,7 +12,7 @@ use super::state::{Bed, GAP_SLACK, Owner, Supports};
 use crate::error::{Error, Result};
 use crate::geom::{Sense, Vec2, perp, v2};
 use crate::grain::{Boundary, Contact, ContactPoints, Grain};
-use crate::support::straddling;
+use crate::support::{ContactRule, straddling};
 use smallvec::{SmallVec, smallvec};
 use std::f64::consts::{FRAC_PI_2, TAU};
 
@@ -195,9 +195,10 @@ impl<G: Grain> Bed<G> {
         limit: Option<f64>,
     ) -> Result<Step> {
         let down = v2(0.0, -1.0);
-        if contacts.iter().any(|(_, ct)| ct.blocks_motion(|_| down)) {
+        if contacts.iter().any(|(_, ct)| ct.constrains()) {
             return Ok(Step::Wedged);
         }
+        let travel = self.rule == ContactRule::Travel;
         let g = &self.grains[i];
         let (x0, x1) = g.x_extent();
         let (y0, y1) = g.y_extent();
@@ -227,7 +228,13 @@ impl<G: Grain> Bed<G> {
             if apart && self.cache.apart[j] > cap + self.tol + GAP_SLACK {
                 continue;
             }
-            if let Some(t) = g.cast(&self.grains[j], down, cap, self.tol)
+            let o = &self.grains[j];
+            let hit = if travel {
+                g.cast_passing(o, down, cap, self.tol)
+            } else {
+                g.cast(o, down, cap, self.tol)
+            };
+            if let Some(t) = hit
                 && best.is_none_or(|b| t < b)
             {
                 best = Some(t);
@@ -235,6 +242,8 @@ impl<G: Grain> Bed<G> {
         }
         self.cache.near_buf = near;
         let t = match (best, limit) {
+            // Under the travel rule a pair touching now may meet at once (rounding).
+            (Some(t), _) if t <= 0.0 => return Ok(Step::Wedged),
             (Some(t), _) => stop_short(t, STOP_SHORT * self.tol),
             (None, Some(d)) => d,
             (None, None) => {
@@ -267,10 +276,20 @@ impl<G: Grain> Bed<G> {
         let sense = Sense::lowering(c, p).ok_or(None)?;
         let s = sense.sign();
         let vel = |x: Vec2| perp(x - p) * s;
-        if let Some((o, _)) = contacts.iter().find(|(_, ct)| ct.blocks_motion(vel)) {
+        let arm = (c - p).norm();
+        let lever = arm + r;
+        let travel = self.rule == ContactRule::Travel;
+        if let Some((o, _)) = contacts.iter().find(|(o, ct)| {
+            ct.blocks_motion(vel)
+                && match (travel, o) {
+                    (true, Owner::Grain(j)) => {
+                        g.roll_blocked_by(p, sense, &self.grains[*j], self.tol, lever)
+                    }
+                    _ => true,
+                }
+        }) {
             return Err(Some(*o));
         }
-        let arm = (c - p).norm();
         let at = match (other, contacts.iter().find(|(o, _)| *o == owner)) {
             (Some(o), Some((_, ct))) => Some((o, ct)),
             _ => None,
@@ -296,7 +315,6 @@ impl<G: Grain> Bed<G> {
             return Err(None);
         }
         // Swept region: the grain's box grown by the farthest any point travels.
-        let lever = arm + r;
         let sweep = (max * lever).min(2.0 * lever);
         let (x0, x1) = g.x_extent();
         let (y0, y1) = g.y_extent();
@@ -333,7 +351,13 @@ impl<G: Grain> Bed<G> {
             if apart && self.cache.apart[j] > cap * lever + self.tol + GAP_SLACK {
                 continue;
             }
-            if let Some(t) = g.rotate_toi(p, sense, &self.grains[j], cap, self.tol)
+            let o = &self.grains[j];
+            let hit = if travel {
+                g.rotate_toi_passing(p, sense, o, cap, self.tol)
+            } else {
+                g.rotate_toi(p, sense, o, cap, self.tol)
+            };
+            if let Some(t) = hit
                 && best.is_none_or(|x| t < x)
             {
                 best = Some(t);
@@ -341,6 +365,8 @@ impl<G: Grain> Bed<G> {
         }
         self.cache.near_buf = near;
         let theta = match best {
+            // Under the travel rule a pair touching now may meet at once (rounding).
+            Some(t) if t <= 0.0 => return Err(None),
             Some(t) => stop_short(t, STOP_SHORT * self.tol / lever),
             None => max,
         };

@@ -5,6 +5,7 @@ use crate::geom::{Pose, Vec2, v2};
 use crate::grain::{Boundary, Contact, Grain};
 use crate::grid::Grid;
 use crate::shape::ShapeSpec;
+use crate::support::ContactRule;
 use smallvec::SmallVec;
 
 /// Margin (diameters) by which a gap's lower bound must exceed a move's reach before the
@@ -51,6 +52,8 @@ pub struct Bed<G: Grain> {
     pub(super) supports: Vec<Supports>,
     pub(super) width: f64,
     pub(super) tol: f64,
+    /// Which contacts block a move (default [`ContactRule::Travel`]).
+    pub(super) rule: ContactRule,
     pub(super) grid: Grid,
     pub(super) clock: u64,
     /// Per grain, the clock of its last change of pose.
@@ -95,6 +98,7 @@ impl<G: Grain> Bed<G> {
             supports: Vec::new(),
             width,
             tol,
+            rule: ContactRule::default(),
             grid: Grid::new(width, 2.0 * max_radius + 2.0 * tol),
             clock: 0,
             moved_at: Vec::new(),
@@ -127,6 +131,28 @@ impl<G: Grain> Bed<G> {
     /// Die width W (diameters).
     pub fn width(&self) -> f64 {
         self.width
+    }
+
+    /// Which contacts block a move ([`ContactRule`]).
+    pub fn contact_rule(&self) -> ContactRule {
+        self.rule
+    }
+
+    /// Sets the contact rule (default [`ContactRule::Travel`]); the contacts remembered so
+    /// far are forgotten.
+    pub fn set_contact_rule(&mut self, rule: ContactRule) {
+        self.rule = rule;
+        self.cache.contacts_at.fill(0);
+    }
+
+    /// The contact `c` of grain `g` with grain `o` as the contact rule has it: under
+    /// [`ContactRule::Travel`] a contact whose cone blocks a fall that the fall would slide
+    /// past ([`Grain::fall_blocked_by`]) does not constrain.
+    pub(super) fn apply_rule(&self, g: &G, o: &G, c: &mut Contact) {
+        if self.rule == ContactRule::Travel && c.constrains() && !g.fall_blocked_by(o, c, self.tol)
+        {
+            c.slide_past();
+        }
     }
 
     /// Sets the die width (used once the base is complete).
@@ -361,7 +387,10 @@ impl<G: Grain> Bed<G> {
                 continue;
             }
             match g.contact_bounded(&self.grains[j], self.tol) {
-                (Some(c), _) => out.push((Owner::Grain(j), c)),
+                (Some(mut c), _) => {
+                    self.apply_rule(g, &self.grains[j], &mut c);
+                    out.push((Owner::Grain(j), c))
+                }
                 (None, lb) => {
                     self.cache.apart[j] = lb;
                     self.cache.apart_ids.push(j as u32);
@@ -409,12 +438,16 @@ impl<G: Grain> Bed<G> {
     /// own tests for the pair find no contact that constrains grain `i` and no impact.
     pub fn fall_clear(&self, i: usize, j: usize, limit: f64) -> bool {
         let (g, o) = (&self.grains[i], &self.grains[j]);
-        if let (Some(c), _) = g.contact_bounded(o, self.tol)
-            && c.constrains()
-        {
-            return false;
+        if let (Some(mut c), _) = g.contact_bounded(o, self.tol) {
+            self.apply_rule(g, o, &mut c);
+            if c.constrains() {
+                return false;
+            }
         }
-        g.cast(o, v2(0.0, -1.0), limit, self.tol).is_none()
+        match self.rule {
+            ContactRule::Cone => g.cast(o, v2(0.0, -1.0), limit, self.tol).is_none(),
+            ContactRule::Travel => g.cast_passing(o, v2(0.0, -1.0), limit, self.tol).is_none(),
+        }
     }
 
     /// Number of grains touching grain `i` (walls and the floor not counted; a face contact

@@ -1,6 +1,7 @@
 //! The parameters of a deposit, with their ranges and defaults.
 
 use crate::error::{Error, Result};
+use crate::support::ContactRule;
 
 /// Parameters of a deposit. Lengths in mean diameters.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -18,6 +19,10 @@ pub struct DepositParams {
     pub seed: u64,
     /// Two bodies touch when their gap is at most this (default 1e-9).
     pub contact_tol: f64,
+    /// Which touching bodies block a move (default `travel`; files that name none were
+    /// written under `cone`).
+    #[serde(default = "ContactRule::unnamed")]
+    pub contact_rule: ContactRule,
 }
 
 impl Default for DepositParams {
@@ -29,6 +34,7 @@ impl Default for DepositParams {
             base_roughness: 0.5,
             seed: 1,
             contact_tol: 1e-9,
+            contact_rule: ContactRule::default(),
         }
     }
 }

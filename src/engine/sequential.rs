@@ -21,6 +21,7 @@ pub fn deposit<G: Grain>(spec: &ShapeSpec, kind: G::Kind, p: &DepositParams) -> 
     p.validate()?;
     let (grid_w, grid_r) = p.grid_extent();
     let mut bed = Bed::<G>::new(spec.clone(), kind, grid_w, grid_r, p.contact_tol);
+    bed.set_contact_rule(p.contact_rule);
     let base = build_base(&mut bed, p);
     if p.grains <= base {
         return Err(Error::param(

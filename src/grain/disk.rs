@@ -6,6 +6,7 @@
 
 use super::{Boundary, Contact, Grain};
 use crate::geom::{Pose, Sense, Vec2, disk_area_below, entering_root, v2, wrap_angle};
+use crate::support::GRAZE_TOL;
 use std::f64::consts::{PI, TAU};
 
 /// A disk of radius `r` (diameters) at a pose; its orientation is kept only for drawing.
@@ -136,6 +137,83 @@ impl Grain for Disk {
             return None;
         }
         let t = (-b - disc.sqrt()).max(0.0);
+        (t <= max).then_some(t)
+    }
+
+    fn fall_blocked_by(&self, other: &Self, ct: &Contact, tol: f64) -> bool {
+        ct.constrains() && self.cast_passing(other, v2(0.0, -1.0), tol, tol).is_some()
+    }
+
+    fn cast_passing(&self, other: &Self, dir: Vec2, max: f64, _tol: f64) -> Option<f64> {
+        // The centre's ray c + t dir against the circle of radius R = r + r_k about c_k: it
+        // passes at h = sqrt(|D|^2 - b^2) from c_k (D = c - c_k, b = dir . D), and overlaps
+        // only when h < R: R^2 - h^2 = b^2 - (|D|^2 - R^2) = disc > 0, by more than a
+        // tangency's rounding (h < R - GRAZE_TOL).
+        let d = self.c() - other.c();
+        let rr = self.r + other.r;
+        let b = dir.dot(&d);
+        if b >= 0.0 {
+            return None;
+        }
+        let c0 = d.norm_squared() - rr * rr;
+        let disc = b * b - c0;
+        if disc <= 2.0 * rr * GRAZE_TOL {
+            return None;
+        }
+        // The entering root -b - sqrt(disc), written without cancellation for the touching
+        // pairs (c0 near 0); 0 when they overlap by rounding now.
+        let t = if c0 <= 0.0 {
+            0.0
+        } else {
+            c0 / (-b + disc.sqrt())
+        };
+        (t <= max).then_some(t)
+    }
+
+    fn roll_blocked_by(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        other: &Self,
+        tol: f64,
+        lever: f64,
+    ) -> bool {
+        self.rotate_toi_passing(pivot, sense, other, tol / lever, tol)
+            .is_some()
+    }
+
+    fn rotate_toi_passing(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        other: &Self,
+        max: f64,
+        _tol: f64,
+    ) -> Option<f64> {
+        // f(t) as in `rotate_toi`: the squared distance of the turning centre from c_k less
+        // R^2. It dips below 0 only when its least value gamma - rho does, by more than a
+        // tangency's rounding (the centre's circle crossing the other's, not touching it).
+        let u = self.c() - pivot;
+        let m = pivot - other.c();
+        let rr = self.r + other.r;
+        let s = sense.sign();
+        let alpha = 2.0 * m.dot(&u);
+        let beta = 2.0 * s * (m.y * u.x - m.x * u.y);
+        let gamma = m.norm_squared() + u.norm_squared() - rr * rr;
+        if gamma - alpha.hypot(beta) >= -2.0 * rr * GRAZE_TOL {
+            return None;
+        }
+        // Overlapping by rounding now and turning in: blocked at once.
+        if alpha + gamma <= 0.0 && beta < 0.0 {
+            return Some(0.0);
+        }
+        let t = entering_root(alpha, beta, gamma)?;
+        // A root just short of a full turn is one just before now, rounded below zero.
+        let t = if t > TAU - ROOT_ANGLE_EPS && beta < 0.0 {
+            0.0
+        } else {
+            t
+        };
         (t <= max).then_some(t)
     }
 

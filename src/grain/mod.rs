@@ -131,6 +131,51 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
         max: f64,
         tol: f64,
     ) -> Option<f64>;
+    /// Under [`crate::support::ContactRule::Travel`]: whether the contact `ct` with `other` (as
+    /// [`Grain::contact`] reports it, constraining by its cone) blocks a straight fall, that
+    /// is whether the fall continued by `tol` (diameters) would make the two overlap. The
+    /// default keeps the cone's answer (`true`), exact for shapes whose gaps change linearly
+    /// along a translation; curved shapes decide it from the fall's exact time of impact.
+    fn fall_blocked_by(&self, other: &Self, ct: &Contact, tol: f64) -> bool {
+        let _ = (other, tol);
+        ct.constrains()
+    }
+    /// [`Grain::cast`] under [`crate::support::ContactRule::Travel`]: the distance (diameters, at most
+    /// `max`) to the first overlap with `other` also when the two touch now, a tangency
+    /// (the move passing within [`crate::support::GRAZE_TOL`] of touching) not being a hit. The default is
+    /// [`Grain::cast`]: for shapes whose contacts the cone settles exactly, the pairs
+    /// touching now block the move or never meet it.
+    fn cast_passing(&self, other: &Self, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
+        self.cast(other, dir, max, tol)
+    }
+    /// Under [`crate::support::ContactRule::Travel`]: whether the contact `ct` with `other`, which blocks
+    /// the roll about `pivot` in `sense` by its cone, stops it: turning on by `tol / lever`
+    /// radians (`lever` the farthest any point is from the pivot) would make the two
+    /// overlap. The default keeps the cone's answer (`true`).
+    fn roll_blocked_by(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        other: &Self,
+        tol: f64,
+        lever: f64,
+    ) -> bool {
+        let _ = (pivot, sense, other, tol, lever);
+        true
+    }
+    /// [`Grain::rotate_toi`] under [`crate::support::ContactRule::Travel`], also when the two touch now, a
+    /// tangency not being a hit (as [`Grain::cast_passing`]). The default is
+    /// [`Grain::rotate_toi`].
+    fn rotate_toi_passing(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        other: &Self,
+        max: f64,
+        tol: f64,
+    ) -> Option<f64> {
+        self.rotate_toi(pivot, sense, other, max, tol)
+    }
     /// Angle of rotation about `pivot` in `sense` after which the contact with `other`
     /// (`None`: the floor) no longer blocks a straight fall: the release. Infinite when turning
     /// never releases it.

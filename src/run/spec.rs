@@ -155,6 +155,20 @@ impl RunSpec {
         }
     }
 
+    /// True when a run made to `other` is a run made to this specification: they are equal,
+    /// or differ only in the contact rule on a polygon shape, where both rules give the same
+    /// moves (`crate::support::ContactRule`; `tests/tap.rs` checks it), so that runs written
+    /// before the rule existed (read as `cone`) stand for runs under the default.
+    pub fn same_run(&self, other: &RunSpec) -> bool {
+        if self == other {
+            return true;
+        }
+        let polygon = ShapeSpec::lookup(&self.shape).is_ok_and(|s| s.sides.is_some());
+        let mut o = other.clone();
+        o.deposit.contact_rule = self.deposit.contact_rule;
+        polygon && self.shape == other.shape && *self == o
+    }
+
     /// Total taps of the schedule.
     pub fn total_taps(&self) -> u64 {
         self.schedule.iter().map(|s| s.taps).sum()

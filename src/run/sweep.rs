@@ -110,7 +110,7 @@ pub fn run_many(
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     let Some(&idx) = order.get(k) else { break };
                     let (s, dir) = &specs[idx];
-                    let r = if resume_existing && read_spec(dir).is_ok_and(|old| &old == s) {
+                    let r = if resume_existing && read_spec(dir).is_ok_and(|old| s.same_run(&old)) {
                         resume(dir, false)
                     } else {
                         run(s, dir, false)
