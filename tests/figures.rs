@@ -156,6 +156,10 @@ fn a_miniature_campaign_renders_every_figure_with_its_data() {
     for k in 1..=10 {
         assert!(readme.contains(&format!("| {k}. ")), "finding {k} missing");
     }
+    assert!(
+        readme.contains("disk `travel`, pentagon `travel`."),
+        "the contact rules are not named"
+    );
     // Reusing finished runs: a second call runs nothing and writes the same figures.
     let before = std::fs::read(out.join("fig3_phi_vs_A.svg")).unwrap();
     let run_file = runs

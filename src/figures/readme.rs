@@ -44,6 +44,7 @@ pub fn write_readme(
                 .collect::<Vec<_>>()
                 .join(", ")
         );
+        let _ = writeln!(s, "{}\n", contact_rules(runs));
     }
     s.push_str("| figure | data | what it shows |\n| --- | --- | --- |\n");
     for w in written {
@@ -108,4 +109,23 @@ pub fn write_readme(
         }
     }
     write_atomic(&out.join("README.md"), s.as_bytes())
+}
+
+/// The sentence naming the contact rule of each shape's runs (`--contact-rule`; runs that
+/// name none were made under `cone`).
+fn contact_rules(runs: &[Finished]) -> String {
+    let mut pairs: Vec<(String, &'static str)> = runs
+        .iter()
+        .map(|r| (r.spec.shape.clone(), r.spec.deposit.contact_rule.name()))
+        .collect();
+    pairs.sort();
+    pairs.dedup();
+    let list = pairs
+        .iter()
+        .map(|(shape, rule)| format!("{shape} `{rule}`"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    format!(
+        "Contact rule (`--contact-rule`, see the README's model section; the two rules give the same moves for polygons): {list}."
+    )
 }
