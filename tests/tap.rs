@@ -526,3 +526,48 @@ fn the_contact_rule_changes_nothing_for_polygons() {
     let travel = run::<Disk>(&ShapeSpec::disk(), (), ContactRule::Travel);
     assert!(!same(&cone, &travel), "disks do not depend on the rule");
 }
+
+/// Deposits `grains` grains of catalogue shape `name` and taps them `taps` times at
+/// A = 1.2, 1.5 and 3 in turn, asserting the resting-bed invariants (no overlap beyond the
+/// tolerance, every grain at rest on supports that touch it, straddle it and hold it) after
+/// the deposit and after the last tap.
+fn catalogue_shape_rests(name: &str, grains: usize, width: f64, taps: u64) {
+    fn go<G: Grain>(spec: &ShapeSpec, kind: G::Kind, p: &DepositParams, taps: u64) {
+        let mut bed = deposit::<G>(spec, kind, p).unwrap();
+        assert_resting_bed(&mut bed);
+        for k in 1..=taps {
+            let t = TapParams {
+                amplitude: [1.2, 1.5, 3.0][k as usize % 3],
+                ..Default::default()
+            };
+            tap(&mut bed, &t, 3, k).unwrap();
+        }
+        assert_resting_bed(&mut bed);
+    }
+    let spec = ShapeSpec::lookup(name).unwrap();
+    let p = DepositParams {
+        grains,
+        width,
+        ..Default::default()
+    };
+    match spec.sides {
+        None => go::<Disk>(&spec, (), &p, taps),
+        Some(n) => go::<Polygon>(&spec, PolygonKind::new(n).unwrap(), &p, taps),
+    }
+}
+
+#[test]
+fn every_catalogue_shape_rests_before_and_after_taps() {
+    for name in archtap::shape::known_names() {
+        catalogue_shape_rests(&name, 200, 10.0, 6);
+    }
+}
+
+/// Issue 23's check at full size: 1000 grains of every catalogue shape, 100 taps.
+#[test]
+#[ignore = "opt-in: about two minutes in release"]
+fn every_catalogue_shape_rests_before_and_after_100_taps_of_1000_grains() {
+    for name in archtap::shape::known_names() {
+        catalogue_shape_rests(&name, 1000, 40.0, 100);
+    }
+}

@@ -74,7 +74,7 @@ pub fn bed_of<G: Grain>(
 
 /// Asserts the invariants every resting bed must satisfy: no overlap beyond the tolerance,
 /// every grain inside the die, every mobile grain at rest with supports that touch it and
-/// straddle its centre's x. Grains wedged by a side contact (every roll blocked, supports on
+/// straddle its centre's x, at least one of which blocks its fall. Grains wedged by a side contact (every roll blocked, supports on
 /// one side) are allowed but must stay under 3% of the mobile grains (20% for triangles). Returns the smallest
 /// gap and the number of wedged grains.
 pub fn assert_resting_bed<G: Grain>(bed: &mut Bed<G>) -> (f64, usize) {
@@ -109,9 +109,11 @@ pub fn assert_resting_bed<G: Grain>(bed: &mut Bed<G>) -> (f64, usize) {
         let cs = bed.contacts(i);
         let cx = g.pose().x;
         let (mut left, mut right, mut mid) = (false, false, false);
+        let mut held = false;
         for o in &sup {
             let c = cs.iter().find(|(oo, _)| oo == o);
             let (_, ct) = c.unwrap_or_else(|| panic!("grain {i}: support {o:?} does not touch it"));
+            held |= ct.constrains();
             for p in ct.support_points() {
                 if (p.x - cx).abs() <= tol {
                     mid = true;
@@ -122,6 +124,10 @@ pub fn assert_resting_bed<G: Grain>(bed: &mut Bed<G>) -> (f64, usize) {
                 }
             }
         }
+        assert!(
+            held,
+            "grain {i}: none of its supports {sup:?} blocks its fall"
+        );
         if !(mid || (left && right)) {
             wedged += 1;
         }
