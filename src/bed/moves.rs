@@ -56,12 +56,15 @@ impl<G: Grain> Bed<G> {
         self.step_free(i, limit).map(|(step, _)| step)
     }
 
-    /// [`Bed::step`], also telling whether grain `i` had no contact at all before it (a free
-    /// grain, whose fall only times of impact limit).
+    /// [`Bed::step`], also telling whether grain `i` had no contact before it but with the
+    /// walls (a free grain, whose fall only times of impact limit: a wall is vertical and
+    /// frictionless, so it never constrains a fall and a fall never changes its gap).
     pub fn step_free(&mut self, i: usize, limit: Option<f64>) -> Result<(Step, bool)> {
         debug_assert!(!self.fixed[i]);
         let contacts = self.contacts(i);
-        let free = contacts.is_empty();
+        let free = contacts
+            .iter()
+            .all(|(o, _)| matches!(o, Owner::Left | Owner::Right));
         let out = self.step_with(i, &contacts, limit);
         self.cache.contacts_buf = contacts;
         Ok((out?, free))
@@ -71,13 +74,14 @@ impl<G: Grain> Bed<G> {
     /// `horizon`) while staying more than `tol + margin` from everything: from the tangent
     /// line of its gap to each grain the fall can meet ([`Grain::gap_dir`]: the gap after a
     /// fall `t` is at least `gap - u_y t`, the gap being convex in the translation), and from
-    /// its gaps to the floor and the walls. 0 when something is that close now.
+    /// its gap to the floor (a fall does not change its gaps to the walls). 0 when something
+    /// is that close now.
     pub fn fall_clearance(&mut self, i: usize, horizon: f64, margin: f64) -> f64 {
         let near_gap = self.tol + margin;
         let g = &self.grains[i];
         let (x0, x1) = g.x_extent();
         let (y0, y1) = g.y_extent();
-        if x0 <= near_gap || self.width - x1 <= near_gap || y0 <= near_gap {
+        if y0 <= near_gap {
             return 0.0;
         }
         let mut best = horizon.min(y0 - near_gap);

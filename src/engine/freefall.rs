@@ -1,7 +1,7 @@
 //! Free-fall certificates: the plain sweep's shortcut for grains that fall freely (random
 //! picks and step noise, where the rigid falling group of `engine/event/` does not apply).
 //!
-//! When a visit of a free grain (no contact at all) ends in a full fall, the grain's
+//! When a visit of a free grain (no contact but with the walls) ends in a full fall, the grain's
 //! *clearance* is measured ([`Bed::fall_clearance`], at most [`HORIZON`]): how far it can fall
 //! on from there while staying more than the tolerance and [`MARGIN`] from everything, by
 //! the tangent line of its gap to each grain near the fall (the gap of two convex bodies is
