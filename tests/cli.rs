@@ -772,3 +772,124 @@ fn figures_help_lists_every_preset() {
         assert!(archtap::campaign::Campaign::preset(name).is_ok(), "{name}");
     }
 }
+
+/// `--contact-rule`: a bad value exits 2 naming the flag and its values; the rule is recorded
+/// in the snapshot's parameters, changes a disk deposit, and a snapshot that names no rule
+/// (written before it existed) is read as `cone`: tapped, it gives what the same bed tapped
+/// under `--contact-rule cone` gives.
+#[test]
+fn the_contact_rule_is_a_recorded_parameter() {
+    let d = tmp();
+    let out = d.path().join("o");
+    let o = out.to_str().unwrap();
+    let r = archtap(&["deposit", "--contact-rule", "sticky", "--out", o]);
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("--contact-rule") && err.contains("travel") && err.contains("cone"),
+        "{err}"
+    );
+    let mut snaps = Vec::new();
+    for rule in ["travel", "cone"] {
+        let dir = d.path().join(rule);
+        archtap_ok(&[
+            "deposit",
+            "--shape",
+            "disk",
+            "--grains",
+            "150",
+            "--width",
+            "8",
+            "--dispersion",
+            "0",
+            "--base-roughness",
+            "0",
+            "--contact-rule",
+            rule,
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        let text = std::fs::read_to_string(dir.join("snapshot.json")).unwrap();
+        let snap: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(snap["params"]["contact_rule"], rule);
+        snaps.push(text);
+    }
+    assert_ne!(
+        snaps[0].replace("\"travel\"", "\"cone\""),
+        snaps[1],
+        "a monodisperse disk deposit does not depend on the rule"
+    );
+    // The cone deposit with its rule removed, as written before the rule existed.
+    let old = d.path().join("old.json");
+    let text = snaps[1].replace(",\n    \"contact_rule\": \"cone\"", "");
+    assert!(!text.contains("contact_rule"));
+    std::fs::write(&old, text).unwrap();
+    let mut series = Vec::new();
+    for (from, extra) in [
+        (old.clone(), None),
+        (d.path().join("cone/snapshot.json"), Some("cone")),
+    ] {
+        let dir = d.path().join(format!("tap-{}", series.len()));
+        let mut args = vec![
+            "tap".to_string(),
+            "--from".into(),
+            from.display().to_string(),
+            "--taps".into(),
+            "3".into(),
+            "--out".into(),
+            dir.display().to_string(),
+        ];
+        if let Some(r) = extra {
+            args.extend(["--contact-rule".into(), r.into()]);
+        }
+        let args: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+        let r = archtap(&args);
+        if extra.is_some() {
+            // A rule beside --from is the snapshot's to decide: refused, naming it.
+            assert_eq!(
+                r.status.code(),
+                Some(2),
+                "{}",
+                String::from_utf8_lossy(&r.stderr)
+            );
+            continue;
+        }
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        series.push(std::fs::read_to_string(dir.join("series.csv")).unwrap());
+    }
+    let dir = d.path().join("tap-cone");
+    archtap_ok(&[
+        "tap",
+        "--from",
+        d.path().join("cone/snapshot.json").to_str().unwrap(),
+        "--taps",
+        "3",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        series[0],
+        std::fs::read_to_string(dir.join("series.csv")).unwrap()
+    );
+    // And the rule matters to these taps: the same bed read as `travel` taps otherwise.
+    let as_travel = d.path().join("as-travel.json");
+    std::fs::write(
+        &as_travel,
+        snaps[1].replace("\"contact_rule\": \"cone\"", "\"contact_rule\": \"travel\""),
+    )
+    .unwrap();
+    let dir = d.path().join("tap-travel");
+    archtap_ok(&[
+        "tap",
+        "--from",
+        as_travel.to_str().unwrap(),
+        "--taps",
+        "3",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_ne!(
+        series[0],
+        std::fs::read_to_string(dir.join("series.csv")).unwrap()
+    );
+}

@@ -271,3 +271,40 @@ pub fn anneal_amplitudes(from: f64, to: f64, step: f64) -> Vec<f64> {
     all.extend(up.iter().rev().skip(1));
     all
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::tap::TapModel;
+    use crate::support::ContactRule;
+
+    fn spec(shape: &str, rule: ContactRule) -> RunSpec {
+        let deposit = DepositParams {
+            contact_rule: rule,
+            ..Default::default()
+        };
+        RunSpec::constant(shape, deposit, TapModel::default(), 1.5, 10)
+    }
+
+    #[test]
+    fn a_polygon_run_is_the_same_run_under_either_contact_rule_a_disk_run_is_not() {
+        let (t, c) = (ContactRule::Travel, ContactRule::Cone);
+        assert!(spec("pentagon", t).same_run(&spec("pentagon", c)));
+        assert!(spec("polygon:7", t).same_run(&spec("polygon:7", c)));
+        assert!(!spec("disk", t).same_run(&spec("disk", c)));
+        assert!(spec("disk", c).same_run(&spec("disk", c)));
+        let mut longer = spec("pentagon", c);
+        longer.schedule[0].taps = 11;
+        assert!(!spec("pentagon", t).same_run(&longer));
+    }
+
+    #[test]
+    fn deposit_parameters_naming_no_contact_rule_are_read_as_cone() {
+        let p: DepositParams =
+            serde_json::from_str(r#"{"grains": 300, "contact_tol": 1e-9}"#).unwrap();
+        assert_eq!(p.contact_rule, ContactRule::Cone);
+        assert_eq!(DepositParams::default().contact_rule, ContactRule::Travel);
+        let p: DepositParams = serde_json::from_str(r#"{"contact_rule": "travel"}"#).unwrap();
+        assert_eq!(p.contact_rule, ContactRule::Travel);
+    }
+}
