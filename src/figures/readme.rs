@@ -32,6 +32,15 @@ pub fn write_readme(
             "Beds: {} grains, width {}, dispersion {} (unless stated), delta {}, last {} taps of each run averaged; errors are standard errors from the integrated autocorrelation time (with several seeds, at least the seed-to-seed standard error).\n",
             d.grains, d.width, d.dispersion, r.spec.delta, r.spec.last
         );
+        let mut other: Vec<String> = runs
+            .iter()
+            .filter(|o| o.spec.delta != r.spec.delta)
+            .map(|o| format!("{} {}", o.spec.shape, o.spec.delta))
+            .collect();
+        other.dedup();
+        if !other.is_empty() {
+            let _ = writeln!(s, "Other steps: {}.\n", other.join(", "));
+        }
         let mut models: Vec<String> = runs.iter().map(|r| r.spec.model.label()).collect();
         models.sort();
         models.dedup();
