@@ -320,8 +320,9 @@ mod tests {
     /// for 3 to 6 sides gives that of run-time lengths, bit for bit.
     #[test]
     fn bounded_sat_equals_the_walk() {
+        // (and, from 17 sides, the windowed test and closest pair equal the full scans)
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        for n in 3..=BOUNDED_SAT_MAX as u32 {
+        for n in (3..=BOUNDED_SAT_MAX as u32).chain([17, 23, 32, 64, 128, 256]) {
             let kind = PolygonKind::new(n).unwrap();
             for case in 0..3000 {
                 let ra = rng.random_range(0.25..0.75);
@@ -373,6 +374,18 @@ mod tests {
                     let w = sat_walk(p, q, f64::INFINITY);
                     let f = sat_features(p, q, f64::INFINITY);
                     assert_eq!(f, w, "n = {n}, case {case}");
+                    if n as usize >= WINDOW_MIN_SIDES {
+                        // The closest pair with edge windows is the full scan's.
+                        if let Some(wt) = f.witness.filter(|_| f.sep > 0.0) {
+                            let bound =
+                                crate::geom::point_segment_distance(wt.vertex, wt.e0, wt.e1);
+                            assert_eq!(
+                                sat::closest_pair(p, q, f.axis, Some(bound)),
+                                sat::closest_pair(p, q, f.axis, None),
+                                "n = {n}, case {case}"
+                            );
+                        }
+                    }
                     for stop in [1e-9, 0.05] {
                         let (ws, fs) = (sat_walk(p, q, stop).sep, sat_features(p, q, stop).sep);
                         assert_eq!(ws > stop, fs > stop);

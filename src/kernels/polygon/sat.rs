@@ -2,6 +2,7 @@
 
 use super::{CULL_SLACK, Shape, WINDOW_MIN_SIDES};
 use crate::geom::{Vec2, closest_on_segment, point_segment_distance, v2};
+use std::f64::consts::TAU;
 
 /// Separating-axis test over both polygons' edge normals: the largest separation and its axis
 /// (unit, from B into A). The separation is the exact gap when the polygons overlap or when
@@ -43,6 +44,7 @@ pub(super) fn sat_features(a: &Shape, b: &Shape, stop: f64) -> Separation {
         (5, 5) => sat_bounded::<5>(a, b, stop),
         (6, 6) => sat_bounded::<6>(a, b, stop),
         (na, nb) if na <= BOUNDED_SAT_MAX && nb <= BOUNDED_SAT_MAX => sat_bounded::<0>(a, b, stop),
+        (na, nb) if na >= WINDOW_MIN_SIDES && nb >= WINDOW_MIN_SIDES => sat_windowed(a, b, stop),
         _ => sat_walk(a, b, stop),
     }
 }
@@ -157,6 +159,155 @@ pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> Se
     result(best)
 }
 
+/// Index of the edge of the regular polygon `p` whose outward normal points nearest the
+/// direction `d` (normals turn counter-clockwise with the edge index), to rounding.
+fn nearest_normal(p: &Shape, d: Vec2) -> usize {
+    let n = p.n();
+    let step = TAU / n as f64;
+    let t = (d.y.atan2(d.x) - p.n[0].y.atan2(p.n[0].x)) / step;
+    (t.round() as i64).rem_euclid(n as i64) as usize
+}
+
+/// Index of the vertex of the regular polygon `q` nearest the direction `d` from its centre,
+/// to rounding.
+fn nearest_vertex(q: &Shape, d: Vec2) -> usize {
+    let m = q.n();
+    let step = TAU / m as f64;
+    let r0 = q.v[0] - q.c;
+    let t = (d.y.atan2(d.x) - r0.y.atan2(r0.x)) / step;
+    (t.round() as i64).rem_euclid(m as i64) as usize
+}
+
+/// [`sat_walk`]'s result for two regular polygons of at least [`WINDOW_MIN_SIDES`] sides, at
+/// a cost that does not grow with the number of sides: [`sat_bounded`]'s bounds (along the
+/// normal of edge k of P the separation lies within `q.r - q.a` below
+/// `u_k = n_k . (c_Q - c_P) - a_P - a_Q`) single out the edges whose bound reaches the largest
+/// lower bound, a short run around the edge whose normal points at Q (`u_k` falls off both
+/// ways from it as a cosine); each is evaluated at the vertex of Q the walk would stop at,
+/// found by walking from two vertices before the one facing the edge. The edges are taken
+/// in the walk's order and with its tie rules, so the result is the walk's bit for bit
+/// (`tests`: random pairs, 17 to 256 sides, against [`sat_walk`]).
+fn sat_windowed(a: &Shape, b: &Shape, stop: f64) -> Separation {
+    let pairs = [(b, a), (a, b)];
+    let mut peak = [(0usize, 0.0f64); 2];
+    let mut floor = f64::NEG_INFINITY;
+    for (pass, (p, q)) in pairs.into_iter().enumerate() {
+        let np = p.n();
+        let d = q.c - p.c;
+        let aa = p.a + q.a;
+        let ub = |k: usize| p.n[k].dot(&d) - aa;
+        // Climb from the closed-form edge to the largest bound (rounding may put it next door).
+        let mut k = nearest_normal(p, d);
+        let mut u = ub(k);
+        for _ in 0..np {
+            let (up, down) = ((k + 1) % np, (k + np - 1) % np);
+            let (uu, ud) = (ub(up), ub(down));
+            if uu > u && uu >= ud {
+                (k, u) = (up, uu);
+            } else if ud > u {
+                (k, u) = (down, ud);
+            } else {
+                break;
+            }
+        }
+        peak[pass] = (k, u);
+        floor = floor.max(u - (q.r - q.a));
+    }
+    let floor = floor - CULL_SLACK;
+    if floor > stop {
+        return Separation {
+            sep: floor,
+            axis: v2(0.0, 1.0),
+            witness: None,
+        };
+    }
+    let mut best = Separation {
+        sep: f64::NEG_INFINITY,
+        axis: v2(0.0, 1.0),
+        witness: None,
+    };
+    let mut run: smallvec::SmallVec<[usize; 16]> = smallvec::SmallVec::new();
+    for (pass, (p, q)) in pairs.into_iter().enumerate() {
+        let sign = if pass == 0 { 1.0 } else { -1.0 };
+        let (np, m) = (p.n(), q.n());
+        let d = q.c - p.c;
+        let aa = p.a + q.a;
+        let ub = |k: usize| p.n[k].dot(&d) - aa;
+        // The edges whose bound reaches the floor: a run about the peak, in index order.
+        let (k0, _) = peak[pass];
+        run.clear();
+        run.push(k0);
+        let mut lo = k0;
+        while run.len() < np {
+            let k = (lo + np - 1) % np;
+            if ub(k) < floor {
+                break;
+            }
+            run.push(k);
+            lo = k;
+        }
+        let mut hi = k0;
+        while run.len() < np {
+            let k = (hi + 1) % np;
+            if ub(k) < floor {
+                break;
+            }
+            run.push(k);
+            hi = k;
+        }
+        run.sort_unstable();
+        for &k in &run {
+            let n = p.n[k];
+            let pk = p.v[k];
+            let val = |x: usize| n.dot(&(q.v[x] - pk));
+            // The walk's vertex: for edge 0 the first nearest by index; else the walk from
+            // the vertex it left, which lies before this edge's nearest vertex and reaches it
+            // through strictly falling values, as does a walk from two vertices before it.
+            let facing = nearest_vertex(q, -n);
+            let j = if k == 0 {
+                let mut j = (facing + m - 2) % m;
+                let mut s = val(j);
+                for off in [m - 1, 0, 1, 2] {
+                    let x = (facing + off) % m;
+                    let v = val(x);
+                    if v.total_cmp(&s).is_lt() || (v.total_cmp(&s).is_eq() && x < j) {
+                        (j, s) = (x, v);
+                    }
+                }
+                j
+            } else {
+                let mut j = (facing + m - 2) % m;
+                for _ in 0..m {
+                    let next = if j + 1 == m { 0 } else { j + 1 };
+                    if val(next) < val(j) {
+                        j = next;
+                    } else {
+                        break;
+                    }
+                }
+                j
+            };
+            let s = val(j);
+            if s > best.sep {
+                let (e0, e1, _) = p.edge(k);
+                best = Separation {
+                    sep: s,
+                    axis: n * sign,
+                    witness: Some(Witness {
+                        e0,
+                        e1,
+                        vertex: q.v[j],
+                    }),
+                };
+                if s > stop {
+                    return best;
+                }
+            }
+        }
+    }
+    best
+}
+
 /// [`sat_features`] by walking: one walk around Q serves every edge of P.
 pub(super) fn sat_walk(a: &Shape, b: &Shape, stop: f64) -> Separation {
     let mut best = Separation {
@@ -232,21 +383,53 @@ pub fn gap_dir(a: &Shape, b: &Shape) -> (f64, Vec2) {
     if witness.is_some_and(|w| w.projects_inside()) {
         return (sep, m);
     }
-    // The closest pair is a vertex and a point of an edge of the other polygon.
-    let mut best = (f64::INFINITY, m);
+    // From 17 sides, edge windows; the witness pair's distance bounds the least one.
+    let bound = witness
+        .filter(|_| a.n() >= WINDOW_MIN_SIDES && b.n() >= WINDOW_MIN_SIDES)
+        .map(|w| point_segment_distance(w.vertex, w.e0, w.e1));
+    closest_pair(a, b, m, bound)
+}
+
+/// [`gap_dir`] past its separating-axis test: the least distance between a vertex of one
+/// polygon and an edge of the other, the first such pair in the scan's order (A's vertices
+/// against B's edges, then B's against A's, by index), and the unit direction from the
+/// edge's point to the vertex (turned to point into A); `m` stands in for the direction when
+/// they touch. With `bound`, the distance of some vertex-edge pair, each vertex is tested
+/// only against the edges within the least distance found so far, starting a hair above the
+/// bound ([`Shape::for_edges_near`]), in index order: the pairs left out are farther than
+/// that, so the result is the full scan's bit for bit.
+pub(super) fn closest_pair(a: &Shape, b: &Shape, m: Vec2, bound: Option<f64>) -> (f64, Vec2) {
+    let mut best = (
+        bound.map_or(f64::INFINITY, |d| d * (1.0 + 1e-9) + 1e-300),
+        m,
+    );
     for (p, q, sign) in [(a, b, 1.0), (b, a, -1.0)] {
+        let pair = |w: Vec2, k: usize, best: &mut (f64, Vec2)| {
+            let (e0, e1, _) = q.edge(k);
+            let c = closest_on_segment(w, e0, e1);
+            let d = (w - c).norm();
+            if d < best.0 {
+                // Touching (d = 0): no direction; the separating axis stands in.
+                let u = if d > 0.0 { (w - c) * (sign / d) } else { m };
+                *best = (d, u);
+            }
+        };
         for &w in p.v {
             if (w - q.c).norm() - q.r > best.0 {
                 continue;
             }
-            for k in 0..q.n() {
-                let (e0, e1, _) = q.edge(k);
-                let c = closest_on_segment(w, e0, e1);
-                let d = (w - c).norm();
-                if d < best.0 {
-                    // Touching (d = 0): no direction; the separating axis stands in.
-                    let u = if d > 0.0 { (w - c) * (sign / d) } else { m };
-                    best = (d, u);
+            if bound.is_some() {
+                // In index order, as the full scan meets them (ties between neighbouring
+                // edges at their shared vertex round differently).
+                let mut ks: smallvec::SmallVec<[usize; 16]> = smallvec::SmallVec::new();
+                q.for_edges_near(w, best.0, |k| ks.push(k));
+                ks.sort_unstable();
+                for k in ks {
+                    pair(w, k, &mut best);
+                }
+            } else {
+                for k in 0..q.n() {
+                    pair(w, k, &mut best);
                 }
             }
         }
