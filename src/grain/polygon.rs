@@ -90,6 +90,7 @@ impl Polygon {
             c: self.pose.centre(),
             r: self.r,
             a: self.r * self.kind.inradius,
+            theta: self.pose.angle,
         }
     }
 }

@@ -61,6 +61,10 @@ pub struct Shape<'a> {
     /// at most a part in 1e12 of it (so that the separating-axis test's bounds, which take it
     /// for the inradius, stay within their slack).
     pub a: f64,
+    /// Polar angle (radians) of vertex 0 about the centre, to rounding: vertex k lies at
+    /// `theta + 2 pi k / n`, the normal of edge k at `theta + pi (2k + 1) / n`. Only the
+    /// windows of many-sided polygons read it, with a slack far above its rounding.
+    pub theta: f64,
 }
 
 impl Shape<'_> {
@@ -180,8 +184,7 @@ impl Shape<'_> {
         }
         let step = TAU / n as f64;
         let half = (reach / rho).asin() + WINDOW_SLACK;
-        let r0 = self.v[0] - self.c;
-        let theta0 = r0.y.atan2(r0.x);
+        let theta0 = self.theta;
         let phi = rel.y.atan2(rel.x);
         let lo = ((phi - half - theta0) / step).floor() as i64 - 1;
         let hi = ((phi + half - theta0) / step).floor() as i64 + 1;
@@ -190,6 +193,66 @@ impl Shape<'_> {
             return;
         }
         for k in lo..=hi {
+            f(k.rem_euclid(n as i64) as usize);
+        }
+    }
+}
+
+impl Shape<'_> {
+    /// Calls `f(k)` for every vertex `k` within `reach` (diameters) of the point `p`, and a
+    /// few more, the one nearest `p` first: for a regular polygon of at least
+    /// [`WINDOW_MIN_SIDES`] sides, the vertices whose polar angle about the centre lies within
+    /// `acos((r^2 + D^2 - reach^2) / (2 r D))` of `p`'s (`D` its distance from the centre,
+    /// `r` the circumradius on which every vertex lies), one more on each side for rounding;
+    /// every vertex otherwise, from the nearest on. `None` of them when no vertex can be
+    /// that near. The order of the calls is no contract beyond the first.
+    #[inline]
+    pub(super) fn for_vertices_near(&self, p: Vec2, reach: f64, mut f: impl FnMut(usize)) {
+        let n = self.n();
+        let nearest_all = || {
+            (0..n)
+                .min_by(|&x, &y| {
+                    (self.v[x] - p)
+                        .norm_squared()
+                        .total_cmp(&(self.v[y] - p).norm_squared())
+                })
+                .unwrap_or(0)
+        };
+        let rel = p - self.c;
+        let dd = rel.norm();
+        let reach = reach + WINDOW_SLACK;
+        let all = |f: &mut dyn FnMut(usize), first: usize| {
+            for idx in 0..n {
+                f((first + idx) % n);
+            }
+        };
+        if n < WINDOW_MIN_SIDES || dd <= WINDOW_SLACK {
+            all(&mut f, nearest_all());
+            return;
+        }
+        let r = self.r;
+        let kappa = (r * r + dd * dd - reach * reach) / (2.0 * r * dd);
+        if kappa > 1.0 + WINDOW_SLACK {
+            return;
+        }
+        let step = TAU / n as f64;
+        let theta0 = self.theta;
+        let phi = rel.y.atan2(rel.x);
+        let mid = (phi - theta0) / step;
+        let first = (mid.round() as i64).rem_euclid(n as i64) as usize;
+        if kappa <= -1.0 {
+            all(&mut f, first);
+            return;
+        }
+        let half = (kappa.min(1.0).acos() + WINDOW_SLACK) / step;
+        let lo = (mid - half).floor() as i64 - 1;
+        let hi = (mid + half).ceil() as i64 + 1;
+        if hi - lo + 1 >= n as i64 {
+            all(&mut f, first);
+            return;
+        }
+        let start = mid.round() as i64;
+        for k in (start..=hi).chain(lo..start) {
             f(k.rem_euclid(n as i64) as usize);
         }
     }

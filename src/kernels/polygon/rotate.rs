@@ -60,23 +60,20 @@ pub fn rotate_toi(
     // A's vertices turn with sign s against B's edges; in A's frame B's vertices turn with
     // sign -s against A's edges.
     for (p, q, sp) in [(a, b, s), (b, a, -s)] {
-        // Many-sided: the vertices from the one nearest Q on, so that the first hits narrow
-        // the later vertices' edge windows (a hit beyond the best so far is no use).
-        let np = p.v.len();
-        let (first, windowed) = if q.n() >= WINDOW_MIN_SIDES {
-            let near = (0..np)
-                .min_by(|&x, &y| {
-                    (p.v[x] - q.c)
-                        .norm_squared()
-                        .total_cmp(&(p.v[y] - q.c).norm_squared())
-                })
-                .unwrap_or(0);
-            (near, true)
+        // Many-sided: only the vertices that can come within reach of Q (every point of P
+        // turns at most its lever, at most |c_P - pivot| + r_P, times the turn), from the
+        // one nearest Q on, so that the first hits narrow the later vertices' edge windows
+        // (a hit beyond the best so far is no use).
+        let windowed = q.n() >= WINDOW_MIN_SIDES;
+        let mut verts: smallvec::SmallVec<[usize; 32]> = smallvec::SmallVec::new();
+        if windowed {
+            let turn_reach = ((p.c - pivot).norm() + p.r) * max.min(std::f64::consts::PI) + tol;
+            p.for_vertices_near(q.c, q.r + turn_reach + CULL_SLACK, |k| verts.push(k));
         } else {
-            (0, false)
-        };
-        for idx in 0..np {
-            let w = p.v[(first + idx) % np];
+            verts.extend(0..p.v.len());
+        }
+        for &k in &verts {
+            let w = p.v[k];
             let u = w - pivot;
             let lever = u.norm();
             if lever <= tol {

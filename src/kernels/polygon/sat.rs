@@ -164,7 +164,7 @@ pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> Se
 fn nearest_normal(p: &Shape, d: Vec2) -> usize {
     let n = p.n();
     let step = TAU / n as f64;
-    let t = (d.y.atan2(d.x) - p.n[0].y.atan2(p.n[0].x)) / step;
+    let t = (d.y.atan2(d.x) - p.theta) / step - 0.5;
     (t.round() as i64).rem_euclid(n as i64) as usize
 }
 
@@ -173,8 +173,7 @@ fn nearest_normal(p: &Shape, d: Vec2) -> usize {
 fn nearest_vertex(q: &Shape, d: Vec2) -> usize {
     let m = q.n();
     let step = TAU / m as f64;
-    let r0 = q.v[0] - q.c;
-    let t = (d.y.atan2(d.x) - r0.y.atan2(r0.x)) / step;
+    let t = (d.y.atan2(d.x) - q.theta) / step;
     (t.round() as i64).rem_euclid(m as i64) as usize
 }
 
