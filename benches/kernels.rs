@@ -74,6 +74,26 @@ fn sides(c: &mut Criterion) {
         g.bench_function(format!("n={n} rotation toi, one step"), |bn| {
             bn.iter(|| black_box(&a).rotate_toi(pivot, Sense::Cw, black_box(&b), 0.02, TOL))
         });
+        // A roll step as the PMDM makes it: about the contact point of a pair in touch (the
+        // pair above overlaps from about 16 sides on, its circumradii summing to more than
+        // their distance, so that most vertices of each lie near the other).
+        let far = Polygon::make(
+            &k,
+            0.48,
+            Pose::new(0.31 + towards.x * 1.2, 0.83 + towards.y * 1.2, 1.1),
+        );
+        let t2 = a.cast(&far, towards, 10.0, TOL).unwrap();
+        let mut near = a.clone();
+        near.set_pose(a.pose().translated(towards * (t2 - 0.25 * TOL)));
+        let fc = far.pose().centre();
+        let contact = *near
+            .vertices()
+            .iter()
+            .min_by(|p, q| (**p - fc).norm().total_cmp(&(**q - fc).norm()))
+            .unwrap();
+        g.bench_function(format!("n={n} rotation toi, one step, touching"), |bn| {
+            bn.iter(|| black_box(&near).rotate_toi(contact, Sense::Cw, black_box(&far), 0.02, TOL))
+        });
         g.bench_function(format!("n={n} set pose"), |bn| {
             let mut m = a.clone();
             bn.iter(|| m.set_pose(black_box(Pose::new(0.3, 0.8, 0.41))))
