@@ -2,7 +2,7 @@
 //! that decides support without building it, and the contact with a boundary.
 
 use super::sat::{Witness, gap_after_sat, sat_features, sat_up_to, touching_gap};
-use super::{Shape, common_sides};
+use super::{Shape, WINDOW_MIN_SIDES, common_sides};
 use crate::contact::{Boundary, Cone, Contact};
 use crate::geom::{Vec2, closest_on_segment, cross, perp};
 use crate::support::gives_support;
@@ -91,14 +91,29 @@ pub(super) fn contact_at<const N: usize>(
     g: f64,
     m: Vec2,
 ) -> Contact {
+    contact_scanning::<N>(a, b, tol, g, m, N == 0 && a.n() >= WINDOW_MIN_SIDES)
+}
+
+/// [`contact_at`]; with `windowed` (many-sided polygons) each polygon's vertices are taken
+/// only where they can lie within the other's circumcircle ([`Shape::for_vertices_near`]),
+/// in index order, which gives the full loop's contact bit for bit (`tests`).
+#[inline(always)]
+pub(super) fn contact_scanning<const N: usize>(
+    a: &Shape,
+    b: &Shape,
+    tol: f64,
+    g: f64,
+    m: Vec2,
+    windowed: bool,
+) -> Contact {
     let t = perp(m);
     let mut lo = (f64::INFINITY, Vec2::zeros());
     let mut hi = (f64::NEG_INFINITY, Vec2::zeros());
     let mut found = false;
     for (p, q) in [(a, b), (b, a)] {
-        for &w in &p.v[..p.sides::<N>()] {
+        let mut vertex = |w: Vec2| {
             if (w - q.c).norm() > q.r + tol {
-                continue;
+                return;
             }
             if q.within::<N>(w, tol) {
                 found = true;
@@ -109,6 +124,20 @@ pub(super) fn contact_at<const N: usize>(
                 if s > hi.0 {
                     hi = (s, w);
                 }
+            }
+        };
+        if windowed {
+            // Many-sided: only the vertices that can lie within Q's circumcircle, in index
+            // order as the full loop meets them (ties keep the first).
+            let mut ks: smallvec::SmallVec<[usize; 32]> = smallvec::SmallVec::new();
+            p.for_vertices_near(q.c, q.r + tol, |k| ks.push(k));
+            ks.sort_unstable();
+            for k in ks {
+                vertex(p.v[k]);
+            }
+        } else {
+            for &w in &p.v[..p.sides::<N>()] {
+                vertex(w);
             }
         }
     }

@@ -438,6 +438,16 @@ mod tests {
                     let f = sat_features(p, q, f64::INFINITY);
                     assert_eq!(f, w, "n = {n}, case {case}");
                     if n as usize >= WINDOW_MIN_SIDES {
+                        // The contact from the windowed vertices is the full loop's.
+                        for tol in [1e-9, 0.05] {
+                            if let Some((g, m)) = touching_gap(p, q, tol) {
+                                assert_eq!(
+                                    contact::contact_scanning::<0>(p, q, tol, g, m, true),
+                                    contact::contact_scanning::<0>(p, q, tol, g, m, false),
+                                    "n = {n}, case {case}"
+                                );
+                            }
+                        }
                         // The closest pair with edge windows is the full scan's.
                         if let Some(wt) = f.witness.filter(|_| f.sep > 0.0) {
                             let bound =
