@@ -24,6 +24,22 @@ impl Disk {
     fn c(&self) -> Vec2 {
         self.pose.centre()
     }
+
+    /// The centre turning about `pivot` in `sense` by `t` against disk `other`:
+    /// f(t) = |m + R(s t) u|^2 - R^2 with u = c - p, m = p - c_k, R = r + r_k, that is
+    /// `alpha cos t + beta sin t + gamma` with alpha = 2 m . u,
+    /// beta = 2 s (m_y u_x - m_x u_y), gamma = |m|^2 + |u|^2 - R^2. Returns them and R.
+    #[inline]
+    fn turn_coefficients(&self, pivot: Vec2, sense: Sense, other: &Self) -> (f64, f64, f64, f64) {
+        let u = self.c() - pivot;
+        let m = pivot - other.c();
+        let rr = self.r + other.r;
+        let s = sense.sign();
+        let alpha = 2.0 * m.dot(&u);
+        let beta = 2.0 * s * (m.y * u.x - m.x * u.y);
+        let gamma = m.norm_squared() + u.norm_squared() - rr * rr;
+        (alpha, beta, gamma, rr)
+    }
 }
 
 impl Grain for Disk {
@@ -193,13 +209,7 @@ impl Grain for Disk {
         // f(t) as in `rotate_toi`: the squared distance of the turning centre from c_k less
         // R^2. It dips below 0 only when its least value gamma - rho does, by more than a
         // tangency's rounding (the centre's circle crossing the other's, not touching it).
-        let u = self.c() - pivot;
-        let m = pivot - other.c();
-        let rr = self.r + other.r;
-        let s = sense.sign();
-        let alpha = 2.0 * m.dot(&u);
-        let beta = 2.0 * s * (m.y * u.x - m.x * u.y);
-        let gamma = m.norm_squared() + u.norm_squared() - rr * rr;
+        let (alpha, beta, gamma, rr) = self.turn_coefficients(pivot, sense, other);
         if gamma - alpha.hypot(beta) >= -2.0 * rr * GRAZE_TOL {
             return None;
         }
@@ -248,15 +258,7 @@ impl Grain for Disk {
         if self.gap(other) <= tol {
             return None;
         }
-        // f(t) = |m + R(s t) u|^2 - R^2 with u = c - p, m = p - c_k:
-        // = |m|^2 + |u|^2 - R^2 + 2 (m . u) cos t + 2 s (m_y u_x - m_x u_y) sin t.
-        let u = self.c() - pivot;
-        let m = pivot - other.c();
-        let rr = self.r + other.r;
-        let s = sense.sign();
-        let alpha = 2.0 * m.dot(&u);
-        let beta = 2.0 * s * (m.y * u.x - m.x * u.y);
-        let gamma = m.norm_squared() + u.norm_squared() - rr * rr;
+        let (alpha, beta, gamma, _) = self.turn_coefficients(pivot, sense, other);
         let t = entering_root(alpha, beta, gamma)?;
         (t <= max).then_some(t)
     }

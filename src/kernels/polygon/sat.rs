@@ -286,25 +286,37 @@ fn sat_windowed(a: &Shape, b: &Shape, stop: f64) -> Separation {
                 }
                 j
             };
-            let s = val(j);
-            if s > best.sep {
-                let (e0, e1, _) = p.edge(k);
-                best = Separation {
-                    sep: s,
-                    axis: n * sign,
-                    witness: Some(Witness {
-                        e0,
-                        e1,
-                        vertex: q.v[j],
-                    }),
-                };
-                if s > stop {
-                    return best;
-                }
+            if offer(&mut best, val(j), p, k, sign, q.v[j], stop) {
+                return best;
             }
         }
     }
     best
+}
+
+/// Keeps the separation `s` along the normal of edge `k` of P (axis turned by `sign` to point
+/// from B into A), with the vertex of the other polygon it was measured at, when it beats the
+/// best so far; true when it also exceeds `stop` (the test may end).
+#[inline]
+fn offer(
+    best: &mut Separation,
+    s: f64,
+    p: &Shape,
+    k: usize,
+    sign: f64,
+    vertex: Vec2,
+    stop: f64,
+) -> bool {
+    if s > best.sep {
+        let (e0, e1, _) = p.edge(k);
+        *best = Separation {
+            sep: s,
+            axis: p.n[k] * sign,
+            witness: Some(Witness { e0, e1, vertex }),
+        };
+        return s > stop;
+    }
+    false
 }
 
 /// [`sat_features`] by walking: one walk around Q serves every edge of P.
@@ -333,21 +345,8 @@ pub(super) fn sat_walk(a: &Shape, b: &Shape, stop: f64) -> Separation {
                     break;
                 }
             }
-            let s = val(k, j);
-            if s > best.sep {
-                let (e0, e1, _) = p.edge(k);
-                best = Separation {
-                    sep: s,
-                    axis: p.n[k] * sign,
-                    witness: Some(Witness {
-                        e0,
-                        e1,
-                        vertex: q.v[j],
-                    }),
-                };
-                if s > stop {
-                    return best;
-                }
+            if offer(&mut best, val(k, j), p, k, sign, q.v[j], stop) {
+                return best;
             }
         }
     }
