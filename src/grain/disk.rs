@@ -156,8 +156,8 @@ impl Grain for Disk {
         (t <= max).then_some(t)
     }
 
-    fn fall_blocked_by(&self, other: &Self, ct: &Contact, tol: f64) -> bool {
-        ct.constrains() && self.cast_passing(other, v2(0.0, -1.0), tol, tol).is_some()
+    fn fall_blocked_by(&self, other: &Self, _ct: &Contact, tol: f64) -> bool {
+        self.cast_passing(other, v2(0.0, -1.0), tol, tol).is_some()
     }
 
     fn cast_passing(&self, other: &Self, dir: Vec2, max: f64, _tol: f64) -> Option<f64> {

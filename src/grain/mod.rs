@@ -132,13 +132,14 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
         tol: f64,
     ) -> Option<f64>;
     /// Under [`crate::support::ContactRule::Travel`]: whether the contact `ct` with `other` (as
-    /// [`Grain::contact`] reports it, constraining by its cone) blocks a straight fall, that
-    /// is whether the fall continued by `tol` (diameters) would make the two overlap. The
-    /// default keeps the cone's answer (`true`), exact for shapes whose gaps change linearly
-    /// along a translation; curved shapes decide it from the fall's exact time of impact.
+    /// [`Grain::contact`] reports it), which constrains by its cone (the only case the bed
+    /// asks about), blocks a straight fall, that is whether the fall continued by `tol`
+    /// (diameters) would make the two overlap. The default keeps the cone's answer (`true`),
+    /// exact for shapes whose gaps change linearly along a translation; curved shapes decide
+    /// it from the fall's exact time of impact.
     fn fall_blocked_by(&self, other: &Self, ct: &Contact, tol: f64) -> bool {
-        let _ = (other, tol);
-        ct.constrains()
+        let _ = (other, ct, tol);
+        true
     }
     /// [`Grain::cast`] under [`crate::support::ContactRule::Travel`]: the distance (diameters, at most
     /// `max`) to the first overlap with `other` also when the two touch now, a tangency

@@ -31,6 +31,18 @@ pub(super) struct Separation {
     pub(super) witness: Option<Witness>,
 }
 
+impl Separation {
+    /// A separation known only as the value `sep`, without an edge: a bound, or the start of
+    /// a search (minus infinity).
+    fn bound(sep: f64) -> Separation {
+        Separation {
+            sep,
+            axis: v2(0.0, 1.0),
+            witness: None,
+        }
+    }
+}
+
 /// [`sat`] with its witness; returns early, with some separation above `stop` (or a lower
 /// bound on the largest one, from the centres and radii, when that is above `stop`), once
 /// one is found.
@@ -86,11 +98,7 @@ pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> Se
     let floor = floor - CULL_SLACK;
     // A lower bound already above `stop`: some separation above it.
     if floor > stop {
-        return Separation {
-            sep: floor,
-            axis: v2(0.0, 1.0),
-            witness: None,
-        };
+        return Separation::bound(floor);
     }
     // The best separation so far, and where (none before an edge is evaluated): pass (0:
     // edges of B), edge, vertex of the other.
@@ -98,11 +106,7 @@ pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> Se
     let pairs = [(b, a), (a, b)];
     let result = |(s, at): (f64, Option<(usize, usize, usize)>)| {
         let Some((pass, k, j)) = at else {
-            return Separation {
-                sep: s,
-                axis: v2(0.0, 1.0),
-                witness: None,
-            };
+            return Separation::bound(s);
         };
         let (p, q) = pairs[pass];
         let sign = if pass == 0 { 1.0 } else { -1.0 };
@@ -214,17 +218,9 @@ fn sat_windowed(a: &Shape, b: &Shape, stop: f64) -> Separation {
     }
     let floor = floor - CULL_SLACK;
     if floor > stop {
-        return Separation {
-            sep: floor,
-            axis: v2(0.0, 1.0),
-            witness: None,
-        };
+        return Separation::bound(floor);
     }
-    let mut best = Separation {
-        sep: f64::NEG_INFINITY,
-        axis: v2(0.0, 1.0),
-        witness: None,
-    };
+    let mut best = Separation::bound(f64::NEG_INFINITY);
     let mut run: smallvec::SmallVec<[usize; 16]> = smallvec::SmallVec::new();
     for (pass, (p, q)) in pairs.into_iter().enumerate() {
         let sign = if pass == 0 { 1.0 } else { -1.0 };
@@ -321,11 +317,7 @@ fn offer(
 
 /// [`sat_features`] by walking: one walk around Q serves every edge of P.
 pub(super) fn sat_walk(a: &Shape, b: &Shape, stop: f64) -> Separation {
-    let mut best = Separation {
-        sep: f64::NEG_INFINITY,
-        axis: v2(0.0, 1.0),
-        witness: None,
-    };
+    let mut best = Separation::bound(f64::NEG_INFINITY);
     for (p, q, sign) in [(b, a, 1.0), (a, b, -1.0)] {
         // Edge normals of P turn counter-clockwise with k, so the vertex of Q that minimises
         // n_k . w moves counter-clockwise too: one walk around Q serves every edge.
