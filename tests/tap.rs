@@ -178,8 +178,8 @@ fn expansion_lifts_remove_every_overlap() {
 
 /// Steady phi of 200 disks under the default (height-order) PMDM at delta = 0.04, 0.02 and
 /// 0.01, from the same start, two tap seeds each: it must not depend on delta beyond the
-/// seed-to-seed noise (about 0.003 per run here). Under random picks it rises by about 0.02
-/// over the same range (`figures/converge`), which this bound would catch.
+/// seed-to-seed noise (about 0.003 per run here). Under random picks it rises with the
+/// step: the same test with `--pmdm-order random` spreads 0.010 (0.739, 0.742, 0.749) and fails.
 #[test]
 fn steady_phi_does_not_depend_on_delta() {
     let start = deposit::<Disk>(&ShapeSpec::disk(), (), &small()).unwrap();

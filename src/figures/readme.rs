@@ -37,6 +37,7 @@ pub fn write_readme(
             .filter(|o| o.spec.delta != r.spec.delta)
             .map(|o| format!("{} {}", o.spec.shape, o.spec.delta))
             .collect();
+        other.sort();
         other.dedup();
         if !other.is_empty() {
             let _ = writeln!(s, "Other steps: {}.\n", other.join(", "));

@@ -69,11 +69,11 @@ pub fn rotate_toi(
         if windowed {
             let turn_reach = ((p.c - pivot).norm() + p.r) * max.min(std::f64::consts::PI) + tol;
             p.for_vertices_near(q.c, q.r + turn_reach + CULL_SLACK, |k| verts.push(k));
-        } else {
-            verts.extend(0..p.v.len());
         }
-        for &k in &verts {
-            let w = p.v[k];
+        // Few-sided: every vertex, by index (no list to fill on the hot path).
+        let count = if windowed { verts.len() } else { p.v.len() };
+        for idx in 0..count {
+            let w = p.v[if windowed { verts[idx] } else { idx }];
             let u = w - pivot;
             let lever = u.norm();
             if lever <= tol {
