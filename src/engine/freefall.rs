@@ -64,7 +64,17 @@ impl FreeFalls {
     /// that covers it: the grain falls by `limit`. Returns whether it did.
     pub fn try_fall<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize, limit: f64) -> bool {
         if self.left[i] - limit <= MARGIN {
-            return false;
+            // A certificate used up: the grain fell freely all along it, so it is likely to
+            // be free still; measure its clearance anew where it is now.
+            if self.left[i] <= 0.0 {
+                return false;
+            }
+            let c = bed.fall_clearance(i, HORIZON, MARGIN);
+            if c - limit <= MARGIN {
+                self.left[i] = 0.0;
+                return false;
+            }
+            self.left[i] = c;
         }
         #[cfg(debug_assertions)]
         audit(bed, i, limit, self.left[i]);
