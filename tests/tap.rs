@@ -408,7 +408,8 @@ fn the_fast_engine_reproduces_the_reference_over_a_long_gentle_run() {
 
 /// The free-fall certificates behind random picks and step noise (`engine/freefall.rs`)
 /// against the reference: the same tap statistics, poses bit for bit, supports and
-/// observables, on disks, pentagons, squares and a high-dispersion pentagon bed, at a gentle,
+/// observables, on disks, pentagons, squares (also monodisperse on a flat base, sliding past
+/// each other) and a high-dispersion pentagon bed, at a gentle,
 /// a middle and a strong amplitude, with the wall shake alone and with the all-grain noise,
 /// and with step noise under height order.
 #[test]
@@ -465,6 +466,32 @@ fn free_fall_certificates_reproduce_the_reference() {
         agree(&pentagons, a, random, 0.0, "pentagons");
     }
     agree(&polygon_bed(4, &p), 1.5, random, 0.0, "squares");
+    // Monodisperse squares on a flat base stand face to face with vertical sides, their
+    // corners level: grains slide past each other and corners pass corners (the sliding
+    // certificates, `freefall::Slide`).
+    // (300 grains, tapped once first: a smaller or fresher bed meets too few passings to
+    // tell a certificate that forgets one.)
+    let aligned = DepositParams {
+        grains: 300,
+        width: 12.0,
+        dispersion: 0.0,
+        base_roughness: 0.0,
+        ..p.clone()
+    };
+    let mut squares = polygon_bed(4, &aligned);
+    let once = TapParams {
+        model: random,
+        ..Default::default()
+    };
+    tap(&mut squares, &once, 3, 1).unwrap();
+    agree(&squares, 1.5, random, 0.0, "aligned squares");
+    agree(
+        &squares,
+        1.5,
+        model(PmdmOrder::Height, XNoise::All),
+        0.5,
+        "aligned squares, step noise",
+    );
     let wide = DepositParams {
         dispersion: 0.6,
         ..p.clone()

@@ -77,6 +77,18 @@ impl<G: Grain> Bed<G> {
     /// its gap to the floor (a fall does not change its gaps to the walls). 0 when something
     /// is that close now.
     pub fn fall_clearance(&mut self, i: usize, horizon: f64, margin: f64) -> f64 {
+        self.fall_clearance_except(i, horizon, margin, &[])
+    }
+
+    /// [`Bed::fall_clearance`] leaving out the grains `except` (which the caller bounds
+    /// otherwise).
+    pub fn fall_clearance_except(
+        &mut self,
+        i: usize,
+        horizon: f64,
+        margin: f64,
+        except: &[u32],
+    ) -> f64 {
         let near_gap = self.tol + margin;
         let g = &self.grains[i];
         let (x0, x1) = g.x_extent();
@@ -101,7 +113,7 @@ impl<G: Grain> Bed<G> {
                 (c.y - best - q.y).max(0.0)
             };
             let reach = r + o.radius() + near_gap;
-            if (q.x - c.x).powi(2) + dy * dy > reach * reach {
+            if (q.x - c.x).powi(2) + dy * dy > reach * reach || except.contains(&(j as u32)) {
                 continue;
             }
             best = best.min(self.pair_fall_clearance(i, j, margin));

@@ -420,6 +420,11 @@ impl<G: Grain> Bed<G> {
         out
     }
 
+    /// The contacts the last [`Bed::step`] found (before its move).
+    pub fn last_step_contacts(&self) -> &[(Owner, Contact)] {
+        &self.cache.contacts_buf
+    }
+
     /// The grains among the contacts the last [`Bed::step`] found; with
     /// `supporting`, only those whose contacts give support points ([`crate::support::gives_support`]).
     pub fn last_contact_grains(&self, supporting: bool) -> impl Iterator<Item = u32> + '_ {

@@ -28,8 +28,9 @@
 //! does not change a gap to a wall. Debug builds check every certified fall against a full
 //! step.
 
-use crate::bed::Bed;
+use crate::bed::{Bed, Owner};
 use crate::grain::Grain;
+use smallvec::SmallVec;
 
 /// Farthest clearance measured (diameters): long enough that a certificate serves tens of
 /// visits at delta = 0.01, short enough that the grains near the measured fall are few (its
@@ -40,12 +41,19 @@ pub const HORIZON: f64 = 0.25;
 /// rounding of times of impact and of repeated translations (1e-13 at 100 diameters).
 pub const MARGIN: f64 = 1e-9;
 
+/// Width (diameters) within which a polygon's vertices count as lying on its extreme
+/// vertical side ([`Grain::side_profile`]): far above the rounding of vertex coordinates
+/// (1e-14 at 100 diameters), far below the contact tolerance.
+pub const SIDE_WIDTH: f64 = 1e-11;
+
 /// The certificates of one deposition.
 pub struct FreeFalls {
     /// Whether certificates are made (off: every visit is a full step).
     pub enabled: bool,
     /// Per grain, the clearance left (diameters; 0: no certificate).
     left: Vec<f64>,
+    /// Per certified grain, the grains it slides past ([`sliding`]).
+    slides: Vec<SmallVec<[Slide; 2]>>,
     /// Scratch: grains near a mover.
     near: Vec<usize>,
 }
@@ -56,6 +64,7 @@ impl FreeFalls {
         FreeFalls {
             enabled: true,
             left: vec![0.0; n],
+            slides: vec![SmallVec::new(); n],
             near: Vec::new(),
         }
     }
@@ -64,9 +73,10 @@ impl FreeFalls {
     /// that covers it: the grain falls by `limit`. Returns whether it did.
     pub fn try_fall<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize, limit: f64) -> bool {
         if self.left[i] - limit <= MARGIN {
-            // A certificate used up: the grain fell freely all along it, so it is likely to
-            // be free still; measure its clearance anew where it is now.
-            if self.left[i] <= 0.0 {
+            // A certificate used up: a grain that fell freely all along it is likely to be
+            // free still; its clearance is measured anew where it is now.
+            if self.left[i] <= 0.0 || !self.slides[i].is_empty() {
+                self.drop(i);
                 return false;
             }
             let c = bed.fall_clearance(i, HORIZON, MARGIN);
@@ -76,6 +86,15 @@ impl FreeFalls {
             }
             self.left[i] = c;
         }
+        let yi = bed.grain(i).pose().y;
+        let margin = slide_margin(bed.tol());
+        if self.slides[i]
+            .iter()
+            .any(|sl| !sl.holds(yi - bed.grain(sl.j as usize).pose().y, limit, margin))
+        {
+            self.drop(i);
+            return false;
+        }
         #[cfg(debug_assertions)]
         audit(bed, i, limit, self.left[i]);
         self.left[i] -= limit;
@@ -83,27 +102,40 @@ impl FreeFalls {
         true
     }
 
+    /// Grain `i` loses its certificate.
+    fn drop(&mut self, i: usize) {
+        self.left[i] = 0.0;
+        self.slides[i].clear();
+    }
+
     /// After a full step of grain `i` limited to `limit` that moved it (`fell`: it fell by
-    /// `limit` exactly, and `free`: it had no contact before): brings the certificates near
-    /// its new place up to date, and certifies it when it fell freely.
+    /// `limit` exactly; `vertical`: it fell, by any length): brings the certificates near
+    /// its new place up to date, and certifies it when it fell by its limit with no contact
+    /// but with the walls and grains it slides past ([`FreeFalls::sliding`]).
     pub fn after_move<G: Grain>(
         &mut self,
         bed: &mut Bed<G>,
         i: usize,
         limit: f64,
         fell: bool,
-        free: bool,
+        vertical: bool,
     ) {
         if !self.enabled {
             return;
         }
-        self.left[i] = 0.0;
-        self.update_near(bed, i);
-        if fell && free {
-            let c = bed.fall_clearance(i, HORIZON, MARGIN);
-            if c - limit > MARGIN {
-                self.left[i] = c;
-            }
+        self.drop(i);
+        self.update_near(bed, i, vertical);
+        if !fell {
+            return;
+        }
+        let Some(slides) = sliding(bed, i) else {
+            return;
+        };
+        let except: SmallVec<[u32; 2]> = slides.iter().map(|sl| sl.j).collect();
+        let c = bed.fall_clearance_except(i, HORIZON, MARGIN, &except);
+        if c - limit > MARGIN {
+            self.left[i] = c;
+            self.slides[i] = slides;
         }
     }
 
@@ -112,7 +144,7 @@ impl FreeFalls {
     /// come within the tolerance and [`MARGIN`] of grain `i`'s circumcircle, keeps as clearance the
     /// least of what it had and its tangent-line clearance to grain `i` now
     /// ([`Bed::pair_fall_clearance`]).
-    fn update_near<G: Grain>(&mut self, bed: &Bed<G>, i: usize) {
+    fn update_near<G: Grain>(&mut self, bed: &Bed<G>, i: usize, vertical: bool) {
         let e = bed.tol() + MARGIN;
         let g = bed.grain(i);
         let (c, rg) = (g.pose().centre(), g.radius());
@@ -138,11 +170,100 @@ impl FreeFalls {
                 (q.y - left - c.y).max(0.0)
             };
             let reach = rg + o.radius() + e;
-            if (c.x - q.x).powi(2) + dy * dy <= reach * reach {
-                self.left[j] = left.min(bed.pair_fall_clearance(j, i, MARGIN));
+            if (c.x - q.x).powi(2) + dy * dy > reach * reach {
+                continue;
             }
+            // A grain slid past that fell is still beside it across the same vertical line,
+            // checked at each visit; one that rolled is not.
+            if self.slides[j].iter().any(|sl| sl.j as usize == i) {
+                if !vertical {
+                    self.left[j] = 0.0;
+                    self.slides[j].clear();
+                }
+                continue;
+            }
+            self.left[j] = left.min(bed.pair_fall_clearance(j, i, MARGIN));
         }
     }
+}
+
+/// A grain that a certified grain `i` slides past: grain `j`, beside it across a vertical
+/// line, their facing sides straight up ([`Grain::side_profile`]: a vertex, or a vertical
+/// edge, from `lo` to `hi`). With `r = y_i - y_j` (the centres' heights), i's side spans
+/// `[lo_i, hi_i] = r + [a_lo, a_hi]` and j's `[b_lo, b_hi]` about `y_j`; the offsets are
+/// fixed while both only translate vertically.
+///
+/// A vertical move of either keeps the line between them: their closest points face each
+/// other across it, a contact between them (if any) has a horizontal normal and constrains no
+/// fall, and a vertex of one comes within the tolerance of an edge line of the other that it
+/// moves towards only where two corners of the sides pass each other (a meeting at a
+/// distance of rounding: a polygon's time of impact counts it). So a step of `i` falls by its
+/// limit as far as `j` is concerned when, at the step:
+/// - j's side reaches above i's lowest point by more than `4 tol + MARGIN` (below it, `i`
+///   would rest on j's corner): `b_hi - a_lo - r > margin`;
+/// - the fall does not bring i's lower corner to j's (`lo_i - lo_j = r + a_lo - b_lo` not in
+///   `(0, limit + MARGIN]`), nor i's upper corner to j's (`r + a_hi - b_hi` likewise). The
+///   other passings do not close a gap: i's upper corner passing below j's lower one, or a
+///   corner passing the other side's vertical edge.
+#[derive(Clone, Copy, Debug)]
+struct Slide {
+    j: u32,
+    /// `a_lo - b_lo`.
+    lows: f64,
+    /// `a_hi - b_hi`.
+    highs: f64,
+    /// `b_hi - a_lo`.
+    reach: f64,
+}
+
+impl Slide {
+    /// Whether a step of the grain by `limit`, `r = y_i - y_j` now, falls as far as `j` is
+    /// concerned.
+    fn holds(&self, r: f64, limit: f64, margin: f64) -> bool {
+        let passes = |e: f64| e > 0.0 && e <= limit + MARGIN;
+        self.reach - r > margin && !passes(r + self.lows) && !passes(r + self.highs)
+    }
+}
+
+/// How far (diameters) a side slid past must reach above the grain's lowest point on it.
+fn slide_margin(tol: f64) -> f64 {
+    4.0 * tol + MARGIN
+}
+
+/// The grains that grain `i`, which a full step just moved straight down, slides past
+/// ([`Slide`]); `None` when a contact of that step (taken before its move) is one it does
+/// not slide past. Empty: it had no contact but with the walls. A pair slides when their
+/// extents in x are apart (beyond [`SIDE_WIDTH`] of rounding), which a vertical line then
+/// separates.
+fn sliding<G: Grain>(bed: &Bed<G>, i: usize) -> Option<SmallVec<[Slide; 2]>> {
+    let margin = slide_margin(bed.tol());
+    let gi = bed.grain(i);
+    let yi = gi.pose().y;
+    let mut out = SmallVec::new();
+    for (owner, _) in bed.last_step_contacts() {
+        let j = match owner {
+            Owner::Left | Owner::Right => continue,
+            Owner::Grain(j) => *j,
+            Owner::Floor => return None,
+        };
+        let gj = bed.grain(j);
+        let yj = gj.pose().y;
+        // The side of i that faces j, and j's facing side.
+        let right = gj.pose().x > gi.pose().x;
+        let (xi, ilo, ihi) = gi.side_profile(right, SIDE_WIDTH)?;
+        let (xj, jlo, jhi) = gj.side_profile(!right, SIDE_WIDTH)?;
+        let apart = if right { xj - xi } else { xi - xj };
+        if apart < -SIDE_WIDTH || jhi - ilo <= margin {
+            return None;
+        }
+        out.push(Slide {
+            j: j as u32,
+            lows: (ilo - yi) - (jlo - yj),
+            highs: (ihi - yi) - (jhi - yj),
+            reach: (jhi - yj) - (ilo - yi),
+        });
+    }
+    Some(out)
 }
 
 /// Debug builds: the certified fall of grain `i` by `limit` is what a full step gives.
@@ -160,8 +281,9 @@ fn audit<G: Grain>(bed: &mut Bed<G>, i: usize, limit: f64, left: f64) {
     let after = bed.grain(i).pose();
     bed.set_pose(i, pose);
     bed.set_supports(i, Vec::new());
+    let _ = free;
     assert!(
-        step == crate::bed::Step::Fell(limit) && free,
+        step == crate::bed::Step::Fell(limit),
         "grain {i} certified for {left} but its step is {step:?} (free: {free}) at {pose:?}, contacts {cts:?}"
     );
     assert_eq!(after, pose.translated(crate::geom::v2(0.0, -limit)));

@@ -555,11 +555,16 @@ impl RestCache {
     /// One elementary move of grain `i` of at most `limit`, remembered if it rests.
     fn step<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize, limit: f64) -> Result<Step> {
         let before = bed.clock();
-        let (step, free) = bed.step_free(i, Some(limit))?;
+        let step = bed.step(i, Some(limit))?;
         if step.moved() {
             self.rested_at[i] = None;
-            self.falls
-                .after_move(bed, i, limit, step == Step::Fell(limit), free);
+            self.falls.after_move(
+                bed,
+                i,
+                limit,
+                step == Step::Fell(limit),
+                matches!(step, Step::Fell(_)),
+            );
         } else {
             self.rested_at[i] = Some(before);
             bed.near_poses(i, &mut self.near[i]);

@@ -57,6 +57,15 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     fn area_in_rect(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> f64;
     /// Highest y of the grain over the vertical slab `x0 <= x <= x1`, if it reaches the slab.
     fn top_in_slab(&self, x0: f64, x1: f64) -> Option<f64>;
+    /// The grain's side facing right (`right`) or left: its extreme x that way and the lowest
+    /// and highest y of its boundary points within `width` (diameters) of that x, when the
+    /// boundary there is straight up to `width` (a vertex or a vertical edge); `None` for a
+    /// curved side (the default), whose touching stretch has no height. Used by the sliding
+    /// certificates of the plain sweep (`engine/freefall.rs`).
+    fn side_profile(&self, right: bool, width: f64) -> Option<(f64, f64, f64)> {
+        let _ = (right, width);
+        None
+    }
 
     /// Signed gap to `other` (exact).
     fn gap(&self, other: &Self) -> f64;

@@ -174,6 +174,22 @@ impl Grain for Polygon {
             })
     }
 
+    fn side_profile(&self, right: bool, width: f64) -> Option<(f64, f64, f64)> {
+        let s = if right { 1.0 } else { -1.0 };
+        let far = self
+            .verts
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, v| m.max(s * v.x));
+        let (lo, hi) = self
+            .verts
+            .iter()
+            .filter(|v| s * v.x >= far - width)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v.y), hi.max(v.y))
+            });
+        Some((s * far, lo, hi))
+    }
+
     fn area_in_band(&self, y0: f64, y1: f64) -> f64 {
         polygon_area_in_band(&self.verts, y0, y1)
     }
