@@ -10,7 +10,7 @@ use super::{Boundary, Contact, Grain};
 use crate::geom::{Pose, Sense, Vec2, polygon_area_in_band, v2, wrap_angle};
 use crate::kernels::polygon as k;
 use smallvec::{SmallVec, smallvec};
-use std::f64::consts::TAU;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::sync::Arc;
 
 /// Separation (diameters) up to which a contact test finds the largest separation of
@@ -81,6 +81,33 @@ pub struct Polygon {
 }
 
 impl Polygon {
+    /// Least and greatest `coord` of the vertices, `coord` growing along the polar angle
+    /// `phi`: many-sided, from the vertices nearest `phi` and `phi + pi` alone (a regular
+    /// polygon's farthest vertex along a direction is the one nearest its angle; the next
+    /// lies farther back by about `r (2 pi / n)^2 / 2`, far beyond rounding), the same values.
+    fn extent(&self, coord: impl Fn(&Vec2) -> f64, phi: f64) -> (f64, f64) {
+        let all = || {
+            self.verts
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(coord(v)), hi.max(coord(v)))
+                })
+        };
+        if (self.kind.n as usize) < k::WINDOW_MIN_SIDES {
+            return all();
+        }
+        let sh = self.shape();
+        let over = |a: f64, f: fn(f64, f64) -> f64, init: f64| {
+            sh.indices_near_angle(a, 2, false)
+                .into_iter()
+                .fold(init, |m, k| f(m, coord(&self.verts[k])))
+        };
+        (
+            over(phi + PI, f64::min, f64::INFINITY),
+            over(phi, f64::max, f64::NEG_INFINITY),
+        )
+    }
+
     /// The view the kernels work on.
     #[inline]
     pub fn shape(&self) -> k::Shape<'_> {
@@ -159,19 +186,11 @@ impl Grain for Polygon {
     }
 
     fn y_extent(&self) -> (f64, f64) {
-        self.verts
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                (lo.min(v.y), hi.max(v.y))
-            })
+        self.extent(|v| v.y, FRAC_PI_2)
     }
 
     fn x_extent(&self) -> (f64, f64) {
-        self.verts
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                (lo.min(v.x), hi.max(v.x))
-            })
+        self.extent(|v| v.x, 0.0)
     }
 
     fn side_profile(&self, right: bool, width: f64) -> Option<(f64, f64, f64)> {
@@ -319,5 +338,49 @@ impl Grain for Polygon {
             None => [v2(1.0, 0.0), v2(-1.0, 0.0)],
         };
         k::release_angle_capped(&self.shape(), pivot, sense, b_dirs, m, tol, cap)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// The windowed extents and tangent directions of many-sided polygons are the whole
+    /// scans' answers, at any pose, up to 4096 sides (and for points on the boundary, at
+    /// vertices and inside edges, as the rolls ask).
+    #[test]
+    fn windowed_extents_and_tangents_equal_the_scans() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for n in [17u32, 33, 100, 256, 1000, 4096] {
+            let kind = PolygonKind::new(n).unwrap();
+            for _ in 0..200 {
+                let pose = Pose::new(
+                    rng.random_range(0.0..50.0),
+                    rng.random_range(0.0..50.0),
+                    rng.random_range(-7.0..7.0),
+                );
+                let g = Polygon::make(&kind, rng.random_range(0.3..0.7), pose);
+                let fold = |f: fn(&Vec2) -> f64| {
+                    g.verts
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                            (lo.min(f(v)), hi.max(f(v)))
+                        })
+                };
+                assert_eq!(g.x_extent(), fold(|v| v.x), "n {n} x");
+                assert_eq!(g.y_extent(), fold(|v| v.y), "n {n} y");
+                // A vertex, a point along an edge, and a point near the boundary.
+                let k = rng.random_range(0..n as usize);
+                let (a, b) = (g.verts[k], g.verts[(k + 1) % n as usize]);
+                let u: f64 = rng.random_range(0.0..1.0);
+                let near = a + (b - a) * u + (a - g.pose.centre()) * rng.random_range(-1e-3..1e-3);
+                for p in [a, a + (b - a) * u, near] {
+                    let got = k::tangent_dirs(&g.shape(), p, 1e-9);
+                    let want = k::tangent_dirs_scanned(&g.shape(), p, 1e-9);
+                    assert_eq!(got, want, "n {n} tangents at {p:?}");
+                }
+            }
+        }
     }
 }

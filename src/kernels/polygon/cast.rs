@@ -102,36 +102,40 @@ fn cast_windowed(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<f6
         };
         Some(((m - out_half).max(0.0), t_end))
     };
-    // The vertex whose ray enters the circumcircle first goes first: its meeting, if any,
-    // bounds the others', most of which then enter too late to need their edges.
-    let np = p.v.len();
-    let first = (0..np)
-        .filter_map(|k| stretch(p.v[k]).map(|(t_in, _)| (t_in, k)))
-        .min_by(|a, b| a.0.total_cmp(&b.0))
-        .map_or(0, |(_, k)| k);
     let mut best = max;
     let mut hit = false;
-    for idx in 0..np {
-        let w = p.v[(first + idx) % np];
+    let visit = |k: usize, best: &mut f64, hit: &mut bool| {
+        let w = p.v[k];
         let Some((t_in, t_end)) = stretch(w) else {
-            continue;
+            return;
         };
-        let t_end = t_end.min(best);
+        let t_end = t_end.min(*best);
         if t_end < t_in {
-            continue;
+            return;
         }
         let mid = w + d * (0.5 * (t_in + t_end));
         q.for_edges_near(mid, 0.5 * (t_end - t_in) + tol, |k| {
             let (e0, e1, n) = q.edge(k);
             let rate = n.dot(&d);
             if rate < 0.0
-                && let Some(t) = crossing(w, d, rate, e0, e1, n, tol, best)
+                && let Some(t) = crossing(w, d, rate, e0, e1, n, tol, *best)
             {
-                best = t;
-                hit = true;
+                *best = t;
+                *hit = true;
             }
         });
-    }
+    };
+    // The vertex nearest Q goes first: its meeting, if any, bounds the others', and only
+    // the vertices within Q's circumradius, the tolerance and that bound of Q's centre can
+    // meet it sooner (a vertex moves at most its travel). The least meeting does not depend
+    // on the order.
+    let first = p.nearest_vertex(q.c);
+    visit(first, &mut best, &mut hit);
+    p.for_vertices_near(q.c, q.r + tol + CULL_SLACK + best, |k| {
+        if k != first {
+            visit(k, &mut best, &mut hit);
+        }
+    });
     hit.then_some(best)
 }
 

@@ -13,32 +13,53 @@ pub fn tangent_dirs(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
     by_sides!(s.n(), tangent_dirs_of(s, p, tol))
 }
 
+/// [`tangent_dirs`] by the scan of every vertex and edge (what the windows must give).
+#[cfg(test)]
+pub fn tangent_dirs_scanned(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
+    tangent_dirs_in::<0>(s, p, tol, false)
+}
+
 /// [`tangent_dirs`] for a polygon of `N` sides (see [`Shape::sides`]).
 #[inline(always)]
 pub(super) fn tangent_dirs_of<const N: usize>(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
+    tangent_dirs_in::<N>(s, p, tol, true)
+}
+
+/// [`tangent_dirs_of`], with the windows of many-sided polygons or (`windowed` false) not.
+#[inline(always)]
+fn tangent_dirs_in<const N: usize>(s: &Shape, p: Vec2, tol: f64, windowed: bool) -> [Vec2; 2] {
     let n = s.sides::<N>();
     let v = &s.v[..n];
+    // Many-sided, and the point outside half the inradius: only the vertices and edges
+    // nearest its polar angle can be nearest it (in index order, as the whole scan).
+    let rel = p - s.c;
+    let near = (windowed && N == 0 && n >= WINDOW_MIN_SIDES && rel.norm() > 0.5 * s.a)
+        .then(|| rel.y.atan2(rel.x));
+    let all = || 0..n;
+    let nearest = |ks: &mut dyn Iterator<Item = usize>, d2: &dyn Fn(usize) -> f64| {
+        ks.map(|k| (k, d2(k)))
+            .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
+            .0
+    };
+    let pick = |edge: bool, d2: &dyn Fn(usize) -> f64| -> usize {
+        match near {
+            Some(phi) => nearest(&mut s.indices_near_angle(phi, 3, edge).into_iter(), d2),
+            None => nearest(&mut all(), d2),
+        }
+    };
     // Nearest vertex by squared distance (the same vertex whenever it lies within `tol`:
     // no two do), then its distance.
-    let kv = v
-        .iter()
-        .enumerate()
-        .map(|(k, &w)| (k, (w - p).norm_squared()))
-        .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
-        .0;
+    let kv = pick(false, &|k| (v[k] - p).norm_squared());
     if (v[kv] - p).norm() <= tol {
         let prev = v[(kv + n - 1) % n];
         let next = v[(kv + 1) % n];
         let w = v[kv];
         return [(prev - w).normalize(), (next - w).normalize()];
     }
-    let ke = (0..n)
-        .map(|k| {
-            let (a, b, _) = s.edge_of::<N>(k);
-            (k, (p - closest_on_segment(p, a, b)).norm_squared())
-        })
-        .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
-        .0;
+    let ke = pick(true, &|k| {
+        let (a, b, _) = s.edge_of::<N>(k);
+        (p - closest_on_segment(p, a, b)).norm_squared()
+    });
     let (a, b, _) = s.edge_of::<N>(ke);
     let e = (b - a).normalize();
     [e, -e]

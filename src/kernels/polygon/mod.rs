@@ -28,6 +28,8 @@ mod rotate;
 mod sat;
 
 pub use cast::{cast, cast_boundary};
+#[cfg(test)]
+pub use contact::tangent_dirs_scanned;
 pub use contact::{
     contact, contact_boundary, contact_bounded, contact_supports, tangent_dirs, touches,
 };
@@ -35,6 +37,7 @@ pub use rotate::{release_angle, release_angle_capped, rotate_toi, rotate_toi_bou
 pub use sat::{gap, gap_below, gap_dir, sat};
 
 use crate::geom::{Vec2, point_segment_distance};
+use smallvec::SmallVec;
 use std::f64::consts::TAU;
 
 /// Relative tolerance on a segment's parameter when deciding that a crossing lies on it
@@ -159,7 +162,7 @@ impl Shape<'_> {
 /// Sides from which the times of impact visit only the edges of the other polygon near a
 /// point (its angular window, [`Shape::for_edges_near`]) instead of every edge: every
 /// polygon the kernels meet is regular. Below it every edge is visited, as always.
-pub(super) const WINDOW_MIN_SIDES: usize = 17;
+pub const WINDOW_MIN_SIDES: usize = 17;
 
 /// Slack (diameters, radians) of the edge window, far above rounding.
 const WINDOW_SLACK: f64 = 1e-9;
@@ -206,6 +209,41 @@ impl Shape<'_> {
     /// `r` the circumradius on which every vertex lies), one more on each side for rounding;
     /// every vertex otherwise, from the nearest on. `None` of them when no vertex can be
     /// that near. The order of the calls is no contract beyond the first.
+    /// Indices, ascending, of the `2 spread + 1` vertices (`edge`: edges, by the polar angle
+    /// of their middles) whose polar angles lie nearest `phi`: on a regular polygon the
+    /// vertex nearest a point, and the farthest along a direction, are the one nearest its
+    /// polar angle, and an edge nearest a point outside the incircle is that near too.
+    pub fn indices_near_angle(&self, phi: f64, spread: usize, edge: bool) -> SmallVec<[usize; 8]> {
+        let n = self.n() as i64;
+        let step = TAU / n as f64;
+        let half = if edge { 0.5 } else { 0.0 };
+        let k0 = ((phi - self.theta) / step - half).round() as i64;
+        let s = spread as i64;
+        let mut out: SmallVec<[usize; 8]> = (k0 - s..=k0 + s)
+            .map(|k| k.rem_euclid(n) as usize)
+            .collect();
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// The vertex nearest `p` (the first of [`Shape::for_vertices_near`]'s).
+    pub(super) fn nearest_vertex(&self, p: Vec2) -> usize {
+        let n = self.n();
+        let rel = p - self.c;
+        if n < WINDOW_MIN_SIDES || rel.norm() <= WINDOW_SLACK {
+            return (0..n)
+                .min_by(|&x, &y| {
+                    (self.v[x] - p)
+                        .norm_squared()
+                        .total_cmp(&(self.v[y] - p).norm_squared())
+                })
+                .unwrap_or(0);
+        }
+        let mid = (rel.y.atan2(rel.x) - self.theta) / (TAU / n as f64);
+        (mid.round() as i64).rem_euclid(n as i64) as usize
+    }
+
     #[inline]
     pub(super) fn for_vertices_near(&self, p: Vec2, reach: f64, mut f: impl FnMut(usize)) {
         let n = self.n();

@@ -35,7 +35,36 @@ pub(super) fn turning_point_root(
 
 /// Angle A can turn about `pivot` in `sense`, at most `max`, before touching B. Vertices at
 /// the pivot are skipped (they do not move), and so are crossings happening now.
+///
+/// Many-sided, the turn is first tried up to [`TRIAL_TURNS`] of A's vertex spacing: a turn
+/// about a point of its boundary meets a neighbour that near within about one spacing, and
+/// the windows of the shorter turn hold far fewer vertices. The first meeting within the
+/// trial is the first within `max` (every test keeps exactly the meetings within its cap);
+/// without one the whole turn is scanned.
 pub fn rotate_toi(
+    a: &Shape,
+    pivot: Vec2,
+    sense: Sense,
+    b: &Shape,
+    max: f64,
+    tol: f64,
+) -> Option<f64> {
+    if a.n().max(b.n()) >= WINDOW_MIN_SIDES {
+        let trial = TRIAL_TURNS * TAU / a.n() as f64;
+        if trial < max
+            && let Some(t) = rotate_toi_within(a, pivot, sense, b, trial, tol)
+        {
+            return Some(t);
+        }
+    }
+    rotate_toi_within(a, pivot, sense, b, max, tol)
+}
+
+/// Vertex spacings of the trial turn of [`rotate_toi`].
+const TRIAL_TURNS: f64 = 2.0;
+
+/// [`rotate_toi`] in one scan up to `max`.
+fn rotate_toi_within(
     a: &Shape,
     pivot: Vec2,
     sense: Sense,
@@ -87,6 +116,11 @@ pub fn rotate_toi(
             if (w - q.c).norm() - q.r > lever * max.min(std::f64::consts::PI) + tol {
                 continue;
             }
+            // Many-sided: an arc that stays out of Q's circumcircle over the best turn so far
+            // cannot meet Q ([`arc_stays_out`]), told without the arc's trigonometry.
+            if windowed && arc_stays_out(u, pivot - q.c, sp, best, q.r + tol + CULL_SLACK) {
+                continue;
+            }
             // A point turning by at most `max` travels at most `lever max` (arc >= chord):
             // only edges with a point that near can be met; many-sided, by the best so far.
             let turn = if windowed { best } else { max };
@@ -123,6 +157,37 @@ pub fn rotate_toi(
         }
     }
     hit.then_some(best)
+}
+
+/// Slack (diameters) of the trigonometry-free bound [`arc_stays_out`]: a point it keeps out stays out by this much more than the culls' own slack, so that no
+/// root the exact tests would find within the turn (whose rounding near a tangency reaches
+/// 1e-8 radians) is left out.
+const BOUND_SLACK: f64 = 1e-7;
+
+/// Lower bound over `t` in `[0, turn]` (`turn <= pi`) of `f0 + a (cos t - 1) + b sin t`:
+/// `a (cos t - 1) >= -a t^2 / 2` for `a >= 0` (else `>= 0`), `b sin t >= b t` for `b < 0`
+/// (else `>= 0`).
+#[inline]
+fn trig_lower_bound(f0: f64, a: f64, b: f64, turn: f64) -> f64 {
+    f0 - a.max(0.0) * 0.5 * turn * turn + b.min(0.0) * turn
+}
+
+/// True when the point `pivot + u`, turning about the pivot with sign `s` by at most `turn`
+/// radians, stays farther than `radius` plus [`BOUND_SLACK`] from the centre at
+/// `pivot - v`: its squared distance `|v + R(s t) u|^2 = |v + u|^2 + 2 v.u (cos t - 1) +
+/// 2 s (u x v) sin t` stays above that radius squared ([`trig_lower_bound`]).
+#[inline]
+fn arc_stays_out(u: Vec2, v: Vec2, s: f64, turn: f64, radius: f64) -> bool {
+    if turn > std::f64::consts::PI {
+        return false;
+    }
+    let out = radius + BOUND_SLACK;
+    trig_lower_bound(
+        (v + u).norm_squared(),
+        2.0 * v.dot(&u),
+        2.0 * s * cross(u, v),
+        turn,
+    ) > out * out
 }
 
 /// Where on its arc a point `w` turning about `pivot` with sign `s`, by at most `max`, can
