@@ -590,6 +590,15 @@ fn every_catalogue_shape_rests_before_and_after_taps() {
     }
 }
 
+/// The same for many-sided polygons, up to the most sides allowed (their kernels visit
+/// only the vertices and edges near a meeting).
+#[test]
+fn many_sided_polygons_rest_before_and_after_taps() {
+    for n in [64, 256, archtap::shape::MAX_SIDES] {
+        catalogue_shape_rests(&format!("polygon:{n}"), 150, 8.0, 3);
+    }
+}
+
 /// Issue 23's check at full size: 1000 grains of every catalogue shape, 100 taps.
 #[test]
 #[ignore = "opt-in: about two minutes in release"]

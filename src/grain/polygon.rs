@@ -99,7 +99,6 @@ impl Polygon {
         let sh = self.shape();
         let over = |a: f64, f: fn(f64, f64) -> f64, init: f64| {
             sh.indices_near_angle(a, 2, false)
-                .into_iter()
                 .fold(init, |m, k| f(m, coord(&self.verts[k])))
         };
         (

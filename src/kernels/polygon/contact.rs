@@ -36,14 +36,22 @@ fn tangent_dirs_in<const N: usize>(s: &Shape, p: Vec2, tol: f64, windowed: bool)
     let near = (windowed && N == 0 && n >= WINDOW_MIN_SIDES && rel.norm() > 0.5 * s.a)
         .then(|| rel.y.atan2(rel.x));
     let all = || 0..n;
+    // The least distance, the lowest index among equals (the whole scan's first minimum).
     let nearest = |ks: &mut dyn Iterator<Item = usize>, d2: &dyn Fn(usize) -> f64| {
         ks.map(|k| (k, d2(k)))
-            .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
+            .fold((usize::MAX, f64::INFINITY), |b, x| {
+                if x.1 < b.1 || x.1 == b.1 && x.0 < b.0 {
+                    x
+                } else {
+                    b
+                }
+            })
             .0
+            .min(n - 1)
     };
     let pick = |edge: bool, d2: &dyn Fn(usize) -> f64| -> usize {
         match near {
-            Some(phi) => nearest(&mut s.indices_near_angle(phi, 3, edge).into_iter(), d2),
+            Some(phi) => nearest(&mut s.indices_near_angle(phi, 3, edge), d2),
             None => nearest(&mut all(), d2),
         }
     };

@@ -37,7 +37,6 @@ pub use rotate::{release_angle, release_angle_capped, rotate_toi, rotate_toi_bou
 pub use sat::{gap, gap_below, gap_dir, sat};
 
 use crate::geom::{Vec2, point_segment_distance};
-use smallvec::SmallVec;
 use std::f64::consts::TAU;
 
 /// Relative tolerance on a segment's parameter when deciding that a crossing lies on it
@@ -209,22 +208,23 @@ impl Shape<'_> {
     /// `r` the circumradius on which every vertex lies), one more on each side for rounding;
     /// every vertex otherwise, from the nearest on. `None` of them when no vertex can be
     /// that near. The order of the calls is no contract beyond the first.
-    /// Indices, ascending, of the `2 spread + 1` vertices (`edge`: edges, by the polar angle
-    /// of their middles) whose polar angles lie nearest `phi`: on a regular polygon the
+    /// The `2 spread + 1` vertices (`edge`: edges, by the polar angle of their middles) whose
+    /// polar angles lie nearest `phi`, from the farthest back on: on a regular polygon the
     /// vertex nearest a point, and the farthest along a direction, are the one nearest its
     /// polar angle, and an edge nearest a point outside the incircle is that near too.
-    pub fn indices_near_angle(&self, phi: f64, spread: usize, edge: bool) -> SmallVec<[usize; 8]> {
+    #[inline]
+    pub fn indices_near_angle(
+        &self,
+        phi: f64,
+        spread: usize,
+        edge: bool,
+    ) -> impl Iterator<Item = usize> {
         let n = self.n() as i64;
         let step = TAU / n as f64;
         let half = if edge { 0.5 } else { 0.0 };
         let k0 = ((phi - self.theta) / step - half).round() as i64;
-        let s = spread as i64;
-        let mut out: SmallVec<[usize; 8]> = (k0 - s..=k0 + s)
-            .map(|k| k.rem_euclid(n) as usize)
-            .collect();
-        out.sort_unstable();
-        out.dedup();
-        out
+        let s = spread.min((n as usize - 1) / 2) as i64;
+        (k0 - s..=k0 + s).map(move |k| k.rem_euclid(n) as usize)
     }
 
     /// The vertex nearest `p` (the first of [`Shape::for_vertices_near`]'s).
