@@ -1,6 +1,6 @@
 //! Kernels and whole deposits. `cargo bench --bench kernels`.
 
-use archtap::engine::{DepositParams, deposit};
+use archtap::engine::{DepositParams, TapParams, deposit, tap};
 use archtap::geom::{Pose, Sense, v2};
 use archtap::grain::{Disk, Grain, Polygon, PolygonKind};
 use archtap::shape::ShapeSpec;
@@ -45,14 +45,14 @@ fn kernels(c: &mut Criterion) {
 }
 
 /// The pair kernels against the number of sides n (a pair apart, as in `kernels`, and for
-/// the contact a pair slid into touch): their cost grows with n, which is what bounds
-/// `shape::MAX_SIDES`. `cargo bench --bench kernels -- sides`.
+/// the contact a pair slid into touch), up to 4096 sides (the kernels take any n;
+/// `shape::MAX_SIDES` bounds what the CLI accepts). `cargo bench --bench kernels -- sides`.
 fn sides(c: &mut Criterion) {
     let mut g = c.benchmark_group("sides");
     g.sample_size(10);
     g.warm_up_time(std::time::Duration::from_millis(200));
     g.measurement_time(std::time::Duration::from_secs(1));
-    for n in [3u32, 5, 8, 16, 32, 64, 128, 256] {
+    for n in [3u32, 5, 8, 16, 32, 64, 128, 256, 1024, 4096] {
         let k = PolygonKind::new(n).unwrap();
         let a = Polygon::make(&k, 0.5, Pose::new(0.31, 0.83, 0.4));
         let b = Polygon::make(&k, 0.48, Pose::new(0.0, 0.0, 1.1));
@@ -102,6 +102,36 @@ fn sides(c: &mut Criterion) {
     g.finish();
 }
 
+/// One tap of a 400-grain bed (width 15, A = 1.5, delta = 0.01, the default tap model) of
+/// n-gons against n, from a deposit tapped twice: `cargo bench --bench kernels -- "sides tap"`.
+fn side_taps(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sides tap");
+    g.sample_size(10);
+    g.warm_up_time(std::time::Duration::from_millis(500));
+    g.measurement_time(std::time::Duration::from_secs(2));
+    let p = DepositParams {
+        grains: 400,
+        width: 15.0,
+        ..Default::default()
+    };
+    let t = TapParams::default();
+    for n in [5u32, 64, 256, 1024] {
+        let spec = ShapeSpec::polygon(n).unwrap();
+        let mut bed = deposit::<Polygon>(&spec, PolygonKind::new(n).unwrap(), &p).unwrap();
+        for k in 1..=2 {
+            tap(&mut bed, &t, 1, k).unwrap();
+        }
+        g.bench_function(format!("n={n} 400 grains"), |bn| {
+            bn.iter_batched(
+                || bed.clone(),
+                |mut b| tap(&mut b, &t, 1, 3).unwrap(),
+                criterion::BatchSize::LargeInput,
+            )
+        });
+    }
+    g.finish();
+}
+
 fn deposits(c: &mut Criterion) {
     let mut g = c.benchmark_group("deposit 1000");
     g.sample_size(20);
@@ -117,5 +147,5 @@ fn deposits(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, kernels, sides, deposits);
+criterion_group!(benches, kernels, sides, side_taps, deposits);
 criterion_main!(benches);

@@ -39,10 +39,23 @@ pub fn stream(seed: u64, s: Stream, index: u64) -> Rng {
 /// A uniform number in [0, 1) keyed by `(seed, stream, a, b, c)` (SplitMix64 over the key):
 /// draws that do not depend on which other draws were made, for per-grain noise in sweeps.
 pub fn keyed_uniform(seed: u64, s: Stream, a: u64, b: u64, c: u64) -> f64 {
+    keyed_uniform_after(keyed_prefix(seed, s, a, b), c)
+}
+
+/// The part of [`keyed_uniform`]'s key hash that `(seed, stream, a, b)` decide, shared by
+/// the draws that differ only in `c` (the picks of one sweep).
+pub fn keyed_prefix(seed: u64, s: Stream, a: u64, b: u64) -> u64 {
     let mut x = seed;
-    for k in [s as u64, a, b, c] {
+    for k in [s as u64, a, b] {
         x = splitmix(x ^ splitmix(k));
     }
+    x
+}
+
+/// [`keyed_uniform`] from its [`keyed_prefix`]: the same number.
+#[inline]
+pub fn keyed_uniform_after(prefix: u64, c: u64) -> f64 {
+    let x = splitmix(prefix ^ splitmix(c));
     (x >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
@@ -51,4 +64,35 @@ fn splitmix(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The keyed draws from a shared prefix are the draws of the key hashed whole, as
+    /// first defined (the picks of every committed random-order run depend on it).
+    #[test]
+    fn prefixed_draws_equal_the_whole_key_hash() {
+        let whole = |seed: u64, s: Stream, a: u64, b: u64, c: u64| {
+            let mut x = seed;
+            for k in [s as u64, a, b, c] {
+                x = splitmix(x ^ splitmix(k));
+            }
+            (x >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        };
+        for seed in [0, 1, 7, u64::MAX] {
+            for (a, b) in [(0, 0), (1, 1), (3, 1234), (u64::MAX, 9)] {
+                let key = keyed_prefix(seed, Stream::Pick, a, b);
+                for c in [0, 1, 2, 999, u64::MAX] {
+                    let want = whole(seed, Stream::Pick, a, b, c);
+                    assert_eq!(keyed_uniform_after(key, c).to_bits(), want.to_bits());
+                    assert_eq!(
+                        keyed_uniform(seed, Stream::Pick, a, b, c).to_bits(),
+                        want.to_bits()
+                    );
+                }
+            }
+        }
+    }
 }

@@ -360,18 +360,17 @@ impl<G: Grain> Bed<G> {
                 best = Some(t);
             }
         }
-        let apart = self.cache.memo && self.cache.apart_of == i;
+        let mut near = near;
         // The pivot's own body first: the turn meets it again soonest, as a rule, and a short
         // cap narrows the others' tests (the least time of impact does not depend on the
         // order).
-        let first = match owner {
-            Owner::Grain(j) if near.contains(&j) => Some(j),
-            _ => None,
-        };
-        for &j in first
-            .iter()
-            .chain(near.iter().filter(|&&j| Some(j) != first))
+        if let Owner::Grain(j) = owner
+            && let Some(k) = near.iter().position(|&x| x == j)
         {
+            near.swap(0, k);
+        }
+        let apart = self.cache.memo && self.cache.apart_of == i;
+        for &j in &near {
             let cap = best.unwrap_or(max);
             // No point turns farther than the cap times the lever.
             if apart && self.cache.apart[j] > cap * lever + self.tol + GAP_SLACK {

@@ -470,8 +470,9 @@ pub fn pmdm_ordered<G: Grain>(
                 }
                 Some(k) => {
                     let m = mobile.len();
+                    let key = crate::rng::keyed_prefix(k.seed, Stream::Pick, k.tap, sweep);
                     for pick in 0..m as u64 {
-                        let u = crate::rng::keyed_uniform(k.seed, Stream::Pick, k.tap, sweep, pick);
+                        let u = crate::rng::keyed_uniform_after(key, pick);
                         let i = mobile[((u * m as f64) as usize).min(m - 1)];
                         if rest.visit(bed, i, limit_of(sweep, i))? {
                             moved_any = true;

@@ -85,16 +85,16 @@ impl Polygon {
     /// `phi`: many-sided, from the vertices nearest `phi` and `phi + pi` alone (a regular
     /// polygon's farthest vertex along a direction is the one nearest its angle; the next
     /// lies farther back by about `r (2 pi / n)^2 / 2`, far beyond rounding), the same values.
+    #[inline(always)]
     fn extent(&self, coord: impl Fn(&Vec2) -> f64, phi: f64) -> (f64, f64) {
-        let all = || {
-            self.verts
+        if (self.kind.n as usize) < k::WINDOW_MIN_SIDES {
+            return self
+                .verts
                 .iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                    (lo.min(coord(v)), hi.max(coord(v)))
-                })
-        };
-        if (self.kind.n as usize) < k::WINDOW_MIN_SIDES {
-            return all();
+                    let x = coord(v);
+                    (lo.min(x), hi.max(x))
+                });
         }
         let sh = self.shape();
         let over = |a: f64, f: fn(f64, f64) -> f64, init: f64| {

@@ -19,6 +19,21 @@ pub fn tangent_dirs_scanned(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
     tangent_dirs_in::<0>(s, p, tol, false)
 }
 
+/// The index of least `d2` among `ks`, the lowest among equals (a scan in index order
+/// keeps its first minimum); 0 when `ks` is empty.
+#[inline(always)]
+fn nearest_of(ks: impl Iterator<Item = usize>, d2: impl Fn(usize) -> f64) -> usize {
+    let (k, _) = ks.fold((usize::MAX, f64::INFINITY), |b, k| {
+        let d = d2(k);
+        if d < b.1 || d == b.1 && k < b.0 {
+            (k, d)
+        } else {
+            b
+        }
+    });
+    if k == usize::MAX { 0 } else { k }
+}
+
 /// [`tangent_dirs`] for a polygon of `N` sides (see [`Shape::sides`]).
 #[inline(always)]
 pub(super) fn tangent_dirs_of<const N: usize>(s: &Shape, p: Vec2, tol: f64) -> [Vec2; 2] {
@@ -35,39 +50,27 @@ fn tangent_dirs_in<const N: usize>(s: &Shape, p: Vec2, tol: f64, windowed: bool)
     let rel = p - s.c;
     let near = (windowed && N == 0 && n >= WINDOW_MIN_SIDES && rel.norm() > 0.5 * s.a)
         .then(|| rel.y.atan2(rel.x));
-    let all = || 0..n;
-    // The least distance, the lowest index among equals (the whole scan's first minimum).
-    let nearest = |ks: &mut dyn Iterator<Item = usize>, d2: &dyn Fn(usize) -> f64| {
-        ks.map(|k| (k, d2(k)))
-            .fold((usize::MAX, f64::INFINITY), |b, x| {
-                if x.1 < b.1 || x.1 == b.1 && x.0 < b.0 {
-                    x
-                } else {
-                    b
-                }
-            })
-            .0
-            .min(n - 1)
-    };
-    let pick = |edge: bool, d2: &dyn Fn(usize) -> f64| -> usize {
-        match near {
-            Some(phi) => nearest(&mut s.indices_near_angle(phi, 3, edge), d2),
-            None => nearest(&mut all(), d2),
-        }
+    let vertex_d2 = |k: usize| (v[k] - p).norm_squared();
+    let edge_d2 = |k: usize| {
+        let (a, b, _) = s.edge_of::<N>(k);
+        (p - closest_on_segment(p, a, b)).norm_squared()
     };
     // Nearest vertex by squared distance (the same vertex whenever it lies within `tol`:
     // no two do), then its distance.
-    let kv = pick(false, &|k| (v[k] - p).norm_squared());
+    let kv = match near {
+        Some(phi) => nearest_of(s.indices_near_angle(phi, 3, false), vertex_d2),
+        None => nearest_of(0..n, vertex_d2),
+    };
     if (v[kv] - p).norm() <= tol {
         let prev = v[(kv + n - 1) % n];
         let next = v[(kv + 1) % n];
         let w = v[kv];
         return [(prev - w).normalize(), (next - w).normalize()];
     }
-    let ke = pick(true, &|k| {
-        let (a, b, _) = s.edge_of::<N>(k);
-        (p - closest_on_segment(p, a, b)).norm_squared()
-    });
+    let ke = match near {
+        Some(phi) => nearest_of(s.indices_near_angle(phi, 3, true), edge_d2),
+        None => nearest_of(0..n, edge_d2),
+    };
     let (a, b, _) = s.edge_of::<N>(ke);
     let e = (b - a).normalize();
     [e, -e]
