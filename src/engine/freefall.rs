@@ -110,8 +110,8 @@ impl FreeFalls {
 
     /// After a full step of grain `i` limited to `limit` that moved it (`fell`: it fell by
     /// `limit` exactly; `vertical`: it fell, by any length): brings the certificates near
-    /// its new place up to date, and certifies it when it fell by its limit with no contact
-    /// but with the walls and grains it slides past ([`FreeFalls::sliding`]).
+    /// its new place up to date, and certifies it when it fell by its limit and, where it is
+    /// now, nothing but the walls and the grains it slides past ([`sliding`]) comes near.
     pub fn after_move<G: Grain>(
         &mut self,
         bed: &mut Bed<G>,
@@ -128,9 +128,7 @@ impl FreeFalls {
         if !fell {
             return;
         }
-        let Some(slides) = sliding(bed, i) else {
-            return;
-        };
+        let slides = sliding(bed, i);
         let except: SmallVec<[u32; 2]> = slides.iter().map(|sl| sl.j).collect();
         let c = bed.fall_clearance_except(i, HORIZON, MARGIN, &except);
         if c - limit > MARGIN {
@@ -231,30 +229,33 @@ fn slide_margin(tol: f64) -> f64 {
 }
 
 /// The grains that grain `i`, which a full step just moved straight down, slides past
-/// ([`Slide`]); `None` when a contact of that step (taken before its move) is one it does
-/// not slide past. Empty: it had no contact but with the walls. A pair slides when their
-/// extents in x are apart (beyond [`SIDE_WIDTH`] of rounding), which a vertical line then
-/// separates.
-fn sliding<G: Grain>(bed: &Bed<G>, i: usize) -> Option<SmallVec<[Slide; 2]>> {
+/// ([`Slide`]), among the contacts of that step (taken before its move). A pair slides when
+/// their extents in x are apart (beyond [`SIDE_WIDTH`] of rounding), which a vertical line
+/// then separates, and their facing sides are straight. Every other body is left to the
+/// clearance measured after the move: one still that near gives none (a grain the fall
+/// left behind above it, no longer touching, gives its tangent line).
+fn sliding<G: Grain>(bed: &Bed<G>, i: usize) -> SmallVec<[Slide; 2]> {
     let margin = slide_margin(bed.tol());
     let gi = bed.grain(i);
     let yi = gi.pose().y;
     let mut out = SmallVec::new();
     for (owner, _) in bed.last_step_contacts() {
-        let j = match owner {
-            Owner::Left | Owner::Right => continue,
-            Owner::Grain(j) => *j,
-            Owner::Floor => return None,
+        let Owner::Grain(j) = *owner else {
+            continue;
         };
         let gj = bed.grain(j);
         let yj = gj.pose().y;
         // The side of i that faces j, and j's facing side.
         let right = gj.pose().x > gi.pose().x;
-        let (xi, ilo, ihi) = gi.side_profile(right, SIDE_WIDTH)?;
-        let (xj, jlo, jhi) = gj.side_profile(!right, SIDE_WIDTH)?;
+        let (Some((xi, ilo, ihi)), Some((xj, jlo, jhi))) = (
+            gi.side_profile(right, SIDE_WIDTH),
+            gj.side_profile(!right, SIDE_WIDTH),
+        ) else {
+            continue;
+        };
         let apart = if right { xj - xi } else { xi - xj };
         if apart < -SIDE_WIDTH || jhi - ilo <= margin {
-            return None;
+            continue;
         }
         out.push(Slide {
             j: j as u32,
@@ -263,7 +264,7 @@ fn sliding<G: Grain>(bed: &Bed<G>, i: usize) -> Option<SmallVec<[Slide; 2]>> {
             reach: (jhi - yj) - (ilo - yi),
         });
     }
-    Some(out)
+    out
 }
 
 /// Debug builds: the certified fall of grain `i` by `limit` is what a full step gives.
