@@ -29,6 +29,7 @@
 //! step.
 
 use crate::bed::{Bed, Owner};
+use crate::geom::Pose;
 use crate::grain::Grain;
 use smallvec::SmallVec;
 
@@ -90,7 +91,7 @@ impl FreeFalls {
         let margin = slide_margin(bed.tol());
         if self.slides[i]
             .iter()
-            .any(|sl| !sl.holds(yi - bed.grain(sl.j as usize).pose().y, limit, margin))
+            .any(|sl| !sl.holds(yi, bed.grain(sl.j as usize).pose(), limit, margin))
         {
             self.drop(i);
             return false;
@@ -172,7 +173,8 @@ impl FreeFalls {
                 continue;
             }
             // A grain slid past that fell is still beside it across the same vertical line,
-            // checked at each visit; one that rolled is not.
+            // checked at each visit; one that rolled is not (the visit's check of its pose
+            // would tell too).
             if self.slides[j].iter().any(|sl| sl.j as usize == i) {
                 if !vertical {
                     self.left[j] = 0.0;
@@ -206,6 +208,10 @@ impl FreeFalls {
 #[derive(Clone, Copy, Debug)]
 struct Slide {
     j: u32,
+    /// Grain j's centre x and orientation at the certificate: a move other than a fall
+    /// changes one of them, and ends it.
+    x: f64,
+    angle: f64,
     /// `a_lo - b_lo`.
     lows: f64,
     /// `a_hi - b_hi`.
@@ -215,11 +221,16 @@ struct Slide {
 }
 
 impl Slide {
-    /// Whether a step of the grain by `limit`, `r = y_i - y_j` now, falls as far as `j` is
-    /// concerned.
-    fn holds(&self, r: f64, limit: f64, margin: f64) -> bool {
+    /// Whether a step of the grain (its centre at height `yi`) by `limit` falls as far as
+    /// grain j, now at `pj`, is concerned.
+    fn holds(&self, yi: f64, pj: Pose, limit: f64, margin: f64) -> bool {
+        let r = yi - pj.y;
         let passes = |e: f64| e > 0.0 && e <= limit + MARGIN;
-        self.reach - r > margin && !passes(r + self.lows) && !passes(r + self.highs)
+        pj.x.to_bits() == self.x.to_bits()
+            && pj.angle.to_bits() == self.angle.to_bits()
+            && self.reach - r > margin
+            && !passes(r + self.lows)
+            && !passes(r + self.highs)
     }
 }
 
@@ -259,6 +270,8 @@ fn sliding<G: Grain>(bed: &Bed<G>, i: usize) -> SmallVec<[Slide; 2]> {
         }
         out.push(Slide {
             j: j as u32,
+            x: gj.pose().x,
+            angle: gj.pose().angle,
             lows: (ilo - yi) - (jlo - yj),
             highs: (ihi - yi) - (jhi - yj),
             reach: (jhi - yj) - (ilo - yi),
