@@ -159,9 +159,10 @@ fn rotate_toi_within(
     hit.then_some(best)
 }
 
-/// Slack (diameters) of the trigonometry-free bound [`arc_stays_out`]: a point it keeps out stays out by this much more than the culls' own slack, so that no
-/// root the exact tests would find within the turn (whose rounding near a tangency reaches
-/// 1e-8 radians) is left out.
+/// Slack (diameters) of the trigonometry-free bound [`arc_stays_out`]: a point it keeps out
+/// stays out by this much more than the culls' own slack, so that no root the exact tests
+/// would find within the turn (whose rounding near a tangency reaches 1e-8 radians) is left
+/// out.
 const BOUND_SLACK: f64 = 1e-7;
 
 /// Lower bound over `t` in `[0, turn]` (`turn <= pi`) of `f0 + a (cos t - 1) + b sin t`:
