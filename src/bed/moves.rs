@@ -330,12 +330,39 @@ impl<G: Grain> Bed<G> {
         if max <= 0.0 {
             return Err(None);
         }
+        let best = self.turn_toi(i, owner, p, sense, max, lever);
+        let theta = match best {
+            // Under the travel rule a pair touching now may meet at once (rounding).
+            Some(t) if t <= 0.0 => return Err(None),
+            Some(t) => stop_short(t, STOP_SHORT * self.tol / lever),
+            None => max,
+        };
+        let pose = self.grains[i].pose().rotated_about(p, s * theta);
+        self.set_pose(i, pose);
+        Ok(theta * arm)
+    }
+
+    /// The least angle (radians, at most `max`) by which grain `i` turns about `p` in `sense`
+    /// before it meets a boundary or a grain near its swept region (`lever`: the farthest
+    /// any of its points lies from the pivot), if it meets one; `owner` is the pivot's body.
+    fn turn_toi(
+        &mut self,
+        i: usize,
+        owner: Owner,
+        p: Vec2,
+        sense: Sense,
+        max: f64,
+        lever: f64,
+    ) -> Option<f64> {
+        let g = &self.grains[i];
+        let (c, r) = (g.pose().centre(), g.radius());
+        let travel = self.rule == ContactRule::Travel;
         // Swept region: the grain's box grown by the farthest any point travels.
         let sweep = (max * lever).min(2.0 * lever);
         let (x0, x1) = g.x_extent();
         let (y0, y1) = g.y_extent();
         let reach = self.grid.cell() * 0.5;
-        let near = self.near(
+        let mut near = self.near(
             x0 - sweep - reach,
             y0 - sweep - reach,
             x1 + sweep + reach,
@@ -360,7 +387,6 @@ impl<G: Grain> Bed<G> {
                 best = Some(t);
             }
         }
-        let mut near = near;
         // The pivot's own body first: the turn meets it again soonest, as a rule, and a short
         // cap narrows the others' tests (the least time of impact does not depend on the
         // order).
@@ -389,15 +415,7 @@ impl<G: Grain> Bed<G> {
             }
         }
         self.cache.near_buf = near;
-        let theta = match best {
-            // Under the travel rule a pair touching now may meet at once (rounding).
-            Some(t) if t <= 0.0 => return Err(None),
-            Some(t) => stop_short(t, STOP_SHORT * self.tol / lever),
-            None => max,
-        };
-        let pose = self.grains[i].pose().rotated_about(p, s * theta);
-        self.set_pose(i, pose);
-        Ok(theta * arm)
+        best
     }
 
     /// Moves grain `i` by steepest descent until it is stable (sequential deposition).
