@@ -159,7 +159,7 @@ pub fn known_names() -> Vec<String> {
 /// The most sides a polygon may have. The pair kernels visit only the vertices and edges
 /// near where two polygons can meet, but a move still rebuilds a polygon's vertex list, so
 /// the cost grows with the number of sides (`docs/speed.md`, "Many-sided polygons": a
-/// 400-grain deposit and 20 taps take 4.3 times the pentagons' time at 256 sides, 20 times
+/// 400-grain deposit and 20 taps take 4.3 times the pentagons' time at 256 sides, 19 times
 /// at 1024 and 660 times at 4096); more sides are refused at once rather than left to run
 /// for hours.
 pub const MAX_SIDES: u32 = 1024;

@@ -53,21 +53,11 @@ impl<G: Grain> Bed<G> {
     /// `limit` caps the move (PMDM: a fall of at most `delta`, a roll of arc length `delta` of
     /// its centre); `None` moves to the next event (sequential deposition).
     pub fn step(&mut self, i: usize, limit: Option<f64>) -> Result<Step> {
-        self.step_free(i, limit).map(|(step, _)| step)
-    }
-
-    /// [`Bed::step`], also telling whether grain `i` had no contact before it but with the
-    /// walls (a free grain, whose fall only times of impact limit: a wall is vertical and
-    /// frictionless, so it never constrains a fall and a fall never changes its gap).
-    pub fn step_free(&mut self, i: usize, limit: Option<f64>) -> Result<(Step, bool)> {
         debug_assert!(!self.fixed[i]);
         let contacts = self.contacts(i);
-        let free = contacts
-            .iter()
-            .all(|(o, _)| matches!(o, Owner::Left | Owner::Right));
         let out = self.step_with(i, &contacts, limit);
         self.cache.contacts_buf = contacts;
-        Ok((out?, free))
+        out
     }
 
     /// How far grain `i` can fall straight down from where it is (diameters, at most

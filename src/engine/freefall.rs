@@ -87,14 +87,16 @@ impl FreeFalls {
             }
             self.left[i] = c;
         }
-        let yi = bed.grain(i).pose().y;
-        let margin = slide_margin(bed.tol());
-        if self.slides[i]
-            .iter()
-            .any(|sl| !sl.holds(yi, bed.grain(sl.j as usize).pose(), limit, margin))
-        {
-            self.drop(i);
-            return false;
+        if !self.slides[i].is_empty() {
+            let yi = bed.grain(i).pose().y;
+            let margin = slide_margin(bed.tol());
+            if self.slides[i]
+                .iter()
+                .any(|sl| !sl.holds(yi, bed.grain(sl.j as usize).pose(), limit, margin))
+            {
+                self.drop(i);
+                return false;
+            }
         }
         #[cfg(debug_assertions)]
         audit(bed, i, limit, self.left[i]);
@@ -110,22 +112,15 @@ impl FreeFalls {
     }
 
     /// After a full step of grain `i` limited to `limit` that moved it (`fell`: it fell by
-    /// `limit` exactly; `vertical`: it fell, by any length): brings the certificates near
-    /// its new place up to date, and certifies it when it fell by its limit and, where it is
-    /// now, nothing but the walls and the grains it slides past ([`sliding`]) comes near.
-    pub fn after_move<G: Grain>(
-        &mut self,
-        bed: &mut Bed<G>,
-        i: usize,
-        limit: f64,
-        fell: bool,
-        vertical: bool,
-    ) {
+    /// `limit` exactly): brings the certificates near its new place up to date, and
+    /// certifies it when it fell by its limit and, where it is now, nothing but the walls
+    /// and the grains it slides past ([`sliding`]) comes near.
+    pub fn after_move<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize, limit: f64, fell: bool) {
         if !self.enabled {
             return;
         }
         self.drop(i);
-        self.update_near(bed, i, vertical);
+        self.update_near(bed, i);
         if !fell {
             return;
         }
@@ -143,7 +138,7 @@ impl FreeFalls {
     /// come within the tolerance and [`MARGIN`] of grain `i`'s circumcircle, keeps as clearance the
     /// least of what it had and its tangent-line clearance to grain `i` now
     /// ([`Bed::pair_fall_clearance`]).
-    fn update_near<G: Grain>(&mut self, bed: &Bed<G>, i: usize, vertical: bool) {
+    fn update_near<G: Grain>(&mut self, bed: &Bed<G>, i: usize) {
         let e = bed.tol() + MARGIN;
         let g = bed.grain(i);
         let (c, rg) = (g.pose().centre(), g.radius());
@@ -172,14 +167,10 @@ impl FreeFalls {
             if (c.x - q.x).powi(2) + dy * dy > reach * reach {
                 continue;
             }
-            // A grain slid past that fell is still beside it across the same vertical line,
-            // checked at each visit; one that rolled is not (the visit's check of its pose
-            // would tell too).
+            // A grain slid past is bounded by the checks at each visit ([`Slide::holds`]: a
+            // fall keeps it beside the grain across the same vertical line; a roll changes
+            // its pose, which ends the certificate), not by a tangent line.
             if self.slides[j].iter().any(|sl| sl.j as usize == i) {
-                if !vertical {
-                    self.left[j] = 0.0;
-                    self.slides[j].clear();
-                }
                 continue;
             }
             self.left[j] = left.min(bed.pair_fall_clearance(j, i, MARGIN));
@@ -289,16 +280,15 @@ fn audit<G: Grain>(bed: &mut Bed<G>, i: usize, limit: f64, left: f64) {
         .into_iter()
         .map(|(o, c)| (o, c.gap, c.normal()))
         .collect();
-    let (step, free) = bed
-        .step_free(i, Some(limit))
-        .expect("a step of a free grain");
+    let step = bed
+        .step(i, Some(limit))
+        .expect("a step of a certified grain");
     let after = bed.grain(i).pose();
     bed.set_pose(i, pose);
     bed.set_supports(i, Vec::new());
-    let _ = free;
     assert!(
         step == crate::bed::Step::Fell(limit),
-        "grain {i} certified for {left} but its step is {step:?} (free: {free}) at {pose:?}, contacts {cts:?}"
+        "grain {i} certified for {left} but its step is {step:?} at {pose:?}, contacts {cts:?}"
     );
     assert_eq!(after, pose.translated(crate::geom::v2(0.0, -limit)));
 }

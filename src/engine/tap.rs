@@ -559,13 +559,8 @@ impl RestCache {
         let step = bed.step(i, Some(limit))?;
         if step.moved() {
             self.rested_at[i] = None;
-            self.falls.after_move(
-                bed,
-                i,
-                limit,
-                step == Step::Fell(limit),
-                matches!(step, Step::Fell(_)),
-            );
+            self.falls
+                .after_move(bed, i, limit, step == Step::Fell(limit));
         } else {
             self.rested_at[i] = Some(before);
             bed.near_poses(i, &mut self.near[i]);

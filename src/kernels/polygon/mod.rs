@@ -220,9 +220,8 @@ impl Shape<'_> {
         edge: bool,
     ) -> impl Iterator<Item = usize> {
         let n = self.n() as i64;
-        let step = TAU / n as f64;
         let half = if edge { 0.5 } else { 0.0 };
-        let k0 = ((phi - self.theta) / step - half).round() as i64;
+        let k0 = (self.angle_index(phi) - half).round() as i64;
         let s = spread.min((n as usize - 1) / 2) as i64;
         (k0 - s..=k0 + s).map(move |k| k.rem_euclid(n) as usize)
     }
@@ -232,30 +231,37 @@ impl Shape<'_> {
         let n = self.n();
         let rel = p - self.c;
         if n < WINDOW_MIN_SIDES || rel.norm() <= WINDOW_SLACK {
-            return (0..n)
-                .min_by(|&x, &y| {
-                    (self.v[x] - p)
-                        .norm_squared()
-                        .total_cmp(&(self.v[y] - p).norm_squared())
-                })
-                .unwrap_or(0);
+            return self.nearest_scanned(p);
         }
-        let mid = (rel.y.atan2(rel.x) - self.theta) / (TAU / n as f64);
-        (mid.round() as i64).rem_euclid(n as i64) as usize
+        self.wrap(self.angle_index(rel.y.atan2(rel.x)).round())
+    }
+
+    /// The vertex nearest `p`, by a scan of them all.
+    fn nearest_scanned(&self, p: Vec2) -> usize {
+        (0..self.n())
+            .min_by(|&x, &y| {
+                (self.v[x] - p)
+                    .norm_squared()
+                    .total_cmp(&(self.v[y] - p).norm_squared())
+            })
+            .unwrap_or(0)
+    }
+
+    /// The polar angle `phi` in vertex spacings from vertex 0 (vertex k at k).
+    #[inline]
+    fn angle_index(&self, phi: f64) -> f64 {
+        (phi - self.theta) / (TAU / self.n() as f64)
+    }
+
+    /// A vertex (or edge) number taken modulo the order.
+    #[inline]
+    fn wrap(&self, k: f64) -> usize {
+        (k as i64).rem_euclid(self.n() as i64) as usize
     }
 
     #[inline]
     pub(super) fn for_vertices_near(&self, p: Vec2, reach: f64, mut f: impl FnMut(usize)) {
         let n = self.n();
-        let nearest_all = || {
-            (0..n)
-                .min_by(|&x, &y| {
-                    (self.v[x] - p)
-                        .norm_squared()
-                        .total_cmp(&(self.v[y] - p).norm_squared())
-                })
-                .unwrap_or(0)
-        };
         let rel = p - self.c;
         let dd = rel.norm();
         let reach = reach + WINDOW_SLACK;
@@ -265,7 +271,7 @@ impl Shape<'_> {
             }
         };
         if n < WINDOW_MIN_SIDES || dd <= WINDOW_SLACK {
-            all(&mut f, nearest_all());
+            all(&mut f, self.nearest_scanned(p));
             return;
         }
         let r = self.r;
@@ -274,10 +280,8 @@ impl Shape<'_> {
             return;
         }
         let step = TAU / n as f64;
-        let theta0 = self.theta;
-        let phi = rel.y.atan2(rel.x);
-        let mid = (phi - theta0) / step;
-        let first = (mid.round() as i64).rem_euclid(n as i64) as usize;
+        let mid = self.angle_index(rel.y.atan2(rel.x));
+        let first = self.wrap(mid.round());
         if kappa <= -1.0 {
             all(&mut f, first);
             return;
