@@ -340,7 +340,7 @@ fn a_roll_on_a_face_moves_points_up_to_the_roll_reach() {
         );
         let far = before
             .iter()
-            .zip(bed.grain(1).vertices())
+            .zip(bed.grain(1).vertices().iter())
             .map(|(a, b)| (a - b).norm())
             .fold(0.0, f64::max);
         let reach = bed.grain(1).roll_reach();

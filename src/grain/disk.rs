@@ -71,8 +71,8 @@ impl Grain for Disk {
         PI * self.r * self.r
     }
 
-    fn vertices(&self) -> &[Vec2] {
-        &[]
+    fn vertices(&self) -> std::borrow::Cow<'_, [Vec2]> {
+        std::borrow::Cow::Borrowed(&[])
     }
 
     fn y_extent(&self) -> (f64, f64) {

@@ -45,8 +45,10 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     fn radius(&self) -> f64;
     /// Area (square diameters).
     fn area(&self) -> f64;
-    /// World-frame vertices, counter-clockwise; empty for a disk.
-    fn vertices(&self) -> &[Vec2];
+    /// World-frame vertices (diameters), counter-clockwise; empty for a disk. Borrowed
+    /// when the grain stores them, built when it computes them as asked (many-sided
+    /// polygons): not for hot loops.
+    fn vertices(&self) -> std::borrow::Cow<'_, [Vec2]>;
     /// Lowest and highest y of the grain.
     fn y_extent(&self) -> (f64, f64);
     /// Leftmost and rightmost x of the grain.

@@ -99,7 +99,7 @@ impl Polygon {
         let sh = self.shape();
         let over = |a: f64, f: fn(f64, f64) -> f64, init: f64| {
             sh.indices_near_angle(a, 2, false)
-                .fold(init, |m, k| f(m, coord(&self.verts[k])))
+                .fold(init, |m, k| f(m, coord(&sh.vert(k))))
         };
         (
             over(phi + PI, f64::min, f64::INFINITY),
@@ -107,16 +107,40 @@ impl Polygon {
         )
     }
 
-    /// The view the kernels work on.
+    /// The view the kernels work on: the stored vertices, or from [`k::WINDOW_MIN_SIDES`]
+    /// sides the unit tables and the orientation (vertices computed when asked for).
     #[inline]
     pub fn shape(&self) -> k::Shape<'_> {
-        k::Shape {
-            v: &self.verts,
-            n: &self.normals,
-            c: self.pose.centre(),
-            r: self.r,
-            a: self.r * self.kind.inradius,
-            theta: self.pose.angle,
+        let c = self.pose.centre();
+        let a = self.r * self.kind.inradius;
+        if self.computed() {
+            let (_, s, co) = self.trig;
+            return k::Shape::regular(
+                &self.kind.unit,
+                &self.kind.normals,
+                (s, co),
+                c,
+                self.r,
+                a,
+                self.pose.angle,
+            );
+        }
+        k::Shape::stored(&self.verts, &self.normals, c, self.r, a, self.pose.angle)
+    }
+
+    /// True when the vertices are not stored but computed when asked for (from
+    /// [`k::WINDOW_MIN_SIDES`] sides: a move then costs nothing per vertex).
+    #[inline(always)]
+    fn computed(&self) -> bool {
+        self.kind.n as usize >= k::WINDOW_MIN_SIDES
+    }
+
+    /// Every vertex, counter-clockwise (world frame), borrowed when stored.
+    fn all_verts(&self) -> std::borrow::Cow<'_, [Vec2]> {
+        if self.computed() {
+            std::borrow::Cow::Owned(self.shape().verts().collect())
+        } else {
+            std::borrow::Cow::Borrowed(&self.verts)
         }
     }
 }
@@ -125,13 +149,19 @@ impl Grain for Polygon {
     type Kind = PolygonKind;
 
     fn make(kind: &PolygonKind, radius: f64, pose: Pose) -> Self {
+        // Many-sided: no tables of its own (the vertices are computed when asked for).
+        let stored = if (kind.n as usize) < k::WINDOW_MIN_SIDES {
+            kind.n as usize
+        } else {
+            0
+        };
         let mut p = Polygon {
             kind: kind.clone(),
             r: radius,
             pose,
-            verts: smallvec![Vec2::zeros(); kind.n as usize],
-            normals: smallvec![Vec2::zeros(); kind.n as usize],
-            offsets: vec![Vec2::zeros(); kind.n as usize],
+            verts: smallvec![Vec2::zeros(); stored],
+            normals: smallvec![Vec2::zeros(); stored],
+            offsets: vec![Vec2::zeros(); stored],
             trig: (f64::NAN, 0.0, 1.0),
         };
         p.set_pose(pose);
@@ -156,14 +186,15 @@ impl Grain for Polygon {
             let (s, co) = self.pose.angle.sin_cos();
             self.trig = (self.pose.angle, s, co);
         }
+        // Many-sided polygons keep no tables: their loops are empty. The kernels compute
+        // the vertices by these same operations ([`k::Shape::vert`]).
         if turned {
             let (_, s, co) = self.trig;
-            let turn = |u: &Vec2| v2(co * u.x - s * u.y, s * u.x + co * u.y);
             for (o, u) in self.offsets.iter_mut().zip(self.kind.unit.iter()) {
-                *o = turn(u) * self.r;
+                *o = k::turned(*u, s, co) * self.r;
             }
             for (m, u) in self.normals.iter_mut().zip(self.kind.normals.iter()) {
-                *m = turn(u);
+                *m = k::turned(*u, s, co);
             }
         }
         for (v, o) in self.verts.iter_mut().zip(self.offsets.iter()) {
@@ -180,8 +211,8 @@ impl Grain for Polygon {
         0.5 * n * self.r * self.r * (TAU / n).sin()
     }
 
-    fn vertices(&self) -> &[Vec2] {
-        &self.verts
+    fn vertices(&self) -> std::borrow::Cow<'_, [Vec2]> {
+        self.all_verts()
     }
 
     fn y_extent(&self) -> (f64, f64) {
@@ -194,6 +225,21 @@ impl Grain for Polygon {
 
     fn side_profile(&self, right: bool, width: f64) -> Option<(f64, f64, f64)> {
         let s = if right { 1.0 } else { -1.0 };
+        if self.computed() {
+            // The farthest x from the extents; the vertices within `width` of it from the
+            // window along the line x = far (the same values as the scan below).
+            let (lo_x, hi_x) = self.x_extent();
+            let far = if right { hi_x } else { -lo_x };
+            let sh = self.shape();
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            sh.for_vertices_within_of_line(v2(-s, 0.0), -far, width, |k| {
+                let v = sh.vert(k);
+                if s * v.x >= far - width {
+                    (lo, hi) = (lo.min(v.y), hi.max(v.y));
+                }
+            });
+            return Some((s * far, lo, hi));
+        }
         let far = self
             .verts
             .iter()
@@ -209,15 +255,15 @@ impl Grain for Polygon {
     }
 
     fn area_in_band(&self, y0: f64, y1: f64) -> f64 {
-        polygon_area_in_band(&self.verts, y0, y1)
+        polygon_area_in_band(&self.all_verts(), y0, y1)
     }
 
     fn area_in_rect(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> f64 {
-        crate::geom::polygon_area_in_rect(&self.verts, x0, y0, x1, y1)
+        crate::geom::polygon_area_in_rect(&self.all_verts(), x0, y0, x1, y1)
     }
 
     fn top_in_slab(&self, x0: f64, x1: f64) -> Option<f64> {
-        k::top_in_slab(&self.verts, x0, x1)
+        k::top_in_slab(&self.all_verts(), x0, x1)
     }
 
     fn gap(&self, other: &Self) -> f64 {
@@ -253,6 +299,16 @@ impl Grain for Polygon {
     }
 
     fn boundary_overlap(&self, b: Boundary) -> f64 {
+        if self.computed() {
+            // The deepest vertex is the one farthest along the boundary's outward direction
+            // (the windows of the extents).
+            let (nrm, _) = b.plane();
+            let sh = self.shape();
+            return sh
+                .indices_near_angle((-nrm.y).atan2(-nrm.x), 2, false)
+                .map(|k| -b.distance(sh.vert(k)))
+                .fold(f64::NEG_INFINITY, f64::max);
+        }
         self.verts
             .iter()
             .map(|&v| -b.distance(v))
@@ -360,8 +416,9 @@ mod tests {
                     rng.random_range(-7.0..7.0),
                 );
                 let g = Polygon::make(&kind, rng.random_range(0.3..0.7), pose);
+                let verts = g.vertices();
                 let fold = |f: fn(&Vec2) -> f64| {
-                    g.verts
+                    verts
                         .iter()
                         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
                             (lo.min(f(v)), hi.max(f(v)))
@@ -371,7 +428,7 @@ mod tests {
                 assert_eq!(g.y_extent(), fold(|v| v.y), "n {n} y");
                 // A vertex, a point along an edge, and a point near the boundary.
                 let k = rng.random_range(0..n as usize);
-                let (a, b) = (g.verts[k], g.verts[(k + 1) % n as usize]);
+                let (a, b) = (verts[k], verts[(k + 1) % n as usize]);
                 let u: f64 = rng.random_range(0.0..1.0);
                 let near = a + (b - a) * u + (a - g.pose.centre()) * rng.random_range(-1e-3..1e-3);
                 for p in [a, a + (b - a) * u, near] {

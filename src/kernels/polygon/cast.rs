@@ -41,7 +41,14 @@ pub(super) fn cast_of<const N: usize>(
         }
         // Only vertices whose ray passes within the circumcircle of Q can hit it (a mask
         // for up to 64 vertices, one machine word; larger polygons test every vertex).
-        let pv = &p.v[..p.sides::<N>()];
+        // (Many-sided against few-sided, as only tests pair them: P's vertices built.)
+        let built: Vec<Vec2>;
+        let pv: &[Vec2] = if N == 0 && p.computed() {
+            built = p.verts().collect();
+            &built
+        } else {
+            &p.stored_verts()[..p.sides::<N>()]
+        };
         let cull = pv.len() <= 64;
         let mut mask: u64 = 0;
         if cull {
@@ -105,7 +112,7 @@ fn cast_windowed(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<f6
     let mut best = max;
     let mut hit = false;
     let visit = |k: usize, best: &mut f64, hit: &mut bool| {
-        let w = p.v[k];
+        let w = p.vert(k);
         let Some((t_in, t_end)) = stretch(w) else {
             return;
         };
@@ -171,15 +178,23 @@ pub fn cast_boundary(a: &Shape, bd: Boundary, dir: Vec2, max: f64, tol: f64) -> 
         return None;
     }
     let mut best: Option<f64> = None;
-    for &w in a.v {
+    let mut vertex = |w: Vec2| {
         let d0 = bd.distance(w);
         if d0 <= tol {
-            continue;
+            return;
         }
         let t = d0 / -rate;
         if t <= max && best.is_none_or(|b| t < b) {
             best = Some(t);
         }
+    };
+    if a.computed() {
+        // Many-sided: only the vertices within the travel of the boundary can meet it.
+        let (nrm, off) = bd.plane();
+        let reach = max * -rate * (1.0 + 1e-12);
+        a.for_vertices_within_of_line(nrm, off, reach, |k| vertex(a.vert(k)));
+    } else {
+        a.stored_verts().iter().for_each(|&w| vertex(w));
     }
     best
 }

@@ -44,13 +44,13 @@ pub(super) fn tangent_dirs_of<const N: usize>(s: &Shape, p: Vec2, tol: f64) -> [
 #[inline(always)]
 fn tangent_dirs_in<const N: usize>(s: &Shape, p: Vec2, tol: f64, windowed: bool) -> [Vec2; 2] {
     let n = s.sides::<N>();
-    let v = &s.v[..n];
+    let v = |k: usize| s.vert_of::<N>(k);
     // Many-sided, and the point outside half the inradius: only the vertices and edges
     // nearest its polar angle can be nearest it (in index order, as the whole scan).
     let rel = p - s.c;
     let near = (windowed && N == 0 && n >= WINDOW_MIN_SIDES && rel.norm() > 0.5 * s.a)
         .then(|| rel.y.atan2(rel.x));
-    let vertex_d2 = |k: usize| (v[k] - p).norm_squared();
+    let vertex_d2 = |k: usize| (v(k) - p).norm_squared();
     let edge_d2 = |k: usize| {
         let (a, b, _) = s.edge_of::<N>(k);
         (p - closest_on_segment(p, a, b)).norm_squared()
@@ -61,10 +61,10 @@ fn tangent_dirs_in<const N: usize>(s: &Shape, p: Vec2, tol: f64, windowed: bool)
         Some(phi) => nearest_of(s.indices_near_angle(phi, 3, false), vertex_d2),
         None => nearest_of(0..n, vertex_d2),
     };
-    if (v[kv] - p).norm() <= tol {
-        let prev = v[(kv + n - 1) % n];
-        let next = v[(kv + 1) % n];
-        let w = v[kv];
+    if (v(kv) - p).norm() <= tol {
+        let prev = v((kv + n - 1) % n);
+        let next = v((kv + 1) % n);
+        let w = v(kv);
         return [(prev - w).normalize(), (next - w).normalize()];
     }
     let ke = match near {
@@ -165,11 +165,11 @@ pub(super) fn contact_scanning<const N: usize>(
             p.for_vertices_near(q.c, q.r + tol, |k| ks.push(k));
             ks.sort_unstable();
             for k in ks {
-                vertex(p.v[k]);
+                vertex(p.vert(k));
             }
         } else {
-            for &w in &p.v[..p.sides::<N>()] {
-                vertex(w);
+            for k in 0..p.sides::<N>() {
+                vertex(p.vert_of::<N>(k));
             }
         }
     }
@@ -227,8 +227,8 @@ pub fn contact_supports(a: &Shape, b: &Shape, tol: f64) -> bool {
 /// edge), and both polygons' sides are longer than 1000 `tol`.
 pub(super) fn clear_of_ends(a: &Shape, b: &Shape, tol: f64, wit: Witness) -> bool {
     let Witness { e0, e1, vertex: w } = wit;
-    let side2 = |s: &Shape| (s.v[1] - s.v[0]).norm_squared();
-    let sin_ext = |s: &Shape| cross(s.n[0], s.n[1]).abs();
+    let side2 = |s: &Shape| (s.vert(1) - s.vert(0)).norm_squared();
+    let sin_ext = |s: &Shape| cross(s.normal(0), s.normal(1)).abs();
     let long = (1e3 * tol).powi(2);
     if side2(a) <= long || side2(b) <= long {
         return false;
@@ -252,7 +252,7 @@ pub fn contact_boundary(a: &Shape, bd: Boundary, tol: f64) -> Option<Contact> {
     let mut lo = (f64::INFINITY, Vec2::zeros());
     let mut hi = (f64::NEG_INFINITY, Vec2::zeros());
     let mut g = f64::INFINITY;
-    for &w in a.v {
+    let mut vertex = |w: Vec2| {
         let d = bd.distance(w);
         g = g.min(d);
         if d <= tol {
@@ -264,6 +264,14 @@ pub fn contact_boundary(a: &Shape, bd: Boundary, tol: f64) -> Option<Contact> {
                 hi = (s, w);
             }
         }
+    };
+    if a.computed() {
+        // Many-sided: the vertices within the tolerance of the boundary, in index order
+        // (the nearest is among them whenever it is that near).
+        let (nrm, off) = bd.plane();
+        a.for_vertices_within_of_line(nrm, off, tol, |k| vertex(a.vert(k)));
+    } else {
+        a.stored_verts().iter().for_each(|&w| vertex(w));
     }
     if g > tol {
         return None;

@@ -49,12 +49,21 @@ pub(super) const ROOT_ANGLE_EPS: f64 = 1e-9;
 pub(super) const CULL_SLACK: f64 = 1e-9;
 
 /// A polygon as the kernels see it: vertices, centre and circumradius (for culling).
+///
+/// Its vertices and edge normals are either stored in the world frame ([`Shape::stored`]) or,
+/// for many-sided regular polygons ([`Shape::regular`], from [`WINDOW_MIN_SIDES`] sides),
+/// computed when asked for from the unit tables and the orientation's sine and cosine, by the
+/// same operations a stored table is built with (turn, scale, then add the centre), so the
+/// two give the same values bit for bit. Moving such a polygon costs nothing per vertex.
 #[derive(Clone, Copy, Debug)]
 pub struct Shape<'a> {
-    /// World-frame vertices, counter-clockwise.
-    pub v: &'a [Vec2],
-    /// Unit outward normal of each edge (edge k from vertex k to vertex k + 1).
-    pub n: &'a [Vec2],
+    /// World-frame vertices, counter-clockwise; with `turn`, the unit polygon's.
+    v: &'a [Vec2],
+    /// Unit outward normal of each edge (edge k from vertex k to vertex k + 1); with `turn`,
+    /// at orientation 0.
+    n: &'a [Vec2],
+    /// Sine and cosine of the orientation when `v` and `n` are the unit tables.
+    turn: Option<(f64, f64)>,
     /// Centre.
     pub c: Vec2,
     /// Circumradius.
@@ -67,6 +76,52 @@ pub struct Shape<'a> {
     /// `theta + 2 pi k / n`, the normal of edge k at `theta + pi (2k + 1) / n`. Only the
     /// windows of many-sided polygons read it, with a slack far above its rounding.
     pub theta: f64,
+}
+
+impl<'a> Shape<'a> {
+    /// A polygon whose world-frame vertices `v` and unit edge normals `n` are stored;
+    /// centre `c`, circumradius `r`, inradius bound `a`, vertex 0 at polar angle `theta`.
+    pub fn stored(v: &'a [Vec2], n: &'a [Vec2], c: Vec2, r: f64, a: f64, theta: f64) -> Self {
+        Shape {
+            v,
+            n,
+            turn: None,
+            c,
+            r,
+            a,
+            theta,
+        }
+    }
+
+    /// A regular polygon from its unit tables (`unit`: vertices on the unit circle, `normals`:
+    /// edge normals, both at orientation 0) turned by the angle whose sine and cosine are
+    /// `sin_cos`, scaled by `r` and centred at `c`; `a` and `theta` as in [`Shape::stored`].
+    pub fn regular(
+        unit: &'a [Vec2],
+        normals: &'a [Vec2],
+        sin_cos: (f64, f64),
+        c: Vec2,
+        r: f64,
+        a: f64,
+        theta: f64,
+    ) -> Self {
+        debug_assert!(unit.len() >= WINDOW_MIN_SIDES);
+        Shape {
+            v: unit,
+            n: normals,
+            turn: Some(sin_cos),
+            c,
+            r,
+            a,
+            theta,
+        }
+    }
+}
+
+/// The unit vector `u` turned by the angle of sine `s` and cosine `co`.
+#[inline(always)]
+pub fn turned(u: Vec2, s: f64, co: f64) -> Vec2 {
+    crate::geom::v2(co * u.x - s * u.y, s * u.x + co * u.y)
 }
 
 impl Shape<'_> {
@@ -82,6 +137,56 @@ impl Shape<'_> {
         if N > 0 { N } else { self.v.len() }
     }
 
+    /// True when the vertices are computed when asked for ([`Shape::regular`]).
+    #[inline(always)]
+    pub(super) fn computed(&self) -> bool {
+        self.turn.is_some()
+    }
+
+    /// Vertex k (world frame).
+    #[inline(always)]
+    pub fn vert(&self, k: usize) -> Vec2 {
+        match self.turn {
+            None => self.v[k],
+            Some((s, co)) => self.c + turned(self.v[k], s, co) * self.r,
+        }
+    }
+
+    /// Unit outward normal of edge k.
+    #[inline(always)]
+    pub fn normal(&self, k: usize) -> Vec2 {
+        match self.turn {
+            None => self.n[k],
+            Some((s, co)) => turned(self.n[k], s, co),
+        }
+    }
+
+    /// [`Shape::vert`] of a polygon of `N` sides (stored when `N` > 0: at most six sides).
+    #[inline(always)]
+    fn vert_of<const N: usize>(&self, k: usize) -> Vec2 {
+        if N > 0 { self.v[k] } else { self.vert(k) }
+    }
+
+    /// The stored vertices (a polygon of fewer than [`WINDOW_MIN_SIDES`] sides).
+    #[inline(always)]
+    pub(super) fn stored_verts(&self) -> &[Vec2] {
+        debug_assert!(self.turn.is_none());
+        self.v
+    }
+
+    /// The stored edge normals (a polygon of fewer than [`WINDOW_MIN_SIDES`] sides).
+    #[inline(always)]
+    pub(super) fn stored_normals(&self) -> &[Vec2] {
+        debug_assert!(self.turn.is_none());
+        self.n
+    }
+
+    /// Every vertex, in index order.
+    #[inline]
+    pub fn verts(&self) -> impl Iterator<Item = Vec2> + '_ {
+        (0..self.n()).map(|k| self.vert(k))
+    }
+
     /// Edge k: start, end, outward unit normal.
     #[inline]
     fn edge(&self, k: usize) -> (Vec2, Vec2, Vec2) {
@@ -91,9 +196,14 @@ impl Shape<'_> {
     /// [`Shape::edge`] of a polygon of `N` sides (see [`Shape::sides`]).
     #[inline(always)]
     fn edge_of<const N: usize>(&self, k: usize) -> (Vec2, Vec2, Vec2) {
-        let a = self.v[k];
-        let b = self.v[if k + 1 == self.sides::<N>() { 0 } else { k + 1 }];
-        (a, b, self.n[k])
+        if N > 0 || self.turn.is_none() {
+            let a = self.v[k];
+            let b = self.v[if k + 1 == self.sides::<N>() { 0 } else { k + 1 }];
+            return (a, b, self.n[k]);
+        }
+        let a = self.vert(k);
+        let b = self.vert(if k + 1 == self.n() { 0 } else { k + 1 });
+        (a, b, self.normal(k))
     }
 
     /// True when `p` lies within `tol` of the polygon of `N` sides (see [`Shape::sides`]):
@@ -201,13 +311,6 @@ impl Shape<'_> {
 }
 
 impl Shape<'_> {
-    /// Calls `f(k)` for every vertex `k` within `reach` (diameters) of the point `p`, and a
-    /// few more, the one nearest `p` first: for a regular polygon of at least
-    /// [`WINDOW_MIN_SIDES`] sides, the vertices whose polar angle about the centre lies within
-    /// `acos((r^2 + D^2 - reach^2) / (2 r D))` of `p`'s (`D` its distance from the centre,
-    /// `r` the circumradius on which every vertex lies), one more on each side for rounding;
-    /// every vertex otherwise, from the nearest on. `None` of them when no vertex can be
-    /// that near. The order of the calls is no contract beyond the first.
     /// The `2 spread + 1` vertices (`edge`: edges, by the polar angle of their middles) whose
     /// polar angles lie nearest `phi`, from the farthest back on: on a regular polygon the
     /// vertex nearest a point, and the farthest along a direction, are the one nearest its
@@ -240,9 +343,9 @@ impl Shape<'_> {
     fn nearest_scanned(&self, p: Vec2) -> usize {
         (0..self.n())
             .min_by(|&x, &y| {
-                (self.v[x] - p)
+                (self.vert(x) - p)
                     .norm_squared()
-                    .total_cmp(&(self.v[y] - p).norm_squared())
+                    .total_cmp(&(self.vert(y) - p).norm_squared())
             })
             .unwrap_or(0)
     }
@@ -259,6 +362,13 @@ impl Shape<'_> {
         (k as i64).rem_euclid(self.n() as i64) as usize
     }
 
+    /// Calls `f(k)` for every vertex `k` within `reach` (diameters) of the point `p`, and a
+    /// few more, the one nearest `p` first: for a regular polygon of at least
+    /// [`WINDOW_MIN_SIDES`] sides, the vertices whose polar angle about the centre lies within
+    /// `acos((r^2 + D^2 - reach^2) / (2 r D))` of `p`'s (`D` its distance from the centre,
+    /// `r` the circumradius on which every vertex lies), one more on each side for rounding;
+    /// every vertex otherwise, from the nearest on. `None` of them when no vertex can be
+    /// that near. The order of the calls is no contract beyond the first.
     #[inline]
     pub(super) fn for_vertices_near(&self, p: Vec2, reach: f64, mut f: impl FnMut(usize)) {
         let n = self.n();
@@ -297,6 +407,51 @@ impl Shape<'_> {
         for k in (start..=hi).chain(lo..start) {
             f(k.rem_euclid(n as i64) as usize);
         }
+    }
+}
+
+impl Shape<'_> {
+    /// Calls `f(k)` for every vertex `k` whose signed distance `nrm . w - off` from the line
+    /// with unit normal `nrm` (a boundary's: positive on the side `nrm` points to) is at most
+    /// `reach` (diameters), and a few more, in index order: for a regular polygon of at
+    /// least [`WINDOW_MIN_SIDES`] sides, vertex k lies at the distance `dc - r cos(psi_k)`
+    /// (`dc` the centre's, `psi_k` the vertex's polar angle from `-nrm`'s), so only the
+    /// vertices within `acos((dc - reach) / r)` of `-nrm`'s angle can, one more on each side
+    /// for rounding; every vertex otherwise, or when that window is wide.
+    #[inline]
+    pub fn for_vertices_within_of_line(
+        &self,
+        nrm: Vec2,
+        off: f64,
+        reach: f64,
+        f: impl FnMut(usize),
+    ) {
+        let n = self.n();
+        if n < WINDOW_MIN_SIDES {
+            (0..n).for_each(f);
+            return;
+        }
+        let kappa = (nrm.dot(&self.c) - off - reach - WINDOW_SLACK) / self.r;
+        if kappa > 1.0 {
+            return;
+        }
+        if kappa <= -1.0 {
+            (0..n).for_each(f);
+            return;
+        }
+        let step = TAU / n as f64;
+        let mid = self.angle_index((-nrm.y).atan2(-nrm.x));
+        let half = (kappa.acos() + WINDOW_SLACK) / step;
+        let lo = (mid - half).floor() as i64 - 1;
+        let hi = (mid + half).ceil() as i64 + 1;
+        if hi - lo + 1 >= n as i64 {
+            (0..n).for_each(f);
+            return;
+        }
+        let mut ks: smallvec::SmallVec<[usize; 32]> =
+            (lo..=hi).map(|k| k.rem_euclid(n as i64) as usize).collect();
+        ks.sort_unstable();
+        ks.into_iter().for_each(f);
     }
 }
 
@@ -615,7 +770,7 @@ mod tests {
                     if rate >= 0.0 {
                         continue;
                     }
-                    for &w in p.v {
+                    for w in p.verts() {
                         let d0 = n.dot(&(w - e0));
                         if d0 <= tol {
                             continue;
@@ -642,7 +797,7 @@ mod tests {
             let mut best = max;
             let mut hit = false;
             for (p, q, sp) in [(a, b, s), (b, a, -s)] {
-                for &w in p.v {
+                for w in p.verts() {
                     let u = w - pivot;
                     if u.norm() <= tol {
                         continue;
@@ -705,7 +860,7 @@ mod tests {
                         a2.set_pose(pa.translated(dir * (t - 0.25 * tol)));
                         let s2 = a2.shape();
                         let k = rng.random_range(0..n as usize);
-                        let pivot = s2.v[k];
+                        let pivot = s2.vert(k);
                         for sense in [Sense::Cw, Sense::Ccw] {
                             let max = [0.02, 0.5, 3.0][rng.random_range(0..3)];
                             let r = rotate_toi(&s2, pivot, sense, &sb, max, tol);
@@ -739,7 +894,7 @@ mod tests {
                 apart += 1;
                 let mut d = f64::INFINITY;
                 for (p, q) in [(&sa, &sb), (&sb, &sa)] {
-                    for &w in p.v {
+                    for w in p.verts() {
                         for k in 0..q.n() {
                             let (e0, e1, _) = q.edge(k);
                             d = d.min(point_segment_distance(w, e0, e1));

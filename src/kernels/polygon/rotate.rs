@@ -100,9 +100,9 @@ fn rotate_toi_within(
             p.for_vertices_near(q.c, q.r + turn_reach + CULL_SLACK, |k| verts.push(k));
         }
         // Few-sided: every vertex, by index (no list to fill on the hot path).
-        let count = if windowed { verts.len() } else { p.v.len() };
+        let count = if windowed { verts.len() } else { p.n() };
         for idx in 0..count {
-            let w = p.v[if windowed { verts[idx] } else { idx }];
+            let w = p.vert(if windowed { verts[idx] } else { idx });
             let u = w - pivot;
             let lever = u.norm();
             if lever <= tol {
@@ -277,6 +277,12 @@ fn arc_stretch(w: Vec2, pivot: Vec2, s: f64, q: &Shape, max: f64, tol: f64) -> O
 const WINDOW_ANGLE_SLACK: f64 = 1e-7;
 
 /// Angle A can turn about `pivot` before touching a boundary.
+///
+/// Many-sided, only the vertices that can come within reach of the boundary are tested (a
+/// point turns at most its lever, at most `|c - pivot| + r`, times the turn), and the turn is
+/// first tried up to [`TRIAL_TURNS`] vertex spacings, as [`rotate_toi`] does: a polygon
+/// rolling on a boundary meets it again after one spacing. The per-vertex tests are the
+/// same (the whole turn's), so the first meeting within the trial is the first within `max`.
 pub fn rotate_toi_boundary(
     a: &Shape,
     pivot: Vec2,
@@ -285,11 +291,64 @@ pub fn rotate_toi_boundary(
     max: f64,
     tol: f64,
 ) -> Option<f64> {
+    if !a.computed() {
+        return boundary_roots(
+            a.stored_verts().iter().copied(),
+            pivot,
+            sense,
+            bd,
+            max,
+            max,
+            tol,
+        );
+    }
+    let (nrm, off) = bd.plane();
+    let lever = (a.c - pivot).norm() + a.r;
+    let scan = |cap: f64| {
+        // Turned by at most `cap` (and a slack far above a root's rounding), a vertex
+        // travels at most `lever cap`.
+        let reach = lever * (cap + WINDOW_TURN_SLACK) + tol + CULL_SLACK;
+        let mut ks: smallvec::SmallVec<[usize; 32]> = smallvec::SmallVec::new();
+        a.for_vertices_within_of_line(nrm, off, reach, |k| ks.push(k));
+        boundary_roots(
+            ks.into_iter().map(|k| a.vert(k)),
+            pivot,
+            sense,
+            bd,
+            cap,
+            max,
+            tol,
+        )
+    };
+    let trial = TRIAL_TURNS * TAU / a.n() as f64;
+    if trial < max
+        && let Some(t) = scan(trial)
+    {
+        return Some(t);
+    }
+    scan(max)
+}
+
+/// Slack (radians) on the turn of [`rotate_toi_boundary`]'s windows: far above the rounding
+/// of a root near a tangency (about 1e-8 radians).
+const WINDOW_TURN_SLACK: f64 = 1e-6;
+
+/// The least root within `cap` of the vertices `ws` turning about `pivot` into the
+/// boundary, each tested as in a turn of `max` (at least `cap`).
+fn boundary_roots(
+    ws: impl Iterator<Item = Vec2>,
+    pivot: Vec2,
+    sense: Sense,
+    bd: Boundary,
+    cap: f64,
+    max: f64,
+    tol: f64,
+) -> Option<f64> {
     let (n, c) = bd.plane();
     let e0 = n * c;
     let s = sense.sign();
     let mut best: Option<f64> = None;
-    for &w in a.v {
+    for w in ws {
         let lever = (w - pivot).norm();
         if lever <= tol {
             continue;
@@ -299,7 +358,7 @@ pub fn rotate_toi_boundary(
             continue;
         }
         if let Some(t) = turning_point_root(w, pivot, s, e0, n, tol)
-            && t <= max
+            && t <= cap
             && best.is_none_or(|b| t < b)
         {
             best = Some(t);

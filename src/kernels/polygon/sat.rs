@@ -85,7 +85,11 @@ pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> Se
         // The largest bound, in two interleaved maxima (half the chain of dependent
         // operations); less the extent's spread once, as rounding is monotone.
         let (mut even, mut odd) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
-        for (k, (n, u)) in p.n[..np].iter().zip(ub.iter_mut()).enumerate() {
+        for (k, (n, u)) in p.stored_normals()[..np]
+            .iter()
+            .zip(ub.iter_mut())
+            .enumerate()
+        {
             *u = n.dot(&d) - aa;
             if k % 2 == 0 {
                 even = even.max(*u);
@@ -117,14 +121,18 @@ pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> Se
             witness: Some(Witness {
                 e0,
                 e1,
-                vertex: q.v[j],
+                vertex: q.vert(j),
             }),
         }
     };
     for (pass, (p, q)) in pairs.into_iter().enumerate() {
         let (np, m) = (p.sides::<N>(), q.sides::<N>());
         let ub = &ub[pass * BOUNDED_SAT_MAX..pass * BOUNDED_SAT_MAX + np];
-        let (pn, pv, qv) = (&p.n[..np], &p.v[..np], &q.v[..m]);
+        let (pn, pv, qv) = (
+            &p.stored_normals()[..np],
+            &p.stored_verts()[..np],
+            &q.stored_verts()[..m],
+        );
         for (k, &u) in ub.iter().enumerate() {
             if u < floor || u + CULL_SLACK <= best.0 {
                 continue;
@@ -198,7 +206,7 @@ fn sat_windowed(a: &Shape, b: &Shape, stop: f64) -> Separation {
         let np = p.n();
         let d = q.c - p.c;
         let aa = p.a + q.a;
-        let ub = |k: usize| p.n[k].dot(&d) - aa;
+        let ub = |k: usize| p.normal(k).dot(&d) - aa;
         // Climb from the closed-form edge to the largest bound (rounding may put it next door).
         let mut k = nearest_normal(p, d);
         let mut u = ub(k);
@@ -227,7 +235,7 @@ fn sat_windowed(a: &Shape, b: &Shape, stop: f64) -> Separation {
         let (np, m) = (p.n(), q.n());
         let d = q.c - p.c;
         let aa = p.a + q.a;
-        let ub = |k: usize| p.n[k].dot(&d) - aa;
+        let ub = |k: usize| p.normal(k).dot(&d) - aa;
         // The edges whose bound reaches the floor: a run about the peak, in index order.
         let (k0, _) = peak[pass];
         run.clear();
@@ -252,9 +260,9 @@ fn sat_windowed(a: &Shape, b: &Shape, stop: f64) -> Separation {
         }
         run.sort_unstable();
         for &k in &run {
-            let n = p.n[k];
-            let pk = p.v[k];
-            let val = |x: usize| n.dot(&(q.v[x] - pk));
+            let n = p.normal(k);
+            let pk = p.vert(k);
+            let val = |x: usize| n.dot(&(q.vert(x) - pk));
             // The walk's vertex: for edge 0 the first nearest by index; else the walk from
             // the vertex it left, which lies before this edge's nearest vertex and reaches it
             // through strictly falling values, as does a walk from two vertices before it.
@@ -282,7 +290,7 @@ fn sat_windowed(a: &Shape, b: &Shape, stop: f64) -> Separation {
                 }
                 j
             };
-            if offer(&mut best, val(j), p, k, sign, q.v[j], stop) {
+            if offer(&mut best, val(j), p, k, sign, q.vert(j), stop) {
                 return best;
             }
         }
@@ -307,7 +315,7 @@ fn offer(
         let (e0, e1, _) = p.edge(k);
         *best = Separation {
             sep: s,
-            axis: p.n[k] * sign,
+            axis: p.normal(k) * sign,
             witness: Some(Witness { e0, e1, vertex }),
         };
         return s > stop;
@@ -322,7 +330,7 @@ pub(super) fn sat_walk(a: &Shape, b: &Shape, stop: f64) -> Separation {
         // Edge normals of P turn counter-clockwise with k, so the vertex of Q that minimises
         // n_k . w moves counter-clockwise too: one walk around Q serves every edge.
         let m = q.n();
-        let val = |k: usize, j: usize| p.n[k].dot(&(q.v[j] - p.v[k]));
+        let val = |k: usize, j: usize| p.normal(k).dot(&(q.vert(j) - p.vert(k)));
         let mut j = (0..m)
             .min_by(|&x, &y| val(0, x).total_cmp(&val(0, y)))
             .unwrap_or(0);
@@ -337,7 +345,7 @@ pub(super) fn sat_walk(a: &Shape, b: &Shape, stop: f64) -> Separation {
                     break;
                 }
             }
-            if offer(&mut best, val(k, j), p, k, sign, q.v[j], stop) {
+            if offer(&mut best, val(k, j), p, k, sign, q.vert(j), stop) {
                 return best;
             }
         }
@@ -404,7 +412,16 @@ pub(super) fn closest_pair(a: &Shape, b: &Shape, m: Vec2, bound: Option<f64>) ->
                 *best = (d, u);
             }
         };
-        for &w in p.v {
+        // Only the vertices within Q's circumradius and the bound of its centre can be
+        // nearer than the bound: many-sided, those of P's window, in index order.
+        let mut ws: smallvec::SmallVec<[usize; 32]> = smallvec::SmallVec::new();
+        if bound.is_some() && p.computed() {
+            p.for_vertices_near(q.c, q.r + best.0, |k| ws.push(k));
+            ws.sort_unstable();
+        } else {
+            ws.extend(0..p.n());
+        }
+        for w in ws.into_iter().map(|k| p.vert(k)) {
             if (w - q.c).norm() - q.r > best.0 {
                 continue;
             }
@@ -450,29 +467,41 @@ pub(super) fn gap_after_sat(a: &Shape, b: &Shape, sep: f64, witness: Option<Witn
     let mut d = f64::INFINITY;
     for (p, q) in [(a, b), (b, a)] {
         if q.n() >= WINDOW_MIN_SIDES {
-            // Many-sided: the vertices nearest Q first, each against the edges within the
-            // least distance found so far (no other can be nearer).
-            let np = p.v.len();
-            let first = (0..np)
-                .min_by(|&x, &y| {
-                    (p.v[x] - q.c)
-                        .norm_squared()
-                        .total_cmp(&(p.v[y] - q.c).norm_squared())
-                })
-                .unwrap_or(0);
-            for idx in 0..np {
-                let w = p.v[(first + idx) % np];
-                if (w - q.c).norm() - q.r > d {
-                    continue;
+            // Many-sided: the vertex nearest Q first, then the others within Q's
+            // circumradius and the least distance so far of its centre (no other can be
+            // nearer), each against the edges within that distance; the least distance does
+            // not depend on the order. Before any distance is known, the edges facing the
+            // first vertex give one (the window with no reach).
+            let visit = |w: Vec2, d: &mut f64| {
+                if (w - q.c).norm() - q.r > *d {
+                    return;
                 }
-                q.for_edges_near(w, d, |k| {
+                let nearer = |k: usize, d: &mut f64| {
                     let (e0, e1, _) = q.edge(k);
-                    d = d.min(point_segment_distance(w, e0, e1));
+                    *d = d.min(point_segment_distance(w, e0, e1));
+                };
+                if d.is_infinite() {
+                    q.for_edges_near(w, 0.0, |k| nearer(k, d));
+                }
+                let reach = *d;
+                q.for_edges_near(w, reach, |k| nearer(k, d));
+            };
+            let first = p.nearest_vertex(q.c);
+            visit(p.vert(first), &mut d);
+            if p.computed() {
+                p.for_vertices_near(q.c, q.r + d, |k| {
+                    if k != first {
+                        visit(p.vert(k), &mut d);
+                    }
                 });
+            } else {
+                for k in (0..p.n()).filter(|&k| k != first) {
+                    visit(p.vert(k), &mut d);
+                }
             }
             continue;
         }
-        for &w in p.v {
+        for w in p.verts() {
             if (w - q.c).norm() - q.r > d {
                 continue;
             }
