@@ -401,9 +401,9 @@ mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
 
-    /// The windowed extents and tangent directions of many-sided polygons are the whole
-    /// scans' answers, at any pose, up to 4096 sides (and for points on the boundary, at
-    /// vertices and inside edges, as the rolls ask).
+    /// The windowed extents, boundary overlaps, side profiles and tangent directions of
+    /// many-sided polygons are the whole scans' answers, at any pose, up to 4096 sides (and
+    /// for points on the boundary, at vertices and inside edges, as the rolls ask).
     #[test]
     fn windowed_extents_and_tangents_equal_the_scans() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
@@ -426,6 +426,37 @@ mod tests {
                 };
                 assert_eq!(g.x_extent(), fold(|v| v.x), "n {n} x");
                 assert_eq!(g.y_extent(), fold(|v| v.y), "n {n} y");
+                // The deepest vertex past each boundary, and the vertices along a side.
+                for b in [
+                    Boundary::Floor,
+                    Boundary::LeftWall,
+                    Boundary::RightWall(40.0),
+                ] {
+                    let deepest = verts
+                        .iter()
+                        .map(|&v| -b.distance(v))
+                        .fold(f64::NEG_INFINITY, f64::max);
+                    assert_eq!(
+                        g.boundary_overlap(b).to_bits(),
+                        deepest.to_bits(),
+                        "n {n} {b:?}"
+                    );
+                }
+                for (right, width) in [(true, 1e-11), (false, 1e-11), (true, 1e-3), (false, 0.05)] {
+                    let s = if right { 1.0 } else { -1.0 };
+                    let far = verts.iter().fold(f64::NEG_INFINITY, |m, v| m.max(s * v.x));
+                    let (lo, hi) = verts
+                        .iter()
+                        .filter(|v| s * v.x >= far - width)
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                            (lo.min(v.y), hi.max(v.y))
+                        });
+                    assert_eq!(
+                        g.side_profile(right, width),
+                        Some((s * far, lo, hi)),
+                        "n {n} side profile {right} {width}"
+                    );
+                }
                 // A vertex, a point along an edge, and a point near the boundary.
                 let k = rng.random_range(0..n as usize);
                 let (a, b) = (verts[k], verts[(k + 1) % n as usize]);

@@ -505,6 +505,7 @@ mod tests {
     use super::rotate::*;
     use super::sat::*;
     use super::*;
+    use crate::contact::Boundary;
     use crate::geom::Pose;
     use crate::geom::{Sense, rotate, v2};
     use crate::grain::{ContactPoints, Grain, Polygon, PolygonKind};
@@ -905,5 +906,119 @@ mod tests {
             }
         }
         assert!(apart > 100, "too few vertex-vertex gaps: {apart}");
+    }
+
+    /// Many-sided polygons computing their vertices when asked for give every kernel's
+    /// result bit for bit as with the vertex tables stored (the representation before):
+    /// pairs placed at random near each other and near the floor and walls, touching,
+    /// falling, sliding and turning about a vertex, short and long travels, 17 to 4096 sides.
+    #[test]
+    fn computed_vertices_change_no_result() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(29);
+        let tol = 1e-9;
+        let width = 60.0;
+        let bounds = [
+            Boundary::Floor,
+            Boundary::LeftWall,
+            Boundary::RightWall(width),
+        ];
+        let (mut hits, mut touching) = (0usize, 0usize);
+        for n in [17u32, 24, 64, 257, 1000, 4096] {
+            let kind = PolygonKind::new(n).unwrap();
+            for case in 0..120 {
+                let r = rng.random_range(0.4..0.6);
+                // Near a boundary: the centre within the circumradius and a little of it.
+                let bd = bounds[case % 3];
+                let off = r * rng.random_range(0.97..1.1);
+                let along = rng.random_range(5.0..55.0);
+                let c = match bd {
+                    Boundary::Floor => v2(along, off),
+                    Boundary::LeftWall => v2(off, along),
+                    Boundary::RightWall(w) => v2(w - off, along),
+                };
+                let mut a =
+                    Polygon::make(&kind, r, Pose::new(c.x, c.y, rng.random_range(0.0..7.0)));
+                // Lowered or pushed onto the boundary when it is near: a touching pose.
+                if case % 2 == 0 {
+                    let d = a.boundary_overlap(bd);
+                    let (nrm, _) = bd.plane();
+                    let p = a.pose().translated(nrm * (d + 0.25 * tol));
+                    a.set_pose(p);
+                }
+                let ang: f64 = rng.random_range(0.0..7.0);
+                let dist = rng.random_range(0.85..1.3);
+                let pb = Pose::new(
+                    c.x + dist * ang.cos(),
+                    c.y + dist * ang.sin(),
+                    rng.random_range(0.0..7.0),
+                );
+                let b = Polygon::make(&kind, rng.random_range(0.4..0.6), pb);
+                let (va, vb) = (a.vertices().into_owned(), b.vertices().into_owned());
+                let normals = |s: &Shape| (0..s.n()).map(|k| s.normal(k)).collect::<Vec<_>>();
+                let (sa, sb) = (a.shape(), b.shape());
+                assert!(sa.computed() && sb.computed());
+                let (na, nb) = (normals(&sa), normals(&sb));
+                let ta = Shape::stored(&va, &na, sa.c, sa.r, sa.a, sa.theta);
+                let tb = Shape::stored(&vb, &nb, sb.c, sb.r, sb.a, sb.theta);
+                assert_eq!(
+                    gap(&sa, &sb).to_bits(),
+                    gap(&ta, &tb).to_bits(),
+                    "n {n} gap"
+                );
+                assert_eq!(gap_dir(&sa, &sb), gap_dir(&ta, &tb), "n {n} gap_dir");
+                let ct = contact(&sa, &sb, tol);
+                assert_eq!(ct, contact(&ta, &tb, tol), "n {n} contact");
+                assert_eq!(
+                    contact_supports(&sa, &sb, tol),
+                    contact_supports(&ta, &tb, tol)
+                );
+                let cb = contact_boundary(&sa, bd, tol);
+                assert_eq!(cb, contact_boundary(&ta, bd, tol), "n {n} boundary contact");
+                touching += cb.is_some() as usize;
+                for _ in 0..3 {
+                    let t: f64 = rng.random_range(0.0..7.0);
+                    let dir = v2(t.cos(), t.sin());
+                    let max = [0.001, 0.02, 0.5, 10.0][rng.random_range(0..4)];
+                    let got = cast(&sa, &sb, dir, max, tol);
+                    assert_eq!(got, cast(&ta, &tb, dir, max, tol), "n {n} cast");
+                    let got_b = cast_boundary(&sa, bd, dir, max, tol);
+                    assert_eq!(
+                        got_b,
+                        cast_boundary(&ta, bd, dir, max, tol),
+                        "n {n} cast bd"
+                    );
+                    hits += got.is_some() as usize + got_b.is_some() as usize;
+                    // Turning about a vertex (the lowest towards the boundary when touching).
+                    let k = match cb {
+                        Some(_) if rng.random_range(0..2) == 0 => (0..n as usize)
+                            .min_by(|&x, &y| bd.distance(va[x]).total_cmp(&bd.distance(va[y])))
+                            .unwrap(),
+                        _ => rng.random_range(0..n as usize),
+                    };
+                    let pivot = va[k];
+                    for sense in [Sense::Cw, Sense::Ccw] {
+                        let max = [0.003, 0.02, 0.5, 3.0][rng.random_range(0..4)];
+                        let r = rotate_toi(&sa, pivot, sense, &sb, max, tol);
+                        assert_eq!(
+                            r,
+                            rotate_toi(&ta, pivot, sense, &tb, max, tol),
+                            "n {n} turn"
+                        );
+                        let rb = rotate_toi_boundary(&sa, pivot, sense, bd, max, tol);
+                        assert_eq!(
+                            rb,
+                            rotate_toi_boundary(&ta, pivot, sense, bd, max, tol),
+                            "n {n} turn against {bd:?}"
+                        );
+                        hits += r.is_some() as usize + rb.is_some() as usize;
+                        assert_eq!(tangent_dirs(&sa, pivot, tol), tangent_dirs(&ta, pivot, tol));
+                    }
+                }
+            }
+        }
+        assert!(
+            hits > 1000 && touching > 200,
+            "too few cases: {hits} hits, {touching} touching"
+        );
     }
 }
