@@ -455,6 +455,40 @@ impl Shape<'_> {
     }
 }
 
+impl Shape<'_> {
+    /// The vertices that lie nearest the polar angle `phi` at some moment while the polygon
+    /// turns by up to `turn` radians with sign `s` (its orientation then `theta + s t`),
+    /// [`FACING_MARGIN`] more on each side; every vertex when that is most of them. On a
+    /// regular polygon the vertex farthest along a direction is the one nearest its polar
+    /// angle, and the next lies back by about `r (2 pi / n)^2 / 2` (6e-7 diameters at 4096
+    /// sides, far beyond rounding), so a turning polygon first meets a line through one of
+    /// these.
+    pub(super) fn indices_facing_over_turn(
+        &self,
+        phi: f64,
+        s: f64,
+        turn: f64,
+    ) -> impl Iterator<Item = usize> + use<> {
+        let n = self.n() as i64;
+        let step = TAU / n as f64;
+        let at_start = self.angle_index(phi);
+        let at_end = at_start - s * turn / step;
+        let lo = at_start.min(at_end).floor() as i64 - FACING_MARGIN;
+        let hi = at_start.max(at_end).ceil() as i64 + FACING_MARGIN;
+        let (lo, hi) = if hi - lo + 1 >= n {
+            (0, n - 1)
+        } else {
+            (lo, hi)
+        };
+        (lo..=hi).map(move |k| k.rem_euclid(n) as usize)
+    }
+}
+
+/// Vertices taken beyond each end of [`Shape::indices_facing_over_turn`]'s sweep: one for
+/// the rounding of the polar angles, one for the neighbour that meets a line at the same
+/// moment (an edge parallel to it).
+const FACING_MARGIN: i64 = 2;
+
 /// How far below the tolerance (diameters) an edge separation must lie for
 /// [`Shape::within`] to take it as the distance: far above the rounding of either (about
 /// 1e-14 at coordinates of 100 diameters).
@@ -938,8 +972,9 @@ mod tests {
                 };
                 let mut a =
                     Polygon::make(&kind, r, Pose::new(c.x, c.y, rng.random_range(0.0..7.0)));
-                // Lowered or pushed onto the boundary when it is near: a touching pose.
-                if case % 2 == 0 {
+                // Onto the boundary (touching) in half the cases, and out of it in all: beds
+                // never hold a grain deeper in a boundary than the tolerance.
+                if case % 2 == 0 || a.boundary_overlap(bd) > 0.0 {
                     let d = a.boundary_overlap(bd);
                     let (nrm, _) = bd.plane();
                     let p = a.pose().translated(nrm * (d + 0.25 * tol));

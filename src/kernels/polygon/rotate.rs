@@ -1,7 +1,7 @@
 //! Times of impact of rotations about a pivot, and the angle at which a roll releases.
 
 use super::contact::tangent_dirs;
-use super::{CULL_SLACK, ROOT_ANGLE_EPS, Shape, WINDOW_MIN_SIDES, on_segment};
+use super::{CULL_SLACK, ROOT_ANGLE_EPS, Shape, WINDOW_MIN_SIDES, common_sides, on_segment};
 use crate::contact::Boundary;
 use crate::geom::{Sense, Vec2, cross, entering_root, rotate, v2};
 use std::f64::consts::TAU;
@@ -52,19 +52,23 @@ pub fn rotate_toi(
     if a.n().max(b.n()) >= WINDOW_MIN_SIDES {
         let trial = TRIAL_TURNS * TAU / a.n() as f64;
         if trial < max
-            && let Some(t) = rotate_toi_within(a, pivot, sense, b, trial, tol)
+            && let Some(t) = rotate_toi_within::<0>(a, pivot, sense, b, trial, tol)
         {
             return Some(t);
         }
     }
-    rotate_toi_within(a, pivot, sense, b, max, tol)
+    by_sides!(
+        common_sides(a, b),
+        rotate_toi_within(a, pivot, sense, b, max, tol)
+    )
 }
 
 /// Vertex spacings of the trial turn of [`rotate_toi`].
 const TRIAL_TURNS: f64 = 2.0;
 
-/// [`rotate_toi`] in one scan up to `max`.
-fn rotate_toi_within(
+/// [`rotate_toi`] in one scan up to `max`; `N` as in [`Shape::sides`], for both.
+#[inline(always)]
+fn rotate_toi_within<const N: usize>(
     a: &Shape,
     pivot: Vec2,
     sense: Sense,
@@ -93,16 +97,20 @@ fn rotate_toi_within(
         // turns at most its lever, at most |c_P - pivot| + r_P, times the turn), from the
         // one nearest Q on, so that the first hits narrow the later vertices' edge windows
         // (a hit beyond the best so far is no use).
-        let windowed = q.n() >= WINDOW_MIN_SIDES;
+        let windowed = N == 0 && q.n() >= WINDOW_MIN_SIDES;
         let mut verts: smallvec::SmallVec<[usize; 32]> = smallvec::SmallVec::new();
         if windowed {
             let turn_reach = ((p.c - pivot).norm() + p.r) * max.min(std::f64::consts::PI) + tol;
             p.for_vertices_near(q.c, q.r + turn_reach + CULL_SLACK, |k| verts.push(k));
         }
         // Few-sided: every vertex, by index (no list to fill on the hot path).
-        let count = if windowed { verts.len() } else { p.n() };
+        let count = if windowed {
+            verts.len()
+        } else {
+            p.sides::<N>()
+        };
         for idx in 0..count {
-            let w = p.vert(if windowed { verts[idx] } else { idx });
+            let w = p.vert_of::<N>(if windowed { verts[idx] } else { idx });
             let u = w - pivot;
             let lever = u.norm();
             if lever <= tol {
@@ -136,7 +144,7 @@ fn rotate_toi_within(
                 (w, travel)
             };
             q.for_edges_near(centre, reach, |k| {
-                let (e0, e1, n) = q.edge(k);
+                let (e0, e1, n) = q.edge_of::<N>(k);
                 // Farther from the edge's line than it travels: it cannot cross that line.
                 if n.dot(&(w - e0)).abs() > travel {
                     return;
@@ -278,11 +286,13 @@ const WINDOW_ANGLE_SLACK: f64 = 1e-7;
 
 /// Angle A can turn about `pivot` before touching a boundary.
 ///
-/// Many-sided, only the vertices that can come within reach of the boundary are tested (a
-/// point turns at most its lever, at most `|c - pivot| + r`, times the turn), and the turn is
-/// first tried up to [`TRIAL_TURNS`] vertex spacings, as [`rotate_toi`] does: a polygon
-/// rolling on a boundary meets it again after one spacing. The per-vertex tests are the
-/// same (the whole turn's), so the first meeting within the trial is the first within `max`.
+/// Many-sided, only the vertices that face the boundary at some moment of the turn are
+/// tested ([`Shape::indices_facing_over_turn`]: a convex polygon first meets a line with a
+/// vertex nearest it, the one whose polar angle lies nearest the line's inward normal
+/// reversed), and the turn is first tried up to [`TRIAL_TURNS`] vertex spacings, as
+/// [`rotate_toi`] does: a polygon rolling on a boundary meets it again after one spacing.
+/// The per-vertex tests are the same (the whole turn's), so the first meeting within the
+/// trial is the first within `max`.
 pub fn rotate_toi_boundary(
     a: &Shape,
     pivot: Vec2,
@@ -302,23 +312,11 @@ pub fn rotate_toi_boundary(
             tol,
         );
     }
-    let (nrm, off) = bd.plane();
-    let lever = (a.c - pivot).norm() + a.r;
+    let (nrm, _) = bd.plane();
+    let facing = (-nrm.y).atan2(-nrm.x);
     let scan = |cap: f64| {
-        // Turned by at most `cap` (and a slack far above a root's rounding), a vertex
-        // travels at most `lever cap`.
-        let reach = lever * (cap + WINDOW_TURN_SLACK) + tol + CULL_SLACK;
-        let mut ks: smallvec::SmallVec<[usize; 32]> = smallvec::SmallVec::new();
-        a.for_vertices_within_of_line(nrm, off, reach, |k| ks.push(k));
-        boundary_roots(
-            ks.into_iter().map(|k| a.vert(k)),
-            pivot,
-            sense,
-            bd,
-            cap,
-            max,
-            tol,
-        )
+        let ks = a.indices_facing_over_turn(facing, sense.sign(), cap);
+        boundary_roots(ks.map(|k| a.vert(k)), pivot, sense, bd, cap, max, tol)
     };
     let trial = TRIAL_TURNS * TAU / a.n() as f64;
     if trial < max
@@ -328,10 +326,6 @@ pub fn rotate_toi_boundary(
     }
     scan(max)
 }
-
-/// Slack (radians) on the turn of [`rotate_toi_boundary`]'s windows: far above the rounding
-/// of a root near a tangency (about 1e-8 radians).
-const WINDOW_TURN_SLACK: f64 = 1e-6;
 
 /// The least root within `cap` of the vertices `ws` turning about `pivot` into the
 /// boundary, each tested as in a turn of `max` (at least `cap`).

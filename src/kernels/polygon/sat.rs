@@ -501,7 +501,15 @@ pub(super) fn gap_after_sat(a: &Shape, b: &Shape, sep: f64, witness: Option<Witn
             }
             continue;
         }
-        for w in p.verts() {
+        // Few-sided Q (never computed); P's vertices from its table when it has one.
+        let built: Vec<Vec2>;
+        let pv: &[Vec2] = if p.computed() {
+            built = p.verts().collect();
+            &built
+        } else {
+            p.stored_verts()
+        };
+        for &w in pv {
             if (w - q.c).norm() - q.r > d {
                 continue;
             }
