@@ -489,6 +489,63 @@ impl Shape<'_> {
 /// moment (an edge parallel to it).
 const FACING_MARGIN: i64 = 2;
 
+impl Shape<'_> {
+    /// Calls `f(k)` for every vertex `k` of this regular polygon P that can come within
+    /// `tol` of the polygon Q (centre `qc`, circumradius `qr`, inradius bound `qa`) while P
+    /// moves, turning by at most `turn` radians about any point and its centre travelling at
+    /// most `travel` (diameters) relative to Q, as long as the two do not overlap by more
+    /// than `tol`; a few more, the vertex facing Q first. Returns false, calling nothing,
+    /// when it has no narrow window (fewer than [`WINDOW_MIN_SIDES`] sides, or the pair
+    /// too close or the motion too long): the caller then takes its own.
+    ///
+    /// Not overlapping, the centres lie at least `d = a_P + a_Q - tol` apart, and a vertex
+    /// within `tol` of Q lies in Q's circumcircle grown by `tol`: seen from P's centre, within
+    /// the half-angle `h` of that circle's lens with P's circumcircle, largest at `d`.
+    /// Meanwhile the direction from P's centre to Q's turns, in P's frame, by at most
+    /// `turn + travel / d`. So the vertices whose polar angle lies within that plus `h` of
+    /// Q's direction now, one more on each side for rounding.
+    pub(super) fn for_vertices_facing(
+        &self,
+        qc: Vec2,
+        qr: f64,
+        qa: f64,
+        tol: f64,
+        turn: f64,
+        travel: f64,
+        mut f: impl FnMut(usize),
+    ) -> bool {
+        let n = self.n();
+        if n < WINDOW_MIN_SIDES {
+            return false;
+        }
+        let rel = qc - self.c;
+        let dist = rel.norm();
+        let d = self.a + qa - tol - CULL_SLACK;
+        if d <= 0.25 * (self.r + qr) || dist < d {
+            return false;
+        }
+        let grown = qr + tol + CULL_SLACK;
+        let cos_h = (self.r * self.r + d * d - grown * grown) / (2.0 * self.r * d);
+        let h = cos_h.clamp(-1.0, 1.0).acos();
+        let half = h + turn + travel / d + WINDOW_SLACK;
+        let step = TAU / n as f64;
+        if half >= 0.25 * TAU {
+            return false;
+        }
+        let mid = self.angle_index(rel.y.atan2(rel.x));
+        let lo = (mid - half / step).floor() as i64 - 1;
+        let hi = (mid + half / step).ceil() as i64 + 1;
+        if hi - lo + 1 >= n as i64 {
+            return false;
+        }
+        let start = mid.round() as i64;
+        for k in (start..=hi).chain(lo..start) {
+            f(k.rem_euclid(n as i64) as usize);
+        }
+        true
+    }
+}
+
 /// How far below the tolerance (diameters) an edge separation must lie for
 /// [`Shape::within`] to take it as the distance: far above the rounding of either (about
 /// 1e-14 at coordinates of 100 diameters).

@@ -93,15 +93,21 @@ fn rotate_toi_within<const N: usize>(
     // A's vertices turn with sign s against B's edges; in A's frame B's vertices turn with
     // sign -s against A's edges.
     for (p, q, sp) in [(a, b, s), (b, a, -s)] {
-        // Many-sided: only the vertices that can come within reach of Q (every point of P
-        // turns at most its lever, at most |c_P - pivot| + r_P, times the turn), from the
-        // one nearest Q on, so that the first hits narrow the later vertices' edge windows
-        // (a hit beyond the best so far is no use).
+        // Many-sided: only the vertices that can face Q during the turn (its centre travels
+        // at most |c_P - pivot| times the turn, [`Shape::for_vertices_facing`]), else those
+        // that can come within reach of it (every point of P turns at most its lever, at
+        // most |c_P - pivot| + r_P, times the turn), from the one nearest Q on, so that the
+        // first hits narrow the later vertices' edge windows (a hit beyond the best so far
+        // is no use).
         let windowed = N == 0 && q.n() >= WINDOW_MIN_SIDES;
         let mut verts: smallvec::SmallVec<[usize; 32]> = smallvec::SmallVec::new();
         if windowed {
-            let turn_reach = ((p.c - pivot).norm() + p.r) * max.min(std::f64::consts::PI) + tol;
-            p.for_vertices_near(q.c, q.r + turn_reach + CULL_SLACK, |k| verts.push(k));
+            let turn = max.min(std::f64::consts::PI);
+            let arm = (p.c - pivot).norm();
+            if !p.for_vertices_facing(q.c, q.r, q.a, tol, turn, arm * turn, |k| verts.push(k)) {
+                let turn_reach = (arm + p.r) * turn + tol;
+                p.for_vertices_near(q.c, q.r + turn_reach + CULL_SLACK, |k| verts.push(k));
+            }
         }
         // Few-sided: every vertex, by index (no list to fill on the hot path).
         let count = if windowed {
