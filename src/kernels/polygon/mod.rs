@@ -491,7 +491,7 @@ const FACING_MARGIN: i64 = 2;
 
 impl Shape<'_> {
     /// Calls `f(k)` for every vertex `k` of this regular polygon P that can come within
-    /// `tol` of the polygon Q (centre `qc`, circumradius `qr`, inradius bound `qa`) while P
+    /// `tol` of the polygon Q (only its centre and radii are read) while P
     /// moves, turning by at most `turn` radians about any point and its centre travelling at
     /// most `travel` (diameters) relative to Q, as long as the two do not overlap by more
     /// than `tol`; a few more, the vertex facing Q first. Returns false, calling nothing,
@@ -506,14 +506,13 @@ impl Shape<'_> {
     /// Q's direction now, one more on each side for rounding.
     pub(super) fn for_vertices_facing(
         &self,
-        qc: Vec2,
-        qr: f64,
-        qa: f64,
+        q: &Shape,
         tol: f64,
         turn: f64,
         travel: f64,
         mut f: impl FnMut(usize),
     ) -> bool {
+        let (qc, qr, qa) = (q.c, q.r, q.a);
         let n = self.n();
         if n < WINDOW_MIN_SIDES {
             return false;

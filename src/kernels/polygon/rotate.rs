@@ -104,7 +104,7 @@ fn rotate_toi_within<const N: usize>(
         if windowed {
             let turn = max.min(std::f64::consts::PI);
             let arm = (p.c - pivot).norm();
-            if !p.for_vertices_facing(q.c, q.r, q.a, tol, turn, arm * turn, |k| verts.push(k)) {
+            if !p.for_vertices_facing(q, tol, turn, arm * turn, |k| verts.push(k)) {
                 let turn_reach = (arm + p.r) * turn + tol;
                 p.for_vertices_near(q.c, q.r + turn_reach + CULL_SLACK, |k| verts.push(k));
             }
