@@ -132,15 +132,12 @@ fn cast_windowed(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<f6
             }
         });
     };
-    // The vertex nearest Q goes first: its meeting, if any, bounds the others', and only
-    // the vertices within Q's circumradius, the tolerance and that bound of Q's centre can
-    // meet it sooner (a vertex moves at most its travel). The least meeting does not depend
-    // on the order.
-    // Narrower still: only the vertices that can face Q during the travel
-    // ([`Shape::for_vertices_facing`]), the one facing it first.
-    if p.for_vertices_facing(q.c, q.r, q.a, tol, 0.0, max, |k| {
-        visit(k, &mut best, &mut hit)
-    }) {
+    // Only the vertices that can face Q during the travel ([`Shape::for_vertices_facing`]),
+    // the one facing it first; without that window, the vertex nearest Q goes first: its
+    // meeting, if any, bounds the others', and only the vertices within Q's circumradius,
+    // the tolerance and that bound of Q's centre can meet it sooner (a vertex moves at most
+    // its travel). The least meeting does not depend on the order.
+    if p.for_vertices_facing(q, tol, 0.0, max, |k| visit(k, &mut best, &mut hit)) {
         return hit.then_some(best);
     }
     let first = p.nearest_vertex(q.c);
