@@ -457,7 +457,7 @@ impl Shape<'_> {
 
 impl Shape<'_> {
     /// The vertices that lie nearest the polar angle `phi` at some moment while the polygon
-    /// turns by up to `turn` radians with sign `s` (its orientation then `theta + s t`),
+    /// turns with sign `s` from `from` to `to` radians (its orientation then `theta + s t`),
     /// [`FACING_MARGIN`] more on each side; every vertex when that is most of them. On a
     /// regular polygon the vertex farthest along a direction is the one nearest its polar
     /// angle, and the next lies back by about `r (2 pi / n)^2 / 2` (6e-7 diameters at 4096
@@ -467,12 +467,13 @@ impl Shape<'_> {
         &self,
         phi: f64,
         s: f64,
-        turn: f64,
+        from: f64,
+        to: f64,
     ) -> impl Iterator<Item = usize> + use<> {
         let n = self.n() as i64;
         let step = TAU / n as f64;
-        let at_start = self.angle_index(phi);
-        let at_end = at_start - s * turn / step;
+        let at_start = self.angle_index(phi) - s * from / step;
+        let at_end = self.angle_index(phi) - s * to / step;
         let lo = at_start.min(at_end).floor() as i64 - FACING_MARGIN;
         let hi = at_start.max(at_end).ceil() as i64 + FACING_MARGIN;
         let (lo, hi) = if hi - lo + 1 >= n {

@@ -292,13 +292,14 @@ const WINDOW_ANGLE_SLACK: f64 = 1e-7;
 
 /// Angle A can turn about `pivot` before touching a boundary.
 ///
-/// Many-sided, only the vertices that face the boundary at some moment of the turn are
-/// tested ([`Shape::indices_facing_over_turn`]: a convex polygon first meets a line with a
-/// vertex nearest it, the one whose polar angle lies nearest the line's inward normal
-/// reversed), and the turn is first tried up to [`TRIAL_TURNS`] vertex spacings, as
-/// [`rotate_toi`] does: a polygon rolling on a boundary meets it again after one spacing.
-/// The per-vertex tests are the same (the whole turn's), so the first meeting within the
-/// trial is the first within `max`.
+/// Many-sided, only the vertices that face the boundary at some moment of the stretch of the
+/// turn where the first meeting can lie are tested ([`Shape::indices_facing_over_turn`]: a
+/// convex polygon first meets a line with its vertex nearest it, the one whose polar angle
+/// lies nearest the line's outward direction). That stretch runs from the moment A's
+/// circumcircle, grown by the tolerance, reaches the line to the moment its incircle, shrunk
+/// by it, would (A lies between the two); the centre's distance to the line is a sinusoid
+/// of the turn, so both moments are closed-form. The per-vertex tests are the whole turn's,
+/// so the least root among those vertices is the least among all.
 pub fn rotate_toi_boundary(
     a: &Shape,
     pivot: Vec2,
@@ -318,20 +319,43 @@ pub fn rotate_toi_boundary(
             tol,
         );
     }
-    let (nrm, _) = bd.plane();
-    let facing = (-nrm.y).atan2(-nrm.x);
-    let scan = |cap: f64| {
-        let ks = a.indices_facing_over_turn(facing, sense.sign(), cap);
-        boundary_roots(ks.map(|k| a.vert(k)), pivot, sense, bd, cap, max, tol)
+    let (nrm, off) = bd.plane();
+    let s = sense.sign();
+    // The centre's distance to the line after a turn t: alpha cos t + beta sin t + gamma.
+    let u = a.c - pivot;
+    let alpha = nrm.dot(&u);
+    let beta = s * (nrm.y * u.x - nrm.x * u.y);
+    let gamma = nrm.dot(&pivot) - off;
+    // First turn at which that distance falls to `level` (0 when it is there already).
+    let reaches = |level: f64| {
+        if alpha + gamma <= level {
+            Some(0.0)
+        } else {
+            entering_root(alpha, beta, gamma - level)
+        }
     };
-    let trial = TRIAL_TURNS * TAU / a.n() as f64;
-    if trial < max
-        && let Some(t) = scan(trial)
-    {
-        return Some(t);
-    }
-    scan(max)
+    let facing = (-nrm.y).atan2(-nrm.x);
+    let (from, to) = match (
+        reaches(a.r + tol + CULL_SLACK),
+        reaches(a.a - tol - CULL_SLACK),
+    ) {
+        // The circumcircle never comes that near within the turn: no vertex meets the line.
+        (None, _) => return None,
+        (Some(t0), _) if t0 > max + WINDOW_TURN_SLACK => return None,
+        // Deeper than the tolerance already (no bed holds such a grain): every facing vertex.
+        (Some(_), Some(0.0)) => (0.0, max),
+        (Some(t0), t1) => (
+            (t0 - WINDOW_TURN_SLACK).max(0.0),
+            t1.map_or(max, |t1| (t1 + WINDOW_TURN_SLACK).min(max)),
+        ),
+    };
+    let ks = a.indices_facing_over_turn(facing, s, from, to);
+    boundary_roots(ks.map(|k| a.vert(k)), pivot, sense, bd, max, max, tol)
 }
+
+/// Slack (radians) on the stretch of [`rotate_toi_boundary`]'s turn: far above the rounding
+/// of a root near a tangency (about 1e-8 radians).
+const WINDOW_TURN_SLACK: f64 = 1e-6;
 
 /// The least root within `cap` of the vertices `ws` turning about `pivot` into the
 /// boundary, each tested as in a turn of `max` (at least `cap`).
