@@ -137,8 +137,15 @@ fn cast_windowed(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<f6
     // meeting, if any, bounds the others', and only the vertices within Q's circumradius,
     // the tolerance and that bound of Q's centre can meet it sooner (a vertex moves at most
     // its travel). The least meeting does not depend on the order.
-    if p.for_vertices_facing(q, tol, 0.0, max, |k| visit(k, &mut best, &mut hit)) {
-        return hit.then_some(best);
+    if p.computed() {
+        // Circumcircles that never come near: no vertex of P meets Q.
+        let (from, to) = meeting_stretch(p, q, d, max, tol)?;
+        let rel = q.c - p.c - d * from;
+        if p.for_vertices_facing(rel, q, tol, 0.0, to - from, |k| {
+            visit(k, &mut best, &mut hit)
+        }) {
+            return hit.then_some(best);
+        }
     }
     let first = p.nearest_vertex(q.c);
     visit(first, &mut best, &mut hit);
@@ -149,6 +156,42 @@ fn cast_windowed(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<f6
     });
     hit.then_some(best)
 }
+
+/// The stretch `[from, to]` of P's translation along the unit `d`, at most `max`, relative
+/// to Q, where their first meeting can lie: from the moment their circumcircles, grown by the
+/// tolerance, meet (none: they never come that near, and no vertex meets the other) to the
+/// moment their incircles, shrunk by it, would (or `max`), each widened by
+/// [`STRETCH_SLACK`].
+fn meeting_stretch(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<(f64, f64)> {
+    let rel = q.c - p.c;
+    let m = d.dot(&rel);
+    let h2 = (rel.norm_squared() - m * m).max(0.0);
+    // First t >= 0 at which |rel - t d| <= l (0 when it holds now).
+    let entry = |l: f64| -> Option<f64> {
+        if rel.norm_squared() <= l * l {
+            return Some(0.0);
+        }
+        if m <= 0.0 || h2 >= l * l {
+            return None;
+        }
+        Some(m - (l * l - h2).sqrt())
+    };
+    let from = entry(p.r + q.r + tol + CULL_SLACK)?;
+    if from > max + STRETCH_SLACK {
+        return None;
+    }
+    let to = match entry(p.a + q.a - tol - CULL_SLACK) {
+        // Deeper than the tolerance already (no bed holds such a pair): the whole travel.
+        Some(0.0) => return Some((0.0, max)),
+        Some(t) => (t + STRETCH_SLACK).min(max),
+        None => max,
+    };
+    Some(((from - STRETCH_SLACK).max(0.0), to))
+}
+
+/// Slack (diameters) of [`meeting_stretch`]'s ends: far above the rounding of a circle's
+/// entry near a tangency (about 1e-8).
+const STRETCH_SLACK: f64 = 1e-6;
 
 /// When the vertex `w`, moving along the unit `d` at the rate `rate` (< 0) towards the line
 /// of the edge `[e0, e1]` (outward normal `n`), crosses it on the segment no later than

@@ -492,33 +492,34 @@ const FACING_MARGIN: i64 = 2;
 
 impl Shape<'_> {
     /// Calls `f(k)` for every vertex `k` of this regular polygon P that can come within
-    /// `tol` of the polygon Q (only its centre and radii are read) while P
-    /// moves, turning by at most `turn` radians about any point and its centre travelling at
-    /// most `travel` (diameters) relative to Q, as long as the two do not overlap by more
-    /// than `tol`; a few more, the vertex facing Q first. Returns false, calling nothing,
-    /// when it has no narrow window (fewer than [`WINDOW_MIN_SIDES`] sides, or the pair
-    /// too close or the motion too long): the caller then takes its own.
+    /// `tol` of the polygon Q (only its radii are read) while P moves from where Q's centre
+    /// lies at `rel` from P's, in P's frame now, turning by at most `turn` radians about any
+    /// point and its centre travelling at most `travel` (diameters) relative to Q, as long as
+    /// the two do not overlap by more than `tol`; a few more, the vertex facing Q first.
+    /// Returns false, calling nothing, when it has no narrow window (fewer than
+    /// [`WINDOW_MIN_SIDES`] sides, or the pair too close or the motion too long): the caller
+    /// then takes its own.
     ///
     /// Not overlapping, the centres lie at least `d = a_P + a_Q - tol` apart, and a vertex
     /// within `tol` of Q lies in Q's circumcircle grown by `tol`: seen from P's centre, within
     /// the half-angle `h` of that circle's lens with P's circumcircle, largest at `d`.
     /// Meanwhile the direction from P's centre to Q's turns, in P's frame, by at most
     /// `turn + travel / d`. So the vertices whose polar angle lies within that plus `h` of
-    /// Q's direction now, one more on each side for rounding.
+    /// `rel`'s direction, one more on each side for rounding.
     pub(super) fn for_vertices_facing(
         &self,
+        rel: Vec2,
         q: &Shape,
         tol: f64,
         turn: f64,
         travel: f64,
         mut f: impl FnMut(usize),
     ) -> bool {
-        let (qc, qr, qa) = (q.c, q.r, q.a);
+        let (qr, qa) = (q.r, q.a);
         let n = self.n();
         if n < WINDOW_MIN_SIDES {
             return false;
         }
-        let rel = qc - self.c;
         let dist = rel.norm();
         let d = self.a + qa - tol - CULL_SLACK;
         if d <= 0.25 * (self.r + qr) || dist < d {

@@ -63,6 +63,45 @@ pub fn rotate_toi(
     )
 }
 
+/// The stretch `[from, to]` of P's turn about `pivot` with sign `s`, at most `max`, relative
+/// to Q, where their first meeting can lie: from the moment their circumcircles, grown by the
+/// tolerance, meet to the moment their incircles, shrunk by it, would (or `max`), each
+/// widened by [`WINDOW_TURN_SLACK`]; `None` when the circumcircles never come that near
+/// within the turn (no vertex meets the other). The squared distance of the centres is a
+/// sinusoid of the turn.
+fn meeting_turns(
+    p: &Shape,
+    pivot: Vec2,
+    s: f64,
+    q: &Shape,
+    max: f64,
+    tol: f64,
+) -> Option<(f64, f64)> {
+    let u = p.c - pivot;
+    let v = pivot - q.c;
+    // |v + R(s t) u|^2 = alpha cos t + beta sin t + |u|^2 + |v|^2.
+    let alpha = 2.0 * v.dot(&u);
+    let beta = 2.0 * s * (v.y * u.x - v.x * u.y);
+    let base = u.norm_squared() + v.norm_squared();
+    let entry = |l: f64| {
+        if alpha + base <= l * l {
+            Some(0.0)
+        } else {
+            entering_root(alpha, beta, base - l * l)
+        }
+    };
+    let from = entry(p.r + q.r + tol + CULL_SLACK)?;
+    if from > max + WINDOW_TURN_SLACK {
+        return None;
+    }
+    let to = match entry(p.a + q.a - tol - CULL_SLACK) {
+        Some(0.0) => return Some((0.0, max)),
+        Some(t) => (t + WINDOW_TURN_SLACK).min(max),
+        None => max,
+    };
+    Some(((from - WINDOW_TURN_SLACK).max(0.0), to))
+}
+
 /// Vertex spacings of the trial turn of [`rotate_toi`].
 const TRIAL_TURNS: f64 = 2.0;
 
@@ -104,7 +143,14 @@ fn rotate_toi_within<const N: usize>(
         if windowed {
             let turn = max.min(std::f64::consts::PI);
             let arm = (p.c - pivot).norm();
-            if !p.for_vertices_facing(q, tol, turn, arm * turn, |k| verts.push(k)) {
+            // Circumcircles that never come near: none of this pass's vertices meets Q.
+            let Some((from, to)) = meeting_turns(p, pivot, sp, q, turn, tol) else {
+                continue;
+            };
+            // Q's centre from P's at the stretch's start, in P's frame now.
+            let rel = rotate(q.c - pivot, -sp * from) - (p.c - pivot);
+            let span = to - from;
+            if !p.for_vertices_facing(rel, q, tol, span, arm * span, |k| verts.push(k)) {
                 let turn_reach = (arm + p.r) * turn + tol;
                 p.for_vertices_near(q.c, q.r + turn_reach + CULL_SLACK, |k| verts.push(k));
             }
