@@ -115,7 +115,7 @@ fn side_taps(c: &mut Criterion) {
         ..Default::default()
     };
     let t = TapParams::default();
-    for n in [5u32, 64, 256, 1024] {
+    for n in [5u32, 64, 256, 1024, 4096] {
         let spec = ShapeSpec::polygon(n).unwrap();
         let mut bed = deposit::<Polygon>(&spec, PolygonKind::new(n).unwrap(), &p).unwrap();
         for k in 1..=2 {

@@ -17,7 +17,7 @@ pub enum Error {
     },
     /// A shape name that is neither in the catalogue, nor `polygon:N`, nor a readable file.
     #[error(
-        "unknown shape '{name}' for --shape: known shapes are {known}, or polygon:N (3 <= N <= 1024), or a path to a shape file (NAME.toml files in ./shapes or in the directories of ARCHTAP_SHAPES, colon separated, are found by name; see shapes/ for the format)"
+        "unknown shape '{name}' for --shape: known shapes are {known}, or polygon:N (3 <= N <= 4096), or a path to a shape file (NAME.toml files in ./shapes or in the directories of ARCHTAP_SHAPES, colon separated, are found by name; see shapes/ for the format)"
     )]
     UnknownShape {
         /// What the user asked for.

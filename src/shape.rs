@@ -156,16 +156,16 @@ pub fn known_names() -> Vec<String> {
     names
 }
 
-/// The most sides a polygon may have. The pair kernels visit only the vertices and edges
-/// near where two polygons can meet, but a move still rebuilds a polygon's vertex list, so
-/// the cost grows with the number of sides (`docs/speed.md`, "Many-sided polygons": a
-/// 400-grain deposit and 20 taps take 4.3 times the pentagons' time at 256 sides, 19 times
-/// at 1024 and 660 times at 4096); more sides are refused at once rather than left to run
-/// for hours.
-pub const MAX_SIDES: u32 = 1024;
+/// The most sides a polygon may have (the kernels are tested to it). The kernels compute a
+/// many-sided polygon's vertices when asked for and visit only those near where two bodies
+/// can meet, but a tap's cost still grows with the number of sides, mostly because a roll
+/// ends at each vertex once the vertex spacing is shorter than a PMDM roll step
+/// (`docs/speed.md`, "Many-sided polygons"); more sides are refused at once rather than
+/// left to run for days.
+pub const MAX_SIDES: u32 = 4096;
 
 /// The valid range of a polygon's number of sides, as error messages state it.
-const SIDES_RANGE: &str = "an integer in [3, 1024] (more sides cost too much: docs/speed.md)";
+const SIDES_RANGE: &str = "an integer in [3, 4096] (more sides cost too much: docs/speed.md)";
 
 fn parse(text: &str, origin: &str) -> Result<ShapeSpec> {
     let bad = |msg: String| Error::ShapeFile {

@@ -177,12 +177,12 @@ fn bad_input_is_named_with_its_range_and_exits_2() {
     );
     assert_bad(
         &["deposit", "--shape", "polygon:2", "--out", o],
-        "[3, 1024]",
+        "[3, 4096]",
         &out,
     );
     // Beyond what the kernels can afford: refused at once, not left to run for hours.
     let clock = std::time::Instant::now();
-    for n in ["1025", "4096", "100000"] {
+    for n in ["4097", "10000", "100000"] {
         assert_bad(
             &["deposit", "--shape", &format!("polygon:{n}"), "--out", o],
             "--shape polygon:N",
@@ -198,7 +198,7 @@ fn bad_input_is_named_with_its_range_and_exits_2() {
     std::fs::write(&many, "name = \"many\"\nkind = \"polygon\"\nsides = 5000\n").unwrap();
     assert_bad(
         &["deposit", "--shape", many.to_str().unwrap(), "--out", o],
-        "[3, 1024]",
+        "[3, 4096]",
         &out,
     );
     assert_bad(&["deposit", "--width", "1.5", "--out", o], "--width", &out);
