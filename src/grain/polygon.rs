@@ -135,6 +135,19 @@ impl Polygon {
         self.kind.n as usize >= k::WINDOW_MIN_SIDES
     }
 
+    /// The shoelace area of the vertices (square diameters), clamped at 0: what the clipped
+    /// areas give, bit for bit, for a polygon wholly inside the region (clipping keeps every
+    /// vertex, in order), without building the clipped lists.
+    fn shoelace(&self) -> f64 {
+        let sh = self.shape();
+        let n = self.kind.n as usize;
+        let mut a = 0.0;
+        for k in 0..n {
+            a += crate::geom::cross(sh.vert(k), sh.vert(if k + 1 == n { 0 } else { k + 1 }));
+        }
+        (0.5 * a).max(0.0)
+    }
+
     /// Every vertex, counter-clockwise (world frame), borrowed when stored.
     fn all_verts(&self) -> std::borrow::Cow<'_, [Vec2]> {
         if self.computed() {
@@ -255,10 +268,18 @@ impl Grain for Polygon {
     }
 
     fn area_in_band(&self, y0: f64, y1: f64) -> f64 {
+        let (lo, hi) = self.y_extent();
+        if y1 > y0 && lo >= y0 && hi <= y1 {
+            return self.shoelace();
+        }
         polygon_area_in_band(&self.all_verts(), y0, y1)
     }
 
     fn area_in_rect(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> f64 {
+        let ((l, r), (lo, hi)) = (self.x_extent(), self.y_extent());
+        if y1 > y0 && x1 > x0 && lo >= y0 && hi <= y1 && l >= x0 && r <= x1 {
+            return self.shoelace();
+        }
         crate::geom::polygon_area_in_rect(&self.all_verts(), x0, y0, x1, y1)
     }
 
