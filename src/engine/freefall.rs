@@ -114,7 +114,7 @@ impl FreeFalls {
     /// After a full step of grain `i` limited to `limit` that moved it (`fell`: it fell by
     /// `limit` exactly): brings the certificates near its new place up to date, and
     /// certifies it when it fell by its limit and, where it is now, nothing but the walls
-    /// and the grains it slides past ([`sliding`]) comes near.
+    /// and the grains it slides past (`sliding`) comes near.
     pub fn after_move<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize, limit: f64, fell: bool) {
         if !self.enabled {
             return;

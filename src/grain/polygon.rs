@@ -4,7 +4,9 @@
 //! c + R (cos(theta + 2 pi k / n), sin(theta + 2 pi k / n)), counter-clockwise. Edge k runs from
 //! vertex k to vertex k + 1; its outward normal is the edge direction turned by -90 degrees.
 //! The pose is stored and the vertices rebuilt from it, so repeated rotations never distort
-//! the polygon. The pair kernels are in [`crate::kernels::polygon`].
+//! the polygon: on each move below [`k::WINDOW_MIN_SIDES`] sides, and from there computed
+//! when a kernel asks for one (by the same operations, so the same values), which makes a
+//! move cost nothing per vertex. The pair kernels are in [`crate::kernels::polygon`].
 
 use super::{Boundary, Contact, Grain};
 use crate::geom::{Pose, Sense, Vec2, polygon_area_in_band, v2, wrap_angle};

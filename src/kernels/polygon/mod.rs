@@ -268,9 +268,11 @@ impl Shape<'_> {
     }
 }
 
-/// Sides from which the times of impact visit only the edges of the other polygon near a
-/// point (its angular window, [`Shape::for_edges_near`]) instead of every edge: every
-/// polygon the kernels meet is regular. Below it every edge is visited, as always.
+/// Sides from which the kernels visit only the vertices and edges near where two bodies can
+/// meet (angular windows, `Shape::for_edges_near` and the like) instead of every one, and
+/// from which a polygon's vertices are computed when asked for ([`Shape::regular`]): every
+/// polygon the kernels meet is regular. Below it every vertex and edge is visited, from
+/// stored tables.
 pub const WINDOW_MIN_SIDES: usize = 17;
 
 /// Slack (diameters, radians) of the edge window, far above rounding.

@@ -36,7 +36,7 @@ pub(super) fn turning_point_root(
 /// Angle A can turn about `pivot` in `sense`, at most `max`, before touching B. Vertices at
 /// the pivot are skipped (they do not move), and so are crossings happening now.
 ///
-/// Many-sided, the turn is first tried up to [`TRIAL_TURNS`] of A's vertex spacing: a turn
+/// Many-sided, the turn is first tried up to `TRIAL_TURNS` (2) of A's vertex spacing: a turn
 /// about a point of its boundary meets a neighbour that near within about one spacing, and
 /// the windows of the shorter turn hold far fewer vertices. The first meeting within the
 /// trial is the first within `max` (every test keeps exactly the meetings within its cap);
@@ -339,7 +339,7 @@ const WINDOW_ANGLE_SLACK: f64 = 1e-7;
 /// Angle A can turn about `pivot` before touching a boundary.
 ///
 /// Many-sided, only the vertices that face the boundary at some moment of the stretch of the
-/// turn where the first meeting can lie are tested ([`Shape::indices_facing_over_turn`]: a
+/// turn where the first meeting can lie are tested (`Shape::indices_facing_over_turn`: a
 /// convex polygon first meets a line with its vertex nearest it, the one whose polar angle
 /// lies nearest the line's outward direction). That stretch runs from the moment A's
 /// circumcircle, grown by the tolerance, reaches the line to the moment its incircle, shrunk
