@@ -1,7 +1,7 @@
 //! Times of impact of translations: how far a polygon can move along a direction before it
 //! touches another polygon or a boundary.
 
-use super::{CULL_SLACK, Shape, WINDOW_MIN_SIDES, common_sides, on_segment};
+use super::{CULL_SLACK, Shape, WINDOW_MIN_SIDES, common_sides, meeting_stretch, on_segment};
 use crate::contact::Boundary;
 use crate::geom::{Vec2, cross};
 
@@ -139,7 +139,7 @@ fn cast_windowed(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<f6
     // its travel). The least meeting does not depend on the order.
     if p.computed() {
         // Circumcircles that never come near: no vertex of P meets Q.
-        let (from, to) = meeting_stretch(p, q, d, max, tol)?;
+        let (from, to) = translation_stretch(p, q, d, max, tol)?;
         let rel = q.c - p.c - d * from;
         if p.for_vertices_facing(rel, q, tol, 0.0, to - from, |k| {
             visit(k, &mut best, &mut hit)
@@ -158,15 +158,12 @@ fn cast_windowed(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<f6
 }
 
 /// The stretch `[from, to]` of P's translation along the unit `d`, at most `max`, relative
-/// to Q, where their first meeting can lie: from the moment their circumcircles, grown by the
-/// tolerance, meet (none: they never come that near, and no vertex meets the other) to the
-/// moment their incircles, shrunk by it, would (or `max`), each widened by
-/// [`STRETCH_SLACK`].
-fn meeting_stretch(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<(f64, f64)> {
+/// to Q, where their first meeting can lie ([`meeting_stretch`], the distance of the
+/// centres: `|rel - t d|` falls to `l` at `t = m - sqrt(l^2 - h^2)`).
+fn translation_stretch(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<(f64, f64)> {
     let rel = q.c - p.c;
     let m = d.dot(&rel);
     let h2 = (rel.norm_squared() - m * m).max(0.0);
-    // First t >= 0 at which |rel - t d| <= l (0 when it holds now).
     let entry = |l: f64| -> Option<f64> {
         if rel.norm_squared() <= l * l {
             return Some(0.0);
@@ -176,20 +173,12 @@ fn meeting_stretch(p: &Shape, q: &Shape, d: Vec2, max: f64, tol: f64) -> Option<
         }
         Some(m - (l * l - h2).sqrt())
     };
-    let from = entry(p.r + q.r + tol + CULL_SLACK)?;
-    if from > max + STRETCH_SLACK {
-        return None;
-    }
-    let to = match entry(p.a + q.a - tol - CULL_SLACK) {
-        // Deeper than the tolerance already (no bed holds such a pair): the whole travel.
-        Some(0.0) => return Some((0.0, max)),
-        Some(t) => (t + STRETCH_SLACK).min(max),
-        None => max,
-    };
-    Some(((from - STRETCH_SLACK).max(0.0), to))
+    let outer = p.r + q.r + tol + CULL_SLACK;
+    let inner = p.a + q.a - tol - CULL_SLACK;
+    meeting_stretch(entry, outer, inner, max, STRETCH_SLACK)
 }
 
-/// Slack (diameters) of [`meeting_stretch`]'s ends: far above the rounding of a circle's
+/// Slack (diameters) of [`translation_stretch`]'s ends: far above the rounding of a circle's
 /// entry near a tangency (about 1e-8).
 const STRETCH_SLACK: f64 = 1e-6;
 

@@ -549,6 +549,34 @@ impl Shape<'_> {
     }
 }
 
+/// The stretch `[from, to]` of a move, at most `max` (its own unit: diameters or radians),
+/// where a grain's first meeting with a body can lie, given `entry(l)`: the first moment at
+/// which a measure of their distance (the centres', or the centre's from a line) falls to
+/// `l`, 0 when it is there already, `None` when it never does. From the moment it reaches
+/// `outer` (the circumcircles grown by the tolerance: before, no point of one can meet the
+/// other) to the moment it would reach `inner` (the incircles shrunk by it: they overlap by
+/// then), each widened by `slack`; `None` when it never reaches `outer` within `max`, and
+/// the whole move when it is within `inner` already (deeper than the tolerance: no bed
+/// holds such a pair).
+pub(super) fn meeting_stretch(
+    entry: impl Fn(f64) -> Option<f64>,
+    outer: f64,
+    inner: f64,
+    max: f64,
+    slack: f64,
+) -> Option<(f64, f64)> {
+    let from = entry(outer)?;
+    if from > max + slack {
+        return None;
+    }
+    let to = match entry(inner) {
+        Some(0.0) => return Some((0.0, max)),
+        Some(t) => (t + slack).min(max),
+        None => max,
+    };
+    Some(((from - slack).max(0.0), to))
+}
+
 /// How far below the tolerance (diameters) an edge separation must lie for
 /// [`Shape::within`] to take it as the distance: far above the rounding of either (about
 /// 1e-14 at coordinates of 100 diameters).

@@ -1,7 +1,9 @@
 //! Times of impact of rotations about a pivot, and the angle at which a roll releases.
 
 use super::contact::tangent_dirs;
-use super::{CULL_SLACK, ROOT_ANGLE_EPS, Shape, WINDOW_MIN_SIDES, common_sides, on_segment};
+use super::{
+    CULL_SLACK, ROOT_ANGLE_EPS, Shape, WINDOW_MIN_SIDES, common_sides, meeting_stretch, on_segment,
+};
 use crate::contact::Boundary;
 use crate::geom::{Sense, Vec2, cross, entering_root, rotate, v2};
 use std::f64::consts::TAU;
@@ -64,11 +66,8 @@ pub fn rotate_toi(
 }
 
 /// The stretch `[from, to]` of P's turn about `pivot` with sign `s`, at most `max`, relative
-/// to Q, where their first meeting can lie: from the moment their circumcircles, grown by the
-/// tolerance, meet to the moment their incircles, shrunk by it, would (or `max`), each
-/// widened by [`WINDOW_TURN_SLACK`]; `None` when the circumcircles never come that near
-/// within the turn (no vertex meets the other). The squared distance of the centres is a
-/// sinusoid of the turn.
+/// to Q, where their first meeting can lie ([`meeting_stretch`]; the squared distance of
+/// the centres is a sinusoid of the turn).
 fn meeting_turns(
     p: &Shape,
     pivot: Vec2,
@@ -90,16 +89,9 @@ fn meeting_turns(
             entering_root(alpha, beta, base - l * l)
         }
     };
-    let from = entry(p.r + q.r + tol + CULL_SLACK)?;
-    if from > max + WINDOW_TURN_SLACK {
-        return None;
-    }
-    let to = match entry(p.a + q.a - tol - CULL_SLACK) {
-        Some(0.0) => return Some((0.0, max)),
-        Some(t) => (t + WINDOW_TURN_SLACK).min(max),
-        None => max,
-    };
-    Some(((from - WINDOW_TURN_SLACK).max(0.0), to))
+    let outer = p.r + q.r + tol + CULL_SLACK;
+    let inner = p.a + q.a - tol - CULL_SLACK;
+    meeting_stretch(entry, outer, inner, max, WINDOW_TURN_SLACK)
 }
 
 /// Vertex spacings of the trial turn of [`rotate_toi`].
@@ -381,20 +373,13 @@ pub fn rotate_toi_boundary(
         }
     };
     let facing = (-nrm.y).atan2(-nrm.x);
-    let (from, to) = match (
-        reaches(a.r + tol + CULL_SLACK),
-        reaches(a.a - tol - CULL_SLACK),
-    ) {
-        // The circumcircle never comes that near within the turn: no vertex meets the line.
-        (None, _) => return None,
-        (Some(t0), _) if t0 > max + WINDOW_TURN_SLACK => return None,
-        // Deeper than the tolerance already (no bed holds such a grain): every facing vertex.
-        (Some(_), Some(0.0)) => (0.0, max),
-        (Some(t0), t1) => (
-            (t0 - WINDOW_TURN_SLACK).max(0.0),
-            t1.map_or(max, |t1| (t1 + WINDOW_TURN_SLACK).min(max)),
-        ),
-    };
+    let (from, to) = meeting_stretch(
+        reaches,
+        a.r + tol + CULL_SLACK,
+        a.a - tol - CULL_SLACK,
+        max,
+        WINDOW_TURN_SLACK,
+    )?;
     let ks = a.indices_facing_over_turn(facing, s, from, to);
     boundary_roots(ks.map(|k| a.vert(k)), pivot, sense, bd, max, max, tol)
 }
