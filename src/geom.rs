@@ -114,6 +114,57 @@ impl Pose {
     }
 }
 
+/// Largest error (radians) of [`window_atan2`] against the library's `atan2`: 2.7e-13
+/// measured (unit test over a million random and special arguments), bounded here with
+/// room. The windows that use it widen by at least `WINDOW_SLACK` (1e-9 radians), far above.
+pub const WINDOW_ATAN2_ERROR: f64 = 1e-12;
+
+/// `atan2(y, x)` to within [`WINDOW_ATAN2_ERROR`], in `[-pi, pi]` (0 for the origin): for
+/// the kernels' angular windows, whose slack is far above that error, never for a result.
+/// The ratio of the smaller to the larger of `|x|`, `|y|` is brought to `|w| <= tan(pi / 8)`
+/// (one division), where `atan(w) / w` is a degree-7 polynomial in `w^2` (interpolated at
+/// Chebyshev nodes; error 2.7e-13), evaluated by Estrin's scheme; then the octant is
+/// restored. About two thirds of the library's time per call on this machine.
+#[inline]
+pub fn window_atan2(y: f64, x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    const C: [f64; 8] = [
+        0.9999999999992447,
+        -0.33333333276922494,
+        0.19999993053555815,
+        -0.14285386553752139,
+        0.11103456908947464,
+        -0.08992552906150912,
+        0.06974197686595265,
+        -0.03765510601291402,
+    ];
+    const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
+    let (ax, ay) = (x.abs(), y.abs());
+    let swap = ay > ax;
+    let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
+    if den == 0.0 {
+        return 0.0;
+    }
+    let (w, base) = if num > TAN_PI_8 * den {
+        ((num - den) / (num + den), FRAC_PI_4)
+    } else {
+        (num / den, 0.0)
+    };
+    let t = w * w;
+    let t2 = t * t;
+    let p = (C[0] + C[1] * t)
+        + t2 * (C[2] + C[3] * t)
+        + t2 * t2 * ((C[4] + C[5] * t) + t2 * (C[6] + C[7] * t));
+    let mut a = base + w * p;
+    if swap {
+        a = FRAC_PI_2 - a;
+    }
+    if x < 0.0 {
+        a = PI - a;
+    }
+    if y < 0.0 { -a } else { a }
+}
+
 /// Solves `alpha cos(t) + beta sin(t) + gamma = 0` for the one root in `[0, 2 pi)` at which the
 /// left side goes from positive to negative (its derivative is negative there).
 ///
@@ -508,5 +559,53 @@ mod tests {
             0.125,
             epsilon = 1e-15
         );
+    }
+
+    /// `window_atan2` stays within its stated error of the library's `atan2` over random
+    /// arguments of every scale and sign, the axes, the diagonals and tiny and huge values.
+    #[test]
+    fn window_atan2_is_within_its_error() {
+        let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut worst: f64 = 0.0;
+        let mut check = |y: f64, x: f64| {
+            let (got, want) = (window_atan2(y, x), y.atan2(x));
+            // pi and -pi are the same direction (atan2 gives -pi for a -0 sine).
+            let d = (got - want).abs();
+            worst = worst.max(d.min(std::f64::consts::TAU - d));
+        };
+        for _ in 0..1_000_000 {
+            let scale = 10f64.powf(6.0 * next());
+            check(next() * scale, next() * scale);
+        }
+        for k in 0..100_000 {
+            let a = (k as f64 / 100_000.0 - 0.5) * 7.0;
+            check(a.sin(), a.cos());
+            check(1e-12 * a.sin(), 1e-12 * a.cos());
+            check(1e12 * a.sin(), 1e12 * a.cos());
+        }
+        for (y, x) in [
+            (0.0, 1.0),
+            (1.0, 0.0),
+            (0.0, -1.0),
+            (-1.0, 0.0),
+            (1.0, 1.0),
+            (-1.0, -1.0),
+            (1e-300, 1.0),
+            (1.0, 1e-300),
+        ] {
+            check(y, x);
+        }
+        assert!(worst <= WINDOW_ATAN2_ERROR, "worst error {worst:e}");
+        assert!(
+            worst > 0.0,
+            "identical to the library: the test would not see a change"
+        );
+        assert_eq!(window_atan2(0.0, 0.0), 0.0);
     }
 }

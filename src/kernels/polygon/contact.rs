@@ -4,7 +4,7 @@
 use super::sat::{Witness, gap_after_sat, sat_features, sat_up_to, touching_gap};
 use super::{Shape, WINDOW_MIN_SIDES, common_sides};
 use crate::contact::{Boundary, Cone, Contact};
-use crate::geom::{Vec2, closest_on_segment, cross, perp};
+use crate::geom::{Vec2, closest_on_segment, cross, perp, window_atan2};
 use crate::support::gives_support;
 
 /// Directions from `p` along the boundary of `s`: towards both neighbours when `p` is (within
@@ -49,7 +49,7 @@ fn tangent_dirs_in<const N: usize>(s: &Shape, p: Vec2, tol: f64, windowed: bool)
     // nearest its polar angle can be nearest it (in index order, as the whole scan).
     let rel = p - s.c;
     let near = (windowed && N == 0 && n >= WINDOW_MIN_SIDES && rel.norm() > 0.5 * s.a)
-        .then(|| rel.y.atan2(rel.x));
+        .then(|| window_atan2(rel.y, rel.x));
     let vertex_d2 = |k: usize| (v(k) - p).norm_squared();
     let edge_d2 = |k: usize| {
         let (a, b, _) = s.edge_of::<N>(k);

@@ -36,7 +36,7 @@ pub use contact::{
 pub use rotate::{release_angle, release_angle_capped, rotate_toi, rotate_toi_boundary};
 pub use sat::{gap, gap_below, gap_dir, sat};
 
-use crate::geom::{Vec2, point_segment_distance};
+use crate::geom::{Vec2, point_segment_distance, window_atan2};
 use std::f64::consts::TAU;
 
 /// Relative tolerance on a segment's parameter when deciding that a crossing lies on it
@@ -299,7 +299,7 @@ impl Shape<'_> {
         let step = TAU / n as f64;
         let half = (reach / rho).asin() + WINDOW_SLACK;
         let theta0 = self.theta;
-        let phi = rel.y.atan2(rel.x);
+        let phi = window_atan2(rel.y, rel.x);
         let lo = ((phi - half - theta0) / step).floor() as i64 - 1;
         let hi = ((phi + half - theta0) / step).floor() as i64 + 1;
         if hi - lo + 1 >= n as i64 {
@@ -338,7 +338,7 @@ impl Shape<'_> {
         if n < WINDOW_MIN_SIDES || rel.norm() <= WINDOW_SLACK {
             return self.nearest_scanned(p);
         }
-        self.wrap(self.angle_index(rel.y.atan2(rel.x)).round())
+        self.wrap(self.angle_index(window_atan2(rel.y, rel.x)).round())
     }
 
     /// The vertex nearest `p`, by a scan of them all.
@@ -392,7 +392,7 @@ impl Shape<'_> {
             return;
         }
         let step = TAU / n as f64;
-        let mid = self.angle_index(rel.y.atan2(rel.x));
+        let mid = self.angle_index(window_atan2(rel.y, rel.x));
         let first = self.wrap(mid.round());
         if kappa <= -1.0 {
             all(&mut f, first);
@@ -535,7 +535,7 @@ impl Shape<'_> {
         if half >= 0.25 * TAU {
             return false;
         }
-        let mid = self.angle_index(rel.y.atan2(rel.x));
+        let mid = self.angle_index(window_atan2(rel.y, rel.x));
         let lo = (mid - half / step).floor() as i64 - 1;
         let hi = (mid + half / step).ceil() as i64 + 1;
         if hi - lo + 1 >= n as i64 {

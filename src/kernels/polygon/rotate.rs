@@ -5,7 +5,7 @@ use super::{
     CULL_SLACK, ROOT_ANGLE_EPS, Shape, WINDOW_MIN_SIDES, common_sides, meeting_stretch, on_segment,
 };
 use crate::contact::Boundary;
-use crate::geom::{Sense, Vec2, cross, entering_root, rotate, v2};
+use crate::geom::{Sense, Vec2, cross, entering_root, rotate, v2, window_atan2};
 use std::f64::consts::TAU;
 
 /// First angle at which a point `w` turning about `pivot` with sign `s` enters the half-plane
@@ -278,8 +278,8 @@ fn arc_stretch(w: Vec2, pivot: Vec2, s: f64, q: &Shape, max: f64, tol: f64) -> O
     if half_out >= std::f64::consts::PI || d <= CULL_SLACK || max >= std::f64::consts::PI {
         return Some(whole);
     }
-    let psi = to_q.y.atan2(to_q.x);
-    let beta = u.y.atan2(u.x);
+    let psi = window_atan2(to_q.y, to_q.x);
+    let beta = window_atan2(u.y, u.x);
     // Turning angle (>= 0, in the sense s) from the start to the polar angle `a`.
     let ahead = |a: f64| (s * (a - beta)).rem_euclid(TAU);
     // Entry into (and exit from) the interval [psi - h, psi + h] along the turn.

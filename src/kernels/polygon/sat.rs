@@ -1,7 +1,7 @@
 //! The separating-axis test of two convex polygons and the exact gap built on it.
 
 use super::{CULL_SLACK, Shape, WINDOW_MIN_SIDES};
-use crate::geom::{Vec2, closest_on_segment, point_segment_distance, v2};
+use crate::geom::{Vec2, closest_on_segment, point_segment_distance, v2, window_atan2};
 use std::f64::consts::TAU;
 
 /// Separating-axis test over both polygons' edge normals: the largest separation and its axis
@@ -176,7 +176,7 @@ pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> Se
 fn nearest_normal(p: &Shape, d: Vec2) -> usize {
     let n = p.n();
     let step = TAU / n as f64;
-    let t = (d.y.atan2(d.x) - p.theta) / step - 0.5;
+    let t = (window_atan2(d.y, d.x) - p.theta) / step - 0.5;
     (t.round() as i64).rem_euclid(n as i64) as usize
 }
 
@@ -185,7 +185,7 @@ fn nearest_normal(p: &Shape, d: Vec2) -> usize {
 fn nearest_vertex(q: &Shape, d: Vec2) -> usize {
     let m = q.n();
     let step = TAU / m as f64;
-    let t = (d.y.atan2(d.x) - q.theta) / step;
+    let t = (window_atan2(d.y, d.x) - q.theta) / step;
     (t.round() as i64).rem_euclid(m as i64) as usize
 }
 
