@@ -945,35 +945,44 @@ mod tests {
             rng: &mut rand_chacha::ChaCha8Rng,
             kind: &PolygonKind,
             dist: std::ops::Range<f64>,
+            radii: std::ops::Range<f64>,
         ) -> (Polygon, Polygon) {
             let pa = Pose::new(
                 rng.random_range(0.0..50.0),
                 rng.random_range(0.0..50.0),
                 rng.random_range(0.0..7.0),
             );
-            let a = Polygon::make(kind, rng.random_range(0.4..0.6), pa);
+            let (ra, rb) = (rng.random_range(radii.clone()), rng.random_range(radii));
+            let a = Polygon::make(kind, ra, pa);
             let ang: f64 = rng.random_range(0.0..7.0);
-            let dist = rng.random_range(dist);
+            // In sums of the circumradii (about diameters for the monodisperse pairs).
+            let dist = rng.random_range(dist) * (ra + rb);
             let pb = Pose::new(
                 pa.x + dist * ang.cos(),
                 pa.y + dist * ang.sin(),
                 rng.random_range(0.0..7.0),
             );
-            (a, Polygon::make(kind, rng.random_range(0.4..0.6), pb))
+            (a, Polygon::make(kind, rb, pb))
         }
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
         let tol = 1e-9;
         let (mut casts, mut turns) = (0, 0);
-        for n in [17u32, 24, 32, 64, 65, 100, 128, 256] {
+        // Near-monodisperse pairs, then dispersed ones (circumradii 0.05 to 1: one grain up to
+        // twenty times the other).
+        let cases = [17u32, 24, 32, 64, 65, 100, 128, 256]
+            .map(|n| (n, 0.4..0.6, 150))
+            .into_iter()
+            .chain([17u32, 64, 256, 512].map(|n| (n, 0.05..1.0, 60)));
+        for (n, radii, pairs) in cases {
             let kind = PolygonKind::new(n).unwrap();
-            for _ in 0..150 {
-                let (a, b) = random_pair(&mut rng, &kind, 0.8..1.3);
+            for _ in 0..pairs {
+                let (a, b) = random_pair(&mut rng, &kind, 0.8..1.3, radii.clone());
                 let pa = a.pose();
                 let (sa, sb) = (a.shape(), b.shape());
                 for _ in 0..4 {
                     let t: f64 = rng.random_range(0.0..7.0);
                     let dir = v2(t.cos(), t.sin());
-                    let max = [0.01, 0.3, 10.0][rng.random_range(0..3)];
+                    let max = [1e-5, 0.01, 0.3, 10.0][rng.random_range(0..4)];
                     let got = cast(&sa, &sb, dir, max, tol);
                     assert_eq!(got, brute_cast(&sa, &sb, dir, max, tol), "n {n} cast");
                     casts += got.is_some() as usize;
@@ -985,7 +994,7 @@ mod tests {
                         let k = rng.random_range(0..n as usize);
                         let pivot = s2.vert(k);
                         for sense in [Sense::Cw, Sense::Ccw] {
-                            let max = [0.02, 0.5, 3.0][rng.random_range(0..3)];
+                            let max = [1e-6, 0.02, 0.5, 3.0][rng.random_range(0..4)];
                             let r = rotate_toi(&s2, pivot, sense, &sb, max, tol);
                             assert_eq!(
                                 r,
@@ -999,15 +1008,15 @@ mod tests {
             }
         }
         assert!(
-            casts > 200 && turns > 100,
+            casts > 300 && turns > 150,
             "too few hits to compare: {casts} casts, {turns} turns"
         );
         // The gap of separated pairs: every vertex against every edge, as before the windows.
         let mut apart = 0;
         for n in [17u32, 32, 64, 100, 256] {
             let kind = PolygonKind::new(n).unwrap();
-            for _ in 0..300 {
-                let (a, b) = random_pair(&mut rng, &kind, 0.9..1.2);
+            for _ in 0..400 {
+                let (a, b) = random_pair(&mut rng, &kind, 0.9..1.2, 0.4..0.6);
                 let (sa, sb) = (a.shape(), b.shape());
                 let r = sat_features(&sa, &sb, f64::INFINITY);
                 if r.sep <= 0.0 || r.witness.is_some_and(|w| w.projects_inside()) {
