@@ -559,6 +559,17 @@ fn the_contact_rule_changes_nothing_for_polygons() {
 /// tolerance, every grain at rest on supports that touch it, straddle it and hold it) after
 /// the deposit and after the last tap.
 fn catalogue_shape_rests(name: &str, grains: usize, width: f64, taps: u64) {
+    shape_rests(
+        name,
+        grains,
+        width,
+        taps,
+        DepositParams::default().dispersion,
+    );
+}
+
+/// [`catalogue_shape_rests`] at the size dispersion `dispersion`.
+fn shape_rests(name: &str, grains: usize, width: f64, taps: u64, dispersion: f64) {
     fn go<G: Grain>(spec: &ShapeSpec, kind: G::Kind, p: &DepositParams, taps: u64) {
         let mut bed = deposit::<G>(spec, kind, p).unwrap();
         assert_resting_bed(&mut bed);
@@ -575,6 +586,7 @@ fn catalogue_shape_rests(name: &str, grains: usize, width: f64, taps: u64) {
     let p = DepositParams {
         grains,
         width,
+        dispersion,
         ..Default::default()
     };
     match spec.sides {
@@ -596,6 +608,16 @@ fn every_catalogue_shape_rests_before_and_after_taps() {
 fn many_sided_polygons_rest_before_and_after_taps() {
     for n in [64, 256, archtap::shape::MAX_SIDES] {
         catalogue_shape_rests(&format!("polygon:{n}"), 150, 8.0, 3);
+    }
+}
+
+/// Many-sided polygons of widely spread sizes (dispersion 0.5: radii from 0.5 to 1.5 times
+/// the mean) rest before and after taps too: the kernels' windows for pairs of very
+/// different sizes, grains touching both a wall and a neighbour.
+#[test]
+fn many_sided_polygons_rest_at_high_dispersion() {
+    for n in [64, 512] {
+        shape_rests(&format!("polygon:{n}"), 150, 8.0, 3, 0.5);
     }
 }
 
