@@ -994,7 +994,7 @@ mod tests {
                         let k = rng.random_range(0..n as usize);
                         let pivot = s2.vert(k);
                         for sense in [Sense::Cw, Sense::Ccw] {
-                            let max = [1e-6, 0.02, 0.5, 3.0][rng.random_range(0..4)];
+                            let max = [1e-6, 0.02, 0.5, 3.0, 5.0][rng.random_range(0..5)];
                             let r = rotate_toi(&s2, pivot, sense, &sb, max, tol);
                             assert_eq!(
                                 r,
@@ -1011,6 +1011,23 @@ mod tests {
             casts > 300 && turns > 150,
             "too few hits to compare: {casts} casts, {turns} turns"
         );
+        // A turn of more than half a revolution before the two come near (an unlimited roll
+        // of the sequential deposit can be that long): P two diameters from the pivot, Q a
+        // three-quarter turn ahead of it.
+        for n in [17u32, 64, 256] {
+            let kind = PolygonKind::new(n).unwrap();
+            let a = Polygon::make(&kind, 0.5, Pose::new(12.0, 10.0, 0.3));
+            let b = Polygon::make(&kind, 0.5, Pose::new(10.0, 8.0, 0.1));
+            let (sa, sb) = (a.shape(), b.shape());
+            let pivot = v2(10.0, 10.0);
+            let r = rotate_toi(&sa, pivot, Sense::Ccw, &sb, 5.0, tol);
+            assert_eq!(
+                r,
+                brute_rotate(&sa, pivot, Sense::Ccw, &sb, 5.0, tol),
+                "n {n} long turn"
+            );
+            assert!(r.is_some_and(|t| t > std::f64::consts::PI), "n {n}: {r:?}");
+        }
         // The gap of separated pairs: every vertex against every edge, as before the windows.
         let mut apart = 0;
         for n in [17u32, 32, 64, 100, 256] {

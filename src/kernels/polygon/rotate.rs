@@ -135,8 +135,9 @@ fn rotate_toi_within<const N: usize>(
         if windowed {
             let turn = max.min(std::f64::consts::PI);
             let arm = (p.c - pivot).norm();
-            // Circumcircles that never come near: none of this pass's vertices meets Q.
-            let Some((from, to)) = meeting_turns(p, pivot, sp, q, turn, tol) else {
+            // Circumcircles that never come near within the whole turn (which may pass half
+            // a revolution): none of this pass's vertices meets Q.
+            let Some((from, to)) = meeting_turns(p, pivot, sp, q, max, tol) else {
                 continue;
             };
             // Q's centre from P's at the stretch's start, in P's frame now.
