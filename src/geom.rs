@@ -114,9 +114,10 @@ impl Pose {
     }
 }
 
-/// Largest error (radians) of [`window_atan2`] against the library's `atan2`: 2.7e-13
-/// measured (unit test over a million random and special arguments), bounded here with
-/// room. The windows that use it widen by at least `WINDOW_SLACK` (1e-9 radians), far above.
+/// Largest error (radians) of [`window_atan2`] against the library's `atan2`, with room
+/// above its polynomial's interpolation error (2.7e-13); the unit test checks it over a
+/// million random and special arguments. The windows that use it widen by at least
+/// `WINDOW_SLACK` (1e-9 radians), far above.
 pub const WINDOW_ATAN2_ERROR: f64 = 1e-12;
 
 /// `atan2(y, x)` to within [`WINDOW_ATAN2_ERROR`], in `[-pi, pi]` (0 for the origin): for
@@ -124,7 +125,7 @@ pub const WINDOW_ATAN2_ERROR: f64 = 1e-12;
 /// The ratio of the smaller to the larger of `|x|`, `|y|` is brought to `|w| <= tan(pi / 8)`
 /// (one division), where `atan(w) / w` is a degree-7 polynomial in `w^2` (interpolated at
 /// Chebyshev nodes; error 2.7e-13), evaluated by Estrin's scheme; then the octant is
-/// restored. About two thirds of the library's time per call on this machine.
+/// restored.
 #[inline]
 pub fn window_atan2(y: f64, x: f64) -> f64 {
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};

@@ -64,6 +64,13 @@ impl PolygonKind {
     pub fn sides(&self) -> u32 {
         self.n
     }
+
+    /// True when its polygons compute their vertices when asked for instead of storing them
+    /// (from [`k::WINDOW_MIN_SIDES`] sides: a move then costs nothing per vertex).
+    #[inline(always)]
+    fn computes_vertices(&self) -> bool {
+        self.n as usize >= k::WINDOW_MIN_SIDES
+    }
 }
 
 /// A regular polygon with circumradius `r` (diameters) at a pose.
@@ -130,11 +137,10 @@ impl Polygon {
         k::Shape::stored(&self.verts, &self.normals, c, self.r, a, self.pose.angle)
     }
 
-    /// True when the vertices are not stored but computed when asked for (from
-    /// [`k::WINDOW_MIN_SIDES`] sides: a move then costs nothing per vertex).
+    /// True when the vertices are computed when asked for ([`PolygonKind::computes_vertices`]).
     #[inline(always)]
     fn computed(&self) -> bool {
-        self.kind.n as usize >= k::WINDOW_MIN_SIDES
+        self.kind.computes_vertices()
     }
 
     /// The shoelace area of the vertices (square diameters), clamped at 0: what the clipped
@@ -149,15 +155,6 @@ impl Polygon {
         }
         (0.5 * a).max(0.0)
     }
-
-    /// Every vertex, counter-clockwise (world frame), borrowed when stored.
-    fn all_verts(&self) -> std::borrow::Cow<'_, [Vec2]> {
-        if self.computed() {
-            std::borrow::Cow::Owned(self.shape().verts().collect())
-        } else {
-            std::borrow::Cow::Borrowed(&self.verts)
-        }
-    }
 }
 
 impl Grain for Polygon {
@@ -165,10 +162,10 @@ impl Grain for Polygon {
 
     fn make(kind: &PolygonKind, radius: f64, pose: Pose) -> Self {
         // Many-sided: no tables of its own (the vertices are computed when asked for).
-        let stored = if (kind.n as usize) < k::WINDOW_MIN_SIDES {
-            kind.n as usize
-        } else {
+        let stored = if kind.computes_vertices() {
             0
+        } else {
+            kind.n as usize
         };
         let mut p = Polygon {
             kind: kind.clone(),
@@ -227,7 +224,11 @@ impl Grain for Polygon {
     }
 
     fn vertices(&self) -> std::borrow::Cow<'_, [Vec2]> {
-        self.all_verts()
+        if self.computed() {
+            std::borrow::Cow::Owned(self.shape().verts().collect())
+        } else {
+            std::borrow::Cow::Borrowed(&self.verts)
+        }
     }
 
     fn y_extent(&self) -> (f64, f64) {
@@ -274,7 +275,7 @@ impl Grain for Polygon {
         if y1 > y0 && lo >= y0 && hi <= y1 {
             return self.shoelace();
         }
-        polygon_area_in_band(&self.all_verts(), y0, y1)
+        polygon_area_in_band(&self.vertices(), y0, y1)
     }
 
     fn area_in_rect(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> f64 {
@@ -282,11 +283,11 @@ impl Grain for Polygon {
         if y1 > y0 && x1 > x0 && lo >= y0 && hi <= y1 && l >= x0 && r <= x1 {
             return self.shoelace();
         }
-        crate::geom::polygon_area_in_rect(&self.all_verts(), x0, y0, x1, y1)
+        crate::geom::polygon_area_in_rect(&self.vertices(), x0, y0, x1, y1)
     }
 
     fn top_in_slab(&self, x0: f64, x1: f64) -> Option<f64> {
-        k::top_in_slab(&self.all_verts(), x0, x1)
+        k::top_in_slab(&self.vertices(), x0, x1)
     }
 
     fn gap(&self, other: &Self) -> f64 {

@@ -414,14 +414,15 @@ pub(super) fn closest_pair(a: &Shape, b: &Shape, m: Vec2, bound: Option<f64>) ->
         };
         // Only the vertices within Q's circumradius and the bound of its centre can be
         // nearer than the bound: many-sided, those of P's window, in index order.
-        let mut ws: smallvec::SmallVec<[usize; 32]> = smallvec::SmallVec::new();
-        if bound.is_some() && p.computed() {
+        // Few-sided, every vertex by index (no list to fill).
+        let window = (bound.is_some() && p.computed()).then(|| {
+            let mut ws: smallvec::SmallVec<[usize; 32]> = smallvec::SmallVec::new();
             p.for_vertices_near(q.c, q.r + best.0, |k| ws.push(k));
             ws.sort_unstable();
-        } else {
-            ws.extend(0..p.n());
-        }
-        for w in ws.into_iter().map(|k| p.vert(k)) {
+            ws
+        });
+        let every = 0..if window.is_some() { 0 } else { p.n() };
+        for w in window.into_iter().flatten().chain(every).map(|k| p.vert(k)) {
             if (w - q.c).norm() - q.r > best.0 {
                 continue;
             }
