@@ -24,6 +24,9 @@ pub struct Grid {
     at: Vec<u32>,
     /// Per cell, the move clock of the last move into or out of it.
     stamps: Vec<u64>,
+    /// Per cell, the newest stamp of the cells around it and itself (the rows and columns
+    /// held), kept as cells are stamped: what [`Grid::newest_stamp_near`] answers.
+    near_stamps: Vec<u64>,
 }
 
 impl Grid {
@@ -37,6 +40,7 @@ impl Grid {
             ids: Vec::new(),
             at: Vec::new(),
             stamps: Vec::new(),
+            near_stamps: Vec::new(),
         }
     }
 
@@ -109,10 +113,23 @@ impl Grid {
     pub fn insert(&mut self, id: usize, x: f64, y: f64) {
         let (r, c) = (self.row(y), self.col(x));
         if r >= self.rows() {
-            // Whole rows only.
+            // Whole rows only. The first new row sees the stamps of the row below it.
+            let (top, cols) = (self.rows(), self.cols);
             self.ids.resize_with(r + 1, Vec::new);
-            self.at.resize((r + 1) * (self.cols + 1), 0);
-            self.stamps.resize((r + 1) * self.cols, 0);
+            self.at.resize((r + 1) * (cols + 1), 0);
+            self.stamps.resize((r + 1) * cols, 0);
+            self.near_stamps.resize((r + 1) * cols, 0);
+            if top > 0 {
+                for c in 0..cols {
+                    let below = &self.stamps[(top - 1) * cols..top * cols];
+                    let t = below[c.saturating_sub(1)..=(c + 1).min(cols - 1)]
+                        .iter()
+                        .copied()
+                        .max()
+                        .unwrap_or(0);
+                    self.near_stamps[top * cols + c] = t;
+                }
+            }
         }
         // Ids stay sorted within a cell: iteration order is canonical, whatever the history.
         let cell = self.span(r, c, c);
@@ -134,16 +151,33 @@ impl Grid {
         }
     }
 
-    /// Moves grain `id` from centre `from` to centre `to`, stamping both cells with `clock`.
-    pub fn relocate(&mut self, id: usize, from: (f64, f64), to: (f64, f64), clock: u64) {
+    /// Moves grain `id` from centre `from` to centre `to`, stamping both cells with `clock`
+    /// when given.
+    pub fn relocate(&mut self, id: usize, from: (f64, f64), to: (f64, f64), clock: Option<u64>) {
         let (a, b) = (self.index(from.0, from.1), self.index(to.0, to.1));
         if a != b {
             self.remove(id, from.0, from.1);
             self.insert(id, to.0, to.1);
         }
-        for k in [a, b] {
-            if let Some(s) = self.stamps.get_mut(k) {
-                *s = clock;
+        if let Some(clock) = clock {
+            self.stamp(a, clock);
+            if b != a {
+                self.stamp(b, clock);
+            }
+        }
+    }
+
+    /// Stamps cell `k` (if held) with `clock`, the newest reading yet.
+    fn stamp(&mut self, k: usize, clock: u64) {
+        let Some(s) = self.stamps.get_mut(k) else {
+            return;
+        };
+        *s = clock;
+        let (rows, cols) = (self.rows(), self.cols);
+        let (r, c) = (k / cols, k % cols);
+        for rr in r.saturating_sub(1)..=(r + 1).min(rows - 1) {
+            for cc in c.saturating_sub(1)..=(c + 1).min(cols - 1) {
+                self.near_stamps[rr * cols + cc] = clock;
             }
         }
     }
@@ -155,13 +189,7 @@ impl Grid {
             return 0;
         }
         let (c, r) = (self.col(x), self.row(y).min(rows - 1));
-        let mut t = 0;
-        for rr in r.saturating_sub(1)..=(r + 1).min(rows - 1) {
-            for cc in c.saturating_sub(1)..=(c + 1).min(self.cols - 1) {
-                t = t.max(self.stamps[rr * self.cols + cc]);
-            }
-        }
-        t
+        self.near_stamps[r * self.cols + c]
     }
 
     /// Calls `f` with every grain whose centre cell meets the rectangle `[x0, x1] x [y0, y1]`
@@ -251,7 +279,8 @@ mod tests {
                     at[id] = None;
                     continue;
                 }
-                Some(from) => g.relocate(id, from, to, clock),
+                // Some moves leave no mark.
+                Some(from) => g.relocate(id, from, to, (clock % 3 != 0).then_some(clock)),
             }
             at[id] = Some(to);
             if step % 20 != 0 {
@@ -294,7 +323,68 @@ mod tests {
                     assert!(g.holds(j, x, y), "grain {j} not in its cell at step {step}");
                 }
             }
+            // The newest stamp around a point is the newest of the (up to) nine cells'.
+            if g.rows() > 0 {
+                let (r, c) = (g.row(y0).min(g.rows() - 1), g.col(x0));
+                let want = newest_by_scan(&g, r, c);
+                assert_eq!(
+                    g.newest_stamp_near(x0, y0),
+                    want,
+                    "at ({x0}, {y0}), step {step}"
+                );
+            }
         }
+    }
+
+    /// The newest stamp around each cell, brute force: the nine cells' raw stamps.
+    fn newest_by_scan(g: &Grid, r: usize, c: usize) -> u64 {
+        let mut want = 0;
+        for rr in r.saturating_sub(1)..=(r + 1).min(g.rows() - 1) {
+            for cc in c.saturating_sub(1)..=(c + 1).min(g.cols - 1) {
+                want = want.max(g.stamps[rr * g.cols + cc]);
+            }
+        }
+        want
+    }
+
+    /// A bed that grows upwards row by row, its lower rows stamped before the rows above
+    /// exist: every cell's newest stamp around it stays the scan's, the new rows' included.
+    #[test]
+    fn near_stamps_follow_new_rows() {
+        let mut g = Grid::new(10.0, 1.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut at: Vec<(f64, f64)> = (0..12)
+            .map(|k| (0.4 + 0.8 * k as f64, 0.5 + (k % 2) as f64))
+            .collect();
+        for (id, p) in at.iter().enumerate() {
+            g.insert(id, p.0, p.1);
+        }
+        for clock in 1..400u64 {
+            let id = rng.random_range(0..at.len());
+            let from = at[id];
+            // Mostly sideways moves low down; every tenth one climbs by most of a cell.
+            let to = if clock % 10 == 0 {
+                (from.0, from.1 + 0.9)
+            } else {
+                (
+                    (from.0 + rng.random_range(-0.5..0.5)).clamp(0.0, 9.9),
+                    from.1,
+                )
+            };
+            g.relocate(id, from, to, (clock % 4 != 0).then_some(clock));
+            at[id] = to;
+            for r in 0..g.rows() {
+                for c in 0..g.cols {
+                    let (x, y) = ((c as f64 + 0.5) * g.cell, (r as f64 + 0.5) * g.cell);
+                    assert_eq!(
+                        g.newest_stamp_near(x, y),
+                        newest_by_scan(&g, r, c),
+                        "cell ({r}, {c}) after move {clock}"
+                    );
+                }
+            }
+        }
+        assert!(g.rows() > 4, "the bed grew by {} rows only", g.rows());
     }
 
     /// The cell indices are those of the quotient cast to usize (the grid's first

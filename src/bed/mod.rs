@@ -7,5 +7,5 @@
 mod moves;
 mod state;
 
-pub use moves::{MAX_SETTLE_MOVES, STOP_SHORT, Step};
+pub use moves::{Clearance, MAX_SETTLE_MOVES, STOP_SHORT, Step};
 pub use state::{Bed, Owner, Supports};

@@ -26,6 +26,15 @@ const PROBE_MOVE: f64 = 1e-12;
 /// Cap on the moves one grain may make in one sequential settle.
 pub const MAX_SETTLE_MOVES: usize = 200_000;
 
+/// What [`Bed::fall_clearance`] measured (diameters).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clearance {
+    /// How far the grain can fall clear of everything (but the grains left out).
+    pub all: f64,
+    /// The grain that limits `all` most, and how far the grain can fall leaving it out too.
+    pub worst: Option<(usize, f64)>,
+}
+
 /// What one call of [`Bed::step`] did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Step {
@@ -61,58 +70,91 @@ impl<G: Grain> Bed<G> {
     }
 
     /// How far grain `i` can fall straight down from where it is (diameters, at most
-    /// `horizon`) while staying more than `tol + margin` from everything: from the tangent
-    /// line of its gap to each grain the fall can meet ([`Grain::gap_dir`]: the gap after a
-    /// fall `t` is at least `gap - u_y t`, the gap being convex in the translation), and from
-    /// its gap to the floor (a fall does not change its gaps to the walls). 0 when something
-    /// is that close now.
-    pub fn fall_clearance(&mut self, i: usize, horizon: f64, margin: f64) -> f64 {
-        self.fall_clearance_except(i, horizon, margin, &[])
-    }
-
-    /// [`Bed::fall_clearance`] leaving out the grains `except` (which the caller bounds
-    /// otherwise).
-    pub fn fall_clearance_except(
+    /// `horizon`) while staying more than `tol + margin` from everything but the grains
+    /// `except` (which the caller bounds otherwise): from the tangent line of its gap to
+    /// each grain the fall can meet ([`Grain::gap_dir`]: the gap after a fall `t` is at least
+    /// `gap - u_y t`, the gap being convex in the translation), and from its gap to the floor
+    /// (a fall does not change its gaps to the walls). 0 when something is that close now.
+    ///
+    /// Also the grain that limits it most and how far the grain can fall leaving that one
+    /// out too (`worst`; none when no grain limits it below the floor's and the horizon's
+    /// bound).
+    pub fn fall_clearance(
         &mut self,
         i: usize,
         horizon: f64,
         margin: f64,
         except: &[u32],
-    ) -> f64 {
+    ) -> Clearance {
         let near_gap = self.tol + margin;
         let g = &self.grains[i];
         let (x0, x1) = g.x_extent();
         let (y0, y1) = g.y_extent();
         if y0 <= near_gap {
-            return 0.0;
+            return Clearance {
+                all: 0.0,
+                worst: None,
+            };
         }
-        let mut best = horizon.min(y0 - near_gap);
+        // The floor's and the horizon's bound, the least pair bound and the next.
+        let base = horizon.min(y0 - near_gap);
+        let (mut first, mut worst, mut second) = (base, None, base);
         // As in a fall: a grain the fall can meet has its centre within half a cell of the
         // swept box.
         let reach = self.grid.cell() * 0.5;
         let (c, r) = (g.pose().centre(), g.radius());
         let near = self.near(x0 - reach, y0 - horizon - reach, x1 + reach, y1 + reach, i);
         for &j in &near {
-            // A grain whose circumcircle stays farther than `tol + margin` from the fall's
-            // cannot shorten it.
+            // A grain whose circumcircle stays farther than `tol + margin` from the fall
+            // (as far as the second bound reaches) cannot shorten either bound.
             let o = &self.grains[j];
             let q = o.pose().centre();
             let dy = if q.y > c.y {
                 q.y - c.y
             } else {
-                (c.y - best - q.y).max(0.0)
+                (c.y - second - q.y).max(0.0)
             };
             let reach = r + o.radius() + near_gap;
             if (q.x - c.x).powi(2) + dy * dy > reach * reach || except.contains(&(j as u32)) {
                 continue;
             }
-            best = best.min(self.pair_fall_clearance(i, j, margin));
-            if best <= 0.0 {
+            let b = self.pair_fall_clearance(i, j, margin);
+            if b < first {
+                second = first;
+                (first, worst) = (b, Some(j));
+            } else if b < second {
+                second = b;
+            }
+            if second <= 0.0 {
                 break;
             }
         }
         self.cache.near_buf = near;
-        best
+        Clearance {
+            all: first,
+            worst: worst.map(|j| (j, second)),
+        }
+    }
+
+    /// True when what a step of grain `i` limited to `limit` finds of grain `j` alone lets
+    /// it fall by `limit`: no contact with `j` that constrains the fall (as
+    /// [`Bed::contacts`] finds and [`Bed::step`] judges it, under the bed's contact rule),
+    /// and no time of impact with `j` within `limit`.
+    pub fn pair_lets_fall(&self, i: usize, j: usize, limit: f64) -> bool {
+        let (g, o) = (&self.grains[i], &self.grains[j]);
+        if let (Some(mut c), _) = g.contact_bounded(o, self.tol) {
+            self.apply_rule(g, o, &mut c);
+            if c.constrains() {
+                return false;
+            }
+        }
+        let down = v2(0.0, -1.0);
+        let hit = if self.rule == ContactRule::Travel {
+            g.cast_passing(o, down, limit, self.tol)
+        } else {
+            g.cast(o, down, limit, self.tol)
+        };
+        hit.is_none()
     }
 
     /// How far grain `i` can fall straight down (diameters) while staying more than
@@ -136,6 +178,15 @@ impl<G: Grain> Bed<G> {
         debug_assert!(self.supports[i].is_empty());
         let p = self.grains[i].pose();
         self.set_pose(i, p.translated(v2(0.0, -d)));
+    }
+
+    /// [`Bed::fall_by`] for a fall that the caller knows stays farther than the tolerance
+    /// from every body all along: it makes or breaks no contact, so it leaves no mark on the
+    /// cells ([`Bed::moved_near_since`] does not see it).
+    pub fn fall_clear_by(&mut self, i: usize, d: f64) {
+        debug_assert!(self.supports[i].is_empty());
+        let p = self.grains[i].pose();
+        self.set_pose_with(i, p.translated(v2(0.0, -d)), false);
     }
 
     fn step_with(

@@ -66,6 +66,9 @@ pub struct Bed<G: Grain> {
 /// it is state of the physics: a bed answers the same with it emptied (except in time).
 #[derive(Clone, Debug, Default)]
 pub(super) struct QueryCache {
+    /// Whether moves mark the cells they leave and enter (see [`Bed::moved_near_since`]):
+    /// on only while a plain PMDM sweep asks ([`Bed::set_stamping`]).
+    pub(super) stamping: bool,
     /// Whether the memos below may answer (off: every query computes afresh, for the
     /// reference engine's independent check; the scratch buffers stay).
     pub(super) memo: bool,
@@ -218,11 +221,18 @@ impl<G: Grain> Bed<G> {
 
     /// Moves grain `i` to `pose`, keeping the neighbour grid current.
     pub fn set_pose(&mut self, i: usize, pose: Pose) {
+        self.set_pose_with(i, pose, true);
+    }
+
+    /// [`Bed::set_pose`], marking the cells left and entered with the move's clock reading
+    /// (`stamp`) or not (a move that makes or breaks no contact).
+    pub(super) fn set_pose_with(&mut self, i: usize, pose: Pose, stamp: bool) {
         let old = self.grains[i].pose();
         self.grains[i].set_pose(pose);
         self.moved(i);
+        let clock = (stamp && self.cache.stamping).then_some(self.clock);
         self.grid
-            .relocate(i, (old.x, old.y), (pose.x, pose.y), self.clock);
+            .relocate(i, (old.x, old.y), (pose.x, pose.y), clock);
     }
 
     /// Takes grain `i` out of the neighbour grid: no query sees it until [`Bed::attach`].
@@ -335,8 +345,27 @@ impl<G: Grain> Bed<G> {
         self.moved_at[i]
     }
 
+    /// Turns the cells' marks on or off ([`Bed::moved_near_since`]; off by default): on, every
+    /// move but [`Bed::fall_clear_by`]'s marks the cells it leaves and enters with its clock
+    /// reading. Only a caller that asks [`Bed::moved_near_since`] needs them (the plain PMDM
+    /// sweep, for the moves it makes while on); they cost every move nine writes.
+    pub fn set_stamping(&mut self, on: bool) {
+        self.cache.stamping = on;
+    }
+
+    /// Runs `f` with the cells' marks off: for a debug check that makes a move and undoes
+    /// it, which should leave no mark.
+    pub fn unstamped<R>(&mut self, f: impl FnOnce(&mut Self) -> R) -> R {
+        let was = std::mem::replace(&mut self.cache.stamping, false);
+        let r = f(self);
+        self.cache.stamping = was;
+        r
+    }
+
     /// True when some grain moved near grain `i` (within the cells its contacts come from)
-    /// after the clock read `since`.
+    /// after the clock read `since`, by a move that can make or break a contact (every move
+    /// but the falls of [`Bed::fall_clear_by`]), made while the marks were on
+    /// ([`Bed::set_stamping`]).
     pub fn moved_near_since(&self, i: usize, since: u64) -> bool {
         let p = self.grains[i].pose();
         self.grid.newest_stamp_near(p.x, p.y) > since

@@ -55,6 +55,9 @@ pub struct FreeFalls {
     left: Vec<f64>,
     /// Per certified grain, the grains it slides past ([`sliding`]).
     slides: Vec<SmallVec<[Slide; 2]>>,
+    /// Per certified grain, the one grain its clearance leaves out ([`Pair`]; see
+    /// [`FreeFalls::try_fall`]).
+    pair: Vec<Option<Pair>>,
     /// Scratch: grains near a mover.
     near: Vec<usize>,
 }
@@ -66,12 +69,20 @@ impl FreeFalls {
             enabled: true,
             left: vec![0.0; n],
             slides: vec![SmallVec::new(); n],
+            pair: vec![None; n],
             near: Vec::new(),
         }
     }
 
     /// A visit of grain `i` limited to `limit` (diameters) by its certificate, if it has one
     /// that covers it: the grain falls by `limit`. Returns whether it did.
+    ///
+    /// A certificate that leaves out a grain `j` (its *pair*, a grain the fall comes near:
+    /// one resting on it, one it rides down onto) covers the visit only when, checked
+    /// exactly, no contact with `j` constrains the fall and a fall by `limit` does not meet
+    /// `j` ([`Bed::pair_lets_fall`]): the step then finds nothing else either, so it falls by
+    /// `limit`. After the fall, `j`'s own certificate is bounded by the grain where it is now
+    /// (as after a full step).
     pub fn try_fall<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize, limit: f64) -> bool {
         if self.left[i] - limit <= MARGIN {
             // A certificate used up: a grain that fell freely all along it is likely to be
@@ -80,12 +91,9 @@ impl FreeFalls {
                 self.drop(i);
                 return false;
             }
-            let c = bed.fall_clearance(i, HORIZON, MARGIN);
-            if c - limit <= MARGIN {
-                self.left[i] = 0.0;
+            if !self.certify(bed, i, limit, &[]) {
                 return false;
             }
-            self.left[i] = c;
         }
         if !self.slides[i].is_empty() {
             let yi = bed.grain(i).pose().y;
@@ -98,17 +106,90 @@ impl FreeFalls {
                 return false;
             }
         }
+        let pair = self.pair[i].map(|p| p.j as usize);
+        // Whether the fall stays farther than the tolerance and MARGIN from every body.
+        let mut clear = self.slides[i].is_empty();
+        if let Some(p) = &mut self.pair[i] {
+            match p.check(bed, i, limit) {
+                PairCheck::Blocks => {
+                    self.drop(i);
+                    return false;
+                }
+                PairCheck::Near => clear = false,
+                PairCheck::Clear => {}
+            }
+        }
         #[cfg(debug_assertions)]
-        audit(bed, i, limit, self.left[i]);
+        audit(bed, i, limit, self.left[i], clear);
         self.left[i] -= limit;
-        bed.fall_by(i, limit);
+        // A fall that stays clear of everything changes no grain's contacts: the grains at
+        // rest need not look at it.
+        if clear {
+            bed.fall_clear_by(i, limit);
+        } else {
+            bed.fall_by(i, limit);
+        }
+        if let Some(p) = &mut self.pair[i] {
+            p.clear -= limit;
+        }
+        if let Some(j) = pair {
+            self.bound_by(bed, j, i);
+        }
         true
+    }
+
+    /// Certifies grain `i` for falls limited to `limit` where it is now, leaving out the
+    /// grains `except` (bounded otherwise): by its clearance, or by its clearance leaving out
+    /// the grain that limits it most, made its pair. Returns whether it is certified.
+    fn certify<G: Grain>(
+        &mut self,
+        bed: &mut Bed<G>,
+        i: usize,
+        limit: f64,
+        except: &[u32],
+    ) -> bool {
+        let c = bed.fall_clearance(i, HORIZON, MARGIN, except);
+        let (left, pair) = match c.worst {
+            _ if c.all - limit > MARGIN => (c.all, None),
+            Some((j, without)) if without - limit > MARGIN => (without, Some(Pair::new(bed, i, j))),
+            _ => {
+                self.drop(i);
+                return false;
+            }
+        };
+        self.left[i] = left;
+        self.pair[i] = pair;
+        true
+    }
+
+    /// Bounds grain `j`'s certificate (if any) by grain `i` where it is now, after `i`
+    /// moved otherwise than by a fall its own certificate covers against `j`: `j` keeps the
+    /// least of its clearance left and its tangent-line clearance to `i`
+    /// ([`Bed::pair_fall_clearance`]), or, when that would shorten it and `j` has no pair
+    /// yet, makes `i` its pair. Grains slid past or paired are checked at each visit instead.
+    fn bound_by<G: Grain>(&mut self, bed: &Bed<G>, j: usize, i: usize) {
+        let left = self.left[j];
+        if left <= 0.0
+            || self.pair[j].is_some_and(|p| p.j as usize == i)
+            || self.slides[j].iter().any(|sl| sl.j as usize == i)
+        {
+            return;
+        }
+        let c = bed.pair_fall_clearance(j, i, MARGIN);
+        if c < left {
+            if self.pair[j].is_none() {
+                self.pair[j] = Some(Pair::new(bed, j, i));
+            } else {
+                self.left[j] = c;
+            }
+        }
     }
 
     /// Grain `i` loses its certificate.
     fn drop(&mut self, i: usize) {
         self.left[i] = 0.0;
         self.slides[i].clear();
+        self.pair[i] = None;
     }
 
     /// After a full step of grain `i` limited to `limit` that moved it (`fell`: it fell by
@@ -126,9 +207,7 @@ impl FreeFalls {
         }
         let slides = sliding(bed, i);
         let except: SmallVec<[u32; 2]> = slides.iter().map(|sl| sl.j).collect();
-        let c = bed.fall_clearance_except(i, HORIZON, MARGIN, &except);
-        if c - limit > MARGIN {
-            self.left[i] = c;
+        if self.certify(bed, i, limit, &except) {
             self.slides[i] = slides;
         }
     }
@@ -145,11 +224,12 @@ impl FreeFalls {
         // A certified grain whose region meets the circle has its centre within its radius
         // (at most half a cell) of it, or above it by its clearance (at most HORIZON).
         let r = rg + 0.5 * bed.cell() + e;
-        self.near.clear();
+        let mut near = std::mem::take(&mut self.near);
+        near.clear();
         bed.for_each_in(c.x - r, c.y - r, c.x + r, c.y + r + HORIZON, |j| {
-            self.near.push(j)
+            near.push(j)
         });
-        for &j in &self.near {
+        for &j in &near {
             let left = self.left[j];
             if left <= 0.0 {
                 continue;
@@ -169,13 +249,68 @@ impl FreeFalls {
             }
             // A grain slid past is bounded by the checks at each visit ([`Slide::holds`]: a
             // fall keeps it beside the grain across the same vertical line; a roll changes
-            // its pose, which ends the certificate), not by a tangent line.
-            if self.slides[j].iter().any(|sl| sl.j as usize == i) {
-                continue;
-            }
-            self.left[j] = left.min(bed.pair_fall_clearance(j, i, MARGIN));
+            // its pose, which ends the certificate), not by a tangent line; so is a pair.
+            self.bound_by(bed, j, i);
+        }
+        self.near = near;
+    }
+}
+
+/// The grain `j` that a certified grain `i`'s clearance leaves out, and what bounds a
+/// fall of `i` against it alone: `clear`, how far `i` can fall clear of `j` by their
+/// tangent line ([`Bed::pair_fall_clearance`]) measured with `j` at `pose` and used up by
+/// `i`'s falls since. While it exceeds a visit's limit by [`MARGIN`], nothing about `j` can
+/// stop the fall; otherwise the visit checks `j` exactly ([`Bed::pair_lets_fall`]).
+#[derive(Clone, Copy, Debug)]
+struct Pair {
+    j: u32,
+    pose: Pose,
+    clear: f64,
+}
+
+impl Pair {
+    /// Grain `j` as grain `i`'s pair, measured where both are now.
+    fn new<G: Grain>(bed: &Bed<G>, i: usize, j: usize) -> Self {
+        Pair {
+            j: j as u32,
+            pose: bed.grain(j).pose(),
+            clear: bed.pair_fall_clearance(i, j, MARGIN),
         }
     }
+
+    /// What the pair makes of a step of grain `i` by `limit`. The tangent line stays a
+    /// bound while `i` only falls and `j` stays put, or falls from below it (a finite
+    /// clearance: the fall closes the gap, `j` is below, and its fall only raises the line);
+    /// otherwise it is measured anew.
+    fn check<G: Grain>(&mut self, bed: &Bed<G>, i: usize, limit: f64) -> PairCheck {
+        let j = self.j as usize;
+        let pj = bed.grain(j).pose();
+        let kept = pj == self.pose
+            || (pj.x == self.pose.x
+                && pj.angle == self.pose.angle
+                && pj.y < self.pose.y
+                && self.clear.is_finite());
+        if !kept || self.clear - limit <= MARGIN {
+            *self = Pair::new(bed, i, j);
+        }
+        if self.clear - limit > MARGIN {
+            PairCheck::Clear
+        } else if bed.pair_lets_fall(i, j, limit) {
+            PairCheck::Near
+        } else {
+            PairCheck::Blocks
+        }
+    }
+}
+
+/// What a certified grain's pair makes of a visit ([`Pair::check`]).
+enum PairCheck {
+    /// The fall stays farther than the tolerance and [`MARGIN`] from it.
+    Clear,
+    /// The fall comes nearer, but nothing about it stops the fall.
+    Near,
+    /// It may stop the fall: the visit is a full step.
+    Blocks,
 }
 
 /// A grain that a certified grain `i` slides past: grain `j`, beside it across a vertical
@@ -271,24 +406,37 @@ fn sliding<G: Grain>(bed: &Bed<G>, i: usize) -> SmallVec<[Slide; 2]> {
     out
 }
 
-/// Debug builds: the certified fall of grain `i` by `limit` is what a full step gives.
+/// Debug builds: the certified fall of grain `i` by `limit` is what a full step gives, and a
+/// fall certified `clear` touches no grain before or after it. The check's move and its
+/// undoing leave no mark on the cells, so that debug runs skip the grains at rest as
+/// release runs do.
 #[cfg(debug_assertions)]
-fn audit<G: Grain>(bed: &mut Bed<G>, i: usize, limit: f64, left: f64) {
-    let pose = bed.grain(i).pose();
-    let cts: Vec<_> = bed
-        .contacts(i)
-        .into_iter()
-        .map(|(o, c)| (o, c.gap, c.normal()))
-        .collect();
-    let step = bed
-        .step(i, Some(limit))
-        .expect("a step of a certified grain");
-    let after = bed.grain(i).pose();
-    bed.set_pose(i, pose);
-    bed.set_supports(i, Vec::new());
-    assert!(
-        step == crate::bed::Step::Fell(limit),
-        "grain {i} certified for {left} but its step is {step:?} at {pose:?}, contacts {cts:?}"
-    );
-    assert_eq!(after, pose.translated(crate::geom::v2(0.0, -limit)));
+fn audit<G: Grain>(bed: &mut Bed<G>, i: usize, limit: f64, left: f64, clear: bool) {
+    bed.unstamped(|bed| {
+        let pose = bed.grain(i).pose();
+        let cts: Vec<_> = bed
+            .contacts(i)
+            .into_iter()
+            .map(|(o, c)| (o, c.gap, c.normal()))
+            .collect();
+        let step = bed
+            .step(i, Some(limit))
+            .expect("a step of a certified grain");
+        let after = bed.grain(i).pose();
+        let touching_after = bed
+            .contacts(i)
+            .iter()
+            .any(|(o, _)| matches!(o, Owner::Grain(_)));
+        bed.set_pose(i, pose);
+        bed.set_supports(i, Vec::new());
+        assert!(
+            step == crate::bed::Step::Fell(limit),
+            "grain {i} certified for {left} but its step is {step:?} at {pose:?}, contacts {cts:?}"
+        );
+        assert_eq!(after, pose.translated(crate::geom::v2(0.0, -limit)));
+        assert!(
+            !clear || !(touching_after || cts.iter().any(|(o, _, _)| matches!(o, Owner::Grain(_)))),
+            "grain {i} certified clear of every grain, but it touches one at {pose:?} or after"
+        );
+    });
 }

@@ -442,6 +442,8 @@ pub fn pmdm_ordered<G: Grain>(
     if independent {
         bed.set_memo(false);
     }
+    // The grains found at rest are skipped while no move near them marks the cells.
+    bed.set_stamping(rest.enabled);
     let result = (|| -> Result<(u64, u64)> {
         let mut order = Vec::new();
         let mut moves = 0u64;
@@ -493,6 +495,7 @@ pub fn pmdm_ordered<G: Grain>(
     if independent {
         bed.set_memo(true);
     }
+    bed.set_stamping(false);
     result
 }
 
