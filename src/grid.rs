@@ -184,12 +184,20 @@ impl Grid {
 
     /// The newest stamp of the cells around (and including) the cell of `(x, y)`.
     pub fn newest_stamp_near(&self, x: f64, y: f64) -> u64 {
+        self.cell_index(x, y).map_or(0, |k| self.newest_stamp_at(k))
+    }
+
+    /// The index of the cell held that holds `(x, y)` (points above the top row: the top
+    /// row's), if any row is held. Stays the cell's while rows are added.
+    pub fn cell_index(&self, x: f64, y: f64) -> Option<usize> {
         let rows = self.rows();
-        if rows == 0 {
-            return 0;
-        }
-        let (c, r) = (self.col(x), self.row(y).min(rows - 1));
-        self.near_stamps[r * self.cols + c]
+        (rows > 0).then(|| self.row(y).min(rows - 1) * self.cols + self.col(x))
+    }
+
+    /// [`Grid::newest_stamp_near`] of a point in cell `k` ([`Grid::cell_index`]).
+    #[inline]
+    pub fn newest_stamp_at(&self, k: usize) -> u64 {
+        self.near_stamps[k]
     }
 
     /// Calls `f` with every grain whose centre cell meets the rectangle `[x0, x1] x [y0, y1]`

@@ -182,7 +182,7 @@ impl<G: Grain> Bed<G> {
 
     /// [`Bed::fall_by`] for a fall that the caller knows stays farther than the tolerance
     /// from every body all along: it makes or breaks no contact, so it leaves no mark on the
-    /// cells ([`Bed::moved_near_since`] does not see it).
+    /// cells ([`Bed::moved_near_cell_since`] does not see it).
     pub fn fall_clear_by(&mut self, i: usize, d: f64) {
         debug_assert!(self.supports[i].is_empty());
         let p = self.grains[i].pose();

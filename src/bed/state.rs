@@ -66,7 +66,7 @@ pub struct Bed<G: Grain> {
 /// it is state of the physics: a bed answers the same with it emptied (except in time).
 #[derive(Clone, Debug, Default)]
 pub(super) struct QueryCache {
-    /// Whether moves mark the cells they leave and enter (see [`Bed::moved_near_since`]):
+    /// Whether moves mark the cells they leave and enter (see [`Bed::moved_near_cell_since`]):
     /// on only while a plain PMDM sweep asks ([`Bed::set_stamping`]).
     pub(super) stamping: bool,
     /// Whether the memos below may answer (off: every query computes afresh, for the
@@ -345,9 +345,9 @@ impl<G: Grain> Bed<G> {
         self.moved_at[i]
     }
 
-    /// Turns the cells' marks on or off ([`Bed::moved_near_since`]; off by default): on, every
+    /// Turns the cells' marks on or off ([`Bed::moved_near_cell_since`]; off by default): on, every
     /// move but [`Bed::fall_clear_by`]'s marks the cells it leaves and enters with its clock
-    /// reading. Only a caller that asks [`Bed::moved_near_since`] needs them (the plain PMDM
+    /// reading. Only a caller that asks [`Bed::moved_near_cell_since`] needs them (the plain PMDM
     /// sweep, for the moves it makes while on); they cost every move nine writes.
     pub fn set_stamping(&mut self, on: bool) {
         self.cache.stamping = on;
@@ -362,13 +362,20 @@ impl<G: Grain> Bed<G> {
         r
     }
 
-    /// True when some grain moved near grain `i` (within the cells its contacts come from)
-    /// after the clock read `since`, by a move that can make or break a contact (every move
-    /// but the falls of [`Bed::fall_clear_by`]), made while the marks were on
-    /// ([`Bed::set_stamping`]).
-    pub fn moved_near_since(&self, i: usize, since: u64) -> bool {
+    /// The cell of grain `i`'s centre, as [`Bed::moved_near_cell_since`] takes it: for a
+    /// caller that asks about a grain that stays put many times.
+    pub fn cell_of(&self, i: usize) -> Option<usize> {
         let p = self.grains[i].pose();
-        self.grid.newest_stamp_near(p.x, p.y) > since
+        self.grid.cell_index(p.x, p.y)
+    }
+
+    /// True when some grain moved near a grain whose centre lies in cell `cell`
+    /// ([`Bed::cell_of`]; within the cells its contacts come from) after the clock read
+    /// `since`, by a move that can make or break a contact (every move but the falls of
+    /// [`Bed::fall_clear_by`]), made while the marks were on ([`Bed::set_stamping`]).
+    #[inline]
+    pub fn moved_near_cell_since(&self, cell: Option<usize>, since: u64) -> bool {
+        cell.is_some_and(|k| self.grid.newest_stamp_at(k) > since)
     }
 
     /// Ids of the grains whose centres lie in cells meeting the rectangle.

@@ -506,8 +506,9 @@ struct RestCache {
     /// Whether a grain found at rest may be skipped (off for the reference engine: every
     /// grain is tested at every sweep, as the model states it).
     enabled: bool,
-    /// Clock reading at which each grain was last found at rest (None: must be tested).
-    rested_at: Vec<Option<u64>>,
+    /// Clock reading at which each grain was last found at rest (None: must be tested), and
+    /// the cell of its centre ([`Bed::cell_of`]; a grain at rest stays put).
+    rested_at: Vec<Option<(u64, Option<usize>)>>,
     /// The grains that could touch each resting grain, with their poses, when last tested.
     near: Vec<Vec<(u32, crate::geom::Pose)>>,
     scratch: Vec<(u32, crate::geom::Pose)>,
@@ -528,17 +529,17 @@ impl RestCache {
 
     /// True when grain `i` was found at rest and nothing that could touch it moved since.
     fn still_at_rest<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize) -> bool {
-        let Some(t) = self.rested_at[i].filter(|_| self.enabled) else {
+        let Some((t, cell)) = self.rested_at[i].filter(|_| self.enabled) else {
             return false;
         };
-        if !bed.moved_near_since(i, t) {
+        if !bed.moved_near_cell_since(cell, t) {
             return true;
         }
         // Something moved in the cells around: if no grain that could touch it moved,
         // nothing changed.
         bed.near_poses(i, &mut self.scratch);
         if self.scratch == self.near[i] {
-            self.rested_at[i] = Some(bed.clock());
+            self.rested_at[i] = Some((bed.clock(), cell));
             return true;
         }
         false
@@ -565,7 +566,7 @@ impl RestCache {
             self.falls
                 .after_move(bed, i, limit, step == Step::Fell(limit));
         } else {
-            self.rested_at[i] = Some(before);
+            self.rested_at[i] = Some((before, bed.cell_of(i)));
             bed.near_poses(i, &mut self.near[i]);
         }
         Ok(step)
