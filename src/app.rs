@@ -74,12 +74,15 @@ pub fn run_protocol(
     progress: bool,
 ) -> Result<String> {
     let t = Instant::now();
-    let summary = match (spec, resume) {
-        (Some(s), false) => crate::run::run(s, dir, progress)?,
-        _ => crate::run::resume(dir, progress)?,
+    let (summary, snap) = match (spec, resume) {
+        (Some(s), false) => crate::run::run_keeping(s, dir, progress).map(|(m, f)| (m, Some(f)))?,
+        _ => crate::run::resume_keeping(dir, progress)?,
     };
     let secs = t.elapsed().as_secs_f64();
-    let snap = Snapshot::read(&dir.join("final.json"))?;
+    let snap = match snap {
+        Some(s) => s,
+        None => Snapshot::read(&dir.join("final.json"))?,
+    };
     Ok(format!(
         "{} run, {} taps: {}; phi {} over the last {} taps",
         if summary.protocol.is_empty() {

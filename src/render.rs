@@ -88,15 +88,14 @@ pub fn svg(snap: &Snapshot, opt: &RenderOptions) -> String {
                 g.x, g.y, g.radius
             );
         } else {
-            let pts: Vec<String> = g
-                .vertices
-                .iter()
-                .map(|v| format!("{:.5},{:.5}", v[0], v[1]))
-                .collect();
+            s.push_str(r#"<polygon points=""#);
+            for (k, v) in g.vertices.iter().enumerate() {
+                let sep = if k == 0 { "" } else { " " };
+                let _ = write!(s, "{sep}{:.5},{:.5}", v[0], v[1]);
+            }
             let _ = writeln!(
                 s,
-                r##"<polygon points="{}" fill="{fill}" stroke="#333" stroke-width="0.03"/>"##,
-                pts.join(" ")
+                r##"" fill="{fill}" stroke="#333" stroke-width="0.03"/>"##
             );
         }
     }

@@ -544,9 +544,23 @@ impl<G: Grain> Bed<G> {
         out
     }
 
-    /// True when grain `i` overlaps another grain or a boundary by more than the tolerance.
+    /// True when grain `i` overlaps another grain or a boundary by more than the tolerance:
+    /// [`Bed::min_gap`] below `-tol`, decided without the exact gap of the pairs whose
+    /// bounds keep them from overlapping that much ([`Grain::gap_below`]).
     pub fn overlaps_anything(&self, i: usize) -> bool {
-        self.min_gap(i) < -self.tol
+        let g = &self.grains[i];
+        let boundary = [
+            Boundary::Floor,
+            Boundary::LeftWall,
+            Boundary::RightWall(self.width),
+        ]
+        .into_iter()
+        .any(|b| -g.boundary_overlap(b) < -self.tol);
+        let (p, h) = (g.pose(), self.grid.cell());
+        boundary
+            || !self.grid.all_in(p.x - h, p.y - h, p.x + h, p.y + h, |j| {
+                j == i || g.gap_below(&self.grains[j], -self.tol).is_none()
+            })
     }
 
     /// Writes into `out` every grain whose circumcircle comes within the tolerance of grain

@@ -328,7 +328,7 @@ pub fn shake<G: Grain>(
         let p = g.pose();
         let towards = if p.x < 0.5 * w { 1.0 } else { -1.0 };
         bed.set_pose(i, p.translated(v2(towards * u, 0.0)));
-        if bed.min_gap(i) < -tol {
+        if bed.overlaps_anything(i) {
             bed.set_pose(i, p);
         } else {
             accepted += 1;
@@ -349,7 +349,6 @@ pub fn x_noise_all<G: Grain>(
     tap: u64,
 ) -> u64 {
     let mut rng = stream(seed, Stream::XNoise, tap);
-    let tol = bed.tol();
     let half = width * (amplitude - 1.0);
     let mut accepted = 0;
     for i in 0..bed.len() {
@@ -359,7 +358,7 @@ pub fn x_noise_all<G: Grain>(
         let u = (2.0 * rng.random::<f64>() - 1.0) * half;
         let p = bed.grain(i).pose();
         bed.set_pose(i, p.translated(v2(u, 0.0)));
-        if bed.min_gap(i) < -tol {
+        if bed.overlaps_anything(i) {
             bed.set_pose(i, p);
         } else {
             accepted += 1;

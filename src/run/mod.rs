@@ -22,6 +22,8 @@ mod spec;
 mod sweep;
 
 pub use files::{check_finished, is_complete, read_spec};
-pub use runner::{histogram_errors, restat, resume, run, sequential_limit};
+pub use runner::{
+    histogram_errors, restat, resume, resume_keeping, run, run_keeping, sequential_limit,
+};
 pub use spec::{MAX_DEFAULT_LAST, MAX_TAPS, RunSpec, Segment, anneal_amplitudes, default_last};
 pub use sweep::{amplitude_dir, resume_sweep, run_many, sweep};

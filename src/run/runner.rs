@@ -204,6 +204,12 @@ fn mean_histogram(w: &VecDeque<BTreeMap<usize, usize>>) -> BTreeMap<usize, f64> 
 
 /// Runs `spec` into `out` (a fresh run).
 pub fn run(spec: &RunSpec, out: &Path, progress: bool) -> Result<Summary> {
+    run_keeping(spec, out, progress).map(|(summary, _)| summary)
+}
+
+/// [`run`], also returning the final bed (what `final.json` holds), so that a caller that
+/// reports on it need not read the file back.
+pub fn run_keeping(spec: &RunSpec, out: &Path, progress: bool) -> Result<(Summary, Snapshot)> {
     spec.validate()?;
     let start = match &spec.from {
         Some(p) => Some(Snapshot::read(p)?),
@@ -243,6 +249,12 @@ pub fn run(spec: &RunSpec, out: &Path, progress: bool) -> Result<Summary> {
 /// Continues the run in `dir` from its last checkpoint (from the start when it has none;
 /// nothing when it is complete).
 pub fn resume(dir: &Path, progress: bool) -> Result<Summary> {
+    resume_keeping(dir, progress).map(|(summary, _)| summary)
+}
+
+/// [`resume`], also returning the final bed when this call made it (none for a run that
+/// was complete already).
+pub fn resume_keeping(dir: &Path, progress: bool) -> Result<(Summary, Option<Snapshot>)> {
     let spec = read_spec(dir)?;
     spec.validate()?;
     let _lock = RunLock::acquire(dir)?;
@@ -257,7 +269,7 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary> {
             msg: e.to_string(),
         })?;
         check_finished(dir, &spec)?;
-        return Ok(summary);
+        return Ok((summary, None));
     }
     let cp_path = dir.join("checkpoint.json");
     let cp = match std::fs::read_to_string(&cp_path) {
@@ -283,7 +295,7 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary> {
         (None, Some(p)) => Some(Snapshot::read(p)?),
         _ => None,
     };
-    execute(&spec, dir, cp, start, progress)
+    execute(&spec, dir, cp, start, progress).map(|(summary, snap)| (summary, Some(snap)))
 }
 
 fn execute(
@@ -292,7 +304,7 @@ fn execute(
     cp: Option<Checkpoint>,
     start: Option<Snapshot>,
     progress: bool,
-) -> Result<Summary> {
+) -> Result<(Summary, Snapshot)> {
     let shape = match (&cp, &start) {
         (Some(c), _) => c.snapshot.shape_spec()?,
         (None, Some(s)) => s.shape_spec()?,
@@ -345,7 +357,7 @@ fn execute(
     )?;
     write_atomic(&out.join("summary.json"), text.as_bytes())?;
     let _ = std::fs::remove_file(out.join("checkpoint.json"));
-    Ok(summary)
+    Ok((summary, snap))
 }
 
 /// The steady statistics of every column over each segment's last taps.
