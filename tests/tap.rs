@@ -7,7 +7,7 @@ use archtap::arches::{find_arches, grain_supports};
 use archtap::bed::Bed;
 use archtap::engine::tap::{expand, pmdm};
 use archtap::engine::{DepositParams, TapParams, deposit, tap};
-use archtap::geom::Pose;
+use archtap::geom::{Pose, v2};
 use archtap::grain::{Disk, Grain, Polygon, PolygonKind};
 use archtap::observables::measure;
 use archtap::shape::ShapeSpec;
@@ -628,4 +628,49 @@ fn every_catalogue_shape_rests_before_and_after_100_taps_of_1000_grains() {
     for name in archtap::shape::known_names() {
         catalogue_shape_rests(&name, 1000, 40.0, 100);
     }
+}
+
+/// The overlap check of the wall shake and the all-grain noise (`Bed::overlaps_anything`,
+/// which stops at the first pair and skips the exact gaps its bounds exclude) decides as the
+/// smallest gap does (`min_gap < -tol`), on deposited beds of disks, pentagons and 64-gons
+/// whose grains are pushed sideways and down into their neighbours by up to a tenth of a
+/// diameter and by a few tolerances, against the walls and the floor too.
+#[test]
+fn the_overlap_check_decides_as_the_smallest_gap() {
+    let p = DepositParams {
+        grains: 150,
+        width: 8.0,
+        ..Default::default()
+    };
+    fn check<G: Grain>(mut bed: Bed<G>) -> (usize, usize) {
+        let tol = bed.tol();
+        let (mut overlapping, mut tried) = (0, 0);
+        for i in 0..bed.len() {
+            let p0 = bed.grain(i).pose();
+            // Shifts of up to a tenth of a diameter, and of a few tolerances, which bring
+            // touching pairs' gaps to either side of `-tol`.
+            for k in 0..20 {
+                let a = f64::from(k) * std::f64::consts::FRAC_PI_6;
+                let d = if k < 12 {
+                    0.1 * f64::from(k % 4) / 3.0
+                } else {
+                    tol * (0.5 + 0.25 * f64::from(k - 12))
+                };
+                bed.set_pose(i, p0.translated(v2(d * a.cos(), -d * a.sin().abs())));
+                let want = bed.min_gap(i) < -tol;
+                assert_eq!(bed.overlaps_anything(i), want, "grain {i}, shift {k}");
+                overlapping += usize::from(want);
+                tried += 1;
+            }
+            bed.set_pose(i, p0);
+        }
+        (overlapping, tried)
+    }
+    let disks = deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap();
+    let (o, t) = check(disks);
+    assert!(o > t / 4 && o < t, "disks: {o} of {t} overlapping");
+    let (o, t) = check(polygon_bed(5, &p));
+    assert!(o > t / 4 && o < t, "pentagons: {o} of {t} overlapping");
+    let (o, t) = check(polygon_bed(64, &p));
+    assert!(o > t / 4 && o < t, "64-gons: {o} of {t} overlapping");
 }

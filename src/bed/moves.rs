@@ -136,27 +136,6 @@ impl<G: Grain> Bed<G> {
         }
     }
 
-    /// True when what a step of grain `i` limited to `limit` finds of grain `j` alone lets
-    /// it fall by `limit`: no contact with `j` that constrains the fall (as
-    /// [`Bed::contacts`] finds and [`Bed::step`] judges it, under the bed's contact rule),
-    /// and no time of impact with `j` within `limit`.
-    pub fn pair_lets_fall(&self, i: usize, j: usize, limit: f64) -> bool {
-        let (g, o) = (&self.grains[i], &self.grains[j]);
-        if let (Some(mut c), _) = g.contact_bounded(o, self.tol) {
-            self.apply_rule(g, o, &mut c);
-            if c.constrains() {
-                return false;
-            }
-        }
-        let down = v2(0.0, -1.0);
-        let hit = if self.rule == ContactRule::Travel {
-            g.cast_passing(o, down, limit, self.tol)
-        } else {
-            g.cast(o, down, limit, self.tol)
-        };
-        hit.is_none()
-    }
-
     /// How far grain `i` can fall straight down (diameters) while staying more than
     /// `tol + margin` from grain `j` where it is, by the tangent line of their gap; infinite
     /// when the fall does not close the gap, 0 when the gap is that small now.
@@ -183,7 +162,7 @@ impl<G: Grain> Bed<G> {
     /// [`Bed::fall_by`] for a fall that the caller knows stays farther than the tolerance
     /// from every body all along: it makes or breaks no contact, so it leaves no mark on the
     /// cells ([`Bed::moved_near_cell_since`] does not see it).
-    pub fn fall_clear_by(&mut self, i: usize, d: f64) {
+    pub fn fall_by_unmarked(&mut self, i: usize, d: f64) {
         debug_assert!(self.supports[i].is_empty());
         let p = self.grains[i].pose();
         self.set_pose_with(i, p.translated(v2(0.0, -d)), false);

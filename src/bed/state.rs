@@ -346,7 +346,7 @@ impl<G: Grain> Bed<G> {
     }
 
     /// Turns the cells' marks on or off ([`Bed::moved_near_cell_since`]; off by default): on, every
-    /// move but [`Bed::fall_clear_by`]'s marks the cells it leaves and enters with its clock
+    /// move but [`Bed::fall_by_unmarked`]'s marks the cells it leaves and enters with its clock
     /// reading. Only a caller that asks [`Bed::moved_near_cell_since`] needs them (the plain PMDM
     /// sweep, for the moves it makes while on); they cost every move nine writes.
     pub fn set_stamping(&mut self, on: bool) {
@@ -372,7 +372,7 @@ impl<G: Grain> Bed<G> {
     /// True when some grain moved near a grain whose centre lies in cell `cell`
     /// ([`Bed::cell_of`]; within the cells its contacts come from) after the clock read
     /// `since`, by a move that can make or break a contact (every move but the falls of
-    /// [`Bed::fall_clear_by`]), made while the marks were on ([`Bed::set_stamping`]).
+    /// [`Bed::fall_by_unmarked`]), made while the marks were on ([`Bed::set_stamping`]).
     #[inline]
     pub fn moved_near_cell_since(&self, cell: Option<usize>, since: u64) -> bool {
         cell.is_some_and(|k| self.grid.newest_stamp_at(k) > since)

@@ -22,11 +22,19 @@
 //!   certified region (its circumcircle swept down by its clearance left) comes within the
 //!   tolerance and [`MARGIN`] of the mover's circumcircle keeps the least of its clearance
 //!   and its tangent-line clearance to the mover where the mover now is
-//!   ([`Bed::pair_fall_clearance`]).
+//!   ([`Bed::pair_fall_clearance`]), or, without a pair yet, makes the mover its pair.
+//!
+//! A clearance too short because of one grain is measured again leaving that grain out,
+//! which becomes the certificate's *pair* (`Pair`): each visit bounds it on its own, by
+//! their tangent line or exactly as the step would ([`Bed::fall_clear`]). A certified fall
+//! that stays clear of every body (no grain slid past, the pair within its tangent line)
+//! makes and breaks no contact, so it cannot change a resting grain's step: it leaves no
+//! mark on the cells ([`Bed::fall_by_unmarked`]), and the grains at rest near it are not
+//! looked at again.
 //!
 //! Fixed grains, the floor and the walls never move during a deposition, and a vertical fall
 //! does not change a gap to a wall. Debug builds check every certified fall against a full
-//! step.
+//! step, and that a clear one touches no grain.
 
 use crate::bed::{Bed, Owner};
 use crate::geom::Pose;
@@ -80,7 +88,7 @@ impl FreeFalls {
     /// A certificate that leaves out a grain `j` (its *pair*, a grain the fall comes near:
     /// one resting on it, one it rides down onto) covers the visit only when, checked
     /// exactly, no contact with `j` constrains the fall and a fall by `limit` does not meet
-    /// `j` ([`Bed::pair_lets_fall`]): the step then finds nothing else either, so it falls by
+    /// `j` ([`Bed::fall_clear`]): the step then finds nothing else either, so it falls by
     /// `limit`. After the fall, `j`'s own certificate is bounded by the grain where it is now
     /// (as after a full step).
     pub fn try_fall<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize, limit: f64) -> bool {
@@ -125,7 +133,7 @@ impl FreeFalls {
         // A fall that stays clear of everything changes no grain's contacts: the grains at
         // rest need not look at it.
         if clear {
-            bed.fall_clear_by(i, limit);
+            bed.fall_by_unmarked(i, limit);
         } else {
             bed.fall_by(i, limit);
         }
@@ -260,7 +268,7 @@ impl FreeFalls {
 /// fall of `i` against it alone: `clear`, how far `i` can fall clear of `j` by their
 /// tangent line ([`Bed::pair_fall_clearance`]) measured with `j` at `pose` and used up by
 /// `i`'s falls since. While it exceeds a visit's limit by [`MARGIN`], nothing about `j` can
-/// stop the fall; otherwise the visit checks `j` exactly ([`Bed::pair_lets_fall`]).
+/// stop the fall; otherwise the visit checks `j` exactly ([`Bed::fall_clear`]).
 #[derive(Clone, Copy, Debug)]
 struct Pair {
     j: u32,
@@ -295,7 +303,7 @@ impl Pair {
         }
         if self.clear - limit > MARGIN {
             PairCheck::Clear
-        } else if bed.pair_lets_fall(i, j, limit) {
+        } else if bed.fall_clear(i, j, limit) {
             PairCheck::Near
         } else {
             PairCheck::Blocks
