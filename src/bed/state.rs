@@ -373,9 +373,10 @@ impl<G: Grain> Bed<G> {
     /// ([`Bed::cell_of`]; within the cells its contacts come from) after the clock read
     /// `since`, by a move that can make or break a contact (every move but the falls of
     /// [`Bed::fall_by_unmarked`]), made while the marks were on ([`Bed::set_stamping`]).
+    /// Without a cell (an empty grid) the answer is yes: the grain must be looked at.
     #[inline]
     pub fn moved_near_cell_since(&self, cell: Option<usize>, since: u64) -> bool {
-        cell.is_some_and(|k| self.grid.newest_stamp_at(k) > since)
+        cell.is_none_or(|k| self.grid.newest_stamp_at(k) > since)
     }
 
     /// Ids of the grains whose centres lie in cells meeting the rectangle.
