@@ -89,8 +89,8 @@ impl FreeFalls {
     /// one resting on it, one it rides down onto) covers the visit only when, checked
     /// exactly, no contact with `j` constrains the fall and a fall by `limit` does not meet
     /// `j` ([`Bed::fall_clear`]): the step then finds nothing else either, so it falls by
-    /// `limit`. After the fall, `j`'s own certificate is bounded by the grain where it is now
-    /// (as after a full step).
+    /// `limit`. After a fall that came that near, `j`'s own certificate is bounded by the
+    /// grain where it is now (as after a full step).
     pub fn try_fall<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize, limit: f64) -> bool {
         if self.left[i] - limit <= MARGIN {
             // A certificate used up: a grain that fell freely all along it is likely to be
@@ -114,16 +114,20 @@ impl FreeFalls {
                 return false;
             }
         }
-        let pair = self.pair[i].map(|p| p.j as usize);
-        // Whether the fall stays farther than the tolerance and MARGIN from every body.
+        // Whether the fall stays farther than the tolerance and MARGIN from every body, and
+        // the pair it comes nearer to, if any.
         let mut clear = self.slides[i].is_empty();
+        let mut near_pair = None;
         if let Some(p) = &mut self.pair[i] {
             match p.check(bed, i, limit) {
                 PairCheck::Blocks => {
                     self.drop(i);
                     return false;
                 }
-                PairCheck::Near => clear = false,
+                PairCheck::Near => {
+                    clear = false;
+                    near_pair = Some(p.j as usize);
+                }
                 PairCheck::Clear => {}
             }
         }
@@ -140,7 +144,10 @@ impl FreeFalls {
         if let Some(p) = &mut self.pair[i] {
             p.clear -= limit;
         }
-        if let Some(j) = pair {
+        // A fall the tangent line kept clear of the pair is one of the certified falls the
+        // pair's own certificate allows for (rule 2 of `docs/engine.md`); one that came nearer
+        // bounds it, as a full step would.
+        if let Some(j) = near_pair {
             self.bound_by(bed, j, i);
         }
         true
