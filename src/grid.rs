@@ -25,7 +25,7 @@ pub struct Grid {
     /// Per cell, the move clock of the last move into or out of it.
     stamps: Vec<u64>,
     /// Per cell, the newest stamp of the cells around it and itself (the rows and columns
-    /// held), kept as cells are stamped: what [`Grid::newest_stamp_near`] answers.
+    /// held), kept as cells are stamped: what [`Grid::newest_stamp_at`] answers.
     near_stamps: Vec<u64>,
 }
 
@@ -182,11 +182,6 @@ impl Grid {
         }
     }
 
-    /// The newest stamp of the cells around (and including) the cell of `(x, y)`.
-    pub fn newest_stamp_near(&self, x: f64, y: f64) -> u64 {
-        self.cell_index(x, y).map_or(0, |k| self.newest_stamp_at(k))
-    }
-
     /// The index of the cell held that holds `(x, y)` (points above the top row: the top
     /// row's), if any row is held. Stays the cell's while rows are added.
     pub fn cell_index(&self, x: f64, y: f64) -> Option<usize> {
@@ -194,7 +189,7 @@ impl Grid {
         (rows > 0).then(|| self.row(y).min(rows - 1) * self.cols + self.col(x))
     }
 
-    /// [`Grid::newest_stamp_near`] of a point in cell `k` ([`Grid::cell_index`]).
+    /// The newest stamp of the cells around (and including) cell `k` ([`Grid::cell_index`]).
     #[inline]
     pub fn newest_stamp_at(&self, k: usize) -> u64 {
         self.near_stamps[k]
@@ -336,12 +331,17 @@ mod tests {
                 let (r, c) = (g.row(y0).min(g.rows() - 1), g.col(x0));
                 let want = newest_by_scan(&g, r, c);
                 assert_eq!(
-                    g.newest_stamp_near(x0, y0),
+                    newest_stamp_near(&g, x0, y0),
                     want,
                     "at ({x0}, {y0}), step {step}"
                 );
             }
         }
+    }
+
+    /// The newest stamp around the cell of `(x, y)`, as the plain sweep asks it.
+    fn newest_stamp_near(g: &Grid, x: f64, y: f64) -> u64 {
+        g.cell_index(x, y).map_or(0, |k| g.newest_stamp_at(k))
     }
 
     /// The newest stamp around each cell, brute force: the nine cells' raw stamps.
@@ -385,7 +385,7 @@ mod tests {
                 for c in 0..g.cols {
                     let (x, y) = ((c as f64 + 0.5) * g.cell, (r as f64 + 0.5) * g.cell);
                     assert_eq!(
-                        g.newest_stamp_near(x, y),
+                        newest_stamp_near(&g, x, y),
                         newest_by_scan(&g, r, c),
                         "cell ({r}, {c}) after move {clock}"
                     );

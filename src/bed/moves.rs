@@ -153,19 +153,13 @@ impl<G: Grain> Bed<G> {
 
     /// A free fall of grain `i` by `d` (diameters) that the caller knows [`Bed::step`] would
     /// make (`Step::Fell(d)`): the pose translated as a fall translates it, no supports.
-    pub fn fall_by(&mut self, i: usize, d: f64) {
+    /// `mark` off: the caller knows too that the fall stays farther than the tolerance from
+    /// every body all along, so it makes or breaks no contact and leaves no mark on the cells
+    /// ([`Bed::moved_near_cell_since`] does not see it).
+    pub fn fall_by(&mut self, i: usize, d: f64, mark: bool) {
         debug_assert!(self.supports[i].is_empty());
         let p = self.grains[i].pose();
-        self.set_pose(i, p.translated(v2(0.0, -d)));
-    }
-
-    /// [`Bed::fall_by`] for a fall that the caller knows stays farther than the tolerance
-    /// from every body all along: it makes or breaks no contact, so it leaves no mark on the
-    /// cells ([`Bed::moved_near_cell_since`] does not see it).
-    pub fn fall_by_unmarked(&mut self, i: usize, d: f64) {
-        debug_assert!(self.supports[i].is_empty());
-        let p = self.grains[i].pose();
-        self.set_pose_with(i, p.translated(v2(0.0, -d)), false);
+        self.set_pose_with(i, p.translated(v2(0.0, -d)), mark);
     }
 
     fn step_with(

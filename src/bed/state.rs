@@ -345,10 +345,11 @@ impl<G: Grain> Bed<G> {
         self.moved_at[i]
     }
 
-    /// Turns the cells' marks on or off ([`Bed::moved_near_cell_since`]; off by default): on, every
-    /// move but [`Bed::fall_by_unmarked`]'s marks the cells it leaves and enters with its clock
-    /// reading. Only a caller that asks [`Bed::moved_near_cell_since`] needs them (the plain PMDM
-    /// sweep, for the moves it makes while on); they cost every move nine writes.
+    /// Turns the cells' marks on or off ([`Bed::moved_near_cell_since`]; off by default): on,
+    /// every move but the unmarked falls of [`Bed::fall_by`] marks the cells it leaves and
+    /// enters with its clock reading. Only a caller that asks [`Bed::moved_near_cell_since`]
+    /// needs them (the plain PMDM sweep, for the moves it makes while on); each cell marked
+    /// costs a move nine writes (the newest mark around each of the nine cells near it).
     pub fn set_stamping(&mut self, on: bool) {
         self.cache.stamping = on;
     }
@@ -372,7 +373,7 @@ impl<G: Grain> Bed<G> {
     /// True when some grain moved near a grain whose centre lies in cell `cell`
     /// ([`Bed::cell_of`]; within the cells its contacts come from) after the clock read
     /// `since`, by a move that can make or break a contact (every move but the falls of
-    /// [`Bed::fall_by_unmarked`]), made while the marks were on ([`Bed::set_stamping`]).
+    /// [`Bed::fall_by`] with `mark` off), made while the marks were on ([`Bed::set_stamping`]).
     /// Without a cell (an empty grid) the answer is yes: the grain must be looked at.
     #[inline]
     pub fn moved_near_cell_since(&self, cell: Option<usize>, since: u64) -> bool {

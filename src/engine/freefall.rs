@@ -29,7 +29,7 @@
 //! their tangent line or exactly as the step would ([`Bed::fall_clear`]). A certified fall
 //! that stays clear of every body (no grain slid past, the pair within its tangent line)
 //! makes and breaks no contact, so it cannot change a resting grain's step: it leaves no
-//! mark on the cells ([`Bed::fall_by_unmarked`]), and the grains at rest near it are not
+//! mark on the cells ([`Bed::fall_by`] with `mark` off), and the grains at rest near it are not
 //! looked at again.
 //!
 //! Fixed grains, the floor and the walls never move during a deposition, and a vertical fall
@@ -136,11 +136,7 @@ impl FreeFalls {
         self.left[i] -= limit;
         // A fall that stays clear of everything changes no grain's contacts: the grains at
         // rest need not look at it.
-        if clear {
-            bed.fall_by_unmarked(i, limit);
-        } else {
-            bed.fall_by(i, limit);
-        }
+        bed.fall_by(i, limit, !clear);
         if let Some(p) = &mut self.pair[i] {
             p.clear -= limit;
         }
