@@ -454,6 +454,7 @@ pub fn pmdm_ordered<G: Grain>(
             _ => delta,
         };
         let mobile: Vec<usize> = (0..bed.len()).filter(|&i| !bed.is_fixed(i)).collect();
+        let mut picked: Vec<u32> = Vec::with_capacity(mobile.len());
         for sweep in 1..=cap {
             let mut moved_any = false;
             match picks {
@@ -472,9 +473,15 @@ pub fn pmdm_ordered<G: Grain>(
                 Some(k) => {
                     let m = mobile.len();
                     let key = crate::rng::keyed_prefix(k.seed, Stream::Pick, k.tap, sweep);
-                    for pick in 0..m as u64 {
+                    // The sweep's picks drawn first, in one tight loop (the draws do not
+                    // depend on the moves), then visited in their order.
+                    picked.clear();
+                    picked.extend((0..m as u64).map(|pick| {
                         let u = crate::rng::keyed_uniform_after(key, pick);
-                        let i = mobile[((u * m as f64) as usize).min(m - 1)];
+                        mobile[((u * m as f64) as usize).min(m - 1)] as u32
+                    }));
+                    for &i in &picked {
+                        let i = i as usize;
                         if rest.visit(bed, i, limit_of(sweep, i))? {
                             moved_any = true;
                             moves += 1;
