@@ -343,7 +343,7 @@ impl TapModelArgs {
 
 #[derive(Args, Debug, Clone)]
 pub struct RunArgs {
-    /// PMDM step (diameters): longest fall and roll arc of one elementary move, > 0.
+    /// PMDM step (diameters): longest fall and roll arc of one elementary move, in [1e-6, 10].
     #[arg(long, default_value_t = archtap::engine::tap::DEFAULT_DELTA, allow_negative_numbers = true)]
     pub delta: f64,
     /// Sweep cap of one deposition (0: automatic); reaching it is an error.
@@ -485,7 +485,7 @@ pub struct BedArgs {
     /// Seed of every random stream.
     #[arg(long, default_value_t = DepositParams::default().seed)]
     pub seed: u64,
-    /// Contact tolerance (diameters): bodies touch when their gap is at most this.
+    /// Contact tolerance (diameters): bodies touch when their gap is at most this, in [1e-12, 1e-3].
     #[arg(long, default_value_t = DepositParams::default().contact_tol, allow_negative_numbers = true)]
     pub contact_tol: f64,
     /// Which touching bodies block a move: `travel`, those the move would overlap within one

@@ -126,6 +126,18 @@ impl Error {
         )
     }
 
+    /// [`Error::param`] for a number: written as given when of everyday size, in
+    /// exponent form when tiny or huge (`1e-300`, not three hundred zeros).
+    pub fn param_num(param: &'static str, value: f64, valid: impl Into<String>) -> Self {
+        let a = value.abs();
+        let shown = if a == 0.0 || !a.is_finite() || (1e-4..1e15).contains(&a) {
+            value.to_string()
+        } else {
+            format!("{value:e}")
+        };
+        Self::param(param, shown, valid)
+    }
+
     /// Shorthand for [`Error::Param`].
     pub fn param(
         param: &'static str,

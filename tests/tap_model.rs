@@ -186,6 +186,19 @@ fn bad_values_of_every_new_flag_exit_2() {
         (vec!["--wall-gap", "2"], "(0, 1]"),
         (vec!["--window-margin", "-1"], "--window-margin"),
         (vec!["--window-margin", "inf"], "--window-margin"),
+        // A step so small that a tap could not end (or its sweep cap overflowed).
+        (
+            vec!["--delta", "1e-300"],
+            "--delta = 1e-300: must be a number in [1e-6, 10]",
+        ),
+        (vec!["--delta", "5e-7"], "--delta"),
+        (vec!["--delta", "10.5"], "[1e-6, 10]"),
+        // A tolerance below the rounding of the coordinates: grains would never settle.
+        (
+            vec!["--contact-tol", "1e-15"],
+            "--contact-tol = 1e-15: must be a number in [1e-12, 1e-3]",
+        ),
+        (vec!["--contact-tol", "0.01"], "--contact-tol"),
     ] {
         let mut all = vec!["tap", "--grains", "60", "--width", "5", "--taps", "2"];
         all.extend(&args);

@@ -3,6 +3,14 @@
 use crate::error::{Error, Result};
 use crate::support::ContactRule;
 
+/// Smallest contact tolerance accepted (diameters): far above the rounding of coordinates
+/// (about 1e-14 at 100 diameters), below which two bodies resting on each other need not
+/// be found touching and a grain may never come to rest.
+pub const MIN_CONTACT_TOL: f64 = 1e-12;
+
+/// Largest contact tolerance accepted (diameters).
+pub const MAX_CONTACT_TOL: f64 = 1e-3;
+
 /// Parameters of a deposit. Lengths in mean diameters.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -17,7 +25,8 @@ pub struct DepositParams {
     pub base_roughness: f64,
     /// Seed of every random stream (default 1).
     pub seed: u64,
-    /// Two bodies touch when their gap is at most this (default 1e-9).
+    /// Two bodies touch when their gap is at most this (diameters, in [`MIN_CONTACT_TOL`,
+    /// `MAX_CONTACT_TOL`]; default 1e-9).
     pub contact_tol: f64,
     /// Which touching bodies block a move (default `travel`; files that name none were
     /// written under `cone`).
@@ -68,11 +77,13 @@ impl DepositParams {
                 "a number in [0, 1]",
             ));
         }
-        if !(self.contact_tol.is_finite() && self.contact_tol > 0.0 && self.contact_tol <= 1e-3) {
-            return Err(Error::param(
+        if !(self.contact_tol.is_finite()
+            && (MIN_CONTACT_TOL..=MAX_CONTACT_TOL).contains(&self.contact_tol))
+        {
+            return Err(Error::param_num(
                 "--contact-tol",
                 self.contact_tol,
-                "a number in (0, 1e-3]",
+                format!("a number in [{MIN_CONTACT_TOL:e}, {MAX_CONTACT_TOL:e}]"),
             ));
         }
         if self.grains < 2 || self.grains > MAX_GRAINS {

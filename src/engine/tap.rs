@@ -19,7 +19,8 @@ use serde::{Deserialize, Serialize};
 pub struct TapParams {
     /// Expansion factor A > 1: y <- A y for every mobile grain (default 1.5).
     pub amplitude: f64,
-    /// PMDM step: the longest fall, and the arc length of a roll, of one move (default 0.01).
+    /// PMDM step: the longest fall, and the arc length of a roll, of one move (diameters, in
+    /// [`MIN_DELTA`, `MAX_DELTA`]; default 0.01).
     pub delta: f64,
     /// Sweep cap of one deposition; 0 = automatic (50 sweeps per delta of the bed's height
     /// after expansion, plus 10 000). Reaching it is an error, never a hang.
@@ -190,6 +191,15 @@ impl Default for TapParams {
 /// Largest amplitude accepted.
 pub const MAX_AMPLITUDE: f64 = 100.0;
 
+/// Smallest PMDM step accepted (diameters): a tap's moves grow as 1 / delta (at 1e-6 a
+/// 1000-grain tap makes about ten thousand times the default's), and a step nearer the
+/// contact tolerance (1e-9 by default) or the rounding of the coordinates would move the
+/// grains by nothing the model can tell from a contact.
+pub const MIN_DELTA: f64 = 1e-6;
+
+/// Largest PMDM step accepted (diameters).
+pub const MAX_DELTA: f64 = 10.0;
+
 impl TapParams {
     /// Checks every parameter's range.
     pub fn validate(&self) -> Result<()> {
@@ -201,8 +211,12 @@ impl TapParams {
                 format!("a number in (1, {MAX_AMPLITUDE}]"),
             ));
         }
-        if !(self.delta.is_finite() && self.delta > 0.0 && self.delta <= 10.0) {
-            return Err(Error::param("--delta", self.delta, "a number in (0, 10]"));
+        if !(self.delta.is_finite() && (MIN_DELTA..=MAX_DELTA).contains(&self.delta)) {
+            return Err(Error::param_num(
+                "--delta",
+                self.delta,
+                format!("a number in [{MIN_DELTA:e}, {MAX_DELTA}]"),
+            ));
         }
         if !(self.step_noise.is_finite() && (0.0..1.0).contains(&self.step_noise)) {
             return Err(Error::param(
@@ -425,7 +439,8 @@ pub fn pmdm_ordered<G: Grain>(
     let cap = if max_sweeps > 0 {
         max_sweeps
     } else {
-        10_000 + (50.0 * bed.top() / delta).ceil() as u64
+        // The float-to-integer cast saturates; the sum must not wrap.
+        10_000u64.saturating_add((50.0 * bed.top() / delta).ceil() as u64)
     };
     let noisy = noise.is_some_and(|n| n.fraction > 0.0);
     if engine == Engine::Fast && !noisy && picks.is_none() {
