@@ -80,7 +80,6 @@ pub fn ladder(base: &RunSpec, deltas: &[f64], seeds: u64, out: &Path) -> Result<
             format!("an integer in [1, {MAX_SEEDS}]"),
         ));
     }
-    ensure_dir(out)?;
     let a = base
         .schedule
         .first()
@@ -92,6 +91,8 @@ pub fn ladder(base: &RunSpec, deltas: &[f64], seeds: u64, out: &Path) -> Result<
         s.delta = d;
         s.validate()?;
     }
+    // Only once every step is known good: bad input leaves nothing behind.
+    ensure_dir(out)?;
     let mut rungs = Vec::new();
     for &d in deltas {
         let t = taps_for(d, taps);
@@ -323,9 +324,13 @@ pub fn run_ladders(
     } else {
         orders.to_vec()
     };
+    // Every shape looked up before the first ladder runs: a bad name fails at once.
+    let specs = shapes
+        .iter()
+        .map(|s| crate::shape::ShapeSpec::lookup(s))
+        .collect::<Result<Vec<_>>>()?;
     let mut ladders = Vec::new();
-    for shape in shapes {
-        let spec = crate::shape::ShapeSpec::lookup(shape)?;
+    for (shape, spec) in shapes.iter().zip(specs) {
         for &order in &orders {
             let m = crate::engine::tap::TapModel {
                 pmdm_order: order,

@@ -205,11 +205,20 @@ fn bad_protocol_input_exits_2() {
         ),
         (vec!["tap", "--resume", "/nonexistent/run"], "--resume"),
         (vec!["sweep", "--jobs", "0", "--out", o], "--jobs"),
+        (
+            vec!["converge", "--deltas", "0.01,1e-9", "--out", o],
+            "--delta = 1e-9: must be a number in [1e-6, 10]",
+        ),
+        (
+            vec!["converge", "--shapes", "disk,blob", "--out", o],
+            "blob",
+        ),
     ] {
         let r = archtap(&args);
         assert_eq!(r.status.code(), Some(2), "{args:?}");
         let err = String::from_utf8_lossy(&r.stderr);
         assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!std::path::Path::new(o).exists(), "{args:?} left {o}");
     }
 }
 
