@@ -83,7 +83,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             orders,
             model,
         } => {
-            println!("{}", archtap::converge::TABLE_HEADER);
+            // The header with the first ladder's rows: bad input prints nothing but the error.
+            let mut header = Some(archtap::converge::TABLE_HEADER);
             let orders: Vec<_> = orders.iter().map(|o| o.order()).collect();
             archtap::converge::run_ladders(
                 &shapes,
@@ -95,7 +96,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 &deltas,
                 seeds,
                 &out,
-                &mut |rows| print!("{rows}"),
+                &mut |rows| {
+                    if let Some(h) = header.take() {
+                        println!("{h}");
+                    }
+                    print!("{rows}")
+                },
             )?;
             println!("{}", out.join("converge.svg").display());
         }

@@ -219,6 +219,7 @@ fn bad_protocol_input_exits_2() {
         let err = String::from_utf8_lossy(&r.stderr);
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(!std::path::Path::new(o).exists(), "{args:?} left {o}");
+        assert!(r.stdout.is_empty(), "{args:?} printed before failing");
     }
 }
 
