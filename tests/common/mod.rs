@@ -78,6 +78,20 @@ pub fn bed_of<G: Grain>(
 /// one side) are allowed but must stay under 3% of the mobile grains (20% for triangles). Returns the smallest
 /// gap and the number of wedged grains.
 pub fn assert_resting_bed<G: Grain>(bed: &mut Bed<G>) -> (f64, usize) {
+    // Sharp triangles wedge against faces far more often than rounder grains: of 184 tapped
+    // at A = 1.5, after 20 to 100 taps, 0 to 5 (delta 0.05) and 10 to 14 (delta 0.5) under
+    // the wall shake alone, 10 to 17 (delta 0.05) and 13 to 22 (delta 0.5) under the
+    // all-grain horizontal noise, which moves them out of the pockets they had found.
+    let limit = if bed.spec.sides == Some(3) { 20 } else { 3 };
+    assert_resting_bed_within(bed, limit)
+}
+
+/// [`assert_resting_bed`] with at most `wedged_percent` of the mobile grains wedged.
+#[allow(dead_code)]
+pub fn assert_resting_bed_within<G: Grain>(
+    bed: &mut Bed<G>,
+    wedged_percent: usize,
+) -> (f64, usize) {
     assert!(bed.grid_is_consistent(), "the neighbour grid lost a grain");
     let mut wedged = 0;
     let mut mobile = 0;
@@ -132,13 +146,8 @@ pub fn assert_resting_bed<G: Grain>(bed: &mut Bed<G>) -> (f64, usize) {
             wedged += 1;
         }
     }
-    // Sharp triangles wedge against faces far more often than rounder grains: of 184 tapped
-    // at A = 1.5, after 20 to 100 taps, 0 to 5 (delta 0.05) and 10 to 14 (delta 0.5) under
-    // the wall shake alone, 10 to 17 (delta 0.05) and 13 to 22 (delta 0.5) under the
-    // all-grain horizontal noise, which moves them out of the pockets they had found.
-    let limit = if bed.spec.sides == Some(3) { 20 } else { 3 };
     assert!(
-        wedged * 100 <= limit * mobile,
+        wedged * 100 <= wedged_percent * mobile,
         "{wedged} of {mobile} grains are wedged ({:?})",
         bed.spec
     );
