@@ -191,10 +191,9 @@ impl Default for TapParams {
 /// Largest amplitude accepted.
 pub const MAX_AMPLITUDE: f64 = 100.0;
 
-/// Smallest PMDM step accepted (diameters): a tap's moves grow as 1 / delta (at 1e-6 a
-/// 1000-grain tap makes about ten thousand times the default's), and a step nearer the
-/// contact tolerance (1e-9 by default) or the rounding of the coordinates would move the
-/// grains by nothing the model can tell from a contact.
+/// Smallest PMDM step accepted (diameters). A tap's moves grow as 1 / delta (at this step,
+/// ten thousand times the default's); far smaller steps move a grain by less than the
+/// rounding of its coordinates, and the tap could never end.
 pub const MIN_DELTA: f64 = 1e-6;
 
 /// Largest PMDM step accepted (diameters).
