@@ -126,29 +126,60 @@ impl Error {
         )
     }
 
-    /// [`Error::param`] for a number: written as given when of everyday size, in
-    /// exponent form when tiny or huge (`1e-300`, not three hundred zeros).
-    pub fn param_num(param: &'static str, value: f64, valid: impl Into<String>) -> Self {
-        let a = value.abs();
-        let shown = if a == 0.0 || !a.is_finite() || (1e-4..1e15).contains(&a) {
-            value.to_string()
-        } else {
-            format!("{value:e}")
-        };
-        Self::param(param, shown, valid)
-    }
-
     /// Shorthand for [`Error::Param`].
-    pub fn param(
-        param: &'static str,
-        value: impl std::fmt::Display,
-        valid: impl Into<String>,
-    ) -> Self {
+    pub fn param(param: &'static str, value: impl ParamValue, valid: impl Into<String>) -> Self {
         Error::Param {
             param,
-            value: value.to_string(),
+            value: value.shown(),
             valid: valid.into(),
         }
+    }
+}
+
+/// A value as an [`Error::Param`] message shows it.
+pub trait ParamValue {
+    /// The value in words.
+    fn shown(&self) -> String;
+}
+
+/// A number is written as given when of everyday size, in exponent form when tiny or huge
+/// (`1e-300`, not three hundred zeros).
+impl ParamValue for f64 {
+    fn shown(&self) -> String {
+        let a = self.abs();
+        if a == 0.0 || !a.is_finite() || (1e-4..1e15).contains(&a) {
+            self.to_string()
+        } else {
+            format!("{self:e}")
+        }
+    }
+}
+
+macro_rules! shown_as_displayed {
+    ($($t:ty),*) => {$(
+        impl ParamValue for $t {
+            fn shown(&self) -> String {
+                self.to_string()
+            }
+        }
+    )*};
+}
+shown_as_displayed!(
+    u8,
+    u16,
+    u32,
+    u64,
+    usize,
+    i32,
+    i64,
+    &str,
+    String,
+    std::path::Display<'_>
+);
+
+impl<T: ParamValue + ?Sized> ParamValue for &T {
+    fn shown(&self) -> String {
+        (**self).shown()
     }
 }
 

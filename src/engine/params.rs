@@ -80,7 +80,7 @@ impl DepositParams {
         if !(self.contact_tol.is_finite()
             && (MIN_CONTACT_TOL..=MAX_CONTACT_TOL).contains(&self.contact_tol))
         {
-            return Err(Error::param_num(
+            return Err(Error::param(
                 "--contact-tol",
                 self.contact_tol,
                 format!("a number in [{MIN_CONTACT_TOL:e}, {MAX_CONTACT_TOL:e}]"),

@@ -211,7 +211,7 @@ impl TapParams {
             ));
         }
         if !(self.delta.is_finite() && (MIN_DELTA..=MAX_DELTA).contains(&self.delta)) {
-            return Err(Error::param_num(
+            return Err(Error::param(
                 "--delta",
                 self.delta,
                 format!("a number in [{MIN_DELTA:e}, {MAX_DELTA}]"),
