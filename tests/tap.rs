@@ -26,15 +26,18 @@ fn mutual_pairs<G: Grain>(bed: &Bed<G>) -> usize {
 }
 
 fn tap_and_check<G: Grain>(bed: Bed<G>, a: f64, delta: f64, taps: u64) -> Bed<G> {
-    tap_and_check_under(bed, a, delta, taps, TapModel::default())
+    tap_and_check_under(bed, a, delta, taps, TapModel::default(), None)
 }
 
+/// [`tap_and_check`] under `model`, with at most `wedged_percent` of the mobile grains
+/// wedged (None: [`assert_resting_bed`]'s bound).
 fn tap_and_check_under<G: Grain>(
     mut bed: Bed<G>,
     a: f64,
     delta: f64,
     taps: u64,
     model: TapModel,
+    wedged_percent: Option<usize>,
 ) -> Bed<G> {
     let p = TapParams {
         amplitude: a,
@@ -44,14 +47,10 @@ fn tap_and_check_under<G: Grain>(
     };
     for k in 1..=taps {
         tap(&mut bed, &p, 9, k).unwrap();
-        if delta > 1.0 {
-            // Whole falls at once wedge more polygons against a face: of 120 pentagons
-            // (111 mobile) tapped 6 times at A = 1.5, two seeds, 0 to 9 wedged at delta 2
-            // and 10 under either order, 1 to 7 at delta 0.5, 0 to 5 at delta 0.01.
-            assert_resting_bed_within(&mut bed, 10);
-        } else {
-            assert_resting_bed(&mut bed);
-        }
+        match wedged_percent {
+            Some(w) => assert_resting_bed_within(&mut bed, w),
+            None => assert_resting_bed(&mut bed),
+        };
     }
     bed
 }
@@ -103,20 +102,24 @@ fn random_picks_leave_a_valid_resting_bed_at_extreme_steps() {
         width: 8.0,
         ..Default::default()
     };
-    tap_and_check_under(polygon_bed(5, &p), 1.5, 10.0, 6, random);
+    // Whole falls at once wedge more polygons against a face: of these 120 pentagons (111
+    // mobile) tapped 6 times at A = 1.5, two seeds, 0 to 9 were wedged at delta 2 and 10
+    // under either order, 1 to 7 at delta 0.5, 0 to 5 at delta 0.01 (`docs/converge.md`).
+    tap_and_check_under(polygon_bed(5, &p), 1.5, 10.0, 6, random, Some(10));
     tap_and_check_under(
         deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap(),
         3.0,
         5.0,
         6,
         random,
+        None,
     );
     let flat = DepositParams {
         dispersion: 0.0,
         base_roughness: 0.0,
         ..p
     };
-    tap_and_check_under(polygon_bed(4, &flat), 1.5, 0.001, 1, random);
+    tap_and_check_under(polygon_bed(4, &flat), 1.5, 0.001, 1, random, None);
 }
 
 #[test]
