@@ -32,7 +32,7 @@ use smallvec::{SmallVec, smallvec};
 /// - `Travel` (default): such a contact blocks only when the move, continued by one contact
 ///   tolerance of travel (an angle of `tol / lever` for a roll), would make the bodies
 ///   overlap; the others are left to the move's time of impact, in which a tangency (the
-///   move passing within [`GRAZE_TOL`] of touching) is not a hit. For polygons the two rules
+///   move overlapping by at most [`graze_depth`] at its deepest) is not a hit. For polygons the two rules
 ///   coincide (flat contacts' gaps change linearly along a move); they differ for disks.
 ///
 /// Runs and snapshots written before the rule existed name no rule and are read as `Cone`,
@@ -62,10 +62,24 @@ impl ContactRule {
     }
 }
 
-/// How close (diameters) to tangency a move may pass a body and still slide past it under
-/// [`ContactRule::Travel`]: the deepest overlap the passing could make, at the level of
-/// rounding for coordinates of a few thousand diameters, far below the contact tolerance.
-pub const GRAZE_TOL: f64 = 1e-12;
+/// How deep (a fraction of the contact tolerance) a move may overlap a body at the deepest
+/// point of passing it and still slide past it under [`ContactRule::Travel`] ([`graze_depth`]).
+///
+/// An ordered bed's slots are their grains' width only to within the gaps its moves leave
+/// (each stops a quarter of the tolerance short of its time of impact, and those gaps add up
+/// along a row to a few 1e-10 diameters): a disk entering a slot of its own width must pass
+/// its side neighbours that much too close, or it stops above the pocket resting on side
+/// contacts tilted by the grazing alone (issue 38). Three quarters of the tolerance pass every
+/// such slot seen in monodisperse deposits of up to twenty rows, and leave a quarter of the
+/// tolerance before an overlap counts (`tests/grazing.rs`).
+pub const GRAZE_FRACTION: f64 = 0.75;
+
+/// The deepest overlap (diameters) a passing may make under [`ContactRule::Travel`]:
+/// [`GRAZE_FRACTION`] of the contact tolerance `tol`.
+#[inline]
+pub fn graze_depth(tol: f64) -> f64 {
+    GRAZE_FRACTION * tol
+}
 
 /// True when contact `ct` gives support points (rule 1 above).
 #[inline]

@@ -6,7 +6,9 @@
 //! It also made `--x-noise all` the default: the pin runs the paper's protocol as written.
 //! The contact rule (issue 23) added `contact_rule` to the snapshot's parameters, left out of
 //! the final snapshot's pin, and changed disks only: the old disk pin holds under
-//! `--contact-rule cone`, the default `travel` has its own.
+//! `--contact-rule cone`, the default `travel` has its own. Issue 38 let a disk pass a body
+//! it overlaps by up to three quarters of the tolerance at the deepest (a slot of its own
+//! width to within the gaps moves leave): the `travel` disk pin changed, nothing else.
 
 use std::process::Command;
 
@@ -146,5 +148,5 @@ fn the_default_tap_model_is_pinned() {
 }
 
 const GOLDEN_DEFAULT_PENTAGONS: u64 = 0xe9e6_770e_8228_0a51;
-const GOLDEN_DEFAULT_DISKS: u64 = 0x21e9_ccf9_3ae7_718a;
+const GOLDEN_DEFAULT_DISKS: u64 = 0x6758_0eed_9c07_0fec;
 const GOLDEN_DEFAULT_DISKS_CONE: u64 = 0x630e_e5b8_42e4_4cd1;

@@ -6,7 +6,7 @@
 
 use super::{Boundary, Contact, Grain};
 use crate::geom::{Pose, Sense, Vec2, disk_area_below, entering_root, v2, wrap_angle};
-use crate::support::GRAZE_TOL;
+use crate::support::graze_depth;
 use std::f64::consts::{PI, TAU};
 
 /// A disk of radius `r` (diameters) at a pose; its orientation is kept only for drawing.
@@ -160,11 +160,12 @@ impl Grain for Disk {
         self.cast_passing(other, v2(0.0, -1.0), tol, tol).is_some()
     }
 
-    fn cast_passing(&self, other: &Self, dir: Vec2, max: f64, _tol: f64) -> Option<f64> {
+    fn cast_passing(&self, other: &Self, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
         // The centre's ray c + t dir against the circle of radius R = r + r_k about c_k: it
         // passes at h = sqrt(|D|^2 - b^2) from c_k (D = c - c_k, b = dir . D), and overlaps
         // only when h < R: R^2 - h^2 = b^2 - (|D|^2 - R^2) = disc > 0, by more than a
-        // tangency's rounding (h < R - GRAZE_TOL).
+        // grazing (h < R - graze_depth, so that a slot of the disk's width to within the
+        // gaps moves leave is passed).
         let d = self.c() - other.c();
         let rr = self.r + other.r;
         let b = dir.dot(&d);
@@ -173,7 +174,7 @@ impl Grain for Disk {
         }
         let c0 = d.norm_squared() - rr * rr;
         let disc = b * b - c0;
-        if disc <= 2.0 * rr * GRAZE_TOL {
+        if disc <= 2.0 * rr * graze_depth(tol) {
             return None;
         }
         // The entering root -b - sqrt(disc), written without cancellation for the touching
@@ -204,13 +205,13 @@ impl Grain for Disk {
         sense: Sense,
         other: &Self,
         max: f64,
-        _tol: f64,
+        tol: f64,
     ) -> Option<f64> {
         // f(t) as in `rotate_toi`: the squared distance of the turning centre from c_k less
         // R^2. It dips below 0 only when its least value gamma - rho does, by more than a
-        // tangency's rounding (the centre's circle crossing the other's, not touching it).
+        // grazing ([`graze_depth`]: the centre's circle crossing the other's, not passing it).
         let (alpha, beta, gamma, rr) = self.turn_coefficients(pivot, sense, other);
-        if gamma - alpha.hypot(beta) >= -2.0 * rr * GRAZE_TOL {
+        if gamma - alpha.hypot(beta) >= -2.0 * rr * graze_depth(tol) {
             return None;
         }
         // Overlapping by rounding now and turning in: blocked at once.

@@ -154,7 +154,7 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     }
     /// [`Grain::cast`] under [`crate::support::ContactRule::Travel`]: the distance (diameters, at most
     /// `max`) to the first overlap with `other` also when the two touch now, a tangency
-    /// (the move passing within [`crate::support::GRAZE_TOL`] of touching) not being a hit. The default is
+    /// (the move overlapping by at most [`crate::support::graze_depth`] where it passes deepest) not being a hit. The default is
     /// [`Grain::cast`]: for shapes whose contacts the cone settles exactly, the pairs
     /// touching now block the move or never meet it.
     fn cast_passing(&self, other: &Self, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
