@@ -8,7 +8,11 @@
 //! the final snapshot's pin, and changed disks only: the old disk pin holds under
 //! `--contact-rule cone`, the default `travel` has its own. Issue 38 let a disk pass a body
 //! it overlaps by up to three quarters of the tolerance at the deepest (a slot of its own
-//! width to within the gaps moves leave): the `travel` disk pin changed, nothing else.
+//! width to within the gaps moves leave): the `travel` disk pin changed, nothing else. Then
+//! a roll step went on through pivot hand-overs (a new contact with the body rolled on no
+//! longer ends it): the pentagon pins changed (sequential deposits are byte-identical, taps
+//! not), the disk pins did not (a disk rolls about its supporter's centre and never meets
+//! it again).
 
 use std::process::Command;
 
@@ -93,9 +97,9 @@ fn a_seeded_run_is_pinned_at_one_and_two_jobs() {
     assert_eq!(one.2, GOLDEN_FULL_SERIES);
 }
 
-const GOLDEN_SERIES: u64 = 0x8073_e9b3_fb34_0f01;
-const GOLDEN_FINAL: u64 = 0xb469_7934_ec7c_9f4f;
-const GOLDEN_FULL_SERIES: u64 = 0x4d3a_c4b9_53ee_6997;
+const GOLDEN_SERIES: u64 = 0x90ea_a99a_6568_af8c;
+const GOLDEN_FINAL: u64 = 0x7728_b817_2a4a_03a4;
+const GOLDEN_FULL_SERIES: u64 = 0xfc0e_4327_5365_f918;
 
 /// The default tap model (height order, noise on every grain): a 300-pentagon bed, 12 taps at
 /// A = 1.5, and a 300-disk bed at A = 3, pinned by the hash of each series; the disks also
@@ -147,6 +151,6 @@ fn the_default_tap_model_is_pinned() {
     );
 }
 
-const GOLDEN_DEFAULT_PENTAGONS: u64 = 0xe9e6_770e_8228_0a51;
+const GOLDEN_DEFAULT_PENTAGONS: u64 = 0xeb41_e723_91ff_ea8a;
 const GOLDEN_DEFAULT_DISKS: u64 = 0x6758_0eed_9c07_0fec;
 const GOLDEN_DEFAULT_DISKS_CONE: u64 = 0x630e_e5b8_42e4_4cd1;

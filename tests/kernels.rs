@@ -378,3 +378,63 @@ fn gap_direction_of_touching_pentagons_is_the_gap() {
     assert!((g - a.gap(&b)).abs() <= 1e-12, "{g} vs {}", a.gap(&b));
     assert!(g <= TOL, "{g}");
 }
+
+/// Issue 38, part 2: a roll step covers its arc delta through pivot hand-overs. A regular
+/// n-gon dropped onto the top of a fixed one of its size, a little off the apex, rolls down
+/// it vertex by vertex (each new contact with the body it rolls on hands the pivot over):
+/// every roll step before the release moves its centre by exactly delta, however many
+/// vertices it passes; one step of delta ends where steps of delta / 3 and 2 delta / 3 end
+/// (the same path); and each step leaves the pair touching and not overlapping.
+#[test]
+fn a_roll_step_goes_on_through_pivot_hand_overs() {
+    use archtap::grain::PolygonKind;
+    for (n, delta) in [(16u32, 0.3), (64, 0.2), (256, 0.1), (1024, 0.05)] {
+        let kind = PolygonKind::new(n).unwrap();
+        let start = || {
+            let grains = vec![poly(n, R, 3.0, 1.0, 0.0), poly(n, R, 3.07, 3.0, 0.013)];
+            let mut bed = bed_of(ShapeSpec::polygon(n).unwrap(), kind.clone(), 6.0, grains, 1);
+            // Falls onto the fixed grain.
+            assert!(matches!(bed.step(1, None).unwrap(), Step::Fell(_)));
+            bed
+        };
+        let mut bed = start();
+        // Steps that keep the centre within about 50 degrees of the top.
+        let steps = ((0.8 / delta) as usize).min(6);
+        let mut full = 0;
+        for k in 0..steps {
+            let before = bed.grain(1).pose();
+            match bed.step(1, Some(delta)).unwrap() {
+                Step::Rolled(arc) => {
+                    // Still on the fixed grain's upper half: no release yet.
+                    assert!(bed.grain(1).pose().y > 1.0 + 0.5, "{n}-gon, step {k}");
+                    assert_relative_eq!(arc, delta, max_relative = 1e-9);
+                    full += 1;
+                    // The centre turned about points of the fixed grain's boundary: it kept
+                    // its distance from the fixed centre within the polygons' corner depth.
+                    let d0 = (before.centre() - bed.grain(0).pose().centre()).norm();
+                    let d1 = (bed.grain(1).pose().centre() - bed.grain(0).pose().centre()).norm();
+                    assert!((d1 - d0).abs() < 2.0 * R * (1.0 - (PI / n as f64).cos()) + 1e-9);
+                }
+                other => panic!("{n}-gon, step {k}: {other:?}"),
+            }
+            let gap = bed.grain(1).gap(bed.grain(0));
+            assert!(
+                (-TOL..=TOL).contains(&gap),
+                "{n}-gon, step {k}: gap {gap:e}"
+            );
+        }
+        assert_eq!(full, steps);
+        // One step against two shorter ones: the same path.
+        let (mut one, mut two) = (start(), start());
+        one.step(1, Some(delta)).unwrap();
+        let Step::Rolled(a) = two.step(1, Some(delta / 3.0)).unwrap() else {
+            panic!("{n}-gon: no roll");
+        };
+        two.step(1, Some(delta - a)).unwrap();
+        let (p, q) = (one.grain(1).pose(), two.grain(1).pose());
+        assert!(
+            (p.centre() - q.centre()).norm() < 1e-8 && (p.angle - q.angle).abs() < 1e-8,
+            "{n}-gon: {p:?} against {q:?}"
+        );
+    }
+}

@@ -56,6 +56,17 @@ impl Step {
     }
 }
 
+/// What a roll about one pivot did.
+enum Rolled {
+    /// It rolled by this centre arc (diameters) and the step ends.
+    By(f64),
+    /// It rolled by this centre arc and met its pivot's body again: a hand-over of the pivot,
+    /// after which the step goes on ([`Bed::roll_on`]).
+    HandedOver(f64),
+    /// No roll could start: held by these supports (wedged).
+    Blocked(Supports),
+}
+
 impl<G: Grain> Bed<G> {
     /// One elementary move of mobile grain `i`: a fall, a roll, or nothing if it is stable.
     ///
@@ -179,6 +190,26 @@ impl<G: Grain> Bed<G> {
             return Ok(Step::Rest);
         }
         self.supports[i].clear();
+        match self.roll_lowest(i, contacts, limit) {
+            Rolled::By(arc) => Ok(Step::Rolled(arc)),
+            Rolled::HandedOver(arc) => self.roll_on(i, arc, limit),
+            Rolled::Blocked(wedge) => {
+                // Wedged: held by its lowest pivot and what blocks the roll about it.
+                self.supports[i] = wedge;
+                Ok(Step::Wedged)
+            }
+        }
+    }
+
+    /// The roll of a constrained grain that is not stable, given its `contacts`: about its
+    /// lowest constraining contact, or about the next one if that roll is blocked at once.
+    fn roll_lowest(
+        &mut self,
+        i: usize,
+        contacts: &[(Owner, Contact)],
+        limit: Option<f64>,
+    ) -> Rolled {
+        let c = self.grains[i].pose().centre();
         // Pivot candidates: constraining contacts other than walls, lowest first. A face
         // contact pivots about its end nearest the centre's x.
         let mut pivots: SmallVec<[(f64, Owner, Vec2); 4]> = contacts
@@ -202,7 +233,7 @@ impl<G: Grain> Bed<G> {
         let mut wedge: Option<Supports> = None;
         for &(_, owner, q) in &pivots {
             match self.roll(i, owner, q, contacts, limit) {
-                Ok(arc) => return Ok(Step::Rolled(arc)),
+                Ok(rolled) => return rolled,
                 Err(blocker) => {
                     if wedge.is_none() {
                         wedge = Some(match blocker {
@@ -213,9 +244,45 @@ impl<G: Grain> Bed<G> {
                 }
             }
         }
-        // Wedged: held by its lowest pivot and what blocks the roll about it.
-        self.supports[i] = wedge.unwrap_or_default();
-        Ok(Step::Wedged)
+        Rolled::Blocked(wedge.unwrap_or_default())
+    }
+
+    /// The rest of a roll step whose roll met its pivot's own body again after a centre arc
+    /// `done` (model.md, PMDM: a contact that only hands the pivot over to the next vertex or
+    /// edge of the body rolled on does not end the step). While the grain is constrained and
+    /// not stable, it rolls on about the pivot the rule picks now, with what is left of the
+    /// arc `limit` (`None`: to the next event, as in sequential deposition); the step ends at
+    /// the arc's end, at release, at stability, at a contact with any other body, or when
+    /// every roll is blocked at once. Each part is exactly the step [`Bed::step`] would make
+    /// next with nothing else moving in between; a state that would make the next step a
+    /// rest, a fall or a wedge ends the step without making it.
+    fn roll_on(&mut self, i: usize, mut done: f64, limit: Option<f64>) -> Result<Step> {
+        for _ in 0..MAX_SETTLE_MOVES {
+            let rest = match limit {
+                Some(d) if d - done <= 0.0 => return Ok(Step::Rolled(done)),
+                Some(d) => Some(d - done),
+                None => None,
+            };
+            let contacts = self.contacts(i);
+            let c = self.grains[i].pose().centre();
+            let go_on = contacts.iter().any(|(_, ct)| ct.constrains())
+                && straddling(c.x, &contacts, self.tol).is_none();
+            let next = if go_on {
+                self.roll_lowest(i, &contacts, rest)
+            } else {
+                Rolled::Blocked(Supports::new())
+            };
+            self.cache.contacts_buf = contacts;
+            match next {
+                Rolled::By(arc) => return Ok(Step::Rolled(done + arc)),
+                Rolled::HandedOver(arc) => done += arc,
+                Rolled::Blocked(_) => return Ok(Step::Rolled(done)),
+            }
+        }
+        Err(Error::NoSettle {
+            grain: i,
+            moves: MAX_SETTLE_MOVES,
+        })
     }
 
     fn fall(
@@ -285,8 +352,9 @@ impl<G: Grain> Bed<G> {
         Ok(Step::Fell(t))
     }
 
-    /// Tries a roll about the contact at `q` with `owner`; returns the centre's arc length,
-    /// or, when the roll cannot start, the contact that blocks it (if any).
+    /// Tries a roll about the contact at `q` with `owner`; returns the centre's arc length
+    /// (as [`Rolled::HandedOver`] when the roll ended meeting `owner` again), or, when the
+    /// roll cannot start, the contact that blocks it (if any).
     fn roll(
         &mut self,
         i: usize,
@@ -294,7 +362,7 @@ impl<G: Grain> Bed<G> {
         q: Vec2,
         contacts: &[(Owner, Contact)],
         limit: Option<f64>,
-    ) -> std::result::Result<f64, Option<Owner>> {
+    ) -> std::result::Result<Rolled, Option<Owner>> {
         let g = &self.grains[i];
         let c = g.pose().centre();
         let r = g.radius();
@@ -345,20 +413,25 @@ impl<G: Grain> Bed<G> {
             return Err(None);
         }
         let best = self.turn_toi(i, owner, p, sense, max, lever);
-        let theta = match best {
+        let (theta, again) = match best {
             // Under the travel rule a pair touching now may meet at once (rounding).
-            Some(t) if t <= 0.0 => return Err(None),
-            Some(t) => stop_short(t, STOP_SHORT * self.tol / lever),
-            None => max,
+            Some((t, _)) if t <= 0.0 => return Err(None),
+            Some((t, by)) => (stop_short(t, STOP_SHORT * self.tol / lever), by == owner),
+            None => (max, false),
         };
         let pose = self.grains[i].pose().rotated_about(p, s * theta);
         self.set_pose(i, pose);
-        Ok(theta * arm)
+        Ok(if again {
+            Rolled::HandedOver(theta * arm)
+        } else {
+            Rolled::By(theta * arm)
+        })
     }
 
     /// The least angle (radians, at most `max`) by which grain `i` turns about `p` in `sense`
     /// before it meets a boundary or a grain near its swept region (`lever`: the farthest
-    /// any of its points lies from the pivot), if it meets one; `owner` is the pivot's body.
+    /// any of its points lies from the pivot), with the body it meets, if it meets one;
+    /// `owner` is the pivot's body.
     fn turn_toi(
         &mut self,
         i: usize,
@@ -367,7 +440,7 @@ impl<G: Grain> Bed<G> {
         sense: Sense,
         max: f64,
         lever: f64,
-    ) -> Option<f64> {
+    ) -> Option<(f64, Owner)> {
         let g = &self.grains[i];
         let (c, r) = (g.pose().centre(), g.radius());
         let travel = self.rule == ContactRule::Travel;
@@ -384,21 +457,21 @@ impl<G: Grain> Bed<G> {
             i,
         );
         let g = &self.grains[i];
-        let mut best: Option<f64> = None;
-        for b in [
-            Boundary::Floor,
-            Boundary::LeftWall,
-            Boundary::RightWall(self.width),
+        let mut best: Option<(f64, Owner)> = None;
+        for (b, by) in [
+            (Boundary::Floor, Owner::Floor),
+            (Boundary::LeftWall, Owner::Left),
+            (Boundary::RightWall(self.width), Owner::Right),
         ] {
-            let cap = best.unwrap_or(max);
+            let cap = best.map_or(max, |x| x.0);
             // Out of the turn's reach.
             if b.distance(c) - r > cap * lever + self.tol + GAP_SLACK {
                 continue;
             }
             if let Some(t) = g.rotate_toi_boundary(p, sense, b, cap, self.tol)
-                && best.is_none_or(|x| t < x)
+                && best.is_none_or(|x| t < x.0)
             {
-                best = Some(t);
+                best = Some((t, by));
             }
         }
         // The pivot's own body first: the turn meets it again soonest, as a rule, and a short
@@ -411,7 +484,7 @@ impl<G: Grain> Bed<G> {
         }
         let apart = self.cache.memo && self.cache.apart_of == i;
         for &j in &near {
-            let cap = best.unwrap_or(max);
+            let cap = best.map_or(max, |x| x.0);
             // No point turns farther than the cap times the lever.
             if apart && self.cache.apart[j] > cap * lever + self.tol + GAP_SLACK {
                 continue;
@@ -423,9 +496,9 @@ impl<G: Grain> Bed<G> {
                 g.rotate_toi(p, sense, o, cap, self.tol)
             };
             if let Some(t) = hit
-                && best.is_none_or(|x| t < x)
+                && best.is_none_or(|x| t < x.0)
             {
-                best = Some(t);
+                best = Some((t, Owner::Grain(j)));
             }
         }
         self.cache.near_buf = near;

@@ -75,14 +75,18 @@ pub fn bed_of<G: Grain>(
 /// Asserts the invariants every resting bed must satisfy: no overlap beyond the tolerance,
 /// every grain inside the die, every mobile grain at rest with supports that touch it and
 /// straddle its centre's x, at least one of which blocks its fall. Grains wedged by a side contact (every roll blocked, supports on
-/// one side) are allowed but must stay under 3% of the mobile grains (20% for triangles). Returns the smallest
+/// one side) are allowed but must stay under 4% of the mobile grains (20% for triangles). Returns the smallest
 /// gap and the number of wedged grains.
 pub fn assert_resting_bed<G: Grain>(bed: &mut Bed<G>) -> (f64, usize) {
     // Sharp triangles wedge against faces far more often than rounder grains: of 184 tapped
     // at A = 1.5, after 20 to 100 taps, 0 to 5 (delta 0.05) and 10 to 14 (delta 0.5) under
     // the wall shake alone, 10 to 17 (delta 0.05) and 13 to 22 (delta 0.5) under the
     // all-grain horizontal noise, which moves them out of the pockets they had found.
-    let limit = if bed.spec.sides == Some(3) { 20 } else { 3 };
+    // Pentagons and squares (188 and 189 mobile, width 10, three seeds, 3 to 100 taps at
+    // delta 0.002 to 0.1): a mean of 0.7 to 1.4 wedged a tap and at most 5 at delta 0.01 and
+    // above, 3 to 7 in the first three taps at delta 0.002, alike before and after rolls
+    // went on through pivot hand-overs (issue 38).
+    let limit = if bed.spec.sides == Some(3) { 20 } else { 4 };
     assert_resting_bed_within(bed, limit)
 }
 
