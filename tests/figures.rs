@@ -146,8 +146,21 @@ fn a_miniature_campaign_renders_every_figure_with_its_data() {
     let fig3 = std::fs::read_to_string(out.join("fig3_phi_vs_A.csv")).unwrap();
     assert_eq!(
         fig3.lines().next().unwrap(),
-        "shape,amplitude,phi,phi_err,frozen_runs"
+        "shape,amplitude,phi,phi_err,frozen_runs,seeds,phi_seed_err"
     );
+    // Every row as wide as its header (the sequential limit's too), each point from one
+    // seed here: no seed-to-seed error.
+    for stem in ["fig3_phi_vs_A", "fig6_dispersion", "fig8_z_and_arches_vs_A"] {
+        let csv = std::fs::read_to_string(out.join(format!("{stem}.csv"))).unwrap();
+        let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let seeds = head.iter().position(|h| *h == "seeds").unwrap();
+        for l in csv.lines().skip(1) {
+            let f: Vec<&str> = l.split(',').collect();
+            assert_eq!(f.len(), head.len(), "{stem}: {l}");
+            assert_eq!(f[seeds], "1", "{stem}: {l}");
+            assert_eq!(*f.last().unwrap(), "", "{stem}: {l}");
+        }
+    }
     assert!(
         fig3.lines().any(|l| l.starts_with("pentagon,1.7,"))
             && fig3.lines().any(|l| l.starts_with("disk,3,"))

@@ -85,6 +85,20 @@ pub struct Point {
     pub configurations: usize,
     /// Runs behind the point.
     pub dirs: Vec<PathBuf>,
+    /// Seed-to-seed standard error of phi (`None` with one seed).
+    pub phi_seed_err: Option<f64>,
+}
+
+impl Point {
+    /// The `seeds` and `phi_seed_err` cells of a figure's CSV row: the number of runs pooled
+    /// as seeds, and phi's seed-to-seed standard error (empty with one seed).
+    pub fn seed_cells(&self) -> String {
+        format!(
+            "{},{}",
+            self.dirs.len(),
+            self.phi_seed_err.map_or(String::new(), |e| e.to_string())
+        )
+    }
 }
 
 pub(super) fn col(s: &Summary, name: &str) -> Val {
@@ -236,6 +250,10 @@ pub fn curves(runs: &[Finished]) -> Curves {
                 .min()
                 .unwrap_or(0),
             dirs: rs.iter().map(|r| r.dir.clone()).collect(),
+            phi_seed_err: (rs.len() >= 2).then(|| {
+                let v: Vec<f64> = rs.iter().map(|r| col(&r.summary, "phi").v).collect();
+                crate::stats::mean_over_seeds(&v).1
+            }),
         });
     }
     for v in out.values_mut() {
@@ -253,6 +271,21 @@ pub(super) fn closest(points: &[Point], a: f64) -> Option<&Point> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_point_writes_its_seeds_and_their_spread() {
+        let one = Point {
+            dirs: vec!["a".into()],
+            ..Default::default()
+        };
+        assert_eq!(one.seed_cells(), "1,");
+        let two = Point {
+            dirs: vec!["a".into(), "b".into()],
+            phi_seed_err: Some(crate::stats::mean_over_seeds(&[0.5, 0.75]).1),
+            ..Default::default()
+        };
+        assert_eq!(two.seed_cells(), "2,0.125");
+    }
 
     #[test]
     fn seeds_combine_with_the_larger_of_their_errors_and_their_spread() {

@@ -158,13 +158,17 @@ pub(super) fn fig2(o: &mut Out, pent: &[Point]) -> Result<()> {
 pub(super) fn fig3(o: &mut Out, runs: &[Finished], cv: &Curves) -> Result<()> {
     // Fig. 3: steady phi against A, disks and pentagons, with the sequential limit.
     let mut fig3 = base_plot("A", "φ");
-    let mut csv3 = String::from("shape,amplitude,phi,phi_err,frozen_runs\n");
+    let mut csv3 = String::from("shape,amplitude,phi,phi_err,frozen_runs,seeds,phi_seed_err\n");
     for (k, ((shape, sides, _), pts)) in cv.iter().filter(|(key, _)| is_main(key.2)).enumerate() {
         for p in pts {
             let _ = writeln!(
                 csv3,
-                "{shape},{},{},{},{}",
-                p.a, p.phi.v, p.phi.e, p.frozen_runs
+                "{shape},{},{},{},{},{}",
+                p.a,
+                p.phi.v,
+                p.phi.e,
+                p.frozen_runs,
+                p.seed_cells()
             );
         }
         fig3.series.push(series_of(
@@ -196,7 +200,21 @@ pub(super) fn fig3(o: &mut Out, runs: &[Finished], cv: &Curves) -> Result<()> {
         });
     for (shape, (sides, vals)) in &seq_vals {
         let v = combine(vals);
-        let _ = writeln!(csv3, "{shape} (sequential limit),inf,{},{}", v.v, v.e);
+        let spread = if vals.len() >= 2 {
+            crate::stats::mean_over_seeds(&vals.iter().map(|x| x.v).collect::<Vec<_>>())
+                .1
+                .to_string()
+        } else {
+            String::new()
+        };
+        // The sequential limit has no frozen verdict (each repetition is a new deposit).
+        let _ = writeln!(
+            csv3,
+            "{shape} (sequential limit),inf,{},{},,{},{spread}",
+            v.v,
+            v.e,
+            vals.len()
+        );
         if amin.is_finite() {
             let mut s = series_of(
                 format!("{} sequential limit", plural(shape)),
@@ -349,17 +367,19 @@ pub(super) fn fig5(o: &mut Out, runs: &[Finished]) -> Result<()> {
 pub(super) fn fig6(o: &mut Out, cv: &Curves) -> Result<()> {
     // Fig. 6: disks with two dispersions.
     let mut fig6 = base_plot("A", "φ");
-    let mut csv6 = String::from("dispersion,amplitude,phi,phi_err,frozen_runs\n");
+    let mut csv6 =
+        String::from("dispersion,amplitude,phi,phi_err,frozen_runs,seeds,phi_seed_err\n");
     for (k, ((_, sides, disp), pts)) in cv.iter().filter(|(key, _)| key.1.is_none()).enumerate() {
         for p in pts {
             let _ = writeln!(
                 csv6,
-                "{},{},{},{},{}",
+                "{},{},{},{},{},{}",
                 dispersion_label(*disp),
                 p.a,
                 p.phi.v,
                 p.phi.e,
-                p.frozen_runs
+                p.frozen_runs,
+                p.seed_cells()
             );
         }
         fig6.series.push(series_of(
@@ -465,13 +485,18 @@ pub(super) fn fig8(o: &mut Out, cv: &Curves) -> Result<()> {
     // Fig. 8: <z> and the number of arches against A.
     let mut pz = base_plot("A", "⟨z⟩");
     let mut pa = base_plot("A", "arches per configuration");
-    let mut csv8 = String::from("shape,amplitude,z,z_err,arches,arches_err\n");
+    let mut csv8 = String::from("shape,amplitude,z,z_err,arches,arches_err,seeds,phi_seed_err\n");
     for (k, ((shape, sides, _), pts)) in cv.iter().filter(|(key, _)| is_main(key.2)).enumerate() {
         for p in pts {
             let _ = writeln!(
                 csv8,
-                "{shape},{},{},{},{},{}",
-                p.a, p.z.v, p.z.e, p.arches.v, p.arches.e
+                "{shape},{},{},{},{},{},{}",
+                p.a,
+                p.z.v,
+                p.z.e,
+                p.arches.v,
+                p.arches.e,
+                p.seed_cells()
             );
         }
         pz.series.push(series_of(

@@ -73,13 +73,13 @@ type ByN<'a> = [(&'a CurveKey, &'a Vec<Point>)];
 /// The data of `sides_observables_vs_n`: one row per shape and amplitude.
 fn observables_csv(by_n: &ByN) -> String {
     let mut csv = String::from(
-        "sides,shape,amplitude,phi,phi_err,arches,arches_err,z,z_err,arch_fraction,arch_fraction_err,mean_arch_size,mean_arch_size_err,max_arch_size,max_arch_size_err\n",
+        "sides,shape,amplitude,phi,phi_err,arches,arches_err,z,z_err,arch_fraction,arch_fraction_err,mean_arch_size,mean_arch_size_err,max_arch_size,max_arch_size_err,seeds,phi_seed_err\n",
     );
     for ((shape, sides, _), pts) in by_n {
         for p in pts.iter() {
             let _ = writeln!(
                 csv,
-                "{},{shape},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{shape},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 sides.map_or(String::new(), |n| n.to_string()),
                 p.a,
                 p.phi.v,
@@ -93,7 +93,8 @@ fn observables_csv(by_n: &ByN) -> String {
                 p.mean_arch_size.v,
                 p.mean_arch_size.e,
                 p.max_arch_size.v,
-                p.max_arch_size.e
+                p.max_arch_size.e,
+                p.seed_cells()
             );
         }
     }
@@ -150,16 +151,17 @@ fn observables_panels(by_n: &ByN, amps: &[f64]) -> Vec<(f64, f64, f64, f64, Stri
 /// `sides_phi_vs_A`: the plot and its data.
 fn phi_vs_a(by_n: &ByN) -> (String, String) {
     let mut p = base_plot("A", "φ");
-    let mut csv2 = String::from("sides,shape,amplitude,phi,phi_err\n");
+    let mut csv2 = String::from("sides,shape,amplitude,phi,phi_err,seeds,phi_seed_err\n");
     for (k, ((shape, sides, _), pts)) in by_n.iter().enumerate() {
         for q in pts.iter() {
             let _ = writeln!(
                 csv2,
-                "{},{shape},{},{},{}",
+                "{},{shape},{},{},{},{}",
                 sides.map_or(String::new(), |n| n.to_string()),
                 q.a,
                 q.phi.v,
-                q.phi.e
+                q.phi.e,
+                q.seed_cells()
             );
         }
         let label = sides.map_or("disks".to_string(), |n| format!("n = {n}"));
