@@ -32,8 +32,30 @@ pub fn deposit_snapshot(spec: &ShapeSpec, params: &DepositParams) -> Result<Snap
 
 /// `archtap deposit`: builds the initial packing and writes `out/snapshot.json` and
 /// `out/snapshot.svg`. Returns the one-line summary.
-pub fn run_deposit(spec: &ShapeSpec, params: &DepositParams, out: &Path) -> Result<String> {
+///
+/// A directory that holds a run (`run.json`) is refused, and one that holds a snapshot
+/// unless `force` (input errors naming `--out`): a deposit never replaces data silently.
+pub fn run_deposit(
+    spec: &ShapeSpec,
+    params: &DepositParams,
+    out: &Path,
+    force: bool,
+) -> Result<String> {
     params.validate()?;
+    if out.join("run.json").exists() {
+        return Err(Error::param(
+            "--out",
+            out.display(),
+            "a directory holding no run (this one holds a run: deposit elsewhere)",
+        ));
+    }
+    if !force && out.join("snapshot.json").exists() {
+        return Err(Error::param(
+            "--out",
+            out.display(),
+            "a directory holding no snapshot (this one holds one: --force replaces it)",
+        ));
+    }
     let t = Instant::now();
     // Deposit before making the directory: a deposit refused (too few grains for the base)
     // leaves nothing behind.

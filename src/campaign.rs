@@ -303,6 +303,16 @@ impl RunEntry {
                 if amps.is_empty() {
                     return Err("'amplitudes' is empty".into());
                 }
+                for (k, &a) in amps.iter().enumerate() {
+                    if amps[..k]
+                        .iter()
+                        .any(|&b| amplitude_dir(b) == amplitude_dir(a))
+                    {
+                        return Err(format!(
+                            "'amplitudes' lists {a} twice (amplitudes must differ in their first three decimals)"
+                        ));
+                    }
+                }
                 amps.iter()
                     .map(|&a| (Some(a), Segment::constant(a, taps), Vec::new()))
                     .collect()

@@ -23,9 +23,13 @@ pub enum Command {
     Deposit {
         #[command(flatten)]
         bed: BedArgs,
-        /// Output directory: snapshot.json and snapshot.svg are written there.
+        /// Output directory: snapshot.json and snapshot.svg are written there (one holding
+        /// a snapshot is refused unless --force, one holding a run always).
         #[arg(long)]
         out: PathBuf,
+        /// Replace the snapshot `--out` holds.
+        #[arg(long)]
+        force: bool,
     },
     /// Tap a bed T times at one amplitude (the constant protocol): expansion by A, wall
     /// shake, pseudo-dynamics (PMDM) deposition.

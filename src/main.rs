@@ -11,9 +11,9 @@ use std::process::ExitCode;
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Deposit { bed, out } => {
+        Command::Deposit { bed, out, force } => {
             let spec = ShapeSpec::lookup(&bed.shape)?;
-            let line = archtap::app::run_deposit(&spec, &bed.params(), &out)?;
+            let line = archtap::app::run_deposit(&spec, &bed.params(), &out, force)?;
             println!("{line}");
         }
         Command::Tap {
@@ -174,6 +174,13 @@ fn main() -> ExitCode {
     // SAFETY: setting a signal's disposition to SIG_IGN before any thread starts.
     unsafe {
         libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
+    // A reader that closes the pipe early (`archtap stats s.csv | head`) ends the process
+    // quietly, as command-line tools end, instead of a panic in `println!`. Every file is
+    // written to a temporary name and renamed, so nothing is left half-written.
+    // SAFETY: as above.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let matches = <Cli as clap::CommandFactory>::command().get_matches();
     let checked = cli::check_applicable(&matches)

@@ -893,3 +893,107 @@ fn the_contact_rule_is_a_recorded_parameter() {
         std::fs::read_to_string(dir.join("series.csv")).unwrap()
     );
 }
+
+/// Issue 40, items 1, 9 and 13: a deposit never replaces data silently; an amplitude listed
+/// twice is refused before anything runs; a reader that closes the pipe early ends the
+/// command quietly.
+#[test]
+fn deposits_replace_nothing_silently_sweeps_refuse_repeats_and_closed_pipes_end_quietly() {
+    let d = tmp();
+    let out = d.path().join("dep");
+    let dep = |seed: &str, extra: &[&str]| {
+        let mut a = vec![
+            "deposit", "--shape", "disk", "--grains", "120", "--width", "10", "--seed", seed,
+            "--out",
+        ];
+        a.push(out.to_str().unwrap());
+        a.extend_from_slice(extra);
+        archtap(&a)
+    };
+    assert!(dep("1", &[]).status.success());
+    let first = std::fs::read(out.join("snapshot.json")).unwrap();
+    let o = dep("7", &[]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--out") && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read(out.join("snapshot.json")).unwrap(), first);
+    assert!(dep("7", &["--force"]).status.success());
+    assert_ne!(std::fs::read(out.join("snapshot.json")).unwrap(), first);
+    // A run directory is never a deposit's output, --force or not.
+    let run = d.path().join("run");
+    archtap_ok(&[
+        "tap",
+        "--shape",
+        "disk",
+        "--grains",
+        "120",
+        "--width",
+        "10",
+        "--taps",
+        "2",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    let o = archtap(&[
+        "deposit",
+        "--shape",
+        "disk",
+        "--grains",
+        "120",
+        "--width",
+        "10",
+        "--force",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!run.join("snapshot.json").exists());
+
+    let sw = d.path().join("sweep");
+    let o = archtap(&[
+        "sweep",
+        "--shape",
+        "disk",
+        "--grains",
+        "120",
+        "--width",
+        "10",
+        "--taps",
+        "2",
+        "--amplitudes",
+        "1.5,2,1.5",
+        "--out",
+        sw.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--amplitudes") && err.contains("1.5 listed twice"),
+        "{err}"
+    );
+    assert!(!sw.exists(), "nothing runs");
+
+    // stats of a 2000-row series as JSON into a pipe closed before anything is read.
+    let series = d.path().join("series.csv");
+    let mut text = std::fs::read_to_string(run.join("series.csv")).unwrap();
+    let row = text.lines().nth(1).unwrap().to_string();
+    for _ in 0..2000 {
+        text.push_str(&row);
+        text.push('\n');
+    }
+    std::fs::write(&series, text).unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_archtap"))
+        .args(["stats", series.to_str().unwrap(), "--json", "--last", "10"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !err.contains("panicked") && !err.contains("Broken pipe"),
+        "{err}"
+    );
+    assert_ne!(o.status.code(), Some(101), "a panic");
+}

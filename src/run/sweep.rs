@@ -27,6 +27,19 @@ pub fn sweep(
             "a comma-separated list of numbers > 1",
         ));
     }
+    // Each amplitude has its own directory, named to three decimals.
+    for (k, &a) in amplitudes.iter().enumerate() {
+        if amplitudes[..k]
+            .iter()
+            .any(|&b| amplitude_dir(b) == amplitude_dir(a))
+        {
+            return Err(Error::param(
+                "--amplitudes",
+                format!("{a} listed twice"),
+                "amplitudes that differ in their first three decimals, each listed once",
+            ));
+        }
+    }
     let specs: Vec<(RunSpec, PathBuf)> = amplitudes
         .iter()
         .map(|&a| {
