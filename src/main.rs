@@ -9,12 +9,37 @@ use cli::{Cli, Command};
 use std::io::Write;
 use std::process::ExitCode;
 
+/// `println!` that returns the write's error instead of panicking: a reader that closes the
+/// pipe early (`archtap stats s.csv | head`) ends the command quietly ([`quiet_pipe`]).
+macro_rules! outln {
+    ($($t:tt)*) => {
+        writeln!(std::io::stdout().lock(), $($t)*)?
+    };
+}
+
+/// `print!` likewise.
+macro_rules! out {
+    ($($t:tt)*) => {
+        write!(std::io::stdout().lock(), $($t)*)?
+    };
+}
+
+/// True when `e` is a write to a closed pipe: the reader stopped early, which ends the
+/// command quietly and successfully, as command-line tools end. Every file is written to a
+/// temporary name and renamed, so nothing is left half-written.
+fn quiet_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Deposit { bed, out, force } => {
             let spec = ShapeSpec::lookup(&bed.shape)?;
             let line = archtap::app::run_deposit(&spec, &bed.params(), &out, force)?;
-            println!("{line}");
+            outln!("{line}");
         }
         Command::Tap {
             bed,
@@ -97,13 +122,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 seeds,
                 &out,
                 &mut |rows| {
+                    // The table is also written to converge.csv: a closed pipe loses nothing
+                    // of it, so the ladders go on.
+                    let mut o = std::io::stdout().lock();
                     if let Some(h) = header.take() {
-                        println!("{h}");
+                        let _ = writeln!(o, "{h}");
                     }
-                    print!("{rows}")
+                    let _ = write!(o, "{rows}");
                 },
             )?;
-            println!("{}", out.join("converge.svg").display());
+            outln!("{}", out.join("converge.svg").display());
         }
         Command::Analyze { snapshot, json } => analyze(&snapshot, json)?,
         Command::Render {
@@ -126,9 +154,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 fn analyze(snapshot: &std::path::Path, json: bool) -> anyhow::Result<()> {
     let (snap, obs) = archtap::app::analyze(snapshot)?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&obs)?);
+        outln!("{}", serde_json::to_string_pretty(&obs)?);
     } else {
-        print!("{}", archtap::app::analyze_report(&snap, &obs));
+        out!("{}", archtap::app::analyze_report(&snap, &obs));
     }
     Ok(())
 }
@@ -140,9 +168,9 @@ fn stats(series: &std::path::Path, last: usize, json: bool) -> anyhow::Result<()
     }
     let s = archtap::output::Series::read(series)?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&s.steady_stats(last))?);
+        outln!("{}", serde_json::to_string_pretty(&s.steady_stats(last))?);
     } else {
-        print!("{}", archtap::app::stats_table(&s, last));
+        out!("{}", archtap::app::stats_table(&s, last));
     }
     Ok(())
 }
@@ -164,7 +192,7 @@ fn protocol(run: &cli::RunArgs, spec: archtap::run::RunSpec) -> anyhow::Result<(
     } else {
         archtap::app::run_protocol(Some(&spec), &dir, false, true)?
     };
-    println!("{line}");
+    outln!("{line}");
     Ok(())
 }
 
@@ -175,13 +203,6 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
     }
-    // A reader that closes the pipe early (`archtap stats s.csv | head`) ends the process
-    // quietly, as command-line tools end, instead of a panic in `println!`. Every file is
-    // written to a temporary name and renamed, so nothing is left half-written.
-    // SAFETY: as above.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
     let matches = <Cli as clap::CommandFactory>::command().get_matches();
     let checked = cli::check_applicable(&matches)
         .map_err(anyhow::Error::from)
@@ -190,6 +211,7 @@ fn main() -> ExitCode {
         });
     match checked.and_then(run) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if quiet_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("archtap: error: {e}");
             let input = e
@@ -222,7 +244,7 @@ fn sweep(
     };
     for s in summaries {
         let phi = s.mean_text("phi");
-        println!(
+        outln!(
             "A = {}: phi {phi} over the last {} of {} taps",
             s.amplitude.unwrap_or(f64::NAN),
             s.last.min(s.taps),
@@ -287,7 +309,7 @@ fn figures(
     let (out, written) =
         archtap::app::make_figures(source, out, jobs, &mut |m| eprintln!("archtap: {m}"))?;
     for w in &written {
-        println!("{}", out.join(&w.svg).display());
+        outln!("{}", out.join(&w.svg).display());
     }
     Ok(())
 }

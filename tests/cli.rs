@@ -110,7 +110,7 @@ fn the_same_seed_gives_byte_identical_files() {
         std::fs::read(out.join("snapshot.json")).unwrap()
     };
     assert_eq!(run("a", "7"), run("b", "7"));
-    assert_ne!(run("a", "7"), run("c", "8"));
+    assert_ne!(run("d", "7"), run("c", "8"));
 }
 
 #[test]

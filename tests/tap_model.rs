@@ -332,11 +332,12 @@ fn the_inner_window_with_no_margin_is_the_full_window() {
 fn plan_piped_into_a_reader_that_stops_early_does_not_panic() {
     use std::io::Read;
     use std::process::{Command, Stdio};
-    // 3000 runs, some 700 KB of commands: far more than a pipe holds.
+    // 3000 runs, some 700 KB of commands: far more than a pipe holds (amplitudes 1e-3
+    // apart: each run's directory is named to three decimals).
     let d = tempfile::tempdir().unwrap();
     let camp = d.path().join("many.toml");
     let amps: Vec<String> = (0..3000)
-        .map(|k| format!("{}", 1.1 + k as f64 * 1e-4))
+        .map(|k| format!("{:.3}", 1.1 + k as f64 * 1e-3))
         .collect();
     let text = format!(
         "name = \"many\"\n[[run]]\nname = \"d\"\nprotocol = \"constant\"\nshape = \"disk\"\namplitudes = [{}]\n",
