@@ -408,3 +408,87 @@ pub fn make_figures(
     crate::figures::write_readme(&out, &written, &found, &command)?;
     Ok((out, written))
 }
+
+/// What `archtap lag` measures on: a snapshot's bed (`from`), or a fresh deposit of
+/// `params` tapped `taps` times at `amplitude` under random picks at `delta` (seed of the
+/// deposit's).
+pub struct LagSource<'a> {
+    /// Snapshot to start from, instead of a deposit.
+    pub from: Option<&'a Path>,
+    /// Deposit parameters (ignored with `from`).
+    pub params: &'a DepositParams,
+    /// Taps before the measurement (ignored with `from`).
+    pub taps: u64,
+    /// Their amplitude.
+    pub amplitude: f64,
+    /// Their step (diameters).
+    pub delta: f64,
+}
+
+struct LagJob<'a> {
+    source: &'a LagSource<'a>,
+    expand: f64,
+    deltas: &'a [f64],
+    heights: &'a [f64],
+    seed: u64,
+}
+
+impl ShapeVisitor for LagJob<'_> {
+    type Output = Result<Vec<crate::lag::LagRow>>;
+    fn visit<G: Grain>(self, spec: &ShapeSpec, kind: G::Kind) -> Self::Output {
+        let src = self.source;
+        let bed = match src.from {
+            Some(path) => Snapshot::read(path)?.to_bed::<G>(kind, path)?,
+            None => {
+                let mut bed = deposit::<G>(spec, kind, src.params)?;
+                let p = crate::engine::TapParams {
+                    amplitude: src.amplitude,
+                    delta: src.delta,
+                    model: crate::engine::tap::TapModel {
+                        pmdm_order: crate::engine::tap::PmdmOrder::Random,
+                        x_noise: crate::engine::tap::XNoise::Wall,
+                        ..Default::default()
+                    },
+                    ..Default::default()
+                };
+                p.validate()?;
+                for t in 1..=src.taps {
+                    crate::engine::tap(&mut bed, &p, src.params.seed, t)?;
+                }
+                bed
+            }
+        };
+        crate::lag::lag_law(&bed, self.expand, self.deltas, self.heights, self.seed)
+    }
+}
+
+/// `archtap lag`: measures the lag law of random picks on `source` and writes
+/// `out/lag.csv` and `out/lag.svg`. Returns the table (the CSV).
+pub fn run_lag(
+    spec: &ShapeSpec,
+    source: &LagSource,
+    expand: f64,
+    deltas: &[f64],
+    heights: &[f64],
+    out: &Path,
+) -> Result<String> {
+    if source.from.is_none() {
+        source.params.validate()?;
+    }
+    let job = LagJob {
+        source,
+        expand,
+        deltas,
+        heights,
+        seed: source.params.seed,
+    };
+    let rows = match source.from {
+        Some(path) => dispatch(&Snapshot::read(path)?.shape_spec()?, job)?,
+        None => dispatch(spec, job)?,
+    };
+    let table = crate::lag::csv(&rows);
+    ensure_dir(out)?;
+    write_atomic(&out.join("lag.csv"), table.as_bytes())?;
+    write_atomic(&out.join("lag.svg"), crate::lag::plot(&rows).as_bytes())?;
+    Ok(table)
+}

@@ -201,6 +201,42 @@ pub enum Command {
         #[command(flatten)]
         model: TapModelArgs,
     },
+    /// The lag law of random picks: a tapped bed raised far apart falls freely for
+    /// ceil(H / delta) sweeps; the spread of the free grains' falls against
+    /// sqrt(H delta (1 - 1/N)), for each step and fall height H. Writes lag.csv and lag.svg.
+    Lag {
+        #[command(flatten)]
+        bed: BedArgs,
+        /// Start from this snapshot (a tapped bed) instead of a fresh deposit tapped --taps
+        /// times.
+        #[arg(long)]
+        from: Option<PathBuf>,
+        /// Taps of the fresh deposit before the measurement (random picks, wall shake).
+        #[arg(long, default_value_t = 10)]
+        taps: u64,
+        /// Their amplitude.
+        #[arg(long, default_value_t = 1.5)]
+        amplitude: f64,
+        /// Their PMDM step (diameters).
+        #[arg(long, default_value_t = 0.02)]
+        delta: f64,
+        /// The bed is raised by y <- expand y, far enough that its grains fall freely.
+        #[arg(long, default_value_t = 20.0)]
+        expand: f64,
+        /// Steps measured, comma separated (diameters).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "0.005,0.01,0.02,0.04,0.08"
+        )]
+        deltas: Vec<f64>,
+        /// Mean fall heights H measured, comma separated (diameters, in (0, 100]).
+        #[arg(long, value_delimiter = ',', default_value = "0.5,1,2,4")]
+        heights: Vec<f64>,
+        /// Output directory.
+        #[arg(long, default_value = "runs/lag")]
+        out: PathBuf,
+    },
     /// Recompute every observable of a snapshot from its geometry and recorded supports.
     Analyze {
         /// The snapshot (snapshot.json or final.json).

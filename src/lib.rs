@@ -19,6 +19,7 @@ pub mod geom;
 pub mod grain;
 pub mod grid;
 pub mod kernels;
+pub mod lag;
 pub mod lock;
 pub mod observables;
 pub mod output;

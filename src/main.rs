@@ -133,6 +133,30 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             )?;
             outln!("{}", out.join("converge.svg").display());
         }
+        Command::Lag {
+            bed,
+            from,
+            taps,
+            amplitude,
+            delta,
+            expand,
+            deltas,
+            heights,
+            out,
+        } => {
+            let params = bed.params();
+            let source = archtap::app::LagSource {
+                from: from.as_deref(),
+                params: &params,
+                taps,
+                amplitude,
+                delta,
+            };
+            let spec = ShapeSpec::lookup(&bed.shape)?;
+            let table = archtap::app::run_lag(&spec, &source, expand, &deltas, &heights, &out)?;
+            out!("{table}");
+            outln!("{}", out.join("lag.svg").display());
+        }
         Command::Analyze { snapshot, json } => analyze(&snapshot, json)?,
         Command::Render {
             snapshot,
