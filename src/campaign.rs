@@ -114,6 +114,7 @@ pub const PRESETS: &[(&str, &str)] = &[
         "paper-as-written",
         include_str!("../campaigns/paper-as-written.toml"),
     ),
+    ("paper-mk", include_str!("../campaigns/paper-mk.toml")),
     ("sides", include_str!("../campaigns/sides.toml")),
     ("sides-quick", include_str!("../campaigns/sides-quick.toml")),
 ];

@@ -120,7 +120,7 @@ pub enum Command {
     /// Print one self-contained command per run of a campaign (for GNU parallel or a Slurm
     /// job array); every parameter is validated first.
     Plan {
-        /// The campaign file (TOML).
+        /// The campaign file (TOML), or a preset by name (quick, paper, paper-mk, ...).
         campaign: PathBuf,
         /// Directory the runs write into.
         #[arg(long, default_value = "runs")]
@@ -138,7 +138,8 @@ pub enum Command {
     /// plus README.md with the table of findings. With --from, only assemble finished runs.
     Figures {
         /// Built-in campaign: quick (a minute), medium (500 grains), paper (the paper's
-        /// numbers), paper-as-written (the same under the paper's wall shake alone), sides,
+        /// numbers), paper-as-written (the same under the paper's wall shake alone), paper-mk
+        /// (the paper's protocols under random picks, the paper's own dynamics), sides,
         /// sides-quick (how the number of sides changes arching)
         #[arg(long, default_value = "quick", conflicts_with = "campaign")]
         preset: String,

@@ -285,7 +285,14 @@ fn plan(
     binary: Option<String>,
     slurm: bool,
 ) -> anyhow::Result<()> {
-    let c = archtap::campaign::Campaign::read(campaign)?;
+    // A preset by name, unless a file of that name is there.
+    let preset = campaign.to_str().filter(|name| {
+        !campaign.exists() && archtap::campaign::PRESETS.iter().any(|p| p.0 == *name)
+    });
+    let c = match preset {
+        Some(name) => archtap::campaign::Campaign::preset(name)?,
+        None => archtap::campaign::Campaign::read(campaign)?,
+    };
     let binary = binary.unwrap_or_else(|| {
         std::env::current_exe().map_or_else(|_| "archtap".into(), |p| p.display().to_string())
     });

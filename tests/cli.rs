@@ -768,8 +768,10 @@ fn figures_help_lists_every_preset() {
             help.contains(name),
             "figures --help does not name preset '{name}'"
         );
-        // And each preset runs as named (its campaign parses).
+        // And each preset runs as named (its campaign parses), and plans as named too.
         assert!(archtap::campaign::Campaign::preset(name).is_ok(), "{name}");
+        let plan = archtap_ok(&["plan", name, "--runs", "runs-nowhere"]);
+        assert!(plan.lines().count() >= 3, "plan {name}: {plan}");
     }
 }
 
