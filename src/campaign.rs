@@ -263,9 +263,11 @@ impl RunEntry {
                 let mut spec = base.clone();
                 spec.deposit.seed = seed;
                 spec.schedule = schedule.clone();
-                spec.last = k
-                    .last
-                    .unwrap_or_else(|| crate::run::default_last(&spec.schedule));
+                spec.last = crate::run::clamp_last(
+                    k.last
+                        .unwrap_or_else(|| crate::run::default_last(&spec.schedule)),
+                    &spec.schedule,
+                );
                 spec.snapshot_at = snaps.clone();
                 spec.validate().map_err(|e| e.to_string())?;
                 let leaf = match amp {

@@ -439,10 +439,26 @@ impl RunArgs {
         schedule: Vec<archtap::run::Segment>,
     ) -> Result<archtap::run::RunSpec, archtap::error::Error> {
         let last = archtap::run::default_last(&schedule);
+        let last = archtap::run::clamp_last(self.last.unwrap_or(last), &schedule);
+        // A run from a snapshot records the snapshot's bed (its shape and deposit
+        // parameters), and the snapshot by its absolute path, so that it resumes from any
+        // working directory.
+        let (shape, deposit, from) = match &self.from {
+            Some(path) => {
+                let snap = archtap::snapshot::Snapshot::read(path)?;
+                let abs = std::path::absolute(path).map_err(|e| archtap::error::Error::Io {
+                    what: "cannot resolve the path of snapshot",
+                    path: path.clone(),
+                    source: e,
+                })?;
+                (snap.shape.clone(), snap.params.clone(), Some(abs))
+            }
+            None => (bed.shape.clone(), bed.params(), None),
+        };
         Ok(archtap::run::RunSpec {
             protocol: protocol.into(),
-            shape: bed.shape.clone(),
-            deposit: bed.params(),
+            shape,
+            deposit,
             delta: self.delta,
             max_sweeps: self.max_sweeps,
             step_noise: self.step_noise,
@@ -451,8 +467,8 @@ impl RunArgs {
                 EngineArg::Fast => archtap::engine::tap::Engine::Fast,
             },
             schedule,
-            from: self.from.clone(),
-            last: self.last.unwrap_or(last),
+            from,
+            last,
             snapshot_at: self.snapshot_at.clone(),
             checkpoint_every: self.checkpoint_every,
             model: self.model.model()?,

@@ -212,6 +212,12 @@ fn protocol(run: &cli::RunArgs, spec: archtap::run::RunSpec) -> anyhow::Result<(
     run.check_out()?;
     let dir = run.dir();
     let line = if run.resume.is_some() {
+        if !dir.join("checkpoint.json").exists() && !dir.join("final.json").exists() {
+            eprintln!(
+                "archtap: {} has no checkpoint yet: the run starts again from tap 1",
+                dir.display()
+            );
+        }
         archtap::app::run_protocol(None, &dir, true, true)?
     } else {
         archtap::app::run_protocol(Some(&spec), &dir, false, true)?

@@ -999,3 +999,77 @@ fn deposits_replace_nothing_silently_sweeps_refuse_repeats_and_closed_pipes_end_
     );
     assert_ne!(o.status.code(), Some(101), "a panic");
 }
+
+/// Issue 40, items 3, 4 and 7: a run from a snapshot records the snapshot's bed and its
+/// absolute path (it resumes from any working directory, and says so when it has no
+/// checkpoint to resume from); `--last` beyond the taps records what is averaged.
+#[test]
+fn runs_from_a_snapshot_record_its_bed_and_resume_from_anywhere() {
+    let d = tmp();
+    let work = d.path().join("work");
+    let other = d.path().join("elsewhere");
+    std::fs::create_dir_all(&work).unwrap();
+    std::fs::create_dir_all(&other).unwrap();
+    let bin = env!("CARGO_BIN_EXE_archtap");
+    let run_in = |cwd: &Path, args: &[&str]| {
+        std::process::Command::new(bin)
+            .current_dir(cwd)
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let o = run_in(
+        &work,
+        &[
+            "deposit", "--shape", "disk", "--grains", "150", "--width", "10", "--out", "dep",
+        ],
+    );
+    assert!(o.status.success());
+    let o = run_in(
+        &work,
+        &[
+            "tap",
+            "--from",
+            "dep/snapshot.json",
+            "--taps",
+            "6",
+            "--last",
+            "50",
+            "--out",
+            "fd",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let spec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(work.join("fd/run.json")).unwrap()).unwrap();
+    assert_eq!(spec["deposit"]["grains"], 150, "the snapshot's bed");
+    assert_eq!(spec["deposit"]["width"], 10.0);
+    assert_eq!(spec["last"], 6, "--last beyond the taps averages them all");
+    let from = spec["from"].as_str().unwrap();
+    assert!(Path::new(from).is_absolute(), "{from}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(work.join("fd/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["last"], 6);
+    let done = std::fs::read(work.join("fd/final.json")).unwrap();
+    // Killed before its first checkpoint: only run.json is left. Resumed from another
+    // directory, it starts again from tap 1, says so, and ends with the same bed.
+    for e in std::fs::read_dir(work.join("fd")).unwrap() {
+        let p = e.unwrap().path();
+        if p.file_name().unwrap() != "run.json" {
+            if p.is_dir() {
+                std::fs::remove_dir_all(&p).unwrap();
+            } else {
+                std::fs::remove_file(&p).unwrap();
+            }
+        }
+    }
+    let o = run_in(
+        &other,
+        &["tap", "--resume", work.join("fd").to_str().unwrap()],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("no checkpoint yet"), "{err}");
+    assert_eq!(std::fs::read(work.join("fd/final.json")).unwrap(), done);
+}

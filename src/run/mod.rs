@@ -25,5 +25,7 @@ pub use files::{check_finished, is_complete, read_spec};
 pub use runner::{
     histogram_errors, restat, resume, resume_keeping, run, run_keeping, sequential_limit,
 };
-pub use spec::{MAX_DEFAULT_LAST, MAX_TAPS, RunSpec, Segment, anneal_amplitudes, default_last};
+pub use spec::{
+    MAX_DEFAULT_LAST, MAX_TAPS, RunSpec, Segment, anneal_amplitudes, clamp_last, default_last,
+};
 pub use sweep::{amplitude_dir, resume_sweep, run_many, sweep};

@@ -252,6 +252,13 @@ pub const MAX_DEFAULT_LAST: u64 = 1000;
 /// the taps of the shortest segment (a run's first half is left to its transient), at most
 /// [`MAX_DEFAULT_LAST`], at least 1. 5000 taps average the last 1000, as the paper does; 100
 /// taps average the last 50.
+/// `last` taps asked for, as averaged: at most the longest segment of `schedule` (a
+/// segment shorter than `last` is averaged whole).
+pub fn clamp_last(last: usize, schedule: &[Segment]) -> usize {
+    let longest = schedule.iter().map(|s| s.taps).max().unwrap_or(0) as usize;
+    last.min(longest.max(1))
+}
+
 pub fn default_last(schedule: &[Segment]) -> usize {
     schedule
         .iter()
