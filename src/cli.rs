@@ -276,9 +276,14 @@ pub enum Command {
     Stats {
         /// The series (series.csv of a tap run).
         series: PathBuf,
-        /// Final taps averaged.
-        #[arg(long, default_value_t = 1000)]
-        last: usize,
+        /// Final taps averaged [default: half the taps (of the segment), at most 1000, as
+        /// `tap` averages them]
+        #[arg(long)]
+        last: Option<usize>,
+        /// The segment of constant amplitude to take (from 1), for a series that holds
+        /// several (a quench, an anneal); such a series is refused without it.
+        #[arg(long)]
+        segment: Option<usize>,
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,

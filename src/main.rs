@@ -169,7 +169,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             format,
             out,
         } => archtap::app::export_file(&snapshot, &format, &out)?,
-        Command::Stats { series, last, json } => stats(&series, last, json)?,
+        Command::Stats {
+            series,
+            last,
+            segment,
+            json,
+        } => stats(&series, last, segment, json)?,
     }
     Ok(())
 }
@@ -185,12 +190,50 @@ fn analyze(snapshot: &std::path::Path, json: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `stats`: the steady statistics of a series over its last `last` rows.
-fn stats(series: &std::path::Path, last: usize, json: bool) -> anyhow::Result<()> {
-    if last == 0 {
-        return Err(Error::param("--last", last, "an integer >= 1").into());
+/// `stats`: the steady statistics of a series (or of one of its segments of constant
+/// amplitude) over its last `last` rows (default: half of them, at most 1000, as `tap`).
+fn stats(
+    series: &std::path::Path,
+    last: Option<usize>,
+    segment: Option<usize>,
+    json: bool,
+) -> anyhow::Result<()> {
+    if last == Some(0) {
+        return Err(Error::param("--last", 0, "an integer >= 1").into());
     }
-    let s = archtap::output::Series::read(series)?;
+    let all = archtap::output::Series::read(series)?;
+    let segs = all.segments();
+    let s = match segment {
+        Some(k) => all.segment(k).ok_or_else(|| {
+            Error::param("--segment", k, format!("an integer in [1, {}]", segs.len()))
+        })?,
+        None if segs.len() > 1 => {
+            let named: Vec<String> = segs
+                .iter()
+                .enumerate()
+                .map(|(k, (a, first, n))| {
+                    format!("{}: taps {}-{} at A = {a}", k + 1, first + 1, first + n)
+                })
+                .collect();
+            return Err(Error::param(
+                "--segment",
+                "none",
+                format!(
+                    "a segment of constant amplitude, for this series holds {}: {}",
+                    segs.len(),
+                    named.join("; ")
+                ),
+            )
+            .into());
+        }
+        None => all,
+    };
+    let last = last.unwrap_or_else(|| {
+        archtap::run::default_last(&[archtap::run::Segment {
+            amplitude: None,
+            taps: s.rows.len() as u64,
+        }])
+    });
     if json {
         outln!("{}", serde_json::to_string_pretty(&s.steady_stats(last))?);
     } else {

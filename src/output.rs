@@ -174,6 +174,32 @@ impl Series {
         Ok(Series { columns, rows })
     }
 
+    /// The segments of constant amplitude, in order: (amplitude, first row, rows) from the
+    /// `amplitude` column (`inf` for the sequential limit); one segment when the series has
+    /// no such column.
+    pub fn segments(&self) -> Vec<(f64, usize, usize)> {
+        let Some(c) = self.columns.iter().position(|n| n == "amplitude") else {
+            return vec![(f64::NAN, 0, self.rows.len())];
+        };
+        let mut out: Vec<(f64, usize, usize)> = Vec::new();
+        for (k, r) in self.rows.iter().enumerate() {
+            match out.last_mut() {
+                Some(seg) if seg.0 == r[c] || (seg.0.is_nan() && r[c].is_nan()) => seg.2 += 1,
+                _ => out.push((r[c], k, 1)),
+            }
+        }
+        out
+    }
+
+    /// The rows of segment `k` (from 1) of [`Series::segments`] as a series of its own.
+    pub fn segment(&self, k: usize) -> Option<Series> {
+        let (_, first, n) = *self.segments().get(k.checked_sub(1)?)?;
+        Some(Series {
+            columns: self.columns.clone(),
+            rows: self.rows[first..first + n].to_vec(),
+        })
+    }
+
     /// Steady-state statistics of every column but `tap`, over the last `last` rows.
     pub fn steady_stats(
         &self,

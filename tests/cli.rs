@@ -1073,3 +1073,73 @@ fn runs_from_a_snapshot_record_its_bed_and_resume_from_anywhere() {
     assert!(err.contains("no checkpoint yet"), "{err}");
     assert_eq!(std::fs::read(work.join("fd/final.json")).unwrap(), done);
 }
+
+/// Issue 40, item 7: `stats` takes the same default window as `tap` (half the taps, at
+/// most 1000), and a series of several amplitudes is refused naming its segments unless
+/// one is chosen.
+#[test]
+fn stats_averages_as_tap_does_and_one_segment_at_a_time() {
+    let d = tmp();
+    let (q, t) = (d.path().join("q"), d.path().join("t"));
+    archtap_ok(&[
+        "quench",
+        "--shape",
+        "disk",
+        "--grains",
+        "150",
+        "--width",
+        "10",
+        "--a1",
+        "1.5",
+        "--t1",
+        "6",
+        "--a2",
+        "1.1",
+        "--t2",
+        "4",
+        "--out",
+        q.to_str().unwrap(),
+    ]);
+    let series = q.join("series.csv");
+    let o = archtap(&["stats", series.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--segment")
+            && err.contains("taps 1-6 at A = 1.5")
+            && err.contains("taps 7-10 at A = 1.1"),
+        "{err}"
+    );
+    let json = archtap_ok(&[
+        "stats",
+        series.to_str().unwrap(),
+        "--segment",
+        "2",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["amplitude"]["mean"], 1.1);
+    assert_eq!(v["phi"]["n"], 2, "half of the segment's 4 taps");
+    let o = archtap(&["stats", series.to_str().unwrap(), "--segment", "3"]);
+    assert_eq!(o.status.code(), Some(2));
+    // One constant run: the same window as its summary.
+    archtap_ok(&[
+        "tap",
+        "--shape",
+        "disk",
+        "--grains",
+        "150",
+        "--width",
+        "10",
+        "--taps",
+        "30",
+        "--out",
+        t.to_str().unwrap(),
+    ]);
+    let json = archtap_ok(&["stats", t.join("series.csv").to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(t.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(v["phi"]["n"], 15);
+    assert_eq!(v["phi"]["mean"], summary["columns"]["phi"]["mean"]);
+}
