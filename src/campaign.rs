@@ -244,6 +244,7 @@ impl Keys {
             last: 0,
             snapshot_at: Vec::new(),
             checkpoint_every: self.checkpoint_every.unwrap_or(0),
+            tap_seed: None,
         }
     }
 }

@@ -422,6 +422,10 @@ pub struct RunArgs {
     /// Start from this snapshot (snapshot.json or final.json) instead of a fresh deposit.
     #[arg(long)]
     pub from: Option<PathBuf>,
+    /// Seed of the taps' random streams [default: the bed's deposit seed, --seed or the
+    /// snapshot's]: replicas of one bed tapped under other streams.
+    #[arg(long)]
+    pub tap_seed: Option<u64>,
     /// Output directory (series.csv, summary.json, final.json, final.svg, run.json).
     #[arg(long, required_unless_present = "resume")]
     pub out: Option<PathBuf>,
@@ -474,6 +478,7 @@ impl RunArgs {
             schedule,
             from,
             last,
+            tap_seed: self.tap_seed,
             snapshot_at: self.snapshot_at.clone(),
             checkpoint_every: self.checkpoint_every,
             model: self.model.model()?,
@@ -604,6 +609,7 @@ const BED_FLAGS: &[(&str, &str)] = &[
 
 /// The options (argument id, flag) of a run that its `run.json` decides on `--resume`.
 const RUN_FLAGS: &[(&str, &str)] = &[
+    ("tap_seed", "--tap-seed"),
     ("delta", "--delta"),
     ("max_sweeps", "--max-sweeps"),
     ("step_noise", "--step-noise"),

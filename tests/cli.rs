@@ -1143,3 +1143,62 @@ fn stats_averages_as_tap_does_and_one_segment_at_a_time() {
     assert_eq!(v["phi"]["n"], 15);
     assert_eq!(v["phi"]["mean"], summary["columns"]["phi"]["mean"]);
 }
+
+/// Issue 40, item 2: one bed tapped under several streams (`--tap-seed`), each
+/// reproducible and recorded in `run.json`; runs without it record nothing new.
+#[test]
+fn one_bed_is_tapped_under_several_tap_seeds() {
+    let d = tmp();
+    let dep = d.path().join("dep");
+    archtap_ok(&[
+        "deposit",
+        "--shape",
+        "disk",
+        "--grains",
+        "150",
+        "--width",
+        "10",
+        "--out",
+        dep.to_str().unwrap(),
+    ]);
+    let snap = dep.join("snapshot.json");
+    let run = |name: &str, seed: Option<&str>| {
+        let out = d.path().join(name);
+        let mut a = vec![
+            "tap",
+            "--from",
+            snap.to_str().unwrap(),
+            "--taps",
+            "4",
+            "--out",
+        ];
+        a.push(out.to_str().unwrap());
+        if let Some(s) = seed {
+            a.extend_from_slice(&["--tap-seed", s]);
+        }
+        archtap_ok(&a);
+        let spec: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+        (std::fs::read(out.join("series.csv")).unwrap(), spec)
+    };
+    let (plain, spec) = run("plain", None);
+    assert!(spec.get("tap_seed").is_none(), "{spec}");
+    let (two, spec) = run("two", Some("2"));
+    assert_eq!(spec["tap_seed"], 2);
+    let (two_again, _) = run("two-again", Some("2"));
+    let (three, _) = run("three", Some("3"));
+    assert_eq!(two, two_again);
+    assert_ne!(two, three);
+    assert_ne!(two, plain);
+    // The deposit's own seed is the default stream.
+    let (one, _) = run("one", Some("1"));
+    assert_eq!(one, plain);
+    let o = archtap(&[
+        "tap",
+        "--resume",
+        d.path().join("two").to_str().unwrap(),
+        "--tap-seed",
+        "5",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -122,7 +122,12 @@ impl ShapeVisitor for Runner<'_> {
             let (k, seg) = spec.segment_of(t);
             let number = base_taps + t;
             let stats = match seg.amplitude {
-                Some(a) => tap(&mut bed, &spec.tap_params(a), params.seed, number)?,
+                Some(a) => tap(
+                    &mut bed,
+                    &spec.tap_params(a),
+                    spec.tap_seed.unwrap_or(params.seed),
+                    number,
+                )?,
                 None => {
                     sequential_limit(&mut bed)?;
                     Default::default()

@@ -115,6 +115,10 @@ pub struct RunSpec {
     pub snapshot_at: Vec<u64>,
     /// Checkpoint every this many taps (0: never).
     pub checkpoint_every: u64,
+    /// Seed of the taps' random streams (`None`: the bed's deposit seed, as every run made
+    /// before it existed). Lets one bed (`from`) be tapped under several streams.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tap_seed: Option<u64>,
 }
 
 fn default_wall_margin() -> f64 {
@@ -152,6 +156,7 @@ impl RunSpec {
             from: None,
             snapshot_at: Vec::new(),
             checkpoint_every: 0,
+            tap_seed: None,
         }
     }
 
