@@ -472,18 +472,24 @@ pub fn run_lag(
     heights: &[f64],
     out: &Path,
 ) -> Result<String> {
-    if source.from.is_none() {
-        source.params.validate()?;
-    }
+    crate::lag::validate(expand, deltas, heights)?;
+    let snap = match source.from {
+        Some(path) => Some(Snapshot::read(path)?),
+        None => {
+            source.params.validate()?;
+            None
+        }
+    };
+    // The picks are keyed by the bed's deposit seed: the snapshot's, or --seed.
     let job = LagJob {
         source,
         expand,
         deltas,
         heights,
-        seed: source.params.seed,
+        seed: snap.as_ref().map_or(source.params.seed, |s| s.params.seed),
     };
-    let rows = match source.from {
-        Some(path) => dispatch(&Snapshot::read(path)?.shape_spec()?, job)?,
+    let rows = match &snap {
+        Some(s) => dispatch(&s.shape_spec()?, job)?,
         None => dispatch(spec, job)?,
     };
     let table = crate::lag::csv(&rows);

@@ -276,8 +276,8 @@ pub enum Command {
     Stats {
         /// The series (series.csv of a tap run).
         series: PathBuf,
-        /// Final taps averaged [default: half the taps (of the segment), at most 1000, as
-        /// `tap` averages them]
+        /// Final taps averaged [default: as the run averaged them, half the taps of the
+        /// series' shortest segment, at most 1000]
         #[arg(long)]
         last: Option<usize>,
         /// The segment of constant amplitude to take (from 1), for a series that holds
@@ -701,6 +701,19 @@ pub fn check_applicable(m: &ArgMatches) -> Result<(), Error> {
         return refuse(
             f,
             "absent with --from (the snapshot decides the grains: shape, number, die, dispersion, base, seed, tolerance)",
+        );
+    }
+    if cmd == "lag"
+        && given("from")
+        && let Some(f) = first_given(&[
+            ("taps", "--taps"),
+            ("amplitude", "--amplitude"),
+            ("delta", "--delta"),
+        ])
+    {
+        return refuse(
+            f,
+            "absent with --from (they prepare a fresh deposit; the snapshot is measured as it is)",
         );
     }
     if cmd == "converge"

@@ -74,6 +74,33 @@ impl LagRow {
     }
 }
 
+/// Checks the measurement's parameters (errors name `--expand`, `--deltas`, `--heights`).
+pub fn validate(expand_by: f64, deltas: &[f64], heights: &[f64]) -> Result<()> {
+    if !(MIN_EXPAND..=MAX_EXPAND).contains(&expand_by) {
+        return Err(Error::param(
+            "--expand",
+            expand_by,
+            format!("a number in [{MIN_EXPAND}, {MAX_EXPAND}]"),
+        ));
+    }
+    let (lo, hi) = (crate::engine::tap::MIN_DELTA, crate::engine::tap::MAX_DELTA);
+    if deltas.is_empty() || deltas.iter().any(|d| !(lo..=hi).contains(d)) {
+        return Err(Error::param(
+            "--deltas",
+            format!("{deltas:?}"),
+            format!("steps in [{lo:e}, {hi}] diameters, at least one"),
+        ));
+    }
+    if heights.is_empty() || heights.iter().any(|h| !(*h > 0.0 && *h <= 100.0)) {
+        return Err(Error::param(
+            "--heights",
+            format!("{heights:?}"),
+            "fall heights in (0, 100] diameters, at least one",
+        ));
+    }
+    Ok(())
+}
+
 /// Measures the spread of free falls of `bed` raised by `expand` (in `[MIN_EXPAND,
 /// MAX_EXPAND]`), for each step of `deltas` and mean fall of `heights` (diameters), under
 /// random picks keyed by `seed` (tap 1) and, as the reference, under the height order.
@@ -84,28 +111,7 @@ pub fn lag_law<G: Grain>(
     heights: &[f64],
     seed: u64,
 ) -> Result<Vec<LagRow>> {
-    if !(MIN_EXPAND..=MAX_EXPAND).contains(&expand_by) {
-        return Err(Error::param(
-            "--expand",
-            expand_by,
-            format!("a number in [{MIN_EXPAND}, {MAX_EXPAND}]"),
-        ));
-    }
-    for &d in deltas {
-        crate::engine::TapParams {
-            delta: d,
-            ..Default::default()
-        }
-        .validate()?;
-    }
-    if deltas.is_empty() || heights.is_empty() || heights.iter().any(|h| !(*h > 0.0 && *h <= 100.0))
-    {
-        return Err(Error::param(
-            "--heights",
-            format!("{heights:?}"),
-            "fall heights in (0, 100] diameters, at least one (and at least one delta)",
-        ));
-    }
+    validate(expand_by, deltas, heights)?;
     let mut raised = bed.clone();
     expand(&mut raised, expand_by);
     let mobile: Vec<usize> = (0..raised.len()).filter(|&i| !raised.is_fixed(i)).collect();
@@ -133,7 +139,11 @@ pub fn lag_law<G: Grain>(
                     })
                     .collect();
                 let n = falls.len();
-                let fall = falls.iter().sum::<f64>() / n.max(1) as f64;
+                let fall = if n > 0 {
+                    falls.iter().sum::<f64>() / n as f64
+                } else {
+                    f64::NAN
+                };
                 let spread = if n >= 2 {
                     (falls.iter().map(|d| (d - fall).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
                 } else {

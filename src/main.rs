@@ -24,14 +24,13 @@ macro_rules! out {
     };
 }
 
-/// True when `e` is a write to a closed pipe: the reader stopped early, which ends the
-/// command quietly and successfully, as command-line tools end. Every file is written to a
-/// temporary name and renamed, so nothing is left half-written.
+/// True when `e` is a write to standard output closed by its reader (the `out!` macros'
+/// errors, not a file's, which the library wraps naming the file): the reader stopped early,
+/// which ends the command quietly and successfully, as command-line tools end. What a
+/// command writes to files is written before it prints, whole.
 fn quiet_pipe(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| {
-        c.downcast_ref::<std::io::Error>()
-            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
-    })
+    e.downcast_ref::<std::io::Error>()
+        .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -203,6 +202,8 @@ fn stats(
     }
     let all = archtap::output::Series::read(series)?;
     let segs = all.segments();
+    // The tap numbers of a segment's rows (a run from a tapped snapshot counts on from it).
+    let tap_of = |row: usize| all.rows.get(row).map_or(row as f64 + 1.0, |r| r[0]);
     let s = match segment {
         Some(k) => all.segment(k).ok_or_else(|| {
             Error::param("--segment", k, format!("an integer in [1, {}]", segs.len()))
@@ -212,7 +213,12 @@ fn stats(
                 .iter()
                 .enumerate()
                 .map(|(k, (a, first, n))| {
-                    format!("{}: taps {}-{} at A = {a}", k + 1, first + 1, first + n)
+                    format!(
+                        "{}: taps {}-{} at A = {a}",
+                        k + 1,
+                        tap_of(*first),
+                        tap_of(first + n - 1)
+                    )
                 })
                 .collect();
             return Err(Error::param(
@@ -228,11 +234,16 @@ fn stats(
         }
         None => all,
     };
+    // As the run averaged it: half the shortest segment of the whole series, at most 1000.
     let last = last.unwrap_or_else(|| {
-        archtap::run::default_last(&[archtap::run::Segment {
-            amplitude: None,
-            taps: s.rows.len() as u64,
-        }])
+        let schedule: Vec<archtap::run::Segment> = segs
+            .iter()
+            .map(|&(_, _, n)| archtap::run::Segment {
+                amplitude: None,
+                taps: n as u64,
+            })
+            .collect();
+        archtap::run::default_last(&schedule)
     });
     if json {
         outln!("{}", serde_json::to_string_pretty(&s.steady_stats(last))?);

@@ -997,7 +997,7 @@ fn deposits_replace_nothing_silently_sweeps_refuse_repeats_and_closed_pipes_end_
         !err.contains("panicked") && !err.contains("Broken pipe"),
         "{err}"
     );
-    assert_ne!(o.status.code(), Some(101), "a panic");
+    assert!(o.status.success(), "{:?}: {err}", o.status);
 }
 
 /// Issue 40, items 3, 4 and 7: a run from a snapshot records the snapshot's bed and its
@@ -1119,7 +1119,28 @@ fn stats_averages_as_tap_does_and_one_segment_at_a_time() {
     ]);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(v["amplitude"]["mean"], 1.1);
-    assert_eq!(v["phi"]["n"], 2, "half of the segment's 4 taps");
+    assert_eq!(
+        v["phi"]["n"], 2,
+        "half of the shortest segment's 4 taps, as the run"
+    );
+    let json = archtap_ok(&[
+        "stats",
+        series.to_str().unwrap(),
+        "--segment",
+        "1",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(q.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        v["phi"]["n"], 2,
+        "the run's window in the first segment too"
+    );
+    assert_eq!(
+        v["phi"]["mean"],
+        summary["segments"][0]["columns"]["phi"]["mean"]
+    );
     let o = archtap(&["stats", series.to_str().unwrap(), "--segment", "3"]);
     assert_eq!(o.status.code(), Some(2));
     // One constant run: the same window as its summary.

@@ -108,7 +108,7 @@ fn the_lag_command_writes_its_table_and_figure_and_refuses_bad_input() {
     for (flag, value, needle) in [
         ("--expand", "1.5", "--expand"),
         ("--heights", "0", "--heights"),
-        ("--deltas", "20", "--delta"),
+        ("--deltas", "20", "--deltas"),
     ] {
         let bad = d.path().join(format!("bad{flag}"));
         let o = archtap(&[
@@ -128,7 +128,34 @@ fn the_lag_command_writes_its_table_and_figure_and_refuses_bad_input() {
         ]);
         assert_eq!(o.status.code(), Some(2), "{flag}");
         let err = String::from_utf8_lossy(&o.stderr);
-        assert!(err.contains(needle), "{flag}: {err}");
+        assert!(
+            err.contains(&format!("invalid {needle} =")),
+            "{flag}: {err}"
+        );
         assert!(!bad.exists(), "{flag}: nothing written");
     }
+    // The preparation's flags do not apply to a snapshot, measured as it is.
+    let snap = d.path().join("dep");
+    archtap_ok(&[
+        "deposit",
+        "--shape",
+        "disk",
+        "--grains",
+        "150",
+        "--width",
+        "10",
+        "--out",
+        snap.to_str().unwrap(),
+    ]);
+    let o = archtap(&[
+        "lag",
+        "--from",
+        snap.join("snapshot.json").to_str().unwrap(),
+        "--taps",
+        "3",
+        "--out",
+        d.path().join("x").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--taps"));
 }

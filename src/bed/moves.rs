@@ -6,7 +6,9 @@
 //! or the pivot contact releases it. Walls are frictionless: never a pivot.
 //!
 //! Every move stops [`STOP_SHORT`] contact tolerances short of its time of impact, so no
-//! move ever creates an overlap.
+//! move overlaps a body it meets; under [`ContactRule::Travel`] a disk may pass a body it
+//! overlaps by at most [`crate::support::graze_depth`] (3/4 of the tolerance) and end a
+//! move there, never deeper.
 
 use super::state::{Bed, GAP_SLACK, Owner, Supports};
 use crate::error::{Error, Result};
@@ -17,7 +19,7 @@ use smallvec::{SmallVec, smallvec};
 use std::f64::consts::{FRAC_PI_2, TAU};
 
 /// Fraction of the contact tolerance by which a move stops short of its time of impact, so
-/// that the gap it leaves lies in (0, contact_tol].
+/// that the gap it leaves to the body it meets lies in (0, contact_tol].
 pub const STOP_SHORT: f64 = 0.25;
 
 /// Length (diameters) of the trial move [`Bed::is_at_rest`] makes and undoes.
@@ -25,6 +27,10 @@ const PROBE_MOVE: f64 = 1e-12;
 
 /// Cap on the moves one grain may make in one sequential settle.
 pub const MAX_SETTLE_MOVES: usize = 200_000;
+
+/// Cap on the pivot hand-overs one roll step goes on through ([`Bed::roll_on`]); a regular
+/// 4096-gon rolling an arc of 0.1 passes about 130.
+pub const MAX_HAND_OVERS: usize = 10_000;
 
 /// What [`Bed::fall_clearance`] measured (diameters).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -257,7 +263,10 @@ impl<G: Grain> Bed<G> {
     /// next with nothing else moving in between; a state that would make the next step a
     /// rest, a fall or a wedge ends the step without making it.
     fn roll_on(&mut self, i: usize, mut done: f64, limit: Option<f64>) -> Result<Step> {
-        for _ in 0..MAX_SETTLE_MOVES {
+        // Parts of ever shorter hand-overs (a time of impact halved again and again) end the
+        // step after this many: the step is then what it was before hand-overs went on, a
+        // roll to the last one.
+        for _ in 0..MAX_HAND_OVERS {
             let rest = match limit {
                 Some(d) if d - done <= 0.0 => return Ok(Step::Rolled(done)),
                 Some(d) => Some(d - done),
@@ -279,10 +288,7 @@ impl<G: Grain> Bed<G> {
                 Rolled::Blocked(_) => return Ok(Step::Rolled(done)),
             }
         }
-        Err(Error::NoSettle {
-            grain: i,
-            moves: MAX_SETTLE_MOVES,
-        })
+        Ok(Step::Rolled(done))
     }
 
     fn fall(

@@ -178,7 +178,8 @@ impl Grain for Disk {
             return None;
         }
         // The entering root -b - sqrt(disc), written without cancellation for the touching
-        // pairs (c0 near 0); 0 when they overlap by rounding now.
+        // pairs (c0 near 0); 0 when they overlap now (by rounding, or by a grazing pass the
+        // disk is in the middle of) and the fall would pass deeper than a graze.
         let t = if c0 <= 0.0 {
             0.0
         } else {

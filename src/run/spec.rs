@@ -253,10 +253,6 @@ impl RunSpec {
 /// The longest window of averaged taps (the paper's: the last 1000 of 5000 taps).
 pub const MAX_DEFAULT_LAST: u64 = 1000;
 
-/// The default number of final taps averaged per segment when `--last` is not given: half
-/// the taps of the shortest segment (a run's first half is left to its transient), at most
-/// [`MAX_DEFAULT_LAST`], at least 1. 5000 taps average the last 1000, as the paper does; 100
-/// taps average the last 50.
 /// `last` taps asked for, as averaged: at most the longest segment of `schedule` (a
 /// segment shorter than `last` is averaged whole).
 pub fn clamp_last(last: usize, schedule: &[Segment]) -> usize {
@@ -264,6 +260,10 @@ pub fn clamp_last(last: usize, schedule: &[Segment]) -> usize {
     last.min(longest.max(1))
 }
 
+/// The default number of final taps averaged per segment when `--last` is not given: half
+/// the taps of the shortest segment (a run's first half is left to its transient), at most
+/// [`MAX_DEFAULT_LAST`], at least 1. 5000 taps average the last 1000, as the paper does; 100
+/// taps average the last 50.
 pub fn default_last(schedule: &[Segment]) -> usize {
     schedule
         .iter()
