@@ -440,11 +440,72 @@ pub fn command(run: &PlannedRun, root: &Path, binary: &str) -> String {
     c
 }
 
+/// What a Slurm task asks for: `#SBATCH --time` and `--mem`, as Slurm spells them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SlurmLimits {
+    /// Wall time of one task (`[D-]HH:MM:SS`, `MM:SS` or minutes; default [`SLURM_TIME`]).
+    pub time: String,
+    /// Memory of one task (a number with K, M, G or T; default [`SLURM_MEM`]).
+    pub mem: String,
+}
+
+/// Default wall time of one Slurm task: a 5000-tap run of 1000 grains takes minutes to an
+/// hour on one core; a day leaves room for the anneal's ten thousands of taps.
+pub const SLURM_TIME: &str = "24:00:00";
+/// Default memory of one Slurm task: a 1000-grain run holds a few tens of MB.
+pub const SLURM_MEM: &str = "2G";
+
+impl Default for SlurmLimits {
+    fn default() -> Self {
+        SlurmLimits {
+            time: SLURM_TIME.into(),
+            mem: SLURM_MEM.into(),
+        }
+    }
+}
+
+impl SlurmLimits {
+    /// Checks both in Slurm's spelling (errors name `--time` and `--mem`).
+    pub fn validate(&self) -> Result<()> {
+        let num = |x: &str| !x.is_empty() && x.chars().all(|c| c.is_ascii_digit());
+        let (days, clock) = match self.time.split_once('-') {
+            Some((d, rest)) => (Some(d), rest),
+            None => (None, self.time.as_str()),
+        };
+        let parts: Vec<&str> = clock.split(':').collect();
+        let time_ok = days.is_none_or(num)
+            && (1..=3).contains(&parts.len())
+            && parts.iter().all(|p| num(p))
+            && clock != "0"
+            && parts.iter().any(|p| !p.trim_start_matches('0').is_empty());
+        if !time_ok {
+            return Err(Error::param(
+                "--time",
+                self.time.as_str(),
+                "a Slurm time limit: minutes, MM:SS, HH:MM:SS or D-HH:MM:SS, above zero",
+            ));
+        }
+        let digits = self.mem.trim_end_matches(['K', 'M', 'G', 'T']);
+        if !(num(digits)
+            && !digits.trim_start_matches('0').is_empty()
+            && self.mem.len() - digits.len() <= 1)
+        {
+            return Err(Error::param(
+                "--mem",
+                self.mem.as_str(),
+                "a memory size above zero as Slurm writes it: a number, with K, M, G or T",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A Slurm batch script running campaign `c` as a job array, one task per run (one core
-/// each): `sbatch script.sh`. A task whose run directory already holds a run (a requeued or
-/// repeated task) resumes it instead of starting again; `--checkpoint-every` of the campaign
-/// bounds what a preempted task loses.
-pub fn slurm_script(c: &Campaign, root: &Path, binary: &str) -> String {
+/// each, asking for `limits`): `sbatch script.sh`. A task whose run directory already holds
+/// a run (a requeued or repeated task) resumes it instead of starting again;
+/// `--checkpoint-every` of the campaign bounds what a preempted task loses. `root` should be
+/// absolute (`plan --slurm` makes it so), and `binary` must be on the compute nodes.
+pub fn slurm_script(c: &Campaign, root: &Path, binary: &str, limits: &SlurmLimits) -> String {
     let root_q = shell_quote(&root.display().to_string());
     let mut s = format!(
         "#!/bin/bash
@@ -453,6 +514,8 @@ pub fn slurm_script(c: &Campaign, root: &Path, binary: &str) -> String {
 #SBATCH --array=0-{last}
 #SBATCH --ntasks=1
 #SBATCH --cpus-per-task=1
+#SBATCH --time={time}
+#SBATCH --mem={mem}
 #SBATCH --output=slurm-archtap-{name}-%A_%a.out
 set -euo pipefail
 mkdir -p {root_q}
@@ -461,6 +524,8 @@ dirs=(
         name = c.name,
         n = c.runs.len(),
         last = c.runs.len().saturating_sub(1),
+        time = limits.time,
+        mem = limits.mem,
     );
     for r in &c.runs {
         s.push_str(&format!(

@@ -130,9 +130,15 @@ pub enum Command {
         #[arg(long)]
         binary: Option<String>,
         /// Print a Slurm job-array script (one task per run, resuming a run found already
-        /// started) instead of one command per line.
+        /// started, run directories made absolute) instead of one command per line.
         #[arg(long)]
         slurm: bool,
+        /// Wall time of each Slurm task (`#SBATCH --time`: minutes, HH:MM:SS, D-HH:MM:SS).
+        #[arg(long, default_value = archtap::campaign::SLURM_TIME, requires = "slurm")]
+        time: String,
+        /// Memory of each Slurm task (`#SBATCH --mem`: a number with K, M, G or T).
+        #[arg(long, default_value = archtap::campaign::SLURM_MEM, requires = "slurm")]
+        mem: String,
     },
     /// Run (or reuse) a campaign and render the paper's figures, each with its data as CSV,
     /// plus README.md with the table of findings. With --from, only assemble finished runs.

@@ -87,7 +87,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             runs,
             binary,
             slurm,
-        } => plan(&campaign, &runs, binary, slurm)?,
+            time,
+            mem,
+        } => {
+            let limits = slurm.then_some(archtap::campaign::SlurmLimits { time, mem });
+            plan(&campaign, &runs, binary, limits)?
+        }
         Command::Figures {
             preset,
             campaign,
@@ -343,8 +348,11 @@ fn plan(
     campaign: &std::path::Path,
     runs: &std::path::Path,
     binary: Option<String>,
-    slurm: bool,
+    slurm: Option<archtap::campaign::SlurmLimits>,
 ) -> anyhow::Result<()> {
+    if let Some(l) = &slurm {
+        l.validate()?;
+    }
     // A preset by name, unless a file of that name is there.
     let preset = campaign.to_str().filter(|name| {
         !campaign.exists() && archtap::campaign::PRESETS.iter().any(|p| p.0 == *name)
@@ -356,8 +364,14 @@ fn plan(
     let binary = binary.unwrap_or_else(|| {
         std::env::current_exe().map_or_else(|_| "archtap".into(), |p| p.display().to_string())
     });
-    let text = if slurm {
-        archtap::campaign::slurm_script(&c, runs, &binary)
+    let text = if let Some(limits) = &slurm {
+        // Compute nodes may start a task in another directory: the runs by absolute path.
+        let root = std::path::absolute(runs).map_err(|e| Error::Io {
+            what: "cannot resolve the path of --runs",
+            path: runs.to_path_buf(),
+            source: e,
+        })?;
+        archtap::campaign::slurm_script(&c, &root, &binary, limits)
     } else {
         c.runs
             .iter()

@@ -407,6 +407,44 @@ fn plan_lines_and_the_slurm_script_run_as_printed() {
     ]);
     assert!(script.starts_with("#!/bin/bash\n"));
     assert!(script.contains("#SBATCH --array=0-10\n"), "{script}");
+    // Issue 40, item 12: a time and a memory limit, defaults or given; run directories by
+    // absolute path, since a compute node may start the task elsewhere.
+    assert!(script.contains("#SBATCH --time=24:00:00\n") && script.contains("#SBATCH --mem=2G\n"));
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_archtap"))
+        .args([
+            "plan",
+            camp.to_str().unwrap(),
+            "--runs",
+            "rel",
+            "--slurm",
+            "--time",
+            "2-00:30:00",
+            "--mem",
+            "800M",
+        ])
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    let rel = String::from_utf8_lossy(&o.stdout);
+    assert!(rel.contains("#SBATCH --time=2-00:30:00\n") && rel.contains("#SBATCH --mem=800M\n"));
+    let abs = d.path().join("rel");
+    assert!(
+        rel.contains(&format!("mkdir -p {}", abs.display())),
+        "{rel}"
+    );
+    for (flag, bad) in [
+        ("--time", "0"),
+        ("--time", "1:xx"),
+        ("--mem", "2X"),
+        ("--mem", "0G"),
+    ] {
+        let o = archtap(&["plan", camp.to_str().unwrap(), "--slurm", flag, bad]);
+        assert_eq!(o.status.code(), Some(2), "{flag} {bad}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(flag),
+            "{flag} {bad}"
+        );
+    }
     let path = d.path().join("job.sh");
     std::fs::write(&path, &script).unwrap();
     let task = plan.lines().position(|l| l.contains(" seqlimit ")).unwrap();
