@@ -169,81 +169,11 @@ pub enum Command {
     /// Steady state at a ladder of PMDM steps (0.1 down to 0.001; the small ones run shorter):
     /// phi, arches and z with errors, ms per tap, the delta -> 0 limit and each step's error
     /// against it; writes converge.csv and converge.svg.
-    Converge {
-        #[command(flatten)]
-        bed: BedArgs,
-        /// Shapes, comma separated.
-        #[arg(
-            long = "shapes",
-            value_delimiter = ',',
-            default_value = "disk,pentagon"
-        )]
-        shapes: Vec<String>,
-        /// Tap amplitude.
-        #[arg(long, default_value_t = 1.5)]
-        amplitude: f64,
-        /// Taps at delta >= 0.01 (a smaller step runs taps sqrt(delta / 0.01), at least 4).
-        #[arg(long, default_value_t = 100)]
-        taps: u64,
-        /// Steps to run, comma separated.
-        #[arg(
-            long,
-            value_delimiter = ',',
-            default_value = "0.1,0.05,0.02,0.01,0.005,0.002,0.001"
-        )]
-        deltas: Vec<f64>,
-        /// Independent runs per step, seeds --seed, --seed + 1, ...; with 2 or more the
-        /// errors are the seed-to-seed standard errors (a single run's error ignores the
-        /// variation between beds).
-        #[arg(long, default_value_t = 1)]
-        seeds: u64,
-        /// Output directory.
-        #[arg(long, default_value = "runs/converge")]
-        out: PathBuf,
-        /// PMDM orders to run each ladder under, comma separated (`height`, `random`); each
-        /// then gets its own curve and the time per tap against delta of both [default: the
-        /// one of --pmdm-order]
-        #[arg(long, value_delimiter = ',', value_enum)]
-        orders: Vec<OrderArg>,
-        #[command(flatten)]
-        model: TapModelArgs,
-    },
+    Converge(ConvergeArgs),
     /// The lag law of random picks: a tapped bed raised far apart falls freely for
     /// ceil(H / delta) sweeps; the spread of the free grains' falls against
     /// sqrt(H delta (1 - 1/N)), for each step and fall height H. Writes lag.csv and lag.svg.
-    Lag {
-        #[command(flatten)]
-        bed: BedArgs,
-        /// Start from this snapshot (a tapped bed) instead of a fresh deposit tapped --taps
-        /// times.
-        #[arg(long)]
-        from: Option<PathBuf>,
-        /// Taps of the fresh deposit before the measurement (random picks, wall shake).
-        #[arg(long, default_value_t = 10)]
-        taps: u64,
-        /// Their amplitude.
-        #[arg(long, default_value_t = 1.5)]
-        amplitude: f64,
-        /// Their PMDM step (diameters).
-        #[arg(long, default_value_t = 0.02)]
-        delta: f64,
-        /// The bed is raised by y <- expand y, far enough that its grains fall freely.
-        #[arg(long, default_value_t = 20.0)]
-        expand: f64,
-        /// Steps measured, comma separated (diameters).
-        #[arg(
-            long,
-            value_delimiter = ',',
-            default_value = "0.005,0.01,0.02,0.04,0.08"
-        )]
-        deltas: Vec<f64>,
-        /// Mean fall heights H measured, comma separated (diameters, in (0, 100]).
-        #[arg(long, value_delimiter = ',', default_value = "0.5,1,2,4")]
-        heights: Vec<f64>,
-        /// Output directory.
-        #[arg(long, default_value = "runs/lag")]
-        out: PathBuf,
-    },
+    Lag(LagArgs),
     /// Recompute every observable of a snapshot from its geometry and recorded supports.
     Analyze {
         /// The snapshot (snapshot.json or final.json).
@@ -742,4 +672,82 @@ mod tests {
     fn cli_is_well_formed() {
         Cli::command().debug_assert();
     }
+}
+
+/// The options of `archtap converge`.
+#[derive(Debug, Args)]
+pub struct ConvergeArgs {
+    #[command(flatten)]
+    pub bed: BedArgs,
+    /// Shapes, comma separated.
+    #[arg(
+        long = "shapes",
+        value_delimiter = ',',
+        default_value = "disk,pentagon"
+    )]
+    pub shapes: Vec<String>,
+    /// Tap amplitude.
+    #[arg(long, default_value_t = 1.5)]
+    pub amplitude: f64,
+    /// Taps at delta >= 0.01 (a smaller step runs taps sqrt(delta / 0.01), at least 4).
+    #[arg(long, default_value_t = 100)]
+    pub taps: u64,
+    /// Steps to run, comma separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0.1,0.05,0.02,0.01,0.005,0.002,0.001"
+    )]
+    pub deltas: Vec<f64>,
+    /// Independent runs per step, seeds --seed, --seed + 1, ...; with 2 or more the
+    /// errors are the seed-to-seed standard errors (a single run's error ignores the
+    /// variation between beds).
+    #[arg(long, default_value_t = 1)]
+    pub seeds: u64,
+    /// Output directory.
+    #[arg(long, default_value = "runs/converge")]
+    pub out: PathBuf,
+    /// PMDM orders to run each ladder under, comma separated (`height`, `random`); each
+    /// then gets its own curve and the time per tap against delta of both [default: the
+    /// one of --pmdm-order]
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub orders: Vec<OrderArg>,
+    #[command(flatten)]
+    pub model: TapModelArgs,
+}
+
+/// The options of `archtap lag`.
+#[derive(Debug, Args)]
+pub struct LagArgs {
+    #[command(flatten)]
+    pub bed: BedArgs,
+    /// Start from this snapshot (a tapped bed) instead of a fresh deposit tapped --taps
+    /// times.
+    #[arg(long)]
+    pub from: Option<PathBuf>,
+    /// Taps of the fresh deposit before the measurement (random picks, wall shake).
+    #[arg(long, default_value_t = 10)]
+    pub taps: u64,
+    /// Their amplitude.
+    #[arg(long, default_value_t = 1.5)]
+    pub amplitude: f64,
+    /// Their PMDM step (diameters).
+    #[arg(long, default_value_t = 0.02)]
+    pub delta: f64,
+    /// The bed is raised by y <- expand y, far enough that its grains fall freely.
+    #[arg(long, default_value_t = 20.0)]
+    pub expand: f64,
+    /// Steps measured, comma separated (diameters).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0.005,0.01,0.02,0.04,0.08"
+    )]
+    pub deltas: Vec<f64>,
+    /// Mean fall heights H measured, comma separated (diameters, in (0, 100]).
+    #[arg(long, value_delimiter = ',', default_value = "0.5,1,2,4")]
+    pub heights: Vec<f64>,
+    /// Output directory.
+    #[arg(long, default_value = "runs/lag")]
+    pub out: PathBuf,
 }

@@ -101,66 +101,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             jobs,
         } => figures(&preset, campaign, runs, from, out, jobs)?,
-        Command::Converge {
-            bed,
-            shapes,
-            amplitude,
-            taps,
-            deltas,
-            seeds,
-            out,
-            orders,
-            model,
-        } => {
-            // The header with the first ladder's rows: bad input prints nothing but the error.
-            let mut header = Some(archtap::converge::TABLE_HEADER);
-            let orders: Vec<_> = orders.iter().map(|o| o.order()).collect();
-            archtap::converge::run_ladders(
-                &shapes,
-                &bed.params(),
-                model.model()?,
-                &orders,
-                amplitude,
-                taps,
-                &deltas,
-                seeds,
-                &out,
-                &mut |rows| {
-                    // The table is also written to converge.csv: a closed pipe loses nothing
-                    // of it, so the ladders go on.
-                    let mut o = std::io::stdout().lock();
-                    if let Some(h) = header.take() {
-                        let _ = writeln!(o, "{h}");
-                    }
-                    let _ = write!(o, "{rows}");
-                },
-            )?;
-            outln!("{}", out.join("converge.svg").display());
-        }
-        Command::Lag {
-            bed,
-            from,
-            taps,
-            amplitude,
-            delta,
-            expand,
-            deltas,
-            heights,
-            out,
-        } => {
-            let params = bed.params();
-            let source = archtap::app::LagSource {
-                from: from.as_deref(),
-                params: &params,
-                taps,
-                amplitude,
-                delta,
-            };
-            let spec = ShapeSpec::lookup(&bed.shape)?;
-            let table = archtap::app::run_lag(&spec, &source, expand, &deltas, &heights, &out)?;
-            out!("{table}");
-            outln!("{}", out.join("lag.svg").display());
-        }
+        Command::Converge(c) => converge(&c)?,
+        Command::Lag(l) => lag(&l)?,
         Command::Analyze { snapshot, json } => analyze(&snapshot, json)?,
         Command::Render {
             snapshot,
@@ -180,6 +122,52 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             json,
         } => stats(&series, last, segment, json)?,
     }
+    Ok(())
+}
+
+/// `converge`: the ladders of steps, the table printed as each ladder ends.
+fn converge(c: &cli::ConvergeArgs) -> anyhow::Result<()> {
+    // The header with the first ladder's rows: bad input prints nothing but the error.
+    let mut header = Some(archtap::converge::TABLE_HEADER);
+    let orders: Vec<_> = c.orders.iter().map(|o| o.order()).collect();
+    archtap::converge::run_ladders(
+        &c.shapes,
+        &c.bed.params(),
+        c.model.model()?,
+        &orders,
+        c.amplitude,
+        c.taps,
+        &c.deltas,
+        c.seeds,
+        &c.out,
+        &mut |rows| {
+            // The table is also written to converge.csv: a closed pipe loses nothing of it,
+            // so the ladders go on.
+            let mut o = std::io::stdout().lock();
+            if let Some(h) = header.take() {
+                let _ = writeln!(o, "{h}");
+            }
+            let _ = write!(o, "{rows}");
+        },
+    )?;
+    outln!("{}", c.out.join("converge.svg").display());
+    Ok(())
+}
+
+/// `lag`: the lag law of random picks, its table printed.
+fn lag(l: &cli::LagArgs) -> anyhow::Result<()> {
+    let params = l.bed.params();
+    let source = archtap::app::LagSource {
+        from: l.from.as_deref(),
+        params: &params,
+        taps: l.taps,
+        amplitude: l.amplitude,
+        delta: l.delta,
+    };
+    let spec = ShapeSpec::lookup(&l.bed.shape)?;
+    let table = archtap::app::run_lag(&spec, &source, l.expand, &l.deltas, &l.heights, &l.out)?;
+    out!("{table}");
+    outln!("{}", l.out.join("lag.svg").display());
     Ok(())
 }
 
