@@ -242,6 +242,28 @@ pub fn analyze_report(snap: &Snapshot, o: &crate::observables::Observables) -> S
         .map(|(k, v)| format!("{k}:{v}"))
         .collect();
     s.push_str(&format!("arch_sizes       {}\n", hist.join(" ")));
+    s.push_str(&format!(
+        "mean_arch_span   {}\nmean_arch_height {}\ngrains_per_span  {}\n",
+        f(o.mean_arch_span),
+        f(o.mean_arch_height),
+        f(o.grains_per_span)
+    ));
+    if let Some(g) =
+        crate::arches::ArchGeometry::over([crate::arches::ArchBins::of(&o.arch_shapes)].iter())
+    {
+        for (name, d) in [
+            ("span_hist", &g.span),
+            ("height_hist", &g.height),
+            ("density_hist", &g.grains_per_span),
+        ] {
+            let counts: Vec<String> = d.counts.iter().map(|c| format!("{c}")).collect();
+            s.push_str(&format!(
+                "{name:<16} bins of {}: {}\n",
+                d.bin,
+                counts.join(" ")
+            ));
+        }
+    }
     s
 }
 

@@ -6,8 +6,15 @@
 //! its number of grains (Pugnaloni, Valluzzi & Valluzzi, Phys. Rev. E 73, 051302, 2006).
 //! Arches are counted over the whole bed; base grains, which have no supports, are never in
 //! one.
+//!
+//! The geometry of an arch ([`ArchShape`], lengths in mean diameters): its **span** is the
+//! horizontal extent of the support points of its grains (every contact point at which a
+//! member rests on one of its recorded supports: another member, a grain outside the arch,
+//! a wall), so it reaches from the arch's outer footings; its **height** is the vertical
+//! extent of its members' centres; its **density** is its number of grains per unit span.
 
 use crate::bed::{Bed, Owner};
+use crate::geom::Vec2;
 use crate::grain::Grain;
 use petgraph::graph::{DiGraph, UnGraph};
 use petgraph::unionfind::UnionFind;
@@ -65,6 +72,173 @@ pub struct ArchStats {
     pub max_arch_size: usize,
     /// Histogram: arch size -> number of arches of that size.
     pub arch_sizes: BTreeMap<usize, usize>,
+}
+
+/// Width (diameters) of the bins of the arch span distribution.
+pub const SPAN_BIN: f64 = 0.5;
+/// Width (diameters) of the bins of the arch height distribution.
+pub const HEIGHT_BIN: f64 = 0.25;
+/// Width (grains per diameter) of the bins of the distribution of grains per unit span.
+pub const DENSITY_BIN: f64 = 0.1;
+
+/// Bins per distribution: the last bin holds every value beyond it.
+pub const MAX_BINS: u32 = 4096;
+
+/// The geometry of one arch (lengths in mean diameters; see the module's text).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ArchShape {
+    /// Number of grains.
+    pub size: usize,
+    /// Horizontal extent of the members' support points (diameters).
+    pub span: f64,
+    /// Vertical extent of the members' centres (diameters).
+    pub height: f64,
+}
+
+impl ArchShape {
+    /// Grains per unit span (per diameter); `None` for an arch of no span.
+    pub fn density(&self) -> Option<f64> {
+        (self.span > 0.0).then(|| self.size as f64 / self.span)
+    }
+}
+
+/// The points (world frame, diameters) at which grain `i` touches its recorded supports,
+/// computed from the two bodies' poses; a recorded support no longer within the contact
+/// tolerance gives none.
+pub fn support_points<G: Grain>(bed: &Bed<G>, i: usize) -> Vec<Vec2> {
+    let g = bed.grain(i);
+    let tol = bed.tol();
+    bed.supports(i)
+        .iter()
+        .filter_map(|o| match *o {
+            Owner::Grain(j) => g.contact(bed.grain(j), tol),
+            wall => g.contact_boundary(wall.boundary(bed.width())?, tol),
+        })
+        .flat_map(|c| c.support_points().collect::<Vec<_>>())
+        .collect()
+}
+
+/// The geometry of each arch of `set` in `bed`, in the order of `set.arches`. An arch whose
+/// members touch none of their supports (not a configuration at rest) spans its members'
+/// centres.
+pub fn arch_shapes<G: Grain>(bed: &Bed<G>, set: &ArchSet) -> Vec<ArchShape> {
+    let extent = |v: &mut dyn Iterator<Item = f64>| {
+        let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        });
+        if hi >= lo { hi - lo } else { 0.0 }
+    };
+    set.arches
+        .iter()
+        .map(|members| {
+            let mut xs: Vec<f64> = members
+                .iter()
+                .flat_map(|&i| support_points(bed, i))
+                .map(|p| p.x)
+                .collect();
+            if xs.is_empty() {
+                xs = members.iter().map(|&i| bed.grain(i).pose().x).collect();
+            }
+            ArchShape {
+                size: members.len(),
+                span: extent(&mut xs.into_iter()),
+                height: extent(&mut members.iter().map(|&i| bed.grain(i).pose().y)),
+            }
+        })
+        .collect()
+}
+
+/// Means over the arches of one configuration: span, height (diameters) and grains per
+/// unit span (per diameter, over the arches of non-zero span); `None` without arches.
+pub fn mean_geometry(shapes: &[ArchShape]) -> (Option<f64>, Option<f64>, Option<f64>) {
+    let mean = |v: Vec<f64>| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+    (
+        mean(shapes.iter().map(|a| a.span).collect()),
+        mean(shapes.iter().map(|a| a.height).collect()),
+        mean(shapes.iter().filter_map(ArchShape::density).collect()),
+    )
+}
+
+/// One configuration's arches counted in bins of span, height and grains per unit span
+/// (bin `k` holds values in `[k b, (k + 1) b)` for the bin widths [`SPAN_BIN`],
+/// [`HEIGHT_BIN`], [`DENSITY_BIN`]; values beyond [`MAX_BINS`] bins in the last).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ArchBins {
+    /// Span bin -> arches.
+    pub span: BTreeMap<u32, u32>,
+    /// Height bin -> arches.
+    pub height: BTreeMap<u32, u32>,
+    /// Grains-per-span bin -> arches.
+    pub density: BTreeMap<u32, u32>,
+}
+
+impl ArchBins {
+    /// Bins the arches `shapes`.
+    pub fn of(shapes: &[ArchShape]) -> ArchBins {
+        let bin = |v: f64, w: f64| (v / w).floor().clamp(0.0, f64::from(MAX_BINS - 1)) as u32;
+        let mut b = ArchBins::default();
+        for a in shapes {
+            *b.span.entry(bin(a.span, SPAN_BIN)).or_insert(0) += 1;
+            *b.height.entry(bin(a.height, HEIGHT_BIN)).or_insert(0) += 1;
+            if let Some(d) = a.density() {
+                *b.density.entry(bin(d, DENSITY_BIN)).or_insert(0) += 1;
+            }
+        }
+        b
+    }
+}
+
+/// A distribution over configurations: the mean number of arches per configuration in each
+/// bin of width `bin` (`counts[k]` for values in `[k bin, (k + 1) bin)`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Distribution {
+    /// Bin width (diameters for span and height, grains per diameter for the density).
+    pub bin: f64,
+    /// Mean arches per configuration in each bin, from bin 0 to the last non-empty one.
+    pub counts: Vec<f64>,
+}
+
+/// The distributions of arch span, height and grains per unit span over configurations
+/// (`summary.json`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ArchGeometry {
+    /// Arch span (diameters).
+    pub span: Distribution,
+    /// Arch height (diameters).
+    pub height: Distribution,
+    /// Grains per unit span (per diameter).
+    pub grains_per_span: Distribution,
+}
+
+impl ArchGeometry {
+    /// The distributions over the configurations whose bins are `configs`; `None` for none.
+    pub fn over<'a>(configs: impl ExactSizeIterator<Item = &'a ArchBins>) -> Option<Self> {
+        let n = configs.len();
+        if n == 0 {
+            return None;
+        }
+        let mut sums: [BTreeMap<u32, u64>; 3] = Default::default();
+        for c in configs {
+            for (sum, h) in sums.iter_mut().zip([&c.span, &c.height, &c.density]) {
+                for (&k, &v) in h {
+                    *sum.entry(k).or_insert(0) += u64::from(v);
+                }
+            }
+        }
+        let dist = |sum: &BTreeMap<u32, u64>, bin: f64| {
+            let len = sum.keys().next_back().map_or(0, |&k| k as usize + 1);
+            let mut counts = vec![0.0; len];
+            for (&k, &v) in sum {
+                counts[k as usize] = v as f64 / n as f64;
+            }
+            Distribution { bin, counts }
+        };
+        Some(ArchGeometry {
+            span: dist(&sums[0], SPAN_BIN),
+            height: dist(&sums[1], HEIGHT_BIN),
+            grains_per_span: dist(&sums[2], DENSITY_BIN),
+        })
+    }
 }
 
 /// Finds the arches of a configuration given every grain's supporting grains.

@@ -11,9 +11,12 @@
 //! - **z**: mean number of grains touching a mobile grain whose centre lies in the window
 //!   (base grains count, walls do not, a face contact counts once); `mean_supports` the mean
 //!   number of recorded supports of the same grains (walls included).
-//! - **arches**: see [`crate::arches`]; counted over the whole bed.
+//! - **arches**: see [`crate::arches`]; counted over the whole bed, with each arch's span,
+//!   height and grains per unit span ([`crate::arches::ArchShape`]).
 
-use crate::arches::{arch_stats, find_arches, grain_supports};
+use crate::arches::{
+    ArchShape, arch_shapes, arch_stats, find_arches, grain_supports, mean_geometry,
+};
 use crate::bed::Bed;
 use crate::grain::Grain;
 use serde::{Deserialize, Serialize};
@@ -82,6 +85,18 @@ pub struct Observables {
     pub max_arch_size: usize,
     /// Arch size -> number of arches of that size.
     pub arch_sizes: std::collections::BTreeMap<usize, usize>,
+    /// Mean arch span (diameters); `None` without arches (or from an older snapshot).
+    #[serde(default)]
+    pub mean_arch_span: Option<f64>,
+    /// Mean arch height (diameters); `None` without arches.
+    #[serde(default)]
+    pub mean_arch_height: Option<f64>,
+    /// Mean number of grains per unit span of an arch (per diameter); `None` without arches.
+    #[serde(default)]
+    pub grains_per_span: Option<f64>,
+    /// Every arch's size, span and height, in the order of their smallest grain id.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub arch_shapes: Vec<ArchShape>,
 }
 
 /// Height of the free surface: mean over columns of the highest grain point.
@@ -189,8 +204,15 @@ pub fn measure<G: Grain>(bed: &mut Bed<G>, margin: f64, wall_margin: f64) -> Obs
         (Some(contacts as f64 / n), Some(supports as f64 / n))
     };
     let mobile = (0..bed.len()).filter(|&i| !bed.is_fixed(i)).count();
-    let arch = arch_stats(&find_arches(&grain_supports(bed)), mobile);
+    let set = find_arches(&grain_supports(bed));
+    let arch = arch_stats(&set, mobile);
+    let shapes = arch_shapes(bed, &set);
+    let (mean_arch_span, mean_arch_height, grains_per_span) = mean_geometry(&shapes);
     Observables {
+        mean_arch_span,
+        mean_arch_height,
+        grains_per_span,
+        arch_shapes: shapes,
         arches: arch.arches,
         arch_fraction: arch.arch_fraction,
         mean_arch_size: arch.mean_arch_size,

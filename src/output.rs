@@ -25,6 +25,9 @@ pub const SERIES_COLUMNS: &[&str] = &[
     "max_arch_size",
     "phi_inner",
     "noise_accepted",
+    "mean_arch_span",
+    "mean_arch_height",
+    "grains_per_span",
 ];
 
 fn fmt_opt(v: Option<f64>) -> String {
@@ -39,7 +42,7 @@ pub fn series_row(
     s: &TapStats,
 ) -> String {
     format!(
-        "{tap},{amplitude},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        "{tap},{amplitude},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
         fmt_opt(obs.phi),
         fmt_opt(obs.phi_bulk),
         fmt_opt(obs.z),
@@ -54,7 +57,10 @@ pub fn series_row(
         fmt_opt(obs.mean_arch_size),
         obs.max_arch_size,
         fmt_opt(obs.phi_inner),
-        s.noise_accepted
+        s.noise_accepted,
+        fmt_opt(obs.mean_arch_span),
+        fmt_opt(obs.mean_arch_height),
+        fmt_opt(obs.grains_per_span)
     )
 }
 
@@ -88,6 +94,10 @@ pub struct Summary {
     /// Per segment of the schedule: its steady statistics and n(s).
     #[serde(default)]
     pub segments: Vec<SegmentSummary>,
+    /// Distributions of arch span, height and grains per unit span over the same taps
+    /// (absent from summaries written before they were kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arch_geometry: Option<crate::arches::ArchGeometry>,
     /// The tap model the run used (absent from older summaries: the paper's as written).
     #[serde(default = "crate::engine::tap::TapModel::as_written")]
     pub model: crate::engine::tap::TapModel,
@@ -263,4 +273,8 @@ pub struct SegmentSummary {
     /// Standard error of each `n_s` value (from the spread of the counts over the configurations and their autocorrelation time).
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub n_s_err: std::collections::BTreeMap<usize, f64>,
+    /// Distributions of arch span, height and grains per unit span over the same taps
+    /// (absent where the run was resumed from a checkpoint written before they were kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arch_geometry: Option<crate::arches::ArchGeometry>,
 }

@@ -262,7 +262,7 @@ fn tap_writes_a_series_and_a_final_snapshot_reproducibly() {
     assert_eq!(lines.len(), 5);
     assert_eq!(
         lines[0],
-        "tap,amplitude,phi,phi_bulk,z,mean_supports,lifts,shake_accepted,shake_tried,sweeps,moves,arches,arch_fraction,mean_arch_size,max_arch_size,phi_inner,noise_accepted"
+        "tap,amplitude,phi,phi_bulk,z,mean_supports,lifts,shake_accepted,shake_tried,sweeps,moves,arches,arch_fraction,mean_arch_size,max_arch_size,phi_inner,noise_accepted,mean_arch_span,mean_arch_height,grains_per_span"
     );
     for (k, l) in lines[1..].iter().enumerate() {
         let f: Vec<&str> = l.split(',').collect();

@@ -22,22 +22,34 @@ fn fnv(bytes: &[u8]) -> u64 {
     })
 }
 
-/// The series without the columns added after the pin was taken (`phi_inner`,
-/// `noise_accepted`, the last two): the physics of the default protocol is pinned by the
-/// original constants, the new columns by their own.
-fn original_columns(series: &str) -> String {
+/// The series' first `n` columns (each row's first `n` fields).
+fn first_columns(series: &str, n: usize) -> String {
     series
         .lines()
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            format!("{}\n", f[..f.len() - 2].join(","))
+            format!("{}\n", f[..n].join(","))
         })
         .collect()
+}
+
+/// The series without the columns added after the pin was taken (`phi_inner`,
+/// `noise_accepted`, then the arch geometry's three): the physics of the default protocol is
+/// pinned by the original constants, the new columns by their own.
+fn original_columns(series: &str) -> String {
+    first_columns(series, 15)
+}
+
+/// The series without the arch geometry's columns (the last three), as the pins of the
+/// default model were taken.
+fn before_geometry(series: &str) -> String {
+    first_columns(series, 17)
 }
 
 /// The final snapshot without the lines added after the pin (the `phi_inner` observable and
 /// the `contact_rule` parameter, after `contact_tol`, whose line then ends with a comma).
 fn original_final(text: &str) -> String {
+    let text = &before_geometry_fields(text);
     let kept: String = text
         .split_inclusive('\n')
         .filter(|l| {
@@ -46,6 +58,29 @@ fn original_final(text: &str) -> String {
         })
         .collect();
     kept.replace("\"contact_tol\": 1e-9,\n", "\"contact_tol\": 1e-9\n")
+}
+
+/// The snapshot without the arch geometry's observables (its last fields, from
+/// `mean_arch_span` to the end of the object; the line before them then ends with a comma).
+fn before_geometry_fields(text: &str) -> String {
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    let Some(start) = lines
+        .iter()
+        .position(|l| l.trim_start().starts_with("\"mean_arch_span\""))
+    else {
+        return text.to_string();
+    };
+    let indent = lines[start].len() - lines[start].trim_start().len();
+    let end = (start..lines.len())
+        .find(|&k| {
+            let l = lines[k];
+            !l.trim().is_empty() && l.len() - l.trim_start().len() < indent
+        })
+        .unwrap_or(lines.len());
+    let mut out: String = lines[..start - 1].concat();
+    out.push_str(&lines[start - 1].replacen(",\n", "\n", 1));
+    out.push_str(&lines[end..].concat());
+    out
 }
 
 fn run(jobs: &str, dir: &std::path::Path) -> (u64, u64, u64) {
@@ -99,7 +134,7 @@ fn a_seeded_run_is_pinned_at_one_and_two_jobs() {
 
 const GOLDEN_SERIES: u64 = 0x90ea_a99a_6568_af8c;
 const GOLDEN_FINAL: u64 = 0x7728_b817_2a4a_03a4;
-const GOLDEN_FULL_SERIES: u64 = 0xfc0e_4327_5365_f918;
+const GOLDEN_FULL_SERIES: u64 = 0x13f2_f1d1_7e72_bb93;
 
 /// The default tap model (height order, noise on every grain): a 300-pentagon bed, 12 taps at
 /// A = 1.5, and a 300-disk bed at A = 3, pinned by the hash of each series; the disks also
@@ -135,7 +170,8 @@ fn the_default_tap_model_is_pinned() {
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        got.push(fnv(&std::fs::read(out.join("series.csv")).unwrap()));
+        let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+        got.push(fnv(before_geometry(&series).as_bytes()));
     }
     println!(
         "default model: pentagons {:#018x} disks {:#018x} disks (cone) {:#018x}",

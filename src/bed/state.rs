@@ -30,7 +30,8 @@ pub enum Owner {
 }
 
 impl Owner {
-    fn boundary(self, width: f64) -> Option<Boundary> {
+    /// The boundary this owner is, in a die `width` wide; `None` for a grain.
+    pub fn boundary(self, width: f64) -> Option<Boundary> {
         match self {
             Owner::Grain(_) => None,
             Owner::Left => Some(Boundary::LeftWall),

@@ -17,6 +17,10 @@ pub(super) struct Checkpoint {
     pub(super) taps_done: u64,
     pub(super) snapshot: Snapshot,
     pub(super) windows: Vec<VecDeque<BTreeMap<usize, usize>>>,
+    /// The same configurations' arch geometry, binned (absent from checkpoints written
+    /// before it was kept).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(super) geometry: Vec<VecDeque<crate::arches::ArchBins>>,
 }
 
 pub(super) const CHECKPOINT_SCHEMA: &str = "archtap.checkpoint.v1";

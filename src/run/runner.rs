@@ -3,6 +3,7 @@ use super::files::{
     read_spec, series_taps, truncate_series,
 };
 use super::spec::RunSpec;
+use crate::arches::{ArchBins, ArchGeometry};
 use crate::bed::Bed;
 use crate::engine::{ShapeVisitor, deposit, dispatch, tap};
 use crate::error::{Error, Result};
@@ -53,6 +54,7 @@ struct Runner<'a> {
 struct Outcome {
     snapshot: Snapshot,
     windows: Vec<VecDeque<BTreeMap<usize, usize>>>,
+    geometry: Vec<VecDeque<ArchBins>>,
 }
 
 impl ShapeVisitor for Runner<'_> {
@@ -61,7 +63,7 @@ impl ShapeVisitor for Runner<'_> {
         let spec = self.spec;
         let out = self.out;
         let series_path = out.join("series.csv");
-        let (mut bed, params, base_taps, done, mut windows) = match self.resume {
+        let (mut bed, params, base_taps, done, mut windows, mut geometry) = match self.resume {
             Some(cp) => {
                 let bed = cp
                     .snapshot
@@ -74,6 +76,7 @@ impl ShapeVisitor for Runner<'_> {
                     base,
                     cp.taps_done,
                     cp.windows,
+                    cp.geometry,
                 )
             }
             None => {
@@ -99,10 +102,12 @@ impl ShapeVisitor for Runner<'_> {
                     base,
                     0,
                     vec![VecDeque::new(); spec.schedule.len()],
+                    vec![VecDeque::new(); spec.schedule.len()],
                 )
             }
         };
         windows.resize(spec.schedule.len(), VecDeque::new());
+        geometry.resize(spec.schedule.len(), VecDeque::new());
         let write_err = |e| Error::Write {
             path: series_path.clone(),
             source: e,
@@ -139,6 +144,11 @@ impl ShapeVisitor for Runner<'_> {
                 w.pop_front();
             }
             w.push_back(obs.arch_sizes.clone());
+            let g = &mut geometry[k];
+            if g.len() == spec.last {
+                g.pop_front();
+            }
+            g.push_back(ArchBins::of(&obs.arch_shapes));
             let amp = seg.amplitude.unwrap_or(f64::INFINITY);
             // One whole row per write, so that a kill leaves at most one partial last line.
             let row = format!("{}\n", series_row(number, amp, &obs, &stats));
@@ -163,6 +173,7 @@ impl ShapeVisitor for Runner<'_> {
                     taps_done: t,
                     snapshot: snap_now(),
                     windows: windows.clone(),
+                    geometry: geometry.clone(),
                 };
                 let text = serde_json::to_string(&cp).expect("checkpoints serialise");
                 write_atomic(&out.join("checkpoint.json"), text.as_bytes())?;
@@ -172,7 +183,11 @@ impl ShapeVisitor for Runner<'_> {
         pb.finish_and_clear();
         let mut snapshot = Snapshot::from_bed(&bed, &params, obs);
         snapshot.taps = base_taps + total;
-        Ok(Outcome { snapshot, windows })
+        Ok(Outcome {
+            snapshot,
+            windows,
+            geometry,
+        })
     }
 }
 
@@ -337,6 +352,11 @@ fn execute(
             columns,
             n_s: mean_histogram(&outcome.windows[k]),
             n_s_err: histogram_errors(&outcome.windows[k]),
+            // Only over the same configurations as n(s): a run resumed from a checkpoint
+            // that did not keep them has fewer.
+            arch_geometry: (outcome.geometry[k].len() == outcome.windows[k].len())
+                .then(|| ArchGeometry::over(outcome.geometry[k].iter()))
+                .flatten(),
         })
         .collect();
     let last = segments.last().expect("a schedule has segments");
@@ -350,6 +370,7 @@ fn execute(
         columns: last.columns.clone(),
         n_s: last.n_s.clone(),
         n_s_err: last.n_s_err.clone(),
+        arch_geometry: last.arch_geometry.clone(),
         protocol: spec.protocol.clone(),
         segments,
         model: spec.model,
