@@ -130,5 +130,58 @@ fn group(
     g.finish();
 }
 
-criterion_group!(benches, bench_tap);
+/// Outlines from shape files against regular polygons of as many sides: the irregular
+/// pentagon of the catalogue beside the regular one, and a 24-vertex outline (a regular
+/// 24-gon's vertices pushed in and out by up to 3%) beside the 24-gon, whose windowed
+/// kernels the outline does without. One tap of a 1000-grain bed tapped five times,
+/// delta = 0.01, A = 1.5, the default engine.
+fn bench_outlines(c: &mut Criterion) {
+    let p = TapParams {
+        amplitude: 1.5,
+        delta: 0.01,
+        ..Default::default()
+    };
+    let wobbly: Vec<[f64; 2]> = (0..24)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 24.0;
+            let r = 1.0 + 0.03 * (if k % 2 == 0 { 1.0 } else { -1.0 }) * ((k % 5) as f64 / 4.0);
+            [r * a.cos(), r * a.sin()]
+        })
+        .collect();
+    let unit = archtap::grain::outline::normalise(&wobbly).unwrap();
+    let outline24 = ShapeSpec {
+        name: "outline24".into(),
+        sides: Some(24),
+        vertices: Some(unit.iter().map(|v| [v.x, v.y]).collect()),
+    };
+    let mut g = c.benchmark_group("tap 1000 delta=0.01 outlines");
+    g.sample_size(10);
+    for (name, spec) in [
+        ("pentagon", ShapeSpec::polygon(5).unwrap()),
+        (
+            "irregular-pentagon",
+            ShapeSpec::lookup("irregular-pentagon").unwrap(),
+        ),
+        ("24-gon", ShapeSpec::polygon(24).unwrap()),
+        ("outline of 24", outline24),
+    ] {
+        let kind = archtap::engine::polygon_kind(&spec).unwrap();
+        let bed = tapped::<Polygon>(&spec, kind, &p, 5);
+        g.bench_function(name, |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    let mut b = bed.clone();
+                    let t = Instant::now();
+                    tap(&mut b, &p, 1, 6).unwrap();
+                    total += t.elapsed();
+                }
+                total
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_tap, bench_outlines);
 criterion_main!(benches);

@@ -1,7 +1,9 @@
 //! The shape catalogue: `shapes/*.toml`, one small file per shape.
 //!
-//! A shape file holds `name`, `kind` (`"disk"` or `"polygon"`), `sides` (polygons, >= 3) and
-//! an optional `description`. The catalogue shipped in `shapes/` is built into the binary;
+//! A shape file holds `name`, `kind` (`"disk"` or `"polygon"`), for a polygon either `sides`
+//! (a regular polygon, >= 3) or `vertices` (any convex outline, `[[x, y], ...]` in either
+//! orientation and at any position and size: it is centred on its centroid and scaled to the
+//! mean diameter, [`crate::grain::outline`]), and an optional `description`. The catalogue shipped in `shapes/` is built into the binary;
 //! `--shape NAME` also finds files named `NAME.toml` in the directories listed in the
 //! environment variable `ARCHTAP_SHAPES` (colon separated) and in `./shapes`.
 //! `--shape polygon:N` and `--shape PATH/TO/FILE.toml` work too.
@@ -11,12 +13,16 @@ use serde::Deserialize;
 use std::path::Path;
 
 /// A grain shape of one simulation.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ShapeSpec {
     /// The name written into snapshots (`"pentagon"`, `"disk"`, `"polygon:13"`, ...).
     pub name: String,
-    /// Number of sides; `None` for a disk.
+    /// Number of sides (vertices of an outline); `None` for a disk.
     pub sides: Option<u32>,
+    /// An outline from a shape file, in the normal form of [`crate::grain::outline`]
+    /// (unit circumradius about the centroid, counter-clockwise); `None` for a disk or a
+    /// regular polygon.
+    pub vertices: Option<Vec<[f64; 2]>>,
 }
 
 #[derive(Deserialize)]
@@ -25,6 +31,7 @@ struct ShapeFile {
     name: String,
     kind: String,
     sides: Option<u32>,
+    vertices: Option<Vec<[f64; 2]>>,
     /// Accepted for people reading the file; not used by the program.
     #[allow(dead_code)]
     description: Option<String>,
@@ -42,6 +49,16 @@ const BUILT_IN: &[(&str, &str)] = &[
     ("nonagon", include_str!("../shapes/nonagon.toml")),
     ("decagon", include_str!("../shapes/decagon.toml")),
     ("dodecagon", include_str!("../shapes/dodecagon.toml")),
+    ("rectangle", include_str!("../shapes/rectangle.toml")),
+    ("rhombus", include_str!("../shapes/rhombus.toml")),
+    (
+        "isosceles-triangle",
+        include_str!("../shapes/isosceles-triangle.toml"),
+    ),
+    (
+        "irregular-pentagon",
+        include_str!("../shapes/irregular-pentagon.toml"),
+    ),
 ];
 
 impl ShapeSpec {
@@ -50,6 +67,7 @@ impl ShapeSpec {
         ShapeSpec {
             name: "disk".into(),
             sides: None,
+            vertices: None,
         }
     }
 
@@ -62,11 +80,12 @@ impl ShapeSpec {
         let name = BUILT_IN
             .iter()
             .filter_map(|(_, text)| parse(text, "built-in").ok())
-            .find(|s| s.sides == Some(n))
+            .find(|s| s.sides == Some(n) && s.vertices.is_none())
             .map_or_else(|| format!("polygon:{n}"), |s| s.name);
         Ok(ShapeSpec {
             name,
             sides: Some(n),
+            vertices: None,
         })
     }
 
@@ -102,16 +121,58 @@ impl ShapeSpec {
         })
     }
 
-    /// The same shape as recorded in a snapshot (`shape` name and `sides`).
-    pub fn from_recorded(name: &str, sides: Option<u32>) -> Result<Self> {
+    /// The same shape as recorded in a snapshot (`shape` name, `sides`, and an outline's
+    /// unit `vertices`, which are checked again).
+    pub fn from_recorded(
+        name: &str,
+        sides: Option<u32>,
+        vertices: Option<&[[f64; 2]]>,
+    ) -> Result<Self> {
+        if let Some(vs) = vertices {
+            let unit = crate::grain::outline::normalise(vs).map_err(|e| {
+                Error::param(
+                    "shape_vertices",
+                    e.to_string(),
+                    "a convex outline (docs/shapes.md)",
+                )
+            })?;
+            // Recorded in normal form (as written): kept bit for bit, so that a run resumed
+            // from it goes on with the very outline it began with.
+            let off = unit
+                .iter()
+                .zip(vs)
+                .map(|(u, v)| (u.x - v[0]).abs().max((u.y - v[1]).abs()))
+                .fold(0.0, f64::max);
+            if off > 1e-9 {
+                return Err(Error::param(
+                    "shape_vertices",
+                    format!("an outline {off:.1e} from its normal form"),
+                    "counter-clockwise, centred on its centroid, farthest vertex at 1",
+                ));
+            }
+            if sides != Some(unit.len() as u32) {
+                return Err(Error::param(
+                    "sides",
+                    format!("{sides:?}"),
+                    format!("{} (the number of shape_vertices)", unit.len()),
+                ));
+            }
+            return Ok(ShapeSpec {
+                name: name.to_string(),
+                sides,
+                vertices: Some(vs.to_vec()),
+            });
+        }
         match sides {
             None => Ok(ShapeSpec {
                 name: name.to_string(),
                 sides: None,
+                vertices: None,
             }),
             Some(n) if (3..=MAX_SIDES).contains(&n) => Ok(ShapeSpec {
                 name: name.to_string(),
                 sides: Some(n),
+                vertices: None,
             }),
             Some(n) => Err(Error::param(
                 "sides",
@@ -173,20 +234,34 @@ fn parse(text: &str, origin: &str) -> Result<ShapeSpec> {
         msg,
     };
     let f: ShapeFile = toml::from_str(text).map_err(|e| bad(e.to_string()))?;
-    match (f.kind.as_str(), f.sides) {
-        ("disk", None) => Ok(ShapeSpec {
+    match (f.kind.as_str(), f.sides, f.vertices) {
+        ("disk", None, None) => Ok(ShapeSpec {
             name: f.name,
             sides: None,
+            vertices: None,
         }),
-        ("disk", Some(_)) => Err(bad("a disk has no 'sides'".into())),
-        ("polygon", Some(n)) if (3..=MAX_SIDES).contains(&n) => Ok(ShapeSpec {
+        ("disk", _, _) => Err(bad("a disk has no 'sides' and no 'vertices'".into())),
+        ("polygon", Some(_), Some(_)) => Err(bad(
+            "give 'sides' (a regular polygon) or 'vertices' (any convex outline), not both".into(),
+        )),
+        ("polygon", None, Some(vs)) => {
+            let unit = crate::grain::outline::normalise(&vs)
+                .map_err(|e| bad(format!("'vertices': {e}")))?;
+            Ok(ShapeSpec {
+                name: f.name,
+                sides: Some(unit.len() as u32),
+                vertices: Some(unit.iter().map(|p| [p.x, p.y]).collect()),
+            })
+        }
+        ("polygon", Some(n), None) if (3..=MAX_SIDES).contains(&n) => Ok(ShapeSpec {
             name: f.name,
             sides: Some(n),
+            vertices: None,
         }),
-        ("polygon", _) => Err(bad(format!(
-            "'sides' must be {SIDES_RANGE} for kind = \"polygon\""
+        ("polygon", _, _) => Err(bad(format!(
+            "'sides' must be {SIDES_RANGE} for kind = \"polygon\" (or give 'vertices')"
         ))),
-        (k, _) => Err(bad(format!(
+        (k, _, _) => Err(bad(format!(
             "kind = \"{k}\": must be \"disk\" or \"polygon\""
         ))),
     }
@@ -209,8 +284,8 @@ mod tests {
 
     #[test]
     fn unknown_shapes_list_the_catalogue() {
-        let e = ShapeSpec::lookup("rhombus").unwrap_err().to_string();
-        assert!(e.contains("pentagon") && e.contains("rhombus"), "{e}");
+        let e = ShapeSpec::lookup("trapezoid").unwrap_err().to_string();
+        assert!(e.contains("pentagon") && e.contains("trapezoid"), "{e}");
         assert!(ShapeSpec::lookup("polygon:2").is_err());
         assert!(ShapeSpec::lookup("polygon:x").is_err());
     }

@@ -71,6 +71,10 @@ pub struct Snapshot {
     pub shape: String,
     /// Number of sides, `None` for disks.
     pub sides: Option<u32>,
+    /// The unit outline of a shape from a shape file (circumradius 1 about the centroid,
+    /// counter-clockwise; absent for disks and regular polygons).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shape_vertices: Option<Vec<[f64; 2]>>,
     /// The die.
     pub die: Die,
     /// Deposit parameters.
@@ -134,6 +138,7 @@ impl Snapshot {
             schema: SCHEMA.into(),
             shape: bed.spec.name.clone(),
             sides: bed.spec.sides,
+            shape_vertices: bed.spec.vertices.clone(),
             die: Die {
                 width: bed.width(),
                 floor: 0.0,
@@ -153,7 +158,7 @@ impl Snapshot {
 
     /// The shape this snapshot holds.
     pub fn shape_spec(&self) -> Result<ShapeSpec> {
-        ShapeSpec::from_recorded(&self.shape, self.sides)
+        ShapeSpec::from_recorded(&self.shape, self.sides, self.shape_vertices.as_deref())
     }
 
     /// Rebuilds the bed (poses, sizes, base flags and recorded supports).

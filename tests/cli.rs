@@ -209,7 +209,7 @@ fn bad_input_is_named_with_its_range_and_exits_2() {
         &out,
     );
     assert_bad(
-        &["deposit", "--shape", "rhombus", "--out", o],
+        &["deposit", "--shape", "trapezoid", "--out", o],
         "pentagon",
         &out,
     );
@@ -1222,4 +1222,74 @@ fn one_bed_is_tapped_under_several_tap_seeds() {
         "5",
     ]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// A shape from a file is used as a catalogue name is; a bad outline is refused (exit 2)
+/// naming the file and the vertex.
+#[test]
+fn a_shape_file_with_vertices_runs_and_a_bad_one_names_its_vertex() {
+    let d = tmp();
+    let file = d.path().join("kite.toml");
+    std::fs::write(
+        &file,
+        "name = \"kite\"\nkind = \"polygon\"\nvertices = [[0, 0], [1, -0.5], [3, 0], [1, 0.5]]\n",
+    )
+    .unwrap();
+    let f = file.to_str().unwrap();
+    let run = d.path().join("run");
+    archtap_ok(&[
+        "tap",
+        "--shape",
+        f,
+        "--grains",
+        "120",
+        "--width",
+        "8",
+        "--taps",
+        "4",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    let snap: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("final.json")).unwrap()).unwrap();
+    assert_eq!(snap["shape"], "kite");
+    assert_eq!(snap["sides"], 4);
+    let unit = snap["shape_vertices"].as_array().unwrap();
+    assert_eq!(unit.len(), 4);
+    let far = unit
+        .iter()
+        .map(|v| v[0].as_f64().unwrap().hypot(v[1].as_f64().unwrap()))
+        .fold(0.0, f64::max);
+    assert!((far - 1.0).abs() < 1e-12, "unit circumradius, got {far}");
+    // Continued from its snapshot with no shape file at hand: the snapshot carries it.
+    let more = d.path().join("more");
+    std::fs::remove_file(&file).unwrap();
+    archtap_ok(&[
+        "tap",
+        "--from",
+        run.join("final.json").to_str().unwrap(),
+        "--taps",
+        "2",
+        "--out",
+        more.to_str().unwrap(),
+    ]);
+    let text = archtap_ok(&["analyze", more.join("final.json").to_str().unwrap()]);
+    assert!(text.starts_with("shape            kite"), "{text}");
+    let out = d.path().join("o");
+    let o = out.to_str().unwrap();
+    for (vertices, needle) in [
+        ("[[0, 0], [2, 0], [1, 0.2], [2, 2], [0, 2]]", "vertex 3"),
+        ("[[0, 0], [1, 0], [2, 0], [1, 1]]", "vertex 2"),
+        ("[[0, 0], [1, 0]]", "2 vertices"),
+    ] {
+        let bad = d.path().join("bad.toml");
+        std::fs::write(
+            &bad,
+            format!("name = \"bad\"\nkind = \"polygon\"\nvertices = {vertices}\n"),
+        )
+        .unwrap();
+        let b = bad.to_str().unwrap();
+        assert_bad(&["deposit", "--shape", b, "--out", o], needle, &out);
+        assert_bad(&["deposit", "--shape", b, "--out", o], "bad.toml", &out);
+    }
 }

@@ -257,7 +257,7 @@ fn a_bad_campaign_names_the_line() {
         "'t1' is required",
     );
     check(
-        "name = \"x\"\n\n\n[[run]]\nname = \"a\"\nprotocol = \"constant\"\nshape = \"rhombus\"\namplitudes = [1.5]\n",
+        "name = \"x\"\n\n\n[[run]]\nname = \"a\"\nprotocol = \"constant\"\nshape = \"trapezoid\"\namplitudes = [1.5]\n",
         "line 4",
     );
     check(

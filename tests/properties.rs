@@ -5,7 +5,7 @@
 mod common;
 
 use archtap::geom::{Pose, Sense, Vec2, rotate, v2};
-use archtap::grain::{CONE_ANGLE_TOL, Cone, Contact, Disk, Grain, Polygon};
+use archtap::grain::{CONE_ANGLE_TOL, Cone, Contact, Disk, Grain, Polygon, PolygonKind, outline};
 use archtap::support::gives_support;
 use common::*;
 use parry2d_f64::math::{Pose as PPose, Vector as PVec};
@@ -29,12 +29,65 @@ fn sides() -> impl Strategy<Value = u32> {
     prop_oneof![3u32..=8, Just(12u32), Just(64u32)]
 }
 
+/// The convex hull (counter-clockwise, monotone chain) of `pts`.
+fn hull(mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut h: Vec<[f64; 2]> = Vec::new();
+    for pass in 0..2 {
+        let start = h.len();
+        let it: Vec<[f64; 2]> = if pass == 0 {
+            pts.clone()
+        } else {
+            pts.iter().rev().copied().collect()
+        };
+        for p in it {
+            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], p) <= 1e-6 {
+                h.pop();
+            }
+            h.push(p);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// Polygon kinds: regular n-gons, and irregular convex outlines (the hulls of 3 to 24 random
+/// points, elongated up to 3:1), which the kernels take without their regular shortcuts.
+fn kinds() -> impl Strategy<Value = PolygonKind> {
+    let outline = (
+        proptest::collection::vec((0.0..std::f64::consts::TAU, 0.3..1.0f64), 3..24),
+        1.0..3.0f64,
+    )
+        .prop_filter_map("a degenerate hull", |(pts, stretch)| {
+            let raw: Vec<[f64; 2]> = pts
+                .iter()
+                .map(|&(a, r)| [stretch * r * a.cos(), r * a.sin()])
+                .collect();
+            let unit = outline::normalise(&hull(raw)).ok()?;
+            Some(PolygonKind::from_unit(&unit))
+        });
+    prop_oneof![sides().prop_map(|n| PolygonKind::new(n).unwrap()), outline]
+}
+
 prop_compose! {
-    fn pair()(n in sides(), ra in 0.25..0.75f64, rb in 0.25..0.75f64,
+    fn pair()(kind in kinds(), ra in 0.25..0.75f64, rb in 0.25..0.75f64,
               xa in -1.5..1.5f64, ya in -1.5..1.5f64, ta in 0.0..7.0f64,
               xb in -1.5..1.5f64, yb in -1.5..1.5f64, tb in 0.0..7.0f64) -> (Polygon, Polygon) {
-        (poly(n, ra, xa, ya, ta), poly(n, rb, xb, yb, tb))
+        (
+            Polygon::make(&kind, ra, Pose::new(xa, ya, ta)),
+            Polygon::make(&kind, rb, Pose::new(xb, yb, tb)),
+        )
     }
+}
+
+/// `g` at the pose (x, y, angle).
+fn reposed(g: &Polygon, x: f64, y: f64, angle: f64) -> Polygon {
+    let mut h = g.clone();
+    h.set_pose(Pose::new(x, y, angle));
+    h
 }
 
 /// Smallest gap met while moving `g` through `steps` poses from `f(0)` to `f(1)` (exclusive).
@@ -105,7 +158,7 @@ proptest! {
         // Pull B towards A so that many pairs touch or nearly do.
         let pb = b.pose();
         let c = a.pose().centre() + (pb.centre() - a.pose().centre()) * near;
-        let b = poly(b.vertices().len() as u32, b.radius(), c.x, c.y, pb.angle);
+        let b = reposed(&b, c.x, c.y, pb.angle);
         let (ct, lb) = a.contact_bounded(&b, TOL);
         prop_assert_eq!(ct, a.contact(&b, TOL));
         if ct.is_none() {
@@ -120,7 +173,7 @@ proptest! {
     fn gap_below_a_limit_is_the_gap((a, b) in pair(), near in 0.0..1.0f64, limit in -0.3..0.3f64) {
         let pb = b.pose();
         let c = a.pose().centre() + (pb.centre() - a.pose().centre()) * near;
-        let b = poly(b.vertices().len() as u32, b.radius(), c.x, c.y, pb.angle);
+        let b = reposed(&b, c.x, c.y, pb.angle);
         let g = a.gap(&b);
         prop_assert_eq!(a.gap_below(&b, limit), (g < limit).then_some(g));
         prop_assert_eq!(a.gap_below(&b, -TOL), (g < -TOL).then_some(g));

@@ -640,9 +640,27 @@ fn shape_rests(name: &str, grains: usize, width: f64, taps: u64, dispersion: f64
         dispersion,
         ..Default::default()
     };
-    match spec.sides {
+    match archtap::engine::polygon_kind(&spec) {
         None => go::<Disk>(&spec, (), &p, taps),
-        Some(n) => go::<Polygon>(&spec, PolygonKind::new(n).unwrap(), &p, taps),
+        Some(kind) => go::<Polygon>(&spec, kind, &p, taps),
+    }
+}
+
+/// The catalogue's irregular outlines (a 2:1 rectangle, a rhombus, an isosceles triangle, an
+/// irregular pentagon), each through a deposit and 100 taps, with the resting-bed invariants
+/// after each, at the default dispersion and at 0.5.
+#[test]
+fn the_catalogue_outlines_rest_through_a_deposit_and_100_taps() {
+    for name in [
+        "rectangle",
+        "rhombus",
+        "isosceles-triangle",
+        "irregular-pentagon",
+    ] {
+        let spec = ShapeSpec::lookup(name).unwrap();
+        assert!(spec.vertices.is_some(), "{name} is an outline");
+        catalogue_shape_rests(name, 150, 8.0, 100);
+        shape_rests(name, 120, 8.0, 10, 0.5);
     }
 }
 

@@ -25,11 +25,22 @@ pub trait ShapeVisitor {
 
 /// Calls `v.visit::<G>` with the grain type of `spec`: [`Disk`] or [`Polygon`].
 pub fn dispatch<V: ShapeVisitor>(spec: &ShapeSpec, v: V) -> V::Output {
-    match spec.sides {
+    match polygon_kind(spec) {
         None => v.visit::<Disk>(spec, ()),
-        Some(n) => {
-            let kind = PolygonKind::new(n.max(3)).expect("n >= 3");
-            v.visit::<Polygon>(spec, kind)
-        }
+        Some(kind) => v.visit::<Polygon>(spec, kind),
     }
+}
+
+/// The polygon kind of `spec`: its outline from a shape file, or the regular polygon of its
+/// number of sides; `None` for a disk.
+pub fn polygon_kind(spec: &ShapeSpec) -> Option<PolygonKind> {
+    let n = spec.sides?;
+    Some(match &spec.vertices {
+        Some(vs) => {
+            let unit: Vec<crate::geom::Vec2> =
+                vs.iter().map(|p| crate::geom::v2(p[0], p[1])).collect();
+            PolygonKind::from_unit(&unit)
+        }
+        None => PolygonKind::new(n.max(3)).expect("n >= 3"),
+    })
 }

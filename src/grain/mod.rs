@@ -10,6 +10,7 @@
 //!   engine's to judge, through their [`Cone`].
 
 mod disk;
+pub mod outline;
 mod polygon;
 
 pub use disk::Disk;

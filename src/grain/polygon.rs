@@ -1,4 +1,5 @@
-//! Regular n-gons (n >= 3): the pentagons of the paper, and any other order.
+//! Convex polygons: regular n-gons (n >= 3; the pentagons of the paper, and any other order)
+//! and any convex outline from a shape file ([`super::outline`]).
 //!
 //! Vertex k of a polygon with centre c, circumradius R and orientation theta is
 //! c + R (cos(theta + 2 pi k / n), sin(theta + 2 pi k / n)), counter-clockwise. Edge k runs from
@@ -21,15 +22,24 @@ use std::sync::Arc;
 /// farther apart than the move can bring them.
 const BOUND_SKIN: f64 = 0.05;
 
-/// The shared description of a regular n-gon: its order and its unit vertex table.
+/// The shared description of a polygon: its order and its unit vertex table (circumradius 1
+/// about its centre, counter-clockwise).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PolygonKind {
     n: u32,
     unit: Arc<[Vec2]>,
-    /// Unit outward normals of the edges at orientation 0 (edge k at angle pi (2k + 1) / n).
+    /// Unit outward normals of the edges at orientation 0 (regular: edge k at angle
+    /// pi (2k + 1) / n).
     normals: Arc<[Vec2]>,
-    /// Inradius of the unit polygon, cos(pi / n), a little less (a bound for the kernels).
+    /// Least distance from the centre to an edge's line of the unit polygon (regular:
+    /// cos(pi / n)), a little less (a bound for the kernels).
     inradius: f64,
+    /// False for an outline from a shape file: no symmetry, no windowed kernels.
+    regular: bool,
+    /// Irregular: the unit polygon's area, and how far its farthest edge line lies beyond
+    /// the nearest (0 for regular polygons, whose edges all lie at the inradius).
+    unit_area: f64,
+    spread: f64,
 }
 
 impl PolygonKind {
@@ -57,7 +67,45 @@ impl PolygonKind {
             unit,
             normals,
             inradius,
+            regular: true,
+            unit_area: 0.0,
+            spread: 0.0,
         })
+    }
+
+    /// The polygon whose unit outline is `unit`, in the normal form of
+    /// [`super::outline::normalise`] (counter-clockwise, centred, farthest vertex at 1),
+    /// which is what makes it a valid kind; 3 to [`super::outline::MAX_VERTICES`] vertices.
+    pub fn from_unit(unit: &[Vec2]) -> Self {
+        let n = unit.len();
+        let normals: Vec<Vec2> = (0..n)
+            .map(|k| {
+                let e = unit[(k + 1) % n] - unit[k];
+                v2(e.y, -e.x) / e.norm()
+            })
+            .collect();
+        let offsets: Vec<f64> = (0..n).map(|k| normals[k].dot(&unit[k])).collect();
+        let near = offsets.iter().copied().fold(f64::INFINITY, f64::min);
+        let far = offsets.iter().copied().fold(0.0, f64::max);
+        PolygonKind {
+            n: n as u32,
+            unit: unit.into(),
+            normals: normals.into(),
+            inradius: near * (1.0 - 1e-12),
+            regular: false,
+            unit_area: super::outline::unit_area(unit),
+            spread: far - near * (1.0 - 1e-12),
+        }
+    }
+
+    /// True for a regular polygon (false for an outline from a shape file).
+    pub fn is_regular(&self) -> bool {
+        self.regular
+    }
+
+    /// The unit outline (circumradius 1 about the centre, counter-clockwise, orientation 0).
+    pub fn unit_vertices(&self) -> &[Vec2] {
+        &self.unit
     }
 
     /// Number of sides.
@@ -69,7 +117,7 @@ impl PolygonKind {
     /// (from [`k::WINDOW_MIN_SIDES`] sides: a move then costs nothing per vertex).
     #[inline(always)]
     fn computes_vertices(&self) -> bool {
-        self.n as usize >= k::WINDOW_MIN_SIDES
+        self.regular && self.n as usize >= k::WINDOW_MIN_SIDES
     }
 }
 
@@ -96,7 +144,7 @@ impl Polygon {
     /// lies farther back by about `r (2 pi / n)^2 / 2`, far beyond rounding), the same values.
     #[inline(always)]
     fn extent(&self, coord: impl Fn(&Vec2) -> f64, phi: f64) -> (f64, f64) {
-        if (self.kind.n as usize) < k::WINDOW_MIN_SIDES {
+        if !self.computed() {
             return self
                 .verts
                 .iter()
@@ -135,6 +183,7 @@ impl Polygon {
             );
         }
         k::Shape::stored(&self.verts, &self.normals, c, self.r, a, self.pose.angle)
+            .with_spread(self.r * self.kind.spread)
     }
 
     /// True when the vertices are computed when asked for ([`PolygonKind::computes_vertices`]).
@@ -189,7 +238,13 @@ impl Grain for Polygon {
     }
 
     fn set_pose(&mut self, pose: Pose) {
-        let sym = TAU / self.kind.n as f64;
+        // A regular polygon's orientation is kept modulo its symmetry, an outline's modulo
+        // a whole turn.
+        let sym = if self.kind.regular {
+            TAU / self.kind.n as f64
+        } else {
+            TAU
+        };
         self.pose = Pose::new(pose.x, pose.y, wrap_angle(pose.angle, sym));
         let c = self.pose.centre();
         // Bitwise: 0 and -0 have sines of different signs.
@@ -219,6 +274,9 @@ impl Grain for Polygon {
     }
 
     fn area(&self) -> f64 {
+        if !self.kind.regular {
+            return self.kind.unit_area * self.r * self.r;
+        }
         let n = self.kind.n as f64;
         0.5 * n * self.r * self.r * (TAU / n).sin()
     }
@@ -350,6 +408,9 @@ impl Grain for Polygon {
     fn roll_reach(&self) -> f64 {
         // The pivot is a point of the boundary, at least the inradius R cos(pi / n) from
         // the centre (a neighbour's vertex on one of this grain's faces).
+        if !self.kind.regular {
+            return 1.0 + 1.0 / self.kind.inradius;
+        }
         1.0 + 1.0 / (std::f64::consts::PI / self.kind.n as f64).cos()
     }
 

@@ -75,7 +75,8 @@ pub fn bed_of<G: Grain>(
 /// Asserts the invariants every resting bed must satisfy: no overlap beyond the tolerance,
 /// every grain inside the die, every mobile grain at rest with supports that touch it and
 /// straddle its centre's x, at least one of which blocks its fall. Grains wedged by a side contact (every roll blocked, supports on
-/// one side) are allowed but must stay under 4% of the mobile grains (20% for triangles). Returns the smallest
+/// one side) are allowed but must stay under 4% of the mobile grains (20% for triangles and
+/// outlines from shape files). Returns the smallest
 /// gap and the number of wedged grains.
 pub fn assert_resting_bed<G: Grain>(bed: &mut Bed<G>) -> (f64, usize) {
     // Sharp triangles wedge against faces far more often than rounder grains: of 184 tapped
@@ -86,7 +87,16 @@ pub fn assert_resting_bed<G: Grain>(bed: &mut Bed<G>) -> (f64, usize) {
     // delta 0.002 to 0.1): a mean of 0.7 to 1.4 wedged a tap and at most 5 at delta 0.01 and
     // above, 3 to 7 in the first three taps at delta 0.002, alike before and after rolls
     // went on through pivot hand-overs (issue 38).
-    let limit = if bed.spec.sides == Some(3) { 20 } else { 4 };
+    // The catalogue's outlines wedge as triangles do, sharp corners the most: sampled every
+    // 5 taps over 100 taps of 150 grains (width 8, A cycling 1.5, 3, 1.2), at most 10 of 138
+    // rectangles, 16 of 136 rhombi (60 degree corners), 20 of 133 isosceles triangles (37
+    // degrees), 4 of 140 irregular pentagons; 11 of 172, 15 of 169, 24 of 164 and 4 of 173
+    // over 30 taps of 186.
+    let limit = if bed.spec.sides == Some(3) || bed.spec.vertices.is_some() {
+        20
+    } else {
+        4
+    };
     assert_resting_bed_within(bed, limit)
 }
 

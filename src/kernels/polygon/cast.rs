@@ -1,7 +1,7 @@
 //! Times of impact of translations: how far a polygon can move along a direction before it
 //! touches another polygon or a boundary.
 
-use super::{CULL_SLACK, Shape, WINDOW_MIN_SIDES, common_sides, meeting_stretch, on_segment};
+use super::{CULL_SLACK, Shape, common_sides, meeting_stretch, on_segment};
 use crate::contact::Boundary;
 use crate::geom::{Vec2, cross};
 
@@ -32,7 +32,7 @@ pub(super) fn cast_of<const N: usize>(
     // Vertices of P moving along `d` against the edges of Q (P = A with d = dir, then
     // P = B with d = -dir in A's frame).
     for (p, q, d) in [(a, b, dir), (b, a, -dir)] {
-        if q.n() >= WINDOW_MIN_SIDES {
+        if q.windowed() {
             if let Some(t) = cast_windowed(p, q, d, best, tol) {
                 best = t;
                 hit = true;
@@ -83,7 +83,7 @@ pub(super) fn cast_of<const N: usize>(
 }
 
 /// [`cast_of`]'s vertices of P moving along the unit `d`, at most `max`, against the edges
-/// of Q, for Q of at least [`WINDOW_MIN_SIDES`] sides: the same crossings, each vertex tested
+/// of Q, for Q of at least [`super::WINDOW_MIN_SIDES`] sides: the same crossings, each vertex tested
 /// only against the edges near where its ray can first meet Q. That is on the ray's stretch
 /// between its entry into Q's circumcircle (grown by the tolerance) and its entry into Q's
 /// incircle (or its exit from the circumcircle, when it misses the incircle), since Q lies

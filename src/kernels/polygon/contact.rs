@@ -2,7 +2,7 @@
 //! that decides support without building it, and the contact with a boundary.
 
 use super::sat::{Witness, gap_after_sat, sat_features, sat_up_to, touching_gap};
-use super::{Shape, WINDOW_MIN_SIDES, common_sides};
+use super::{Shape, common_sides};
 use crate::contact::{Boundary, Cone, Contact};
 use crate::geom::{Vec2, closest_on_segment, cross, perp, window_atan2};
 use crate::support::gives_support;
@@ -48,7 +48,7 @@ fn tangent_dirs_in<const N: usize>(s: &Shape, p: Vec2, tol: f64, windowed: bool)
     // Many-sided, and the point outside half the inradius: only the vertices and edges
     // nearest its polar angle can be nearest it (in index order, as the whole scan).
     let rel = p - s.c;
-    let near = (windowed && N == 0 && n >= WINDOW_MIN_SIDES && rel.norm() > 0.5 * s.a)
+    let near = (windowed && N == 0 && s.windowed() && rel.norm() > 0.5 * s.a)
         .then(|| window_atan2(rel.y, rel.x));
     let vertex_d2 = |k: usize| (v(k) - p).norm_squared();
     let edge_d2 = |k: usize| {
@@ -123,7 +123,7 @@ pub(super) fn contact_at<const N: usize>(
     g: f64,
     m: Vec2,
 ) -> Contact {
-    contact_scanning::<N>(a, b, tol, g, m, N == 0 && a.n() >= WINDOW_MIN_SIDES)
+    contact_scanning::<N>(a, b, tol, g, m, N == 0 && a.windowed())
 }
 
 /// [`contact_at`]; with `windowed` (many-sided polygons) each polygon's vertices are taken

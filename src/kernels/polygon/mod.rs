@@ -76,6 +76,10 @@ pub struct Shape<'a> {
     /// `theta + 2 pi k / n`, the normal of edge k at `theta + pi (2k + 1) / n`. Only the
     /// windows of many-sided polygons read it, with a slack far above its rounding.
     pub theta: f64,
+    /// How far beyond `a` the farthest edge line lies from the centre (diameters): 0 for a
+    /// regular polygon, whose edges all lie at the inradius; set for an outline from a shape
+    /// file ([`Shape::with_spread`]), whose bounds widen by it.
+    pub spread: f64,
 }
 
 impl<'a> Shape<'a> {
@@ -90,7 +94,14 @@ impl<'a> Shape<'a> {
             r,
             a,
             theta,
+            spread: 0.0,
         }
+    }
+
+    /// The same polygon with edge lines from `a` to `a + spread` from its centre (an
+    /// irregular outline; never windowed).
+    pub fn with_spread(self, spread: f64) -> Self {
+        Shape { spread, ..self }
     }
 
     /// A regular polygon from its unit tables (`unit`: vertices on the unit circle, `normals`:
@@ -114,6 +125,7 @@ impl<'a> Shape<'a> {
             r,
             a,
             theta,
+            spread: 0.0,
         }
     }
 }
@@ -125,6 +137,14 @@ pub fn turned(u: Vec2, s: f64, co: f64) -> Vec2 {
 }
 
 impl Shape<'_> {
+    /// True for a many-sided regular polygon, whose vertices are computed when asked for and
+    /// whose kernels visit windows of them (from [`WINDOW_MIN_SIDES`] sides); an outline from
+    /// a shape file never is, whatever its number of vertices.
+    #[inline(always)]
+    pub(super) fn windowed(&self) -> bool {
+        self.turn.is_some()
+    }
+
     #[inline]
     fn n(&self) -> usize {
         self.v.len()
@@ -225,7 +245,7 @@ impl Shape<'_> {
     /// are inside.
     #[inline(always)]
     fn within<const N: usize>(&self, p: Vec2, tol: f64) -> bool {
-        let windowed = N == 0 && self.n() >= WINDOW_MIN_SIDES;
+        let windowed = N == 0 && self.windowed();
         if windowed && (p - self.c).norm() <= self.a {
             return true;
         }
@@ -292,7 +312,7 @@ impl Shape<'_> {
         let rel = w - self.c;
         let rho = rel.norm();
         let reach = reach + WINDOW_SLACK;
-        if n < WINDOW_MIN_SIDES || reach >= 0.5 * rho {
+        if !self.windowed() || reach >= 0.5 * rho {
             (0..n).for_each(f);
             return;
         }
@@ -333,9 +353,8 @@ impl Shape<'_> {
 
     /// The vertex nearest `p` (the first of [`Shape::for_vertices_near`]'s).
     pub(super) fn nearest_vertex(&self, p: Vec2) -> usize {
-        let n = self.n();
         let rel = p - self.c;
-        if n < WINDOW_MIN_SIDES || rel.norm() <= WINDOW_SLACK {
+        if !self.windowed() || rel.norm() <= WINDOW_SLACK {
             return self.nearest_scanned(p);
         }
         self.wrap(self.angle_index(window_atan2(rel.y, rel.x)).round())
@@ -382,7 +401,7 @@ impl Shape<'_> {
                 f((first + idx) % n);
             }
         };
-        if n < WINDOW_MIN_SIDES || dd <= WINDOW_SLACK {
+        if !self.windowed() || dd <= WINDOW_SLACK {
             all(&mut f, self.nearest_scanned(p));
             return;
         }
@@ -429,7 +448,7 @@ impl Shape<'_> {
         f: impl FnMut(usize),
     ) {
         let n = self.n();
-        if n < WINDOW_MIN_SIDES {
+        if !self.windowed() {
             (0..n).for_each(f);
             return;
         }
@@ -519,7 +538,7 @@ impl Shape<'_> {
     ) -> bool {
         let (qr, qa) = (q.r, q.a);
         let n = self.n();
-        if n < WINDOW_MIN_SIDES {
+        if !self.windowed() {
             return false;
         }
         let dist = rel.norm();

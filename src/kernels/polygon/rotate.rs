@@ -1,9 +1,7 @@
 //! Times of impact of rotations about a pivot, and the angle at which a roll releases.
 
 use super::contact::tangent_dirs;
-use super::{
-    CULL_SLACK, ROOT_ANGLE_EPS, Shape, WINDOW_MIN_SIDES, common_sides, meeting_stretch, on_segment,
-};
+use super::{CULL_SLACK, ROOT_ANGLE_EPS, Shape, common_sides, meeting_stretch, on_segment};
 use crate::contact::Boundary;
 use crate::geom::{Sense, Vec2, cross, entering_root, rotate, v2, window_atan2};
 use std::f64::consts::TAU;
@@ -51,7 +49,7 @@ pub fn rotate_toi(
     max: f64,
     tol: f64,
 ) -> Option<f64> {
-    if a.n().max(b.n()) >= WINDOW_MIN_SIDES {
+    if a.windowed() || b.windowed() {
         let trial = TRIAL_TURNS * TAU / a.n() as f64;
         if trial < max
             && let Some(t) = rotate_toi_within::<0>(a, pivot, sense, b, trial, tol)
@@ -130,7 +128,7 @@ fn rotate_toi_within<const N: usize>(
         // most |c_P - pivot| + r_P, times the turn), from the one nearest Q on, so that the
         // first hits narrow the later vertices' edge windows (a hit beyond the best so far
         // is no use).
-        let windowed = N == 0 && q.n() >= WINDOW_MIN_SIDES;
+        let windowed = N == 0 && q.windowed();
         let mut verts: smallvec::SmallVec<[usize; 32]> = smallvec::SmallVec::new();
         if windowed {
             let turn = max.min(std::f64::consts::PI);

@@ -1,6 +1,6 @@
 //! The separating-axis test of two convex polygons and the exact gap built on it.
 
-use super::{CULL_SLACK, Shape, WINDOW_MIN_SIDES};
+use super::{CULL_SLACK, Shape};
 use crate::geom::{Vec2, closest_on_segment, point_segment_distance, v2, window_atan2};
 use std::f64::consts::TAU;
 
@@ -56,7 +56,7 @@ pub(super) fn sat_features(a: &Shape, b: &Shape, stop: f64) -> Separation {
         (5, 5) => sat_bounded::<5>(a, b, stop),
         (6, 6) => sat_bounded::<6>(a, b, stop),
         (na, nb) if na <= BOUNDED_SAT_MAX && nb <= BOUNDED_SAT_MAX => sat_bounded::<0>(a, b, stop),
-        (na, nb) if na >= WINDOW_MIN_SIDES && nb >= WINDOW_MIN_SIDES => sat_windowed(a, b, stop),
+        _ if a.windowed() && b.windowed() => sat_windowed(a, b, stop),
         _ => sat_walk(a, b, stop),
     }
 }
@@ -97,7 +97,7 @@ pub(super) fn sat_bounded<const N: usize>(a: &Shape, b: &Shape, stop: f64) -> Se
                 odd = odd.max(*u);
             }
         }
-        floor = floor.max(even.max(odd) - (q.r - q.a));
+        floor = floor.max(even.max(odd) - (q.r - q.a) - p.spread);
     }
     let floor = floor - CULL_SLACK;
     // A lower bound already above `stop`: some separation above it.
@@ -189,7 +189,7 @@ fn nearest_vertex(q: &Shape, d: Vec2) -> usize {
     (t.round() as i64).rem_euclid(m as i64) as usize
 }
 
-/// [`sat_walk`]'s result for two regular polygons of at least [`WINDOW_MIN_SIDES`] sides, at
+/// [`sat_walk`]'s result for two regular polygons of at least [`super::WINDOW_MIN_SIDES`] sides, at
 /// a cost that does not grow with the number of sides: [`sat_bounded`]'s bounds (along the
 /// normal of edge k of P the separation lies within `q.r - q.a` below
 /// `u_k = n_k . (c_Q - c_P) - a_P - a_Q`) single out the edges whose bound reaches the largest
@@ -383,7 +383,7 @@ pub fn gap_dir(a: &Shape, b: &Shape) -> (f64, Vec2) {
     }
     // From 17 sides, edge windows; the witness pair's distance bounds the least one.
     let bound = witness
-        .filter(|_| a.n() >= WINDOW_MIN_SIDES && b.n() >= WINDOW_MIN_SIDES)
+        .filter(|_| a.windowed() && b.windowed())
         .map(|w| point_segment_distance(w.vertex, w.e0, w.e1));
     closest_pair(a, b, m, bound)
 }
@@ -467,7 +467,7 @@ pub(super) fn gap_after_sat(a: &Shape, b: &Shape, sep: f64, witness: Option<Witn
     // Apart: the distance is attained between a vertex and an edge (or two vertices).
     let mut d = f64::INFINITY;
     for (p, q) in [(a, b), (b, a)] {
-        if q.n() >= WINDOW_MIN_SIDES {
+        if q.windowed() {
             // Many-sided: the vertex nearest Q first, then the others within Q's
             // circumradius and the least distance so far of its centre (no other can be
             // nearer), each against the edges within that distance; the least distance does
