@@ -266,15 +266,15 @@ pub enum XNoiseArg {
 /// The tap model's flags: where a tap's randomness comes from.
 #[derive(Args, Debug, Clone)]
 pub struct TapModelArgs {
-    /// PMDM visiting order: `height` (every grain once per sweep, lowest first: free grains
-    /// fall in lockstep) or `random` (N picks with replacement per sweep, keyed by seed, tap,
-    /// sweep and pick)
-    #[arg(long = "pmdm-order", value_enum, default_value = "height")]
+    /// PMDM visiting order: `random` (N picks with replacement per sweep, keyed by seed, tap,
+    /// sweep and pick: Manna and Khakhar's) or `height` (every grain once per sweep, lowest
+    /// first: free grains fall in lockstep)
+    #[arg(long = "pmdm-order", value_enum, default_value = "random")]
     pub pmdm_order: OrderArg,
-    /// Horizontal noise after the expansion: `all` (the wall shake, then every grain one try
-    /// at U[-w, w ], kept if it overlaps nothing) or `wall` (the paper's wall
-    /// shake only, as written: disk beds freeze)
-    #[arg(long = "x-noise", value_enum, default_value = "all")]
+    /// Horizontal noise after the expansion: `wall` (the paper's wall shake only, as
+    /// written) or `all` (the wall shake, then every grain one try at U[-w, w ],
+    /// kept if it overlaps nothing; with `--pmdm-order height`, the former default)
+    #[arg(long = "x-noise", value_enum, default_value = "wall")]
     pub x_noise: XNoiseArg,
     /// Width factor w of `--x-noise all`, in (0, 10] [default: 0.5]
     #[arg(long = "x-noise-width", allow_negative_numbers = true)]

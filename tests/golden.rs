@@ -101,6 +101,8 @@ fn run(jobs: &str, dir: &std::path::Path) -> (u64, u64, u64) {
             "1.5",
             "--x-noise",
             "wall",
+            "--pmdm-order",
+            "height",
             "--jobs",
             jobs,
             "--out",
@@ -136,11 +138,10 @@ const GOLDEN_SERIES: u64 = 0x90ea_a99a_6568_af8c;
 const GOLDEN_FINAL: u64 = 0x7728_b817_2a4a_03a4;
 const GOLDEN_FULL_SERIES: u64 = 0x13f2_f1d1_7e72_bb93;
 
-/// The default tap model (height order, noise on every grain): a 300-pentagon bed, 12 taps at
-/// A = 1.5, and a 300-disk bed at A = 3, pinned by the hash of each series; the disks also
-/// under `--contact-rule cone`, the rule of the figures made before it existed.
-#[test]
-fn the_default_tap_model_is_pinned() {
+/// A 300-pentagon bed, 12 taps at A = 1.5, and a 300-disk bed at A = 3, under the tap model
+/// the flags `model` give (none: the default), hashed by their series (without the arch
+/// geometry's columns); the disks also under `--contact-rule cone`.
+fn model_pins(model: &[&str]) -> Vec<u64> {
     let t = tempfile::tempdir().unwrap();
     let mut got = Vec::new();
     for (shape, a, rule) in [
@@ -149,24 +150,25 @@ fn the_default_tap_model_is_pinned() {
         ("disk", "3", "cone"),
     ] {
         let out = t.path().join(format!("{shape}-{rule}"));
+        let mut args = vec![
+            "tap",
+            "--shape",
+            shape,
+            "--grains",
+            "300",
+            "--width",
+            "12",
+            "--taps",
+            "12",
+            "--amplitude",
+            a,
+            "--contact-rule",
+            rule,
+        ];
+        args.extend_from_slice(model);
         let o = Command::new(env!("CARGO_BIN_EXE_archtap"))
-            .args([
-                "tap",
-                "--shape",
-                shape,
-                "--grains",
-                "300",
-                "--width",
-                "12",
-                "--taps",
-                "12",
-                "--amplitude",
-                a,
-                "--contact-rule",
-                rule,
-                "--out",
-                out.to_str().unwrap(),
-            ])
+            .args(args)
+            .args(["--out", out.to_str().unwrap()])
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -174,9 +176,24 @@ fn the_default_tap_model_is_pinned() {
         got.push(fnv(before_geometry(&series).as_bytes()));
     }
     println!(
-        "default model: pentagons {:#018x} disks {:#018x} disks (cone) {:#018x}",
+        "{model:?}: pentagons {:#018x} disks {:#018x} disks (cone) {:#018x}",
         got[0], got[1], got[2]
     );
+    got
+}
+
+/// The former default tap model (`height+all(0.5)` at delta 0.01), pinned as it was when it
+/// was the default.
+#[test]
+fn the_former_default_tap_model_is_pinned() {
+    let got = model_pins(&[
+        "--pmdm-order",
+        "height",
+        "--x-noise",
+        "all",
+        "--delta",
+        "0.01",
+    ]);
     assert_eq!(
         got,
         [
@@ -186,6 +203,23 @@ fn the_default_tap_model_is_pinned() {
         ]
     );
 }
+
+/// The default tap model (random picks, the wall shake, delta 0.04).
+#[test]
+fn the_default_tap_model_is_pinned() {
+    assert_eq!(
+        model_pins(&[]),
+        [
+            GOLDEN_RANDOM_PENTAGONS,
+            GOLDEN_RANDOM_DISKS,
+            GOLDEN_RANDOM_DISKS_CONE
+        ]
+    );
+}
+
+const GOLDEN_RANDOM_PENTAGONS: u64 = 0x5a0a_91b2_c626_5f64;
+const GOLDEN_RANDOM_DISKS: u64 = 0x03d9_f1c1_01b6_70cb;
+const GOLDEN_RANDOM_DISKS_CONE: u64 = 0x5c92_b83b_156b_b394;
 
 const GOLDEN_DEFAULT_PENTAGONS: u64 = 0xeb41_e723_91ff_ea8a;
 const GOLDEN_DEFAULT_DISKS: u64 = 0x6758_0eed_9c07_0fec;

@@ -275,9 +275,10 @@ fn converge_runs_each_order_and_plots_the_cost_against_delta() {
             .join("summary.json")
             .exists()
     );
-    // The height ladder is the one `converge` gives alone (phi, arches, z; not the times).
+    // The height ladder is the one `converge --pmdm-order height` gives alone (phi, arches,
+    // z; not the times).
     let alone = d.path().join("alone");
-    let text = run(&alone, &[]);
+    let text = run(&alone, &["--pmdm-order", "height"]);
     let alone_rows: Vec<Vec<&str>> = text
         .lines()
         .skip(1)

@@ -25,11 +25,8 @@ fn mutual_pairs<G: Grain>(bed: &Bed<G>) -> usize {
     find_arches(&grain_supports(bed)).pairs.len()
 }
 
-fn tap_and_check<G: Grain>(bed: Bed<G>, a: f64, delta: f64, taps: u64) -> Bed<G> {
-    tap_and_check_under(bed, a, delta, taps, TapModel::default(), None)
-}
-
-/// [`tap_and_check`] under `model`, with at most `wedged_percent` of the mobile grains
+/// Taps `bed` `taps` times at amplitude `a` and step `delta` under `model`, asserting the
+/// resting-bed invariants after every tap, with at most `wedged_percent` of the mobile grains
 /// wedged (None: [`assert_resting_bed`]'s bound).
 fn tap_and_check_under<G: Grain>(
     mut bed: Bed<G>,
@@ -64,27 +61,39 @@ fn polygon_bed(n: u32, p: &DepositParams) -> Bed<Polygon> {
     .unwrap()
 }
 
+/// Under the default model (random picks, wall shake) and the former default
+/// (`height+all(0.5)`). Random picks wedge a few more grains against a face: of these 188
+/// mobile pentagons, at most 9 after any of the 100 taps at delta 0.1 (6 of 188 squares, 24
+/// of 184 triangles), so their bound is 6% (triangles: the usual 20%).
 #[test]
 fn every_tap_leaves_a_valid_resting_bed() {
     let p = small();
-    tap_and_check(
-        deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap(),
-        1.5,
-        0.05,
-        100,
-    );
-    tap_and_check(polygon_bed(5, &p), 1.5, 0.1, 100);
-    tap_and_check(polygon_bed(4, &p), 2.0, 0.05, 100);
-    // Huge steps: every move still stops exactly at contact.
-    tap_and_check(polygon_bed(3, &p), 1.5, 0.5, 100);
-    // Tiny steps, a few taps.
-    tap_and_check(polygon_bed(5, &p), 1.2, 0.002, 3);
-    tap_and_check(
-        deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap(),
-        3.0,
-        0.2,
-        20,
-    );
+    for model in [TapModel::height_all(), TapModel::default()] {
+        let bound = (model.pmdm_order == PmdmOrder::Random).then_some(6);
+        let check = |bed, a, delta, taps| tap_and_check_under(bed, a, delta, taps, model, bound);
+        tap_and_check_under(
+            deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap(),
+            1.5,
+            0.05,
+            100,
+            model,
+            bound,
+        );
+        check(polygon_bed(5, &p), 1.5, 0.1, 100);
+        check(polygon_bed(4, &p), 2.0, 0.05, 100);
+        // Huge steps: every move still stops exactly at contact.
+        tap_and_check_under(polygon_bed(3, &p), 1.5, 0.5, 100, model, None);
+        // Tiny steps, a few taps.
+        check(polygon_bed(5, &p), 1.2, 0.002, 3);
+        tap_and_check_under(
+            deposit::<Disk>(&ShapeSpec::disk(), (), &p).unwrap(),
+            3.0,
+            0.2,
+            20,
+            model,
+            bound,
+        );
+    }
 }
 
 /// Random picks (the plain sweep with its certificates) at the extreme steps: the largest
@@ -228,10 +237,11 @@ fn expansion_lifts_remove_every_overlap() {
     assert!(lifts + total > 0);
 }
 
-/// Steady phi of 200 disks under the default (height-order) PMDM at delta = 0.04, 0.02 and
-/// 0.01, from the same start, two tap seeds each: it must not depend on delta beyond the
-/// seed-to-seed noise (about 0.003 per run here). Under random picks it rises with the
-/// step: the same test with `--pmdm-order random` spreads 0.010 (0.739, 0.742, 0.749) and fails.
+/// Steady phi of 200 disks under the height-order PMDM (the former default, `height+all`) at
+/// delta = 0.04, 0.02 and 0.01, from the same start, two tap seeds each: it must not depend
+/// on delta beyond the seed-to-seed noise (about 0.003 per run here). Under random picks
+/// (today's default) delta is the rate at which falling grains drift apart and phi depends
+/// on it: the same test there spreads 0.020 (0.744, 0.751, 0.763) and fails.
 #[test]
 fn steady_phi_does_not_depend_on_delta() {
     let start = deposit::<Disk>(&ShapeSpec::disk(), (), &small()).unwrap();
@@ -239,6 +249,7 @@ fn steady_phi_does_not_depend_on_delta() {
         let p = TapParams {
             amplitude: 1.5,
             delta,
+            model: TapModel::height_all(),
             ..Default::default()
         };
         let mut acc = Vec::new();

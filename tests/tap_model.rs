@@ -32,11 +32,20 @@ fn model(order: PmdmOrder, noise: XNoise) -> TapModel {
 }
 
 #[test]
-fn the_default_is_height_order_with_noise_on_every_grain() {
+fn the_default_is_random_picks_with_the_wall_shake_at_delta_0_04() {
     let m = TapModel::default();
-    assert_eq!((m.pmdm_order, m.x_noise), (PmdmOrder::Height, XNoise::All));
-    assert_eq!(m.x_noise_width, 0.5);
-    assert_eq!(TapModel::as_written().x_noise, XNoise::Wall);
+    assert_eq!((m.pmdm_order, m.x_noise), (PmdmOrder::Random, XNoise::Wall));
+    assert_eq!(archtap::engine::tap::DEFAULT_DELTA, 0.04);
+    assert_eq!(archtap::engine::TapParams::default().delta, 0.04);
+    assert_eq!(archtap::engine::TapParams::default().model, m);
+    let former = TapModel::height_all();
+    assert_eq!(
+        (former.pmdm_order, former.x_noise, former.x_noise_width),
+        (PmdmOrder::Height, XNoise::All, 0.5)
+    );
+    assert_eq!(former.label(), "height+all(0.5)");
+    let w = TapModel::as_written();
+    assert_eq!((w.pmdm_order, w.x_noise), (PmdmOrder::Height, XNoise::Wall));
     // A run.json written before the tap model existed was run as written.
     let old = r#"{"protocol":"constant","shape":"disk","deposit":{"grains":100},"delta":0.01,
         "max_sweeps":0,"schedule":[{"amplitude":1.5,"taps":2}],"from":null,"last":1,
@@ -235,7 +244,7 @@ fn the_cli_runs_each_protocol_and_reports_frozen_or_fluctuating() {
         ]);
         (s, stats)
     };
-    let (today, today_stats) = run("today", &["--x-noise", "wall"]);
+    let (today, today_stats) = run("today", &["--pmdm-order", "height", "--x-noise", "wall"]);
     assert_eq!(today["columns"]["phi"]["frozen"], true, "{today}");
     assert_eq!(today["columns"]["phi"]["steady"], false);
     assert!(today_stats.contains("FROZEN"), "{today_stats}");
@@ -243,7 +252,20 @@ fn the_cli_runs_each_protocol_and_reports_frozen_or_fluctuating() {
     assert_eq!(random["columns"]["phi"]["frozen"], false, "{random}");
     assert_eq!(random["model"]["pmdm_order"], "random");
     assert!(!random_stats.contains("FROZEN"), "{random_stats}");
-    let (noisy, _) = run("noisy", &["--x-noise", "all", "--x-noise-width", "0.25"]);
+    // The default model is random picks with the wall shake: the same run as the last.
+    let (default, _) = run("default", &[]);
+    assert_eq!(default["columns"]["phi"], random["columns"]["phi"]);
+    let (noisy, _) = run(
+        "noisy",
+        &[
+            "--pmdm-order",
+            "height",
+            "--x-noise",
+            "all",
+            "--x-noise-width",
+            "0.25",
+        ],
+    );
     assert_eq!(noisy["columns"]["phi"]["frozen"], false, "{noisy}");
     assert_eq!(noisy["model"]["x_noise_width"], 0.25);
     assert!(noisy["columns"]["noise_accepted"]["mean"].as_f64().unwrap() > 10.0);

@@ -20,7 +20,7 @@ pub struct TapParams {
     /// Expansion factor A > 1: y <- A y for every mobile grain (default 1.5).
     pub amplitude: f64,
     /// PMDM step: the longest fall, and the arc length of a roll, of one move (diameters, in
-    /// [`MIN_DELTA`, `MAX_DELTA`]; default 0.01).
+    /// [`MIN_DELTA`, `MAX_DELTA`]; default [`DEFAULT_DELTA`], 0.04).
     pub delta: f64,
     /// Sweep cap of one deposition; 0 = automatic (50 sweeps per delta of the bed's height
     /// after expansion, plus 10 000). Reaching it is an error, never a hang.
@@ -44,14 +44,16 @@ pub struct TapParams {
 #[serde(rename_all = "lowercase")]
 pub enum PmdmOrder {
     /// Every mobile grain once per sweep, in increasing centre height (ties by id). Free
-    /// grains then fall in lockstep, exactly `delta` per sweep. The default.
-    #[default]
+    /// grains then fall in lockstep, exactly `delta` per sweep.
     Height,
     /// N picks with replacement per sweep (N the number of mobile grains), pick k of sweep s
     /// of tap t being grain `floor(u N)` with u keyed by (seed, [`Stream::Pick`], t, s, k), as
     /// in Manna & Khakhar's pseudo-dynamics. A grain moves 0, 1, 2, ... times per sweep.
     /// The deposition ends after a sweep that moved nothing once every grain is checked to
-    /// be at rest.
+    /// be at rest. The default (chosen at 1000 grains by the criterion of
+    /// `figures/protocols/README.md`): grains falling together drift apart by about
+    /// sqrt(H delta) over a fall of height H, which is how the amplitude changes arching.
+    #[default]
     Random,
 }
 
@@ -60,26 +62,26 @@ pub enum PmdmOrder {
 #[serde(rename_all = "lowercase")]
 pub enum XNoise {
     /// The paper's wall shake only, as written: grains touching a wall try a move of
-    /// U[0, A - 1] towards the die's centre. Under the height-order PMDM disk beds then
-    /// reach a fixed point of the tap.
+    /// U[0, A - 1] towards the die's centre. The default. Under the height-order PMDM disk
+    /// beds then reach a fixed point of the tap.
+    #[default]
     Wall,
     /// The wall shake, then every mobile grain one try at a move of
     /// U[-w (A - 1), w (A - 1)] (w = [`TapModel::x_noise_width`]), in increasing id, kept only
-    /// if it overlaps nothing. The default (chosen by the protocol study of
-    /// `figures/protocols/`).
-    #[default]
+    /// if it overlaps nothing (the former default `height+all(0.5)`, [`TapModel::height_all`]).
     All,
 }
 
 /// The sources of randomness of a tap (model.md, "A tap" and "PMDM"). Each is a documented
-/// parameter. The default is the height-order PMDM with horizontal noise on every grain
-/// (`height+all(0.5)`); [`TapModel::as_written`] is the paper's protocol as written.
+/// parameter. The default is Manna and Khakhar's random picks with the paper's wall shake
+/// (`random+wall`, with [`DEFAULT_DELTA`]); [`TapModel::as_written`] is the paper's protocol
+/// as written under the height order, [`TapModel::height_all`] the former default.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TapModel {
-    /// Order of the PMDM's visits (default: height).
+    /// Order of the PMDM's visits (default: random).
     pub pmdm_order: PmdmOrder,
-    /// Horizontal noise after the expansion (default: all).
+    /// Horizontal noise after the expansion (default: wall).
     pub x_noise: XNoise,
     /// Width factor w of the all-grain noise, U[-w (A - 1), w (A - 1)] diameters
     /// (default 0.5, a move spread as wide as the wall shake's).
@@ -91,16 +93,19 @@ pub struct TapModel {
 
 /// Default width factor of the all-grain horizontal noise.
 pub const X_NOISE_WIDTH: f64 = 0.5;
-/// The default PMDM step (diameters): see `docs/converge.md` for why.
-pub const DEFAULT_DELTA: f64 = 0.01;
+/// The default PMDM step (diameters): under random picks the rate at which grains falling
+/// together drift apart, chosen by the delta scan at 1000 grains
+/// (`figures/protocols/mk-delta/README.md`); under the height order a step length, whose
+/// convergence `docs/converge.md` measures (0.01 there).
+pub const DEFAULT_DELTA: f64 = 0.04;
 /// Largest wall gap accepted (diameters).
 pub const MAX_WALL_GAP: f64 = 1.0;
 
 impl Default for TapModel {
     fn default() -> Self {
         TapModel {
-            pmdm_order: PmdmOrder::Height,
-            x_noise: XNoise::All,
+            pmdm_order: PmdmOrder::Random,
+            x_noise: XNoise::Wall,
             x_noise_width: X_NOISE_WIDTH,
             wall_gap: None,
         }
@@ -113,7 +118,19 @@ impl TapModel {
     /// `model`).
     pub fn as_written() -> Self {
         TapModel {
+            pmdm_order: PmdmOrder::Height,
             x_noise: XNoise::Wall,
+            ..TapModel::default()
+        }
+    }
+
+    /// The former default, `height+all(0.5)`: height-order PMDM, then the all-grain noise of
+    /// width [`X_NOISE_WIDTH`] (the model of the figures made before random picks became
+    /// the default; `--pmdm-order height --x-noise all`).
+    pub fn height_all() -> Self {
+        TapModel {
+            pmdm_order: PmdmOrder::Height,
+            x_noise: XNoise::All,
             ..TapModel::default()
         }
     }
