@@ -89,6 +89,14 @@ impl ShapeSpec {
         })
     }
 
+    /// The built-in catalogue's shape of this name, if it has one.
+    pub fn built_in(name: &str) -> Option<Self> {
+        BUILT_IN
+            .iter()
+            .find(|(n, _)| *n == name)
+            .and_then(|(n, text)| parse(text, n).ok())
+    }
+
     /// Resolves what a user typed after `--shape`: a catalogue name, `polygon:N`, or a path.
     pub fn lookup(arg: &str) -> Result<Self> {
         let arg = arg.trim();

@@ -62,6 +62,11 @@ pub struct GrainRecord {
     pub wall_supports: Vec<String>,
 }
 
+/// How far (diameters) a recorded vertex may lie from the one its grain's pose gives: far
+/// above the rounding of JSON's shortest round-trip printing (exact) and of the vertex
+/// construction, far below any real disagreement.
+const VERTEX_SLACK: f64 = 1e-9;
+
 /// A whole snapshot.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Snapshot {
@@ -224,6 +229,27 @@ impl Snapshot {
                 )));
             }
         }
+        // The vertices are derived from the pose: recorded ones that disagree with it (or run
+        // clockwise) come from another tool's mistake. Absent ones are derived.
+        for (k, g) in self.grains.iter().enumerate() {
+            if g.vertices.is_empty() {
+                continue;
+            }
+            let want = bed.grain(k).vertices();
+            let off = if want.len() == g.vertices.len() {
+                want.iter()
+                    .zip(&g.vertices)
+                    .map(|(w, v)| (w.x - v[0]).hypot(w.y - v[1]))
+                    .fold(0.0, f64::max)
+            } else {
+                f64::INFINITY
+            };
+            if off > VERTEX_SLACK {
+                return Err(bad(format!(
+                    "grain {k}: its 'vertices' disagree with its pose (x, y, angle, radius) by {off:.3e} diameters; they are derived from the pose: remove them, or correct the pose"
+                )));
+            }
+        }
         for (k, g) in self.grains.iter().enumerate() {
             let mut sup: Vec<Owner> = Vec::new();
             for &j in &g.supports {
@@ -258,7 +284,10 @@ impl Snapshot {
             } else if !text.trim_start().starts_with('{') {
                 "it is not a JSON snapshot (archtap.snapshot.v1: snapshot.json, final.json, snapshots/tap-*.json)".to_string()
             } else {
-                format!("it is not a valid archtap.snapshot.v1 snapshot ({e})")
+                format!(
+                    "it is not a valid archtap.snapshot.v1 snapshot ({e}{})",
+                    where_in(&text, e.line(), e.column())
+                )
             };
             Error::Snapshot {
                 path: path.to_path_buf(),
@@ -289,7 +318,29 @@ impl Snapshot {
                 self.schema
             )));
         }
-        self.shape_spec().map_err(|e| bad(e.to_string()))?;
+        let spec = self.shape_spec().map_err(|e| bad(e.to_string()))?;
+        // A catalogue name must name the shape recorded beside it (a "hexagon" of 5 sides is
+        // another tool's slip, not a hexagon).
+        if let Some(known) = ShapeSpec::built_in(&self.shape)
+            && (known.sides != spec.sides || known.vertices.is_some() != spec.vertices.is_some())
+        {
+            return Err(bad(format!(
+                "'shape' is \"{}\" but 'sides' is {}: the catalogue's {} has {}",
+                self.shape,
+                spec.sides.map_or("null (a disk)".into(), |n| n.to_string()),
+                self.shape,
+                known
+                    .sides
+                    .map_or("no sides (a disk)".into(), |n| format!("{n} sides")),
+            )));
+        }
+        if self.params.grains != self.grains.len() {
+            return Err(bad(format!(
+                "'params.grains' is {} but the snapshot holds {} grains (it counts the base)",
+                self.params.grains,
+                self.grains.len()
+            )));
+        }
         if !(self.die.width.is_finite() && self.die.width >= 2.0) {
             return Err(bad(format!(
                 "die width {} must be a number >= 2",
@@ -307,6 +358,13 @@ impl Snapshot {
                     g.id
                 )));
             }
+            // Every mobile grain of a snapshot rests on something.
+            if !g.fixed && g.supports.is_empty() && g.wall_supports.is_empty() {
+                return Err(bad(format!(
+                    "grain {}: no 'supports' and no 'wall_supports' (every mobile grain of a snapshot rests on at least one)",
+                    g.id
+                )));
+            }
         }
         self.params
             .validate()
@@ -317,6 +375,46 @@ impl Snapshot {
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("snapshots serialise")
     }
+}
+
+/// Where a JSON error at `line`, `column` (from 1) lies in a snapshot's text: the grain (the
+/// last `"id"` before it) and the field (the last key before it), and a word on numbers that
+/// JSON cannot hold (NaN, infinities) when one stands there.
+fn where_in(text: &str, line: usize, column: usize) -> String {
+    let start: usize = text
+        .split_inclusive('\n')
+        .take(line.saturating_sub(1))
+        .map(str::len)
+        .sum();
+    let at = (start + column.saturating_sub(1)).min(text.len());
+    let Some(before) = text.get(..at) else {
+        return String::new();
+    };
+    let mut out = String::new();
+    let in_grains = before.find("\"grains\"").is_some();
+    if in_grains && let Some(i) = before.rfind("\"id\"") {
+        let id: String = before[i + 4..]
+            .chars()
+            .skip_while(|c| !c.is_ascii_digit())
+            .take_while(char::is_ascii_digit)
+            .collect();
+        if !id.is_empty() {
+            out.push_str(&format!("; in grain {id}"));
+        }
+    }
+    if let Some(q) = before.rfind("\":") {
+        let key_start = before[..q].rfind('"').map_or(0, |k| k + 1);
+        out.push_str(&format!(", field '{}'", &before[key_start..q]));
+    }
+    let rest = text.get(at.saturating_sub(1)..).unwrap_or("");
+    let rest = rest.trim_start_matches([' ', ':']);
+    if ["NaN", "nan", "inf", "-inf", "Infinity", "-Infinity"]
+        .iter()
+        .any(|w| rest.starts_with(w))
+    {
+        out.push_str(": not a finite number (JSON holds none)");
+    }
+    out
 }
 
 /// Builds a snapshot's bed only to check its geometry.

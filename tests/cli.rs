@@ -1293,3 +1293,94 @@ fn a_shape_file_with_vertices_runs_and_a_bad_one_names_its_vertex() {
         assert_bad(&["deposit", "--shape", b, "--out", o], "bad.toml", &out);
     }
 }
+
+/// Snapshots another tool wrote (issue 40, item 6): each defect refused with exit 2 naming
+/// the grain and the field.
+#[test]
+fn foreign_snapshot_defects_are_refused_naming_grain_and_field() {
+    let d = tmp();
+    let dep = d.path().join("dep");
+    archtap_ok(&[
+        "deposit",
+        "--grains",
+        "120",
+        "--width",
+        "8",
+        "--out",
+        dep.to_str().unwrap(),
+    ]);
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dep.join("snapshot.json")).unwrap()).unwrap();
+    let mobile = good["grains"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|g| g["fixed"] == false)
+        .unwrap();
+    let check = |name: &str, text: String, needles: &[&str]| {
+        let f = d.path().join(format!("{name}.json"));
+        std::fs::write(&f, text).unwrap();
+        let o = archtap(&["analyze", f.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{name}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        for n in needles {
+            assert!(err.contains(n), "{name}: {err}");
+        }
+        assert!(!err.contains("panicked"), "{err}");
+    };
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v = good.clone();
+        f(&mut v);
+        serde_json::to_string_pretty(&v).unwrap()
+    };
+    check(
+        "nosupports",
+        edit(&|v| {
+            for g in v["grains"].as_array_mut().unwrap() {
+                g["supports"] = serde_json::json!([]);
+                g["wall_supports"] = serde_json::json!([]);
+            }
+        }),
+        &["'supports'", "'wall_supports'", "grain"],
+    );
+    check(
+        "clockwise",
+        edit(&|v| {
+            let vs = v["grains"][mobile]["vertices"].as_array_mut().unwrap();
+            vs.reverse();
+        }),
+        &[&format!("grain {mobile}"), "'vertices'"],
+    );
+    check(
+        "moved",
+        edit(&|v| {
+            let x = v["grains"][mobile]["vertices"][0][0].as_f64().unwrap();
+            v["grains"][mobile]["vertices"][0][0] = serde_json::json!(x + 1e-3);
+        }),
+        &[&format!("grain {mobile}"), "'vertices'"],
+    );
+    check(
+        "hexagon",
+        edit(&|v| v["shape"] = serde_json::json!("hexagon")),
+        &["'shape'", "'sides'", "hexagon"],
+    );
+    check(
+        "grains",
+        edit(&|v| v["params"]["grains"] = serde_json::json!(10_000_000)),
+        &["'params.grains'", "10000000"],
+    );
+    let text = edit(&|_| {});
+    let key = format!("\"id\": {mobile},");
+    let at = text.find(&key).unwrap();
+    let x = at + text[at..].find("\"x\": ").unwrap() + 5;
+    let end = x + text[x..].find(',').unwrap();
+    let nan = format!("{}NaN{}", &text[..x], &text[end..]);
+    check(
+        "nan",
+        nan,
+        &[&format!("grain {mobile}"), "'x'", "not a finite number"],
+    );
+    // The untouched file is read.
+    std::fs::write(d.path().join("same.json"), edit(&|_| {})).unwrap();
+    archtap_ok(&["analyze", d.path().join("same.json").to_str().unwrap()]);
+}
