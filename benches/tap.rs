@@ -36,9 +36,12 @@ fn tapped<G: Grain>(spec: &ShapeSpec, kind: G::Kind, p: &TapParams, taps: u64) -
 }
 
 fn bench_tap(c: &mut Criterion) {
+    // The former default model (`height+all(0.5)`), whose rows `docs/speed.md` logs; the
+    // random-order rows below keep its noise.
     let p = TapParams {
         amplitude: 1.5,
         delta: 0.01,
+        model: TapModel::height_all(),
         ..Default::default()
     };
     let spec = ShapeSpec::polygon(5).unwrap();
@@ -132,19 +135,18 @@ fn group(
 
 /// Outlines from shape files against regular polygons of as many sides: the irregular
 /// pentagon of the catalogue beside the regular one, and a 24-vertex outline (a regular
-/// 24-gon's vertices pushed in and out by up to 3%) beside the 24-gon, whose windowed
-/// kernels the outline does without. One tap of a 1000-grain bed tapped five times,
-/// delta = 0.01, A = 1.5, the default engine.
+/// 24-gon's vertices pushed in and out by up to 0.3%, which keeps it convex) beside the 24-gon, whose windowed
+/// kernels the outline does without. One tap of a 1000-grain bed tapped five times, A = 1.5,
+/// under the default tap model (random picks, the wall shake, delta 0.04).
 fn bench_outlines(c: &mut Criterion) {
     let p = TapParams {
         amplitude: 1.5,
-        delta: 0.01,
         ..Default::default()
     };
     let wobbly: Vec<[f64; 2]> = (0..24)
         .map(|k| {
             let a = std::f64::consts::TAU * k as f64 / 24.0;
-            let r = 1.0 + 0.03 * (if k % 2 == 0 { 1.0 } else { -1.0 }) * ((k % 5) as f64 / 4.0);
+            let r = 1.0 + 0.003 * (if k % 2 == 0 { 1.0 } else { -1.0 }) * ((k % 5) as f64 / 4.0);
             [r * a.cos(), r * a.sin()]
         })
         .collect();
@@ -154,7 +156,7 @@ fn bench_outlines(c: &mut Criterion) {
         sides: Some(24),
         vertices: Some(unit.iter().map(|v| [v.x, v.y]).collect()),
     };
-    let mut g = c.benchmark_group("tap 1000 delta=0.01 outlines");
+    let mut g = c.benchmark_group("tap 1000 default model outlines");
     g.sample_size(10);
     for (name, spec) in [
         ("pentagon", ShapeSpec::polygon(5).unwrap()),
