@@ -257,6 +257,11 @@ impl RunEntry {
         if seeds.is_empty() {
             return Err("'seeds' is empty".into());
         }
+        // As on the command line: a width means the all-grain noise, which must be named
+        // (the default noise is the wall shake alone, which has no width).
+        if k.x_noise_width.is_some() && k.x_noise != Some(XNoise::All) {
+            return Err("'x_noise_width' is given without x_noise = \"all\" (the default noise is the wall shake alone, which has no width)".into());
+        }
         let base = k.base_spec(&self.protocol, &self.shape);
         let mut runs = Vec::new();
         for (amp, schedule, snaps) in self.variants(k.taps.unwrap_or(100))? {
@@ -384,9 +389,11 @@ pub fn command(run: &PlannedRun, root: &Path, binary: &str) -> String {
     );
     let mut common = common;
     let m = &s.model;
-    if m.pmdm_order == PmdmOrder::Random {
-        common.push_str(" --pmdm-order random");
-    }
+    // Always stated: a planned command must not depend on the CLI's defaults.
+    common.push_str(match m.pmdm_order {
+        PmdmOrder::Random => " --pmdm-order random",
+        PmdmOrder::Height => " --pmdm-order height",
+    });
     match m.x_noise {
         XNoise::All => common.push_str(&format!(
             " --x-noise all --x-noise-width {}",

@@ -115,12 +115,13 @@ impl ShapeSpec {
                 path: arg.to_string(),
                 msg: e.to_string(),
             })?;
-            return parse(&text, arg);
+            return parse(&text, arg).and_then(|s| not_a_catalogue_name(s, arg));
         }
         for dir in search_dirs() {
             let file = dir.join(format!("{arg}.toml"));
             if let Ok(text) = std::fs::read_to_string(&file) {
-                return parse(&text, &file.display().to_string());
+                let origin = file.display().to_string();
+                return parse(&text, &origin).and_then(|s| not_a_catalogue_name(s, &origin));
             }
         }
         Err(Error::UnknownShape {
@@ -188,6 +189,21 @@ impl ShapeSpec {
                 format!("null (disk) or {SIDES_RANGE}"),
             )),
         }
+    }
+}
+
+/// A shape file's shape, refused when it takes a name of the built-in catalogue for another
+/// shape (snapshots name their shape, and a catalogue name stands for the catalogue's).
+fn not_a_catalogue_name(s: ShapeSpec, origin: &str) -> Result<ShapeSpec> {
+    match ShapeSpec::built_in(&s.name) {
+        Some(known) if known != s => Err(Error::ShapeFile {
+            path: origin.to_string(),
+            msg: format!(
+                "name = \"{}\" is the built-in catalogue's name of another shape: choose another name",
+                s.name
+            ),
+        }),
+        _ => Ok(s),
     }
 }
 

@@ -334,7 +334,8 @@ impl Snapshot {
                     .map_or("no sides (a disk)".into(), |n| format!("{n} sides")),
             )));
         }
-        if self.params.grains != self.grains.len() {
+        // (A snapshot without `params`, from before they were kept, reads the defaults.)
+        if self.params.grains != self.grains.len() && self.params != DepositParams::default() {
             return Err(bad(format!(
                 "'params.grains' is {} but the snapshot holds {} grains (it counts the base)",
                 self.params.grains,

@@ -772,7 +772,20 @@ fn figures_help_lists_every_preset() {
         assert!(archtap::campaign::Campaign::preset(name).is_ok(), "{name}");
         let plan = archtap_ok(&["plan", name, "--runs", "runs-nowhere"]);
         assert!(plan.lines().count() >= 3, "plan {name}: {plan}");
+        // Each planned command states its tap model whatever the CLI's defaults are.
+        for l in plan.lines().filter(|l| l.contains(" --out ")) {
+            assert!(l.contains(" --pmdm-order "), "plan {name}: {l}");
+            assert!(l.contains(" --x-noise "), "plan {name}: {l}");
+        }
     }
+    let paper = archtap_ok(&["plan", "paper", "--runs", "runs-nowhere"]);
+    assert!(
+        paper
+            .lines()
+            .filter(|l| l.contains(" --out "))
+            .all(|l| { l.contains("--pmdm-order height --x-noise all --x-noise-width 0.5") }),
+        "{paper}"
+    );
 }
 
 /// `--contact-rule`: a bad value exits 2 naming the flag and its values; the rule is recorded
@@ -1277,6 +1290,18 @@ fn a_shape_file_with_vertices_runs_and_a_bad_one_names_its_vertex() {
     assert!(text.starts_with("shape            kite"), "{text}");
     let out = d.path().join("o");
     let o = out.to_str().unwrap();
+    // A shape file may not take a catalogue name for another shape.
+    let fake = d.path().join("fake.toml");
+    std::fs::write(
+        &fake,
+        "name = \"pentagon\"\nkind = \"polygon\"\nsides = 6\n",
+    )
+    .unwrap();
+    assert_bad(
+        &["deposit", "--shape", fake.to_str().unwrap(), "--out", o],
+        "built-in catalogue's name",
+        &out,
+    );
     for (vertices, needle) in [
         ("[[0, 0], [2, 0], [1, 0.2], [2, 2], [0, 2]]", "vertex 3"),
         ("[[0, 0], [1, 0], [2, 0], [1, 1]]", "vertex 2"),

@@ -241,6 +241,10 @@ fn a_bad_campaign_names_the_line() {
         assert!(err.contains(needle), "{err}");
     };
     check(
+        "name = \"x\"\n[defaults]\nx_noise_width = 0.25\n[[run]]\nname = \"a\"\nprotocol = \"constant\"\nshape = \"disk\"\namplitudes = [1.5]\n",
+        "'x_noise_width' is given without x_noise = \"all\"",
+    );
+    check(
         "name = \"x\"\n[[run]]\nname = \"a\"\nprotocol = \"constant\"\nshape = \"disk\"\namplitudes = [1.2, 0.9]\n",
         "line 2",
     );

@@ -14,8 +14,11 @@ use crate::geom::{Vec2, cross, polygon_area, v2};
 /// coordinates of order 1, far below any shape a user means.
 const COLLINEAR_FRACTION: f64 = 1e-9;
 
-/// Most vertices an outline may have (as regular polygons' sides).
-pub const MAX_VERTICES: usize = 4096;
+/// Most vertices an outline may have. An outline takes none of the windowed kernels of
+/// many-sided regular polygons, so a pair test visits every vertex: 200 outlines of 256
+/// vertices deposit 180 times slower than `polygon:256` (measured); more than 64 vertices are
+/// refused rather than left to run for days (`polygon:N` takes up to 4096 sides).
+pub const MAX_VERTICES: usize = 64;
 
 /// Why a vertex list is not a grain outline: the message, and the vertex (from 1, as a user
 /// counts the entries of the list) it concerns, if one.
@@ -50,7 +53,7 @@ pub fn normalise(raw: &[[f64; 2]]) -> Result<Vec<Vec2>, OutlineError> {
     let n = raw.len();
     if !(3..=MAX_VERTICES).contains(&n) {
         return Err(whole(format!(
-            "{n} vertices: an outline needs 3 to {MAX_VERTICES}"
+            "{n} vertices: an outline needs 3 to {MAX_VERTICES} (more cost too much: docs/shapes.md)"
         )));
     }
     if let Some(k) = raw

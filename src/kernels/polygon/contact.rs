@@ -227,6 +227,11 @@ pub fn contact_supports(a: &Shape, b: &Shape, tol: f64) -> bool {
 /// edge), and both polygons' sides are longer than 1000 `tol`.
 pub(super) fn clear_of_ends(a: &Shape, b: &Shape, tol: f64, wit: Witness) -> bool {
     let Witness { e0, e1, vertex: w } = wit;
+    // Side 0 and the angle at vertex 1 stand for every side and angle of a regular polygon
+    // only: an outline from a shape file takes the full test.
+    if a.spread > 0.0 || b.spread > 0.0 {
+        return false;
+    }
     let side2 = |s: &Shape| (s.vert(1) - s.vert(0)).norm_squared();
     let sin_ext = |s: &Shape| cross(s.normal(0), s.normal(1)).abs();
     let long = (1e3 * tol).powi(2);
