@@ -43,6 +43,42 @@ pub fn sequential_limit<G: Grain>(bed: &mut Bed<G>) -> Result<()> {
     Ok(())
 }
 
+/// Appends `v` to the window `w` of the last `last` configurations.
+fn keep_last<T>(w: &mut VecDeque<T>, last: usize, v: T) {
+    if w.len() == last {
+        w.pop_front();
+    }
+    w.push_back(v);
+}
+
+/// A fresh run's bed (from the start snapshot, or the deposit of `spec`), its deposit
+/// parameters and its taps so far, with a new series file holding the header.
+fn start_bed<G: Grain>(
+    start: Option<&Snapshot>,
+    spec: &RunSpec,
+    spec_shape: &ShapeSpec,
+    kind: G::Kind,
+    series_path: &Path,
+) -> Result<(Bed<G>, crate::engine::DepositParams, u64)> {
+    let begun = match start {
+        Some(s) => (
+            s.to_bed::<G>(kind, spec.from.as_deref().unwrap_or(Path::new("")))?,
+            s.params.clone(),
+            s.taps,
+        ),
+        None => (
+            deposit::<G>(spec_shape, kind, &spec.deposit)?,
+            spec.deposit.clone(),
+            0,
+        ),
+    };
+    write_atomic(
+        series_path,
+        format!("{}\n", SERIES_COLUMNS.join(",")).as_bytes(),
+    )?;
+    Ok(begun)
+}
+
 struct Runner<'a> {
     spec: &'a RunSpec,
     out: &'a Path,
@@ -80,22 +116,8 @@ impl ShapeVisitor for Runner<'_> {
                 )
             }
             None => {
-                let (bed, params, base) = match &self.start {
-                    Some(s) => (
-                        s.to_bed::<G>(kind, spec.from.as_deref().unwrap_or(Path::new("")))?,
-                        s.params.clone(),
-                        s.taps,
-                    ),
-                    None => (
-                        deposit::<G>(spec_shape, kind, &spec.deposit)?,
-                        spec.deposit.clone(),
-                        0,
-                    ),
-                };
-                write_atomic(
-                    &series_path,
-                    format!("{}\n", SERIES_COLUMNS.join(",")).as_bytes(),
-                )?;
+                let (bed, params, base) =
+                    start_bed::<G>(self.start.as_ref(), spec, spec_shape, kind, &series_path)?;
                 (
                     bed,
                     params,
@@ -139,16 +161,8 @@ impl ShapeVisitor for Runner<'_> {
                 }
             };
             obs = measure(&mut bed, WINDOW_MARGIN, spec.window_margin);
-            let w = &mut windows[k];
-            if w.len() == spec.last {
-                w.pop_front();
-            }
-            w.push_back(obs.arch_sizes.clone());
-            let g = &mut geometry[k];
-            if g.len() == spec.last {
-                g.pop_front();
-            }
-            g.push_back(ArchBins::of(&obs.arch_shapes));
+            keep_last(&mut windows[k], spec.last, obs.arch_sizes.clone());
+            keep_last(&mut geometry[k], spec.last, ArchBins::of(&obs.arch_shapes));
             let amp = seg.amplitude.unwrap_or(f64::INFINITY);
             // One whole row per write, so that a kill leaves at most one partial last line.
             let row = format!("{}\n", series_row(number, amp, &obs, &stats));
