@@ -29,12 +29,69 @@ pub enum Line {
     Dashed,
 }
 
-/// A tick label: at most three decimals, trailing zeros dropped.
-pub fn tick(x: f64) -> String {
-    let s = format!("{x:.3}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.to_string() }
+/// The distance between tick labels plotters puts on a linear axis over `range` with at most
+/// `max` labels: the finest step of its 1-2-5 ladder whose labels, aligned on multiples of
+/// the step, number at most `max`.
+pub fn tick_step(range: (f64, f64), max: usize) -> f64 {
+    let (lo, hi) = (range.0.min(range.1), range.0.max(range.1));
+    let r = hi - lo;
+    if r.is_nan() || r <= f64::EPSILON || max == 0 {
+        return 1.0;
+    }
+    let rem = |a: f64, b: f64| {
+        let x = a - (a / b).floor() * b;
+        if (x - b).abs() < f64::EPSILON { 0.0 } else { x }
+    };
+    let mut scale = 10f64.powf(r.log10().floor());
+    if 1 + (r / scale).floor() as usize > max {
+        scale *= 10.0;
+    }
+    loop {
+        let old = scale;
+        for nxt in [2.0, 5.0, 10.0] {
+            let step = old / nxt;
+            let mut left = lo - rem(lo, step);
+            if left < lo {
+                left += step;
+            }
+            let right = hi - rem(hi, step);
+            if (1.0 + (right - left) / step).round() as usize > max {
+                return scale;
+            }
+            scale = step;
+        }
+        scale = old / 10.0;
+    }
 }
+
+/// Labels of one linear axis printed with one number of decimals, the fewest that tell its
+/// ticks apart (so `0.80` stands beside `0.78`, not `0.8`).
+pub fn tick_formatter(range: (f64, f64), max: usize) -> impl Fn(&f64) -> String {
+    let step = tick_step(range, max);
+    // Nudged so that 0.01, whose logarithm is a hair below -2, keeps two decimals.
+    let decimals = (-(step.log10() + 1e-9).floor()).max(0.0) as usize;
+    move |x: &f64| {
+        let s = format!("{:.*}", decimals, x);
+        if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+            s[1..].to_string()
+        } else {
+            s
+        }
+    }
+}
+
+/// Labels of a logarithmic axis: powers of ten as `100`, `1`, `0.01`.
+fn log_tick(y: f64) -> String {
+    if y >= 1.0 {
+        format!("{y:.0}")
+    } else {
+        let decimals = (-(y.log10() + 1e-9).floor()).max(0.0) as usize;
+        format!("{:.*}", decimals, y)
+    }
+}
+
+/// Tick labels on a y axis (plotters' default).
+const Y_TICKS: usize = 11;
 
 /// One data series.
 #[derive(Clone, Debug)]
@@ -87,6 +144,28 @@ pub const PALETTE: [(u8, u8, u8); 8] = [
     (0, 0, 0),
     (240, 228, 66),
 ];
+
+/// Anchors of [`sequential`]: viridis at 0, 1/4, 1/2, 3/4 and 1 (its yellow end darkened to
+/// stay readable on white).
+const SEQUENTIAL: [(f64, f64, f64); 5] = [
+    (68.0, 1.0, 84.0),
+    (59.0, 82.0, 139.0),
+    (33.0, 145.0, 140.0),
+    (94.0, 201.0, 98.0),
+    (190.0, 190.0, 30.0),
+];
+
+/// The colour at `t` in [0, 1] of a sequential map (dark violet through teal to yellow-green),
+/// for curves ordered along one parameter, such as the number of sides: neighbours in the
+/// parameter get neighbouring colours, and no two curves share one.
+pub fn sequential(t: f64) -> (u8, u8, u8) {
+    let t = t.clamp(0.0, 1.0) * (SEQUENTIAL.len() - 1) as f64;
+    let k = (t.floor() as usize).min(SEQUENTIAL.len() - 2);
+    let f = t - k as f64;
+    let (a, b) = (SEQUENTIAL[k], SEQUENTIAL[k + 1]);
+    let mix = |x: f64, y: f64| (x + (y - x) * f).round() as u8;
+    (mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
 
 fn bounds(spec: &PlotSpec) -> ((f64, f64), (f64, f64)) {
     let pts = spec
@@ -301,6 +380,7 @@ fn draw(root: &DrawingArea<SVGBackend, Shift>, spec: &PlotSpec) -> Result<(), St
     if !spec.title.is_empty() {
         cb.caption(&spec.title, ("sans-serif", CAPTION_FONT));
     }
+    let x_fmt = tick_formatter((x0, x1), x_ticks(spec));
     if spec.log_y {
         let mut chart = cb
             .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
@@ -308,7 +388,9 @@ fn draw(root: &DrawingArea<SVGBackend, Shift>, spec: &PlotSpec) -> Result<(), St
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_label_formatter(&|x: &f64| tick(*x))
+            .x_labels(x_ticks(spec))
+            .x_label_formatter(&x_fmt)
+            .y_label_formatter(&|y: &f64| log_tick(*y))
             .x_desc(&spec.x_label)
             .y_desc(&spec.y_label)
             .label_style(("sans-serif", TICK_FONT))
@@ -321,13 +403,16 @@ fn draw(root: &DrawingArea<SVGBackend, Shift>, spec: &PlotSpec) -> Result<(), St
         let inf = spec.x_infinity;
         let fmt_x = move |x: &f64| match inf {
             Some(i) if *x >= i - 1e-9 => "∞".to_string(),
-            _ => tick(*x),
+            _ => x_fmt(x),
         };
+        let y_fmt = tick_formatter((y0, y1), Y_TICKS);
         chart
             .configure_mesh()
             .disable_mesh()
+            .x_labels(x_ticks(spec))
             .x_label_formatter(&fmt_x)
-            .y_label_formatter(&|y: &f64| tick(*y))
+            .y_labels(Y_TICKS)
+            .y_label_formatter(&y_fmt)
             .x_desc(&spec.x_label)
             .y_desc(&spec.y_label)
             .label_style(("sans-serif", TICK_FONT))
@@ -338,6 +423,15 @@ fn draw(root: &DrawingArea<SVGBackend, Shift>, spec: &PlotSpec) -> Result<(), St
     }
     Ok(())
 }
+
+/// At most one x tick label per [`X_TICK_PX`] pixels of the plot's width, so that labels as
+/// long as `0.025` at the tick font do not run into each other.
+fn x_ticks(spec: &PlotSpec) -> usize {
+    (spec.size.0 / X_TICK_PX).max(2) as usize
+}
+
+/// Pixels of plot width per x tick label (see [`x_ticks`]).
+const X_TICK_PX: u32 = 80;
 
 fn draw_all<'a, Y>(
     chart: &mut ChartContext<
@@ -477,12 +571,12 @@ pub fn with_extra(doc: &str, extra: &str) -> String {
     out
 }
 
+/// One SVG document placed in a composed figure: x, y, width, height (pixels), and the
+/// document.
+pub type Placed = (f64, f64, f64, f64, String);
+
 /// Places several SVG documents side by side (or at given offsets) in one SVG.
-pub fn compose(
-    size: (u32, u32),
-    parts: &[(f64, f64, f64, f64, String)],
-    labels: &[(f64, f64, String)],
-) -> String {
+pub fn compose(size: (u32, u32), parts: &[Placed], labels: &[(f64, f64, String)]) -> String {
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n",
         size.0, size.1, size.0, size.1
@@ -521,5 +615,61 @@ fn strip_attr(head: &str, name: &str) -> String {
             format!("{}{}", &head[..i], &after[end..])
         }
         None => head.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use plotters::coord::ranged1d::Ranged;
+    use plotters::coord::types::RangedCoordf64;
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn the_tick_step_is_the_one_plotters_draws() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..2000 {
+            let lo: f64 = rng.random_range(-5.0..5.0) * 10f64.powi(rng.random_range(-3..3));
+            let width: f64 = rng.random_range(0.01..10.0) * 10f64.powi(rng.random_range(-3..3));
+            let max = rng.random_range(2..14);
+            let axis: RangedCoordf64 = (lo..lo + width).into();
+            let keys = axis.key_points(max);
+            if keys.len() < 2 {
+                continue;
+            }
+            let drawn = keys[1] - keys[0];
+            let ours = tick_step((lo, lo + width), max);
+            assert!(
+                (drawn - ours).abs() <= 1e-9 * ours,
+                "range {lo}..{} max {max}: plotters {drawn}, ours {ours}",
+                lo + width
+            );
+        }
+    }
+
+    #[test]
+    fn one_axis_prints_every_label_with_the_same_decimals() {
+        let f = tick_formatter((0.7, 0.82), 11);
+        assert_eq!(tick_step((0.7, 0.82), 11), 0.02);
+        assert_eq!(f(&0.78), "0.78");
+        assert_eq!(f(&0.8), "0.80");
+        let g = tick_formatter((0.0, 100.0), 6);
+        assert_eq!(g(&20.0), "20");
+        let h = tick_formatter((-0.003, 0.01), 11);
+        assert_eq!(h(&-0.0), "0.000");
+        assert_eq!(h(&0.005), "0.005");
+        assert_eq!(log_tick(100.0), "100");
+        assert_eq!(log_tick(0.01), "0.01");
+        assert_eq!(log_tick(1.0), "1");
+    }
+
+    #[test]
+    fn the_sequential_map_runs_from_its_first_anchor_to_its_last_without_repeats() {
+        assert_eq!(sequential(0.0), (68, 1, 84));
+        assert_eq!(sequential(1.0), (190, 190, 30));
+        assert_eq!(sequential(-1.0), sequential(0.0));
+        let colours: std::collections::BTreeSet<_> =
+            (0..15).map(|k| sequential(f64::from(k) / 14.0)).collect();
+        assert_eq!(colours.len(), 15, "fifteen orders, fifteen colours");
     }
 }

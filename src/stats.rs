@@ -274,6 +274,73 @@ pub fn mean_over_seeds(values: &[f64]) -> (f64, f64) {
     (m, (var / n).sqrt())
 }
 
+/// A straight line `y = intercept + slope x` fitted by weighted least squares.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LineFit {
+    /// Value at x = 0.
+    pub intercept: f64,
+    /// Its standard error.
+    pub intercept_err: f64,
+    /// Slope.
+    pub slope: f64,
+    /// Its standard error.
+    pub slope_err: f64,
+    /// Chi-square per degree of freedom (1 for a line through exactly two points).
+    pub chi2_dof: f64,
+    /// Points fitted.
+    pub points: usize,
+}
+
+/// Fits `y = a + b x` to points `(x, y, err)` with weights `1 / err^2` (errors below
+/// [`FIT_ERR_FLOOR`] are raised to it). The parameters' errors come from the weights and,
+/// when the scatter exceeds the errors (chi-square per degree of freedom above 1), are scaled
+/// up by its square root. `None` for fewer than two points, non-finite values, or points
+/// that all share one x.
+pub fn fit_line(pts: &[(f64, f64, f64)]) -> Option<LineFit> {
+    if pts.len() < 2
+        || pts
+            .iter()
+            .any(|&(x, y, e)| !x.is_finite() || !y.is_finite() || !e.is_finite())
+    {
+        return None;
+    }
+    let w = |e: f64| 1.0 / e.abs().max(FIT_ERR_FLOOR).powi(2);
+    let (mut s, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(x, y, e) in pts {
+        let wi = w(e);
+        s += wi;
+        sx += wi * x;
+        sy += wi * y;
+        sxx += wi * x * x;
+        sxy += wi * x * y;
+    }
+    let det = s * sxx - sx * sx;
+    if det <= 1e-12 * s * sxx.max(f64::MIN_POSITIVE) {
+        return None;
+    }
+    let slope = (s * sxy - sx * sy) / det;
+    let intercept = (sxx * sy - sx * sxy) / det;
+    let chi2: f64 = pts
+        .iter()
+        .map(|&(x, y, e)| w(e) * (y - intercept - slope * x).powi(2))
+        .sum();
+    let dof = pts.len() as f64 - 2.0;
+    let chi2_dof = if dof > 0.0 { chi2 / dof } else { 1.0 };
+    let scale = chi2_dof.max(1.0).sqrt();
+    Some(LineFit {
+        intercept,
+        intercept_err: (sxx / det).sqrt() * scale,
+        slope,
+        slope_err: (s / det).sqrt() * scale,
+        chi2_dof,
+        points: pts.len(),
+    })
+}
+
+/// Smallest error [`fit_line`] weighs a point by: a point given no error (a frozen run, one
+/// seed) would otherwise take all the weight.
+pub const FIT_ERR_FLOOR: f64 = 1e-9;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -377,5 +444,46 @@ mod tests {
                 .contains("fewer")
         );
         assert!(steady_stats(&[], 10).is_none());
+    }
+
+    #[test]
+    fn a_weighted_line_recovers_its_parameters_and_their_errors() {
+        // Exact points: the line itself, with the errors of the weights alone.
+        let pts: Vec<(f64, f64, f64)> = (0..5)
+            .map(|k| (f64::from(k), 2.0 + 0.5 * f64::from(k), 0.1))
+            .collect();
+        let f = fit_line(&pts).unwrap();
+        assert!((f.intercept - 2.0).abs() < 1e-12 && (f.slope - 0.5).abs() < 1e-12);
+        // Unweighted textbook errors for x = 0..4, sigma 0.1: var(b) = sigma^2 / Sxx', Sxx' = 10.
+        assert!(
+            (f.slope_err - 0.1 / 10f64.sqrt()).abs() < 1e-12,
+            "{}",
+            f.slope_err
+        );
+        assert!((f.intercept_err - 0.1 * (0.2 + 4.0 / 10.0f64).sqrt()).abs() < 1e-12);
+        assert!(f.chi2_dof < 1e-20);
+        // Scatter beyond the errors inflates them by sqrt(chi2/dof).
+        let noisy = [
+            (0.0, 0.0, 0.01),
+            (1.0, 1.2, 0.01),
+            (2.0, 1.8, 0.01),
+            (3.0, 3.1, 0.01),
+        ];
+        let g = fit_line(&noisy).unwrap();
+        assert!(g.chi2_dof > 1.0);
+        let h = fit_line(&noisy.map(|(x, y, _)| (x, y, 10.0))).unwrap();
+        assert!((g.slope - h.slope).abs() < 1e-12, "same weights, same line");
+        assert!(
+            (g.slope_err - 0.01 / 5f64.sqrt() * g.chi2_dof.sqrt()).abs() < 1e-12,
+            "{}",
+            g.slope_err
+        );
+        // A heavy point pulls the line: weights matter.
+        let w = fit_line(&[(0.0, 0.0, 1.0), (1.0, 1.0, 1.0), (2.0, 0.0, 0.001)]).unwrap();
+        assert!(w.slope < 0.5);
+        // Degenerate inputs.
+        assert!(fit_line(&[(1.0, 1.0, 0.1)]).is_none());
+        assert!(fit_line(&[(1.0, 1.0, 0.1), (1.0, 2.0, 0.1)]).is_none());
+        assert!(fit_line(&[(0.0, f64::NAN, 0.1), (1.0, 2.0, 0.1)]).is_none());
     }
 }

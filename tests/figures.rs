@@ -316,8 +316,51 @@ fn a_miniature_sides_campaign_plots_observables_against_n() {
         "disks have an empty sides cell"
     );
     assert!(csv.lines().any(|l| l.starts_with("4,square,1.5,")));
+    assert!(
+        csv.lines().next().unwrap().ends_with(
+            ",arch_span,arch_span_err,arch_height,arch_height_err,grains_per_span,grains_per_span_err"
+        ),
+        "the arch geometry follows the former columns"
+    );
+    for l in ["mean arch span (diameters)", "mean arch height (diameters)"] {
+        assert!(svg.contains(l), "missing '{l}'");
+    }
+    // n(s) of the orders run among 3, 4, 5, 8, 24 and disks, at the A closest to 1.2.
+    let ns = std::fs::read_to_string(out.join("sides_arch_size_distribution.csv")).unwrap();
+    assert!(ns.starts_with("sides,shape,amplitude,s,n_s,n_s_err\n"));
+    assert!(
+        ns.lines()
+            .skip(1)
+            .all(|l| l.split(',').nth(2) == Some("1.5"))
+    );
+    let shapes: std::collections::BTreeSet<&str> = ns
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    assert!(
+        !shapes.contains("hexagon"),
+        "6 is not among the n(s) orders"
+    );
+    // Snapshots of 3, 5, 12 and disks: here the triangles and the disks.
+    let snaps = std::fs::read_to_string(out.join("sides_snapshots.svg")).unwrap();
+    roxmltree::Document::parse(&snaps).unwrap();
+    assert!(snaps.contains("(a) triangles, A = 1.5"));
+    assert!(snaps.contains("(b) disks, A = 1.5"));
+    assert!(!snaps.contains("(c)"));
     let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
     assert!(readme.contains("How the number of sides changes"));
+    let account = readme
+        .split("### Each observable from triangles to disks")
+        .nth(1)
+        .expect("the account of each observable");
+    for obs in [
+        "| φ | 1.5 |",
+        "| mean arch span (diameters) | 3 |",
+        "| grains per diameter of span | 1.5 |",
+    ] {
+        assert!(account.contains(obs), "missing row '{obs}'");
+    }
     assert!(
         std::fs::read_to_string(out.join("sides_phi_vs_A.svg"))
             .unwrap()

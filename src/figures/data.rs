@@ -63,6 +63,13 @@ pub struct Point {
     pub mean_arch_size: Val,
     /// Largest arch size per configuration.
     pub max_arch_size: Val,
+    /// Mean horizontal span of an arch, diameters (`mean_arch_span`; NaN for runs whose
+    /// series predate it).
+    pub arch_span: Val,
+    /// Mean vertical extent of an arch's member centres, diameters (`mean_arch_height`).
+    pub arch_height: Val,
+    /// Mean number of an arch's grains per diameter of its span (`grains_per_span`).
+    pub grains_per_span: Val,
     /// Packing fraction in the window kept clear of the walls (`phi_inner`).
     pub phi_inner: Val,
     /// True when, with two seeds or more, phi's seed-to-seed spread exceeds three times
@@ -225,6 +232,9 @@ pub fn curves(runs: &[Finished]) -> Curves {
             arch_fraction: get("arch_fraction"),
             mean_arch_size: get("mean_arch_size"),
             max_arch_size: get("max_arch_size"),
+            arch_span: get("mean_arch_span"),
+            arch_height: get("mean_arch_height"),
+            grains_per_span: get("grains_per_span"),
             phi_inner: get("phi_inner"),
             seeds_disagree: {
                 let v: Vec<Val> = rs.iter().map(|r| col(&r.summary, "phi")).collect();

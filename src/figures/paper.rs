@@ -8,7 +8,7 @@ use super::{Finished, Out};
 use crate::error::Result;
 use crate::output::Series;
 use crate::plot::{
-    Line, Marker, PALETTE, PlotSpec, SeriesSpec, compose, scale_bar, svg, with_extra,
+    Line, Marker, PALETTE, Placed, PlotSpec, SeriesSpec, compose, scale_bar, svg, with_extra,
 };
 use crate::render::{RenderOptions, svg as bed_svg};
 use crate::snapshot::Snapshot;
@@ -100,44 +100,10 @@ pub(super) fn fig2(o: &mut Out, pent: &[Point]) -> Result<()> {
         let mut bars = String::new();
         let mut csv = String::from("panel,amplitude,id,x,y,angle,radius,fixed,arch\n");
         for (k, pt) in [lo, hi].iter().enumerate() {
-            let snap = Snapshot::read(&pt.dirs[0].join("final.json"))?;
-            let w = snap.die.width.min(20.0);
-            let y0 = snap.observables.base_top;
-            let crop = (0.0, y0, w, y0 + 0.7 * w);
-            let opt = RenderOptions {
-                crop: Some(crop),
-                arches: crate::render::arch_drawings(&snap),
-                scale: Some(24.0),
-            };
-            parts.push((k as f64 * 330.0, 24.0, 320.0, 224.0, bed_svg(&snap, &opt)));
-            // One mean diameter at the drawing's scale (the nested drawing keeps its aspect).
-            let px = (320.0 / (crop.2 - crop.0)).min(224.0 / (crop.3 - crop.1));
-            bars.push_str(&scale_bar(k as f64 * 330.0 + 8.0, 266.0, px, "1 diameter"));
-            let mut arch_of = vec![-1i64; snap.grains.len()];
-            for (a, ids) in snap.arches.iter().enumerate() {
-                for &g in ids {
-                    arch_of[g] = a as i64;
-                }
-            }
-            for g in snap
-                .grains
-                .iter()
-                .filter(|g| g.x <= w && g.y >= y0 && g.y <= y0 + 0.7 * w)
-            {
-                let _ = writeln!(
-                    csv,
-                    "{},{},{},{},{},{},{},{},{}",
-                    ["a", "b"][k],
-                    pt.a,
-                    g.id,
-                    g.x,
-                    g.y,
-                    g.angle,
-                    g.radius,
-                    g.fixed,
-                    arch_of[g.id]
-                );
-            }
+            let panel = ["a", "b"][k];
+            let (drawing, bar) = bed_panel(pt, (k as f64 * 330.0, 24.0), panel, &mut csv)?;
+            parts.push(drawing);
+            bars.push_str(&bar);
         }
         let labels = vec![
             (4.0, 18.0, format!("(a) A = {}", lo.a)),
@@ -154,7 +120,50 @@ pub(super) fn fig2(o: &mut Out, pent: &[Point]) -> Result<()> {
     Ok(())
 }
 
-/// Fig. 3: steady φ against A, disks and pentagons, with the sequential limit.
+/// One panel of a snapshot figure: the lower left of the first seed's bed after the last
+/// tap of `pt` (at most 20 diameters wide, 0.7 as tall), arches as segments, placed at
+/// `at` (pixels) in a 320 x 224 box, with a one-diameter scale bar under it. Appends the
+/// drawn grains to `csv` (columns panel, amplitude, id, x, y, angle, radius, fixed, arch).
+/// Returns the placed drawing and the scale bar's SVG.
+pub(super) fn bed_panel(
+    pt: &Point,
+    at: (f64, f64),
+    panel: &str,
+    csv: &mut String,
+) -> Result<(Placed, String)> {
+    let snap = Snapshot::read(&pt.dirs[0].join("final.json"))?;
+    let w = snap.die.width.min(20.0);
+    let y0 = snap.observables.base_top;
+    let crop = (0.0, y0, w, y0 + 0.7 * w);
+    let opt = RenderOptions {
+        crop: Some(crop),
+        arches: crate::render::arch_drawings(&snap),
+        scale: Some(24.0),
+    };
+    let drawing = (at.0, at.1, 320.0, 224.0, bed_svg(&snap, &opt));
+    // One mean diameter at the drawing's scale (the nested drawing keeps its aspect).
+    let px = (320.0 / (crop.2 - crop.0)).min(224.0 / (crop.3 - crop.1));
+    let bar = scale_bar(at.0 + 8.0, at.1 + 242.0, px, "1 diameter");
+    let mut arch_of = vec![-1i64; snap.grains.len()];
+    for (a, ids) in snap.arches.iter().enumerate() {
+        for &g in ids {
+            arch_of[g] = a as i64;
+        }
+    }
+    for g in snap
+        .grains
+        .iter()
+        .filter(|g| g.x <= w && g.y >= y0 && g.y <= y0 + 0.7 * w)
+    {
+        let _ = writeln!(
+            csv,
+            "{panel},{},{},{},{},{},{},{},{}",
+            pt.a, g.id, g.x, g.y, g.angle, g.radius, g.fixed, arch_of[g.id]
+        );
+    }
+    Ok((drawing, bar))
+}
+
 pub(super) fn fig3(o: &mut Out, runs: &[Finished], cv: &Curves) -> Result<()> {
     // Fig. 3: steady phi against A, disks and pentagons, with the sequential limit.
     let mut fig3 = base_plot("A", "φ");

@@ -2,13 +2,15 @@
 //! 1/n = 0, where the polygons tend), φ against A for each n, and a short account of what
 //! changes.
 
+use super::data::closest;
 use super::data::{CurveKey, Point, Val, check_pools, curves};
 use super::findings::{fmt, trend};
-use super::paper::{base_plot, series_of};
+use super::paper::{base_plot, bed_panel, plural, series_of};
 use super::{Finished, Out, Written};
 use crate::error::Result;
-use crate::plot::{Line, Marker, PALETTE, compose, svg};
+use crate::plot::{Line, Marker, compose, sequential, svg, with_extra};
 use crate::snapshot::ensure_dir;
+use crate::stats::fit_line;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -56,7 +58,7 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     };
     let (csv, panels) = (observables_csv(&by_n), observables_panels(&by_n, &amps));
     let rows = panels.len().div_ceil(2) as u32;
-    o.put("sides_observables_vs_n", "φ, ⟨z⟩, number of arches, fraction of grains in arches, mean and largest arch size against 1/n (n the number of sides), one curve per A (disks at 1/n = 0)", &compose((960, 380 * rows), &panels, &[]), &csv)?;
+    o.put("sides_observables_vs_n", "φ, ⟨z⟩, number of arches, fraction of grains in arches, mean and largest arch size, mean arch span and height against 1/n (n the number of sides), one curve per A (disks at 1/n = 0), error bars from seeds where there are two", &compose((960, 380 * rows), &panels, &[]), &csv)?;
     let (plot, csv2) = phi_vs_a(&by_n);
     o.put(
         "sides_phi_vs_A",
@@ -64,7 +66,132 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
         &plot,
         &csv2,
     )?;
+    if let Some((plot, csv)) = n_s_by_order(&by_n) {
+        o.put(
+            "sides_arch_size_distribution",
+            &format!(
+                "n(s) at A = {} for n = 3, 4, 5, 8, 24 and disks",
+                fmt_a(&by_n)
+            ),
+            &plot,
+            &csv,
+        )?;
+    }
+    if let Some((plot, csv)) = snapshots(&by_n)? {
+        o.put("sides_snapshots", &format!("part of the bed after the last tap at A = {} for n = 3, 5, 12 and disks, arches as segments", fmt_a(&by_n)), &plot, &csv)?;
+    }
     Ok(o.written)
+}
+
+/// How an observable is read from a point.
+type Get = fn(&Point) -> Val;
+
+/// The study's observables: label (plots and the account), CSV name, and getter.
+fn observables() -> [(&'static str, &'static str, Get); 9] {
+    [
+        ("φ", "phi", |p| p.phi),
+        ("⟨z⟩", "z", |p| p.z),
+        ("arches per configuration", "arches", |p| p.arches),
+        ("fraction of grains in arches", "arch_fraction", |p| {
+            p.arch_fraction
+        }),
+        ("mean arch size", "mean_arch_size", |p| p.mean_arch_size),
+        ("largest arch size", "max_arch_size", |p| p.max_arch_size),
+        ("mean arch span (diameters)", "arch_span", |p| p.arch_span),
+        ("mean arch height (diameters)", "arch_height", |p| {
+            p.arch_height
+        }),
+        ("grains per diameter of span", "grains_per_span", |p| {
+            p.grains_per_span
+        }),
+    ]
+}
+
+/// The amplitude the n(s) and snapshot figures show: the one closest to 1.2, the paper's
+/// lowest.
+const LOW_A: f64 = 1.2;
+
+/// The orders the n(s) figure shows (disks as `None`).
+const N_S_ORDERS: [Option<u32>; 6] = [Some(3), Some(4), Some(5), Some(8), Some(24), None];
+
+/// The orders the snapshot figure shows (disks as `None`).
+const SNAPSHOT_ORDERS: [Option<u32>; 4] = [Some(3), Some(5), Some(12), None];
+
+/// The amplitude closest to [`LOW_A`] among the curves, as printed.
+fn fmt_a(by_n: &ByN) -> String {
+    by_n.iter()
+        .filter_map(|(_, pts)| closest(pts, LOW_A).map(|p| p.a))
+        .min_by(|a, b| (a - LOW_A).abs().total_cmp(&(b - LOW_A).abs()))
+        .map_or("n/a".into(), |a| a.to_string())
+}
+
+/// `sides_arch_size_distribution`: n(s) at the amplitude closest to 1.2 for the orders of
+/// [`N_S_ORDERS`] that were run, on one log panel; `None` when none was.
+fn n_s_by_order(by_n: &ByN) -> Option<(String, String)> {
+    let mut p = base_plot("s (grains in the arch)", "n(s) per configuration");
+    p.log_y = true;
+    let mut csv = String::from("sides,shape,amplitude,s,n_s,n_s_err\n");
+    for (k, want) in N_S_ORDERS.iter().enumerate() {
+        let Some(((shape, sides, _), pts)) = by_n.iter().find(|(key, _)| key.1 == *want) else {
+            continue;
+        };
+        let Some(q) = closest(pts, LOW_A) else {
+            continue;
+        };
+        let mut pts_s = Vec::new();
+        for (&s_, &n) in &q.n_s {
+            let e = q.n_s_err.get(&s_).copied();
+            let _ = writeln!(
+                csv,
+                "{},{shape},{},{s_},{n},{}",
+                sides.map_or(String::new(), |n| n.to_string()),
+                q.a,
+                e.map_or(String::new(), |e| e.to_string())
+            );
+            pts_s.push((s_ as f64, n, e.unwrap_or(0.0)));
+        }
+        let label = format!("{}, A = {}", plural(shape), q.a);
+        p.series
+            .push(series_of(label, pts_s, *sides, true, Line::Solid, k));
+    }
+    (!p.series.is_empty()).then(|| (svg(&p), csv))
+}
+
+/// `sides_snapshots`: the lower left of the bed after the last tap at the amplitude closest to
+/// 1.2 for the orders of [`SNAPSHOT_ORDERS`] that were run, two panels per row, arches as
+/// segments; `None` when none was.
+fn snapshots(by_n: &ByN) -> Result<Option<(String, String)>> {
+    let mut parts = Vec::new();
+    let mut labels = Vec::new();
+    let mut bars = String::new();
+    let mut csv = String::from("panel,amplitude,id,x,y,angle,radius,fixed,arch\n");
+    for want in SNAPSHOT_ORDERS {
+        let Some(((shape, _, _), pts)) = by_n.iter().find(|(key, _)| key.1 == want) else {
+            continue;
+        };
+        let Some(q) = closest(pts, LOW_A) else {
+            continue;
+        };
+        let k = parts.len();
+        let (x, y) = ((k % 2) as f64 * 330.0, (k / 2) as f64 * 280.0);
+        let panel = ["a", "b", "c", "d"][k];
+        let (drawing, bar) = bed_panel(q, (x, y + 24.0), panel, &mut csv)?;
+        parts.push(drawing);
+        bars.push_str(&bar);
+        labels.push((
+            x + 4.0,
+            y + 18.0,
+            format!("({panel}) {}, A = {}", plural(shape), q.a),
+        ));
+    }
+    if parts.is_empty() {
+        return Ok(None);
+    }
+    let rows = parts.len().div_ceil(2) as u32;
+    Ok(Some((
+        with_extra(&compose((660, 280 * rows), &parts, &labels), &bars),
+        csv,
+    )))
 }
 
 /// The curves of one figure, by number of sides (disks last).
@@ -73,13 +200,13 @@ type ByN<'a> = [(&'a CurveKey, &'a Vec<Point>)];
 /// The data of `sides_observables_vs_n`: one row per shape and amplitude.
 fn observables_csv(by_n: &ByN) -> String {
     let mut csv = String::from(
-        "sides,shape,amplitude,phi,phi_err,arches,arches_err,z,z_err,arch_fraction,arch_fraction_err,mean_arch_size,mean_arch_size_err,max_arch_size,max_arch_size_err,seeds,phi_seed_err\n",
+        "sides,shape,amplitude,phi,phi_err,arches,arches_err,z,z_err,arch_fraction,arch_fraction_err,mean_arch_size,mean_arch_size_err,max_arch_size,max_arch_size_err,seeds,phi_seed_err,arch_span,arch_span_err,arch_height,arch_height_err,grains_per_span,grains_per_span_err\n",
     );
     for ((shape, sides, _), pts) in by_n {
         for p in pts.iter() {
             let _ = writeln!(
                 csv,
-                "{},{shape},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{shape},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 sides.map_or(String::new(), |n| n.to_string()),
                 p.a,
                 p.phi.v,
@@ -94,7 +221,13 @@ fn observables_csv(by_n: &ByN) -> String {
                 p.mean_arch_size.e,
                 p.max_arch_size.v,
                 p.max_arch_size.e,
-                p.seed_cells()
+                p.seed_cells(),
+                p.arch_span.v,
+                p.arch_span.e,
+                p.arch_height.v,
+                p.arch_height.e,
+                p.grains_per_span.v,
+                p.grains_per_span.e,
             );
         }
     }
@@ -103,17 +236,9 @@ fn observables_csv(by_n: &ByN) -> String {
 
 /// The panels of `sides_observables_vs_n`, two per row: (x, y, width, height, svg).
 fn observables_panels(by_n: &ByN, amps: &[f64]) -> Vec<(f64, f64, f64, f64, String)> {
-    type Get = fn(&Point) -> Val;
-    let panels: [(&str, Get); 6] = [
-        ("φ", |p| p.phi),
-        ("⟨z⟩", |p| p.z),
-        ("arches per configuration", |p| p.arches),
-        ("fraction of grains in arches", |p| p.arch_fraction),
-        ("mean arch size", |p| p.mean_arch_size),
-        ("largest arch size", |p| p.max_arch_size),
-    ];
     let mut parts = Vec::new();
-    for (k, (label, get)) in panels.iter().enumerate() {
+    // Grains per span is in the CSV and the account; eight panels keep the page even.
+    for (k, (label, _, get)) in observables().iter().take(8).enumerate() {
         let mut p = base_plot("1/n (n sides; disks at 0)", label);
         p.size = (480, 380);
         for (j, &a) in amps.iter().enumerate() {
@@ -165,16 +290,22 @@ fn phi_vs_a(by_n: &ByN) -> (String, String) {
             );
         }
         let label = sides.map_or("disks".to_string(), |n| format!("n = {n}"));
-        // Colour and fill together tell the curves apart: open markers once the palette's
-        // colours are used up.
-        p.series.push(series_of(
+        let mut line = series_of(
             label,
             pts.iter().map(|q| (q.a, q.phi.v, q.phi.e)).collect(),
             *sides,
-            k < PALETTE.len(),
+            true,
             Line::Solid,
             k,
-        ));
+        );
+        // A sequential map over the polygons in order of n, the disks black: neighbouring
+        // orders get neighbouring colours and no two curves share one.
+        let polygons = by_n.iter().filter(|c| c.0.1.is_some()).count();
+        line.color = match sides {
+            Some(_) => sequential(k as f64 / (polygons.max(2) - 1) as f64),
+            None => (0, 0, 0),
+        };
+        p.series.push(line);
     }
     p.size = (480, 480);
     (svg(&p), csv2)
@@ -252,5 +383,238 @@ pub fn sides_account(runs: &[Finished]) -> String {
                 .map_or("disk".into(), |n| n.to_string()))
         );
     }
+    if !disks.is_empty() {
+        s.push_str(&approach(&by_n, &disks, &amps));
+    }
     s
+}
+
+/// The smallest order the fits against 1/n use: triangles to pentagons are far from the
+/// disks' limit and would bend the line.
+pub const FIT_FROM: u32 = 6;
+
+/// A difference `d` with error `e` in standard errors, printed as `+2.3σ`.
+fn sigmas(d: f64, e: f64) -> String {
+    if e > 0.0 {
+        format!("{:+.1}σ", d / e)
+    } else {
+        "exact".into()
+    }
+}
+
+/// The account of each observable from triangles to disks at each A: the change, the steps
+/// of n that go against it, the orders within errors of the disks, and two fits against 1/n
+/// over the orders from [`FIT_FROM`]: a line (its slope and its value at 1/n = 0 against the
+/// disks'), and the power law of the difference from the disks, |y(n) - y(disks)| ∝ n^(-p)
+/// over the orders whose difference exceeds two errors.
+fn approach(by_n: &[(Option<u32>, Vec<Point>)], disks: &[Point], amps: &[f64]) -> String {
+    let mut s = String::from(
+        "\n### Each observable from triangles to disks\n\nComputed by `archtap figures` from the table's runs. A change or a difference counts when it exceeds two combined standard errors (σ). *Against the trend*: steps from one order to the next that go against the change from triangles to disks. *Line*: weighted least squares of the observable against 1/n over n ≥ ",
+    );
+    let _ = write!(
+        s,
+        "{FIT_FROM} (disks left out), errors scaled up by √(χ²/dof) where the scatter exceeds them; its slope, and its value at 1/n = 0 less the disks' in σ (near 0: the line extrapolates to the disks). *p*: the exponent of |y(n) − y(disks)| ∝ n^(−p) over the orders from n = {FIT_FROM} whose difference exceeds 2σ (at least three).\n\n"
+    );
+    s.push_str("| observable | A | n = 3 | disks | triangles to disks | against the trend | within 2σ of the disks | line: slope | line at 1/n = 0 − disks | p |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    let polys: Vec<(u32, &Vec<Point>)> = by_n
+        .iter()
+        .filter_map(|(n, pts)| n.map(|n| (n, pts)))
+        .collect();
+    for (label, _, get) in observables() {
+        for &a in amps {
+            let Some(d) = disks.iter().find(|p| (p.a - a).abs() < 1e-9).map(get) else {
+                continue;
+            };
+            let series: Vec<(u32, Val)> = polys
+                .iter()
+                .filter_map(|(n, pts)| {
+                    pts.iter()
+                        .find(|p| (p.a - a).abs() < 1e-9)
+                        .map(|p| (*n, get(p)))
+                })
+                .filter(|(_, v)| v.v.is_finite())
+                .collect();
+            if series.is_empty() || !d.v.is_finite() {
+                continue;
+            }
+            let _ = write!(s, "| {label} | {a} | ");
+            s.push_str(&approach_row(&series, d));
+            s.push('\n');
+        }
+    }
+    s
+}
+
+/// One row of [`approach`] for one observable at one A: `series` by order, `d` the disks'.
+fn approach_row(series: &[(u32, Val)], d: Val) -> String {
+    let comb = |x: Val, y: Val| (x.e.powi(2) + y.e.powi(2)).sqrt();
+    let (n0, first) = series[0];
+    let change = d.v - first.v;
+    let dir = if change.abs() > 2.0 * comb(first, d) {
+        change.signum()
+    } else {
+        0.0
+    };
+    let mut cells = vec![
+        if n0 == 3 {
+            fmt(first)
+        } else {
+            format!("{} (n = {n0})", fmt(first))
+        },
+        fmt(d),
+        match dir {
+            x if x > 0.0 => format!("rises ({})", sigmas(change, comb(first, d))),
+            x if x < 0.0 => format!("falls ({})", sigmas(change, comb(first, d))),
+            _ => "within errors".into(),
+        },
+    ];
+    // Steps against the trend, disks as the last order.
+    let mut chain: Vec<(String, Val)> = series.iter().map(|(n, v)| (n.to_string(), *v)).collect();
+    chain.push(("disks".into(), d));
+    let against: Vec<String> = chain
+        .windows(2)
+        .filter_map(|w| {
+            let step = w[1].1.v - w[0].1.v;
+            let e = comb(w[0].1, w[1].1);
+            let opposed = if dir == 0.0 {
+                step.abs() > 2.0 * e
+            } else {
+                step * dir < 0.0 && step.abs() > 2.0 * e
+            };
+            opposed.then(|| format!("{} → {} ({})", w[0].0, w[1].0, sigmas(step, e)))
+        })
+        .collect();
+    cells.push(if against.is_empty() {
+        "none".into()
+    } else {
+        against.join(", ")
+    });
+    // Orders within errors of the disks; "from n on" when all larger orders are too.
+    let close: Vec<bool> = series
+        .iter()
+        .map(|(_, v)| (v.v - d.v).abs() <= 2.0 * comb(*v, d))
+        .collect();
+    cells.push(match close.iter().rposition(|c| !c) {
+        None => "all".into(),
+        Some(k) if k + 1 == series.len() => {
+            let some: Vec<String> = series
+                .iter()
+                .zip(&close)
+                .filter(|(_, c)| **c)
+                .map(|((n, _), _)| n.to_string())
+                .collect();
+            if some.is_empty() {
+                "none".into()
+            } else {
+                format!("only {}", some.join(", "))
+            }
+        }
+        Some(k) => format!("from n = {}", series[k + 1].0),
+    });
+    let tail: Vec<&(u32, Val)> = series.iter().filter(|(n, _)| *n >= FIT_FROM).collect();
+    let line = fit_line(
+        &tail
+            .iter()
+            .map(|(n, v)| (1.0 / f64::from(*n), v.v, v.e))
+            .collect::<Vec<_>>(),
+    );
+    match line {
+        Some(f) => {
+            cells.push(fmt(Val {
+                v: f.slope,
+                e: f.slope_err,
+            }));
+            cells.push(sigmas(
+                f.intercept - d.v,
+                (f.intercept_err.powi(2) + d.e.powi(2)).sqrt(),
+            ));
+        }
+        None => cells.extend(["n/a".to_string(), "n/a".to_string()]),
+    }
+    let far: Vec<(f64, f64, f64)> = tail
+        .iter()
+        .filter(|(_, v)| (v.v - d.v).abs() > 2.0 * comb(*v, d))
+        .map(|(n, v)| {
+            let diff = (v.v - d.v).abs();
+            (f64::from(*n).ln(), diff.ln(), comb(*v, d) / diff)
+        })
+        .collect();
+    cells.push(match (far.len() >= 3).then(|| fit_line(&far)).flatten() {
+        Some(f) => fmt(Val {
+            v: -f.slope,
+            e: f.slope_err,
+        }),
+        None => "n/a".into(),
+    });
+    cells.join(" | ") + " |"
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(v: f64, e: f64) -> Val {
+        Val { v, e }
+    }
+
+    #[test]
+    fn the_account_finds_the_trend_its_exceptions_and_the_line_to_the_disks() {
+        // y(n) = 1 - 2/n exactly, with one order (12) pushed up against the trend; disks at 1.
+        let orders = [3u32, 4, 5, 6, 8, 10, 12, 16, 24, 64];
+        let series: Vec<(u32, Val)> = orders
+            .iter()
+            .map(|&n| {
+                let y = 1.0 - 2.0 / f64::from(n);
+                (n, v(if n == 12 { y + 0.2 } else { y }, 0.001))
+            })
+            .collect();
+        let row = approach_row(&series, v(1.0, 0.001));
+        let cells: Vec<&str> = row.trim_end_matches(" |").split(" | ").collect();
+        assert_eq!(cells.len(), 8, "{row}");
+        assert!(cells[2].starts_with("rises"), "{row}");
+        // The bump at 12 rises too much, then 12 -> 16 falls: the one step against the rise.
+        assert!(cells[3].starts_with("12 → 16 ("), "{row}");
+        assert!(!cells[3].contains(','), "one exception only: {row}");
+        // No polygon is within two errors of the disks.
+        assert_eq!(cells[4], "none", "{row}");
+        // The outlier drags the weighted line off; without it the slope is -2 and the line
+        // meets the disks.
+        let clean: Vec<(u32, Val)> = series
+            .iter()
+            .map(|&(n, x)| {
+                (
+                    n,
+                    if n == 12 {
+                        v(1.0 - 2.0 / 12.0, 0.001)
+                    } else {
+                        x
+                    },
+                )
+            })
+            .collect();
+        let row = approach_row(&clean, v(1.0, 0.001));
+        let cells: Vec<&str> = row.trim_end_matches(" |").split(" | ").collect();
+        assert_eq!(cells[3], "none", "{row}");
+        assert!(cells[5].starts_with("-2.0"), "{row}");
+        assert_eq!(cells[6], "+0.0σ", "{row}");
+        // |y - y_disks| = 2/n: the exponent is 1.
+        assert!(cells[7].starts_with("1.0"), "{row}");
+    }
+
+    #[test]
+    fn orders_close_to_the_disks_are_named_from_where_they_stay_close() {
+        let series = vec![
+            (3, v(0.5, 0.01)),
+            (6, v(0.9, 0.01)),
+            (12, v(0.99, 0.01)),
+            (24, v(1.0, 0.01)),
+        ];
+        let row = approach_row(&series, v(1.0, 0.01));
+        assert!(row.contains("| from n = 12 |"), "{row}");
+        // A flat observable: within errors everywhere, no trend, no exponent.
+        let flat = vec![(3, v(1.0, 0.01)), (6, v(1.005, 0.01)), (8, v(0.995, 0.01))];
+        let row = approach_row(&flat, v(1.0, 0.01));
+        assert!(row.contains("within errors | none | all |"), "{row}");
+        assert!(row.ends_with("| n/a |"), "{row}");
+    }
 }
