@@ -2,9 +2,16 @@
 //! life of the process that writes the run.
 //!
 //! The lock is the operating system's file lock (`flock` on Unix), so it is released when the
-//! holder exits, however it exits (a `kill -9` included): a stale lock file never blocks a
-//! later run. The file itself stays, holding a line that names its last holder (process id,
-//! host, start time, command line), which a refused writer quotes.
+//! holder exits, however it exits (a `kill -9` included). The file holds a line naming its
+//! holder (process id, host, start time, command line), which a refused writer quotes, and is
+//! removed when the holder lets go of the lock (the run ends, or fails).
+//!
+//! A file system shared between hosts may not forward `flock` (NFS without its lock
+//! service, Lustre without its `flock` mount option): there a lock taken on one host is
+//! invisible on another. So a lock file that names *another* host is not taken over even
+//! when the kernel's lock is free: only that host can tell whether its writer still runs.
+//! A lock file naming this host whose kernel lock is free is stale (its writer died without
+//! removing it), and is taken over.
 
 use crate::error::{Error, Result};
 use std::fs::{File, OpenOptions, TryLockError};
@@ -48,6 +55,24 @@ impl RunLock {
                 return Err(Error::Write { path, source: e });
             }
         }
+        // The kernel's lock is ours; a holder line naming another host may still be a live
+        // writer whose lock this host cannot see.
+        let previous = read_holder(&mut file);
+        if let Some(other) = holder_host(&previous).filter(|h| *h != host_name()) {
+            return Err(Error::Locked {
+                dir: dir.to_path_buf(),
+                holder: format!(
+                    "{previous} (on another host, whose lock this one cannot see: run the command on {other}, which takes the lock over if its writer is gone, or remove {} once no process there writes the run)",
+                    path.display()
+                ),
+            });
+        }
+        // Another process may have removed the file between our open and our lock (its
+        // holder ending): then the lock is on a file nobody else will open; start again.
+        if !same_file(&file, &path) {
+            drop(file);
+            return RunLock::acquire(dir);
+        }
         let line = holder_line();
         let written = file
             .set_len(0)
@@ -64,6 +89,50 @@ impl RunLock {
     pub fn dir(&self) -> &Path {
         &self.dir
     }
+}
+
+impl Drop for RunLock {
+    /// Removes the lock file while the lock is still held (the file closes after this), so
+    /// that a finished run leaves no line naming a dead process.
+    fn drop(&mut self) {
+        let path = self.dir.join(LOCK_FILE);
+        if same_file(&self._file, &path) {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+}
+
+/// True when `path` is still the file `file` has open (same device and inode on Unix).
+fn same_file(file: &File, path: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (file.metadata(), std::fs::metadata(path)) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = file;
+        path.exists()
+    }
+}
+
+/// The host a holder line names (`process N on HOST since ...`), if it names one.
+fn holder_host(line: &str) -> Option<&str> {
+    let rest = line.strip_prefix("process ")?;
+    let (_, rest) = rest.split_once(" on ")?;
+    let (host, _) = rest.split_once(" since unix time ")?;
+    Some(host)
+}
+
+/// This machine's host name, as holder lines give it.
+fn host_name() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
+        .map(|h| h.trim().to_string())
+        .unwrap_or_else(|_| "unknown host".into())
 }
 
 /// Who holds the lock of `dir` when another process holds it (`None` when nobody does, or
@@ -96,10 +165,7 @@ fn read_holder(file: &mut File) -> String {
 }
 
 fn holder_line() -> String {
-    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
-        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
-        .map(|h| h.trim().to_string())
-        .unwrap_or_else(|_| "unknown host".into());
+    let host = host_name();
     let since = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
@@ -130,7 +196,55 @@ mod tests {
         assert!(holder(dir.path()).is_some());
         drop(first);
         assert!(holder(dir.path()).is_none());
+        assert!(
+            !dir.path().join(LOCK_FILE).exists(),
+            "the writer's end removes its lock file"
+        );
         let again = RunLock::acquire(dir.path());
         assert!(again.is_ok());
+    }
+
+    #[test]
+    fn a_lock_file_naming_another_host_is_refused_and_one_naming_this_host_is_taken_over() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(LOCK_FILE);
+        // A writer on a node whose lock this host cannot see (no kernel lock here).
+        std::fs::write(
+            &path,
+            "process 4242 on node-17.cluster since unix time 1: archtap tap --resume run\n",
+        )
+        .unwrap();
+        let err = RunLock::acquire(dir.path()).unwrap_err();
+        let msg = err.to_string();
+        assert!(matches!(err, Error::Locked { .. }), "{msg}");
+        assert!(
+            msg.contains("node-17.cluster") && msg.contains("another host"),
+            "{msg}"
+        );
+        assert!(path.exists(), "the other host's line is kept");
+        // The same line naming this host: its writer is gone (the kernel lock is free).
+        std::fs::write(
+            &path,
+            format!(
+                "process 4242 on {} since unix time 1: archtap tap\n",
+                host_name()
+            ),
+        )
+        .unwrap();
+        let lock = RunLock::acquire(dir.path()).unwrap();
+        let line = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            line.starts_with(&format!("process {} on ", std::process::id())),
+            "{line}"
+        );
+        drop(lock);
+        // Lines another tool wrote (or an empty file) name no host: taken over.
+        std::fs::write(&path, "").unwrap();
+        assert!(RunLock::acquire(dir.path()).is_ok());
+        assert_eq!(
+            holder_host("process 1 on h since unix time 2: x on y"),
+            Some("h")
+        );
+        assert_eq!(holder_host("another archtap process"), None);
     }
 }

@@ -281,6 +281,31 @@ fn a_second_writer_is_refused_and_readers_skip_the_run_in_progress() {
 }
 
 #[test]
+fn a_writer_on_another_host_is_not_joined_and_a_finished_run_leaves_no_lock() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("shared");
+    let o = archtap_with(&[], &run_args(&dir));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let lock = dir.join(archtap::lock::LOCK_FILE);
+    assert!(!lock.exists(), "a finished run removes its lock file");
+    // As on a cluster's shared file system that does not forward locks: a writer on another
+    // node holds the run, and this host sees no kernel lock.
+    std::fs::write(
+        &lock,
+        "process 777 on compute-42 since unix time 1: archtap tap --resume shared\n",
+    )
+    .unwrap();
+    std::fs::remove_file(dir.join("summary.json")).unwrap();
+    let o = archtap(&["tap", "--resume", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("compute-42") && stderr(&o).contains("another host"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
 fn a_file_size_limit_fails_with_a_message_and_a_resumable_run() {
     let d = tempfile::tempdir().unwrap();
     let (_, want) = reference(d.path());
