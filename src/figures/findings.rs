@@ -91,6 +91,8 @@ type Named<'a> = Vec<(&'static str, &'a [Point])>;
 struct Finding {
     key: &'static str,
     judge: fn(&Data) -> Judged,
+    /// The rule the verdict applies, as the table states it beside the verdict.
+    rule: fn() -> String,
     rests_on: for<'a, 'b> fn(&'a Data<'b>) -> Named<'a>,
 }
 
@@ -99,51 +101,89 @@ const FINDINGS: [Finding; 10] = [
     Finding {
         key: "plateau",
         judge: plateau,
+        rule: || {
+            format!(
+                "reproduced when the averaged window of every A is steady: not frozen, Geweke |z| ≤ {}, and the MSER-5 truncation point at or before the window's first tap",
+                crate::stats::GEWEKE_Z
+            )
+        },
         rests_on: |d| vec![("pentagons", &d.pent)],
     },
     Finding {
         key: "pentagon_phi_rises",
         judge: pentagon_phi_rises,
+        rule: || {
+            "reproduced with at least 3 A when no step between neighbouring A falls by more than 2 combined σ, φ at the last A exceeds φ at the first by more than 2 combined σ, and φ at the last A is not above the sequential limit by more than 2 (σ + σ_limit)".into()
+        },
         rests_on: |d| vec![("pentagons", &d.pent)],
     },
     Finding {
         key: "disk_phi_minimum",
         judge: disk_phi_minimum,
+        rule: || {
+            "reproduced with at least 3 A when the lowest φ is at neither end and lies below φ at each end by more than 2 (σ_end + σ_min)".into()
+        },
         rests_on: |d| vec![("disks", &d.disks)],
     },
     Finding {
         key: "disks_denser",
         judge: disks_denser,
+        rule: || {
+            "reproduced when the disks' φ is above the pentagons' at every A both shapes ran (central values)".into()
+        },
         rests_on: |d| vec![("disks", &d.disks), ("pentagons", &d.pent)],
     },
     Finding {
         key: "pentagons_fewer_arches",
         judge: pentagons_fewer_arches,
+        rule: || {
+            "reproduced when the pentagons' arches summed over the A both shapes ran are fewer than the disks', and the pentagons' ⟨z⟩ is below the disks' at each of those A (central values)".into()
+        },
         rests_on: |d| vec![("disks", &d.disks), ("pentagons", &d.pent)],
     },
     Finding {
         key: "pentagon_long_arches",
         judge: pentagon_long_arches,
+        rule: || {
+            format!(
+                "reproduced when, at the A closest to 1.2, the largest pentagon arch seen has at least {LONG_ARCH} grains (half the paper's ~20: the largest seen grows with the bed and the taps averaged) and more than the largest disk arch, which has fewer than {DISK_ARCH_LIMIT}"
+            )
+        },
         rests_on: |d| vec![("disks", &d.disks), ("pentagons", &d.pent)],
     },
     Finding {
         key: "arches_fall",
         judge: arches_fall,
+        rule: || {
+            "reproduced with at least 3 A for each shape when no step of the pentagons' arches between neighbouring A rises by more than 2 combined σ, their arches at the last A are below those at the first by more than 2 combined σ, and the disks' arches peak at the A of their lowest φ".into()
+        },
         rests_on: |d| vec![("disks", &d.disks), ("pentagons", &d.pent)],
     },
     Finding {
         key: "anneal_retraces",
         judge: anneal_retraces,
+        rule: || {
+            format!(
+                "reproduced when at most {}% of the anneal's points deviate from the constant-A curve at their A by more than {ANNEAL_SIGMAS} combined σ",
+                (ANNEAL_OUTLIERS * 100.0).round()
+            )
+        },
         rests_on: |d| vec![("pentagons", &d.pent)],
     },
     Finding {
         key: "quench",
         judge: quench,
+        rule: || {
+            "reproduced when the mean φ over the taps after the drop is below the mean before it, and the mean number of arches above".into()
+        },
         rests_on: |_| vec![],
     },
     Finding {
         key: "wide_disks",
         judge: wide_disks,
+        rule: || {
+            "reproduced with at least 3 A at each dispersion when the dispersion-0.5 disks' lowest φ is at neither end, and its depth below the lower of the two ends is smaller than the dispersion-0.05 disks' depth".into()
+        },
         rests_on: |d| vec![("disks", &d.disks), ("disks of dispersion 0.5", &d.disks5)],
     },
 ];
@@ -164,8 +204,9 @@ fn curve_text(pts: &[Point], f: fn(&Point) -> Val) -> String {
         .join("; ")
 }
 
-/// The table of the paper's ten findings with what our data shows (markdown rows).
-pub fn findings(runs: &[Finished]) -> Vec<(String, String, &'static str)> {
+/// The table of the paper's ten findings: each finding, what our data shows, the rule its
+/// verdict applies, and the verdict (markdown cells).
+pub fn findings(runs: &[Finished]) -> Vec<(String, String, String, &'static str)> {
     let cv = curves(runs);
     let d = Data {
         runs,
@@ -186,7 +227,7 @@ pub fn findings(runs: &[Finished]) -> Vec<(String, String, &'static str)> {
                     shown = format!("{shown}. **Measured:** {}", why.join("; "));
                 }
             }
-            (title, shown, verdict(ok))
+            (title, shown, (f.rule)(), verdict(ok))
         })
         .collect()
 }
@@ -355,6 +396,11 @@ fn pentagons_fewer_arches(d: &Data) -> Judged {
     )
 }
 
+/// Finding 6's least largest pentagon arch, grains.
+const LONG_ARCH: usize = 10;
+/// Finding 6's bound on the largest disk arch, grains ("under 10").
+const DISK_ARCH_LIMIT: usize = 10;
+
 /// Finding 6: pentagon arches reach about 20 grains at A = 1.2.
 fn pentagon_long_arches(d: &Data) -> Judged {
     let pent = &d.pent;
@@ -370,7 +416,7 @@ fn pentagon_long_arches(d: &Data) -> Judged {
     };
     let (bp, bd) = (biggest(pent, 1.2), biggest(disks, 1.2));
     let ok6 = match (bp, bd) {
-        (Some(p), Some(d)) => Some(p.1 > d.1 && d.1 < 10),
+        (Some(p), Some(d)) => Some(p.1 >= LONG_ARCH && p.1 > d.1 && d.1 < DISK_ARCH_LIMIT),
         _ => None,
     };
     (
@@ -408,6 +454,18 @@ fn arches_fall(d: &Data) -> Judged {
     ("7. The number of pentagon arches falls monotonically with A; for disks it peaks where φ is least".into(), format!("pentagon arches {}; steps against the fall by > 2σ: {pa_against}; disk arches peak at A = {} and φ is least at A = {}", curve_text(pent, |p| p.arches), dpeak.map_or("n/a".into(), |a| a.to_string()), dmin_a.map_or("n/a".into(), |a| a.to_string())), ok7)
 }
 
+/// Finding 8's deviation, in combined standard errors, beyond which an anneal point is an
+/// outlier.
+const ANNEAL_SIGMAS: f64 = 3.0;
+/// Finding 8's largest fraction of outliers.
+const ANNEAL_OUTLIERS: f64 = 0.1;
+
+/// Finding 8's rule on the anneal's deviations (A, deviation in σ) from the constant-A curve.
+fn anneal_rule(devs: &[(f64, f64)]) -> bool {
+    let outliers = devs.iter().filter(|d| d.1.abs() > ANNEAL_SIGMAS).count();
+    (outliers as f64) <= ANNEAL_OUTLIERS * devs.len() as f64 + 1e-9
+}
+
 /// Finding 8: annealing retraces the constant-A curve.
 fn anneal_retraces(d: &Data) -> Judged {
     let runs = d.runs;
@@ -431,8 +489,7 @@ fn anneal_retraces(d: &Data) -> Judged {
             }
         }
     }
-    let ok8 = (!devs.is_empty())
-        .then(|| devs.iter().filter(|d| d.1.abs() > 3.0).count() * 10 <= devs.len());
+    let ok8 = (!devs.is_empty()).then(|| anneal_rule(&devs));
     let dv: Vec<String> = devs.iter().map(|(a, z)| format!("{a}: {z:+.1}σ")).collect();
     (
         "8. Annealing up and down retraces the constant-A curve: no hysteresis".into(),
@@ -565,5 +622,233 @@ mod diagnose_tests {
             "{why:?}"
         );
         assert!(diagnose(&[("disks", &disks[3..])]).is_empty());
+    }
+}
+
+#[cfg(test)]
+mod rule_tests {
+    //! Each finding's rule, on data built just on each side of its threshold.
+    use super::*;
+    use std::collections::BTreeMap;
+
+    fn v(v: f64, e: f64) -> Val {
+        Val { v, e }
+    }
+
+    fn pt(a: f64, phi: Val) -> Point {
+        Point {
+            a,
+            phi,
+            steady: true,
+            ..Default::default()
+        }
+    }
+
+    fn judge(f: fn(&Data) -> Judged, pent: Vec<Point>, disks: Vec<Point>) -> Option<bool> {
+        judge5(f, pent, disks, Vec::new())
+    }
+
+    fn judge5(
+        f: fn(&Data) -> Judged,
+        pent: Vec<Point>,
+        disks: Vec<Point>,
+        disks5: Vec<Point>,
+    ) -> Option<bool> {
+        let d = Data {
+            runs: &[],
+            pent,
+            disks,
+            disks5,
+        };
+        f(&d).2
+    }
+
+    /// A curve of phi values at A = 1, 2, 3, ... with one error.
+    fn curve_of(phis: &[f64], e: f64) -> Vec<Point> {
+        phis.iter()
+            .enumerate()
+            .map(|(k, &p)| pt(1.0 + k as f64, v(p, e)))
+            .collect()
+    }
+
+    #[test]
+    fn every_rule_is_stated() {
+        for f in &FINDINGS {
+            let rule = (f.rule)();
+            assert!(rule.starts_with("reproduced "), "{}: {rule}", f.key);
+        }
+        assert!((FINDINGS[0].rule)().contains("|z| ≤ 3"));
+        assert!(
+            (FINDINGS[7].rule)().contains("10%") && (FINDINGS[7].rule)().contains("3 combined σ")
+        );
+    }
+
+    #[test]
+    fn finding_1_needs_every_window_steady() {
+        let mut c = curve_of(&[0.7, 0.71, 0.72], 0.001);
+        assert_eq!(judge(plateau, c.clone(), vec![]), Some(true));
+        c[1].steady = false;
+        assert_eq!(judge(plateau, c, vec![]), Some(false));
+        assert_eq!(judge(plateau, vec![], vec![]), None);
+    }
+
+    #[test]
+    fn finding_2_counts_steps_beyond_two_errors() {
+        // e = 0.001 per point: two combined errors are 0.00283.
+        let ok = curve_of(&[0.700, 0.7025, 0.710], 0.001);
+        assert_eq!(judge(pentagon_phi_rises, ok, vec![]), Some(true));
+        // A fall of 0.0027 between neighbours is within two errors: still a rise.
+        let dip = curve_of(&[0.700, 0.7127, 0.710], 0.001);
+        assert_eq!(judge(pentagon_phi_rises, dip, vec![]), Some(true));
+        // A fall of 0.0030 is not.
+        let fall = curve_of(&[0.700, 0.7130, 0.710], 0.001);
+        assert_eq!(judge(pentagon_phi_rises, fall, vec![]), Some(false));
+        // Flat within errors from the first A to the last: no rise.
+        let flat = curve_of(&[0.700, 0.701, 0.7027], 0.001);
+        assert_eq!(judge(pentagon_phi_rises, flat, vec![]), Some(false));
+        assert_eq!(
+            judge(pentagon_phi_rises, curve_of(&[0.7, 0.8], 0.001), vec![]),
+            None
+        );
+    }
+
+    #[test]
+    fn finding_3_needs_an_inner_minimum_below_both_ends() {
+        // 2 (e_end + e_min) = 0.004.
+        let ok = curve_of(&[0.80, 0.795, 0.7991], 0.001);
+        assert_eq!(judge(disk_phi_minimum, vec![], ok), Some(true));
+        let shallow = curve_of(&[0.80, 0.795, 0.7989], 0.001);
+        assert_eq!(judge(disk_phi_minimum, vec![], shallow), Some(false));
+        let at_end = curve_of(&[0.80, 0.79, 0.78], 0.001);
+        assert_eq!(judge(disk_phi_minimum, vec![], at_end), Some(false));
+    }
+
+    #[test]
+    fn finding_4_compares_central_values_at_every_a() {
+        let pent = curve_of(&[0.70, 0.71], 0.01);
+        assert_eq!(
+            judge(disks_denser, pent.clone(), curve_of(&[0.7001, 0.72], 0.01)),
+            Some(true)
+        );
+        assert_eq!(
+            judge(disks_denser, pent, curve_of(&[0.6999, 0.72], 0.01)),
+            Some(false)
+        );
+    }
+
+    #[test]
+    fn finding_5_sums_the_arches_and_compares_z_at_every_a() {
+        let with = |arches: f64, z: f64| {
+            let mut p = pt(1.0, v(0.7, 0.001));
+            p.arches = v(arches, 0.1);
+            p.z = v(z, 0.01);
+            p
+        };
+        let disks = vec![with(30.0, 3.6)];
+        assert_eq!(
+            judge(pentagons_fewer_arches, vec![with(29.9, 3.5)], disks.clone()),
+            Some(true)
+        );
+        assert_eq!(
+            judge(pentagons_fewer_arches, vec![with(30.1, 3.5)], disks.clone()),
+            Some(false)
+        );
+        assert_eq!(
+            judge(pentagons_fewer_arches, vec![with(20.0, 3.61)], disks),
+            Some(false)
+        );
+    }
+
+    #[test]
+    fn finding_6_needs_long_pentagon_arches_and_short_disk_ones() {
+        let largest = |s: usize| {
+            let mut p = pt(1.2, v(0.7, 0.001));
+            p.n_s = BTreeMap::from([(2, 10.0), (s, 0.01)]);
+            p
+        };
+        let ok =
+            |p: usize, d: usize| judge(pentagon_long_arches, vec![largest(p)], vec![largest(d)]);
+        assert_eq!(ok(LONG_ARCH, 9), Some(true));
+        assert_eq!(
+            ok(LONG_ARCH - 1, 5),
+            Some(false),
+            "below half the paper's ~20"
+        );
+        assert_eq!(
+            ok(LONG_ARCH, DISK_ARCH_LIMIT),
+            Some(false),
+            "disk arches reach 10"
+        );
+        assert_eq!(ok(12, 9), Some(true));
+    }
+
+    #[test]
+    fn finding_7_needs_falling_pentagon_arches_and_the_disks_peak_at_their_least_phi() {
+        let with = |a: f64, arches: f64, phi: f64| {
+            let mut p = pt(a, v(phi, 0.001));
+            p.arches = v(arches, 0.5);
+            p
+        };
+        let disks = vec![
+            with(1.0, 20.0, 0.80),
+            with(2.0, 25.0, 0.79),
+            with(3.0, 22.0, 0.795),
+        ];
+        // 2 combined errors: 1.41 arches.
+        let pent = |mid: f64| {
+            vec![
+                with(1.0, 30.0, 0.7),
+                with(2.0, mid, 0.7),
+                with(3.0, 20.0, 0.7),
+            ]
+        };
+        assert_eq!(judge(arches_fall, pent(31.4), disks.clone()), Some(true));
+        assert_eq!(judge(arches_fall, pent(31.5), disks.clone()), Some(false));
+        let mut off = disks.clone();
+        off[2].arches = v(26.0, 0.5);
+        assert_eq!(
+            judge(arches_fall, pent(25.0), off),
+            Some(false),
+            "disk peak elsewhere"
+        );
+    }
+
+    #[test]
+    fn finding_8_allows_a_tenth_of_the_points_beyond_three_sigma() {
+        let devs = |outliers: usize, n: usize| -> Vec<(f64, f64)> {
+            (0..n)
+                .map(|k| (1.0, if k < outliers { 3.01 } else { 2.99 }))
+                .collect()
+        };
+        assert!(anneal_rule(&devs(1, 10)));
+        assert!(!anneal_rule(&devs(2, 10)));
+        assert!(anneal_rule(&devs(0, 10)), "2.99 sigma is not an outlier");
+        assert!(!anneal_rule(&devs(1, 9)));
+    }
+
+    #[test]
+    fn finding_10_needs_an_inner_minimum_shallower_than_the_narrow_disks() {
+        let narrow = curve_of(&[0.80, 0.79, 0.80], 0.001);
+        let ok = judge5(
+            wide_disks,
+            vec![],
+            narrow.clone(),
+            curve_of(&[0.82, 0.8101, 0.82], 0.001),
+        );
+        assert_eq!(ok, Some(true));
+        let deeper = judge5(
+            wide_disks,
+            vec![],
+            narrow.clone(),
+            curve_of(&[0.82, 0.8099, 0.82], 0.001),
+        );
+        assert_eq!(deeper, Some(false));
+        let monotonic = judge5(
+            wide_disks,
+            vec![],
+            narrow,
+            curve_of(&[0.82, 0.815, 0.81], 0.001),
+        );
+        assert_eq!(monotonic, Some(false));
     }
 }

@@ -64,9 +64,9 @@ pub fn write_readme(
             w.svg, w.svg, w.csv, w.csv, w.what
         );
     }
-    s.push_str("\n## The paper's findings and what our data shows\n\nVerdicts are computed from the data by `archtap figures` (trends count only steps larger than two combined standard errors).\n\n| finding | our data | verdict |\n| --- | --- | --- |\n");
-    for (f, d, v) in findings(runs) {
-        let _ = writeln!(s, "| {f} | {d} | {v} |");
+    s.push_str("\n## The paper's findings and what our data shows\n\nVerdicts are computed from the data by `archtap figures`, each by the rule stated beside it.\n\n| finding | our data | rule | verdict |\n| --- | --- | --- | --- |\n");
+    for (f, d, rule, v) in findings(runs) {
+        let _ = writeln!(s, "| {f} | {d} | {rule} | {v} |");
     }
     let frozen: Vec<String> = curves(runs)
         .iter()
