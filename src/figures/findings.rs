@@ -103,7 +103,7 @@ const FINDINGS: [Finding; 10] = [
         judge: plateau,
         rule: || {
             format!(
-                "reproduced when the averaged window of every A is steady: not frozen, Geweke |z| ≤ {}, and the MSER-5 truncation point at or before the window's first tap",
+                "reproduced when the averaged window of every A is steady: not frozen, Geweke z within ±{}, and the MSER-5 truncation point at or before the window's first tap",
                 crate::stats::GEWEKE_Z
             )
         },
@@ -677,7 +677,14 @@ mod rule_tests {
             let rule = (f.rule)();
             assert!(rule.starts_with("reproduced "), "{}: {rule}", f.key);
         }
-        assert!((FINDINGS[0].rule)().contains("|z| ≤ 3"));
+        assert!((FINDINGS[0].rule)().contains("z within ±3"));
+        for f in &FINDINGS {
+            assert!(
+                !(f.rule)().contains('|'),
+                "a pipe would split the table's cell: {}",
+                f.key
+            );
+        }
         assert!(
             (FINDINGS[7].rule)().contains("10%") && (FINDINGS[7].rule)().contains("3 combined σ")
         );
