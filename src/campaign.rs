@@ -275,7 +275,7 @@ impl RunEntry {
                     &spec.schedule,
                 );
                 spec.snapshot_at = snaps.clone();
-                spec.validate().map_err(|e| e.to_string())?;
+                spec.validate().map_err(|e| in_campaign_words(&e))?;
                 let leaf = match amp {
                     Some(a) => format!("{}-s{seed}", amplitude_dir(a)),
                     None => format!("s{seed}"),
@@ -556,4 +556,55 @@ eval "exec ${commands[$k]}"
         .replace("BINARY", &shell_quote(binary))
     ));
     s
+}
+
+/// An error of a run's parameters in the words of a campaign file: the library names the
+/// command line's flags (`--window-margin`), a campaign file has keys (`'window_margin'`).
+fn in_campaign_words(e: &Error) -> String {
+    let text = e.to_string();
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text.as_str();
+    while let Some(at) = rest.find("--") {
+        out.push_str(&rest[..at]);
+        let flag = &rest[at + 2..];
+        let end = flag
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '-'))
+            .unwrap_or(flag.len());
+        let name = &flag[..end];
+        if name.is_empty() {
+            out.push_str("--");
+        } else {
+            out.push('\'');
+            out.push_str(&name.replace('-', "_"));
+            out.push('\'');
+        }
+        rest = &flag[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_campaign_error_names_the_key_not_the_flag() {
+        let e = Error::param(
+            "--window-margin",
+            9.0,
+            "a number in [0, 5], less than --width / 2",
+        );
+        let m = in_campaign_words(&e);
+        assert!(
+            m.contains("'window_margin'") && m.contains("'width'"),
+            "{m}"
+        );
+        assert!(!m.contains("--"), "{m}");
+        let text = "name = \"x\"\n[[run]]\nname = \"q\"\nprotocol = \"quench\"\nshape = \"disk\"\na1 = 1.5\nt1 = 10\na2 = 1.1\nt2 = 0\n";
+        let err = Campaign::parse(text, Path::new("q.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("'t2'") && !err.contains("--"), "{err}");
+    }
 }

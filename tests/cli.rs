@@ -313,6 +313,15 @@ fn bad_tap_input_exits_2() {
     check(&["tap", "--delta", "0", "--out", o], "--delta");
     check(&["tap", "--delta", "-0.01", "--out", o], "--delta");
     check(&["tap", "--taps", "0", "--out", o], "--taps");
+    // A quench's segments are named by the flags that set them.
+    for (flag, other) in [("--t1", "--t2"), ("--t2", "--t1")] {
+        check(
+            &[
+                "quench", "--a1", "1.5", "--a2", "1.1", flag, "0", other, "5", "--out", o,
+            ],
+            &format!("invalid {flag} = 0"),
+        );
+    }
     check(
         &[
             "tap",

@@ -266,7 +266,12 @@ fn a_bad_campaign_names_the_line() {
     );
     check(
         "name = \"x\"\n[defaults]\ndispersion = 1.5\n[[run]]\nname = \"a\"\nprotocol = \"seqlimit\"\nshape = \"disk\"\n",
-        "--dispersion",
+        "invalid 'dispersion' = 1.5",
+    );
+    // The file's keys, not the command line's flags.
+    check(
+        "name = \"x\"\n[[run]]\nname = \"a\"\nprotocol = \"constant\"\nshape = \"disk\"\nwindow_margin = -1\namplitudes = [1.5]\n",
+        "invalid 'window_margin' = -1",
     );
 }
 

@@ -184,13 +184,19 @@ impl RunSpec {
         if self.schedule.is_empty() {
             return Err(Error::param("schedule", "empty", "at least one segment"));
         }
-        for s in &self.schedule {
+        for (k, s) in self.schedule.iter().enumerate() {
             if let Some(a) = s.amplitude {
                 self.tap_params(a).validate()?;
             }
             if s.taps == 0 || s.taps > MAX_TAPS {
+                // A quench's two segments take their taps from --t1 and --t2.
+                let param = match (self.protocol.as_str(), k) {
+                    ("quench", 0) => "--t1",
+                    ("quench", _) => "--t2",
+                    _ => "--taps",
+                };
                 return Err(Error::param(
-                    "--taps",
+                    param,
                     s.taps,
                     format!("an integer in [1, {MAX_TAPS}]"),
                 ));
