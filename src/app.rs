@@ -65,7 +65,14 @@ pub fn run_deposit(
     write_atomic(&out.join("snapshot.json"), snap.to_json().as_bytes())?;
     write_atomic(
         &out.join("snapshot.svg"),
-        svg(&snap, &RenderOptions::default()).as_bytes(),
+        svg(
+            &snap,
+            &RenderOptions {
+                scale_bar: true,
+                ..Default::default()
+            },
+        )
+        .as_bytes(),
     )?;
     Ok(summary_line("deposit", &snap, secs))
 }
@@ -284,7 +291,32 @@ pub fn render_file(
             "x0,y0,x1,y1 with x1 > x0 and y1 > y0",
         ));
     }
+    // A rectangle that meets no grain would draw an empty picture.
+    if let Some((x0, y0, x1, y1)) = crop
+        && !snap.grains.iter().any(|g| {
+            g.x + g.radius >= x0
+                && g.x - g.radius <= x1
+                && g.y + g.radius >= y0
+                && g.y - g.radius <= y1
+        })
+    {
+        let (lo, hi) = snap
+            .grains
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), g| {
+                (lo.min(g.y - g.radius), hi.max(g.y + g.radius))
+            });
+        return Err(Error::param(
+            "--crop",
+            format!("{x0},{y0},{x1},{y1}"),
+            format!(
+                "a rectangle meeting the bed, which spans x in [0, {:.3}] and y in [{lo:.3}, {hi:.3}] (diameters)",
+                snap.die.width
+            ),
+        ));
+    }
     let opt = RenderOptions {
+        scale_bar: true,
         crop,
         arches: if arches {
             arch_drawings(&snap)

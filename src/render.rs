@@ -26,6 +26,9 @@ pub struct RenderOptions {
     pub arches: Vec<ArchDrawing>,
     /// Pixels per diameter of the nominal size (default 16).
     pub scale: Option<f64>,
+    /// Draw a bar one mean diameter long, labelled, in the lower left corner of the view
+    /// (figures that place their own bar outside the drawing leave it off).
+    pub scale_bar: bool,
 }
 
 const BASE_FILL: &str = "#9c9c9c";
@@ -109,7 +112,22 @@ pub fn svg(snap: &Snapshot, opt: &RenderOptions) -> String {
             );
         }
     }
-    s.push_str("</g>\n</svg>\n");
+    s.push_str("</g>\n");
+    if opt.scale_bar {
+        // In the unflipped frame: svg y = -world y. The bar sits a third of a diameter
+        // inside the view's lower left corner, on a white band so that grains do not hide it.
+        let (bx, by) = (x0 + 0.3, -y0 - 0.35);
+        let _ = writeln!(
+            s,
+            r#"<g class="scale-bar"><rect x="{:.3}" y="{:.3}" width="3.4" height="0.6" fill="white" fill-opacity="0.85"/><line x1="{bx:.3}" y1="{by:.3}" x2="{:.3}" y2="{by:.3}" stroke="black" stroke-width="0.1"/><text x="{:.3}" y="{:.3}" font-family="sans-serif" font-size="0.4">1 diameter</text></g>"#,
+            bx - 0.15,
+            by - 0.3,
+            bx + 1.0,
+            bx + 1.15,
+            by + 0.14
+        );
+    }
+    s.push_str("</svg>\n");
     s
 }
 

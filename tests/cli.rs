@@ -412,6 +412,27 @@ fn analyze_render_export_and_stats_of_a_tap_run() {
         "5,0,1,8",
     ]);
     assert_eq!(o.status.code(), Some(2));
+    // Every drawing of a bed carries a one-diameter scale bar (the run's own too).
+    assert!(text.contains("class=\"scale-bar\""));
+    let final_svg = std::fs::read_to_string(fin.with_file_name("final.svg")).unwrap();
+    assert!(final_svg.contains("class=\"scale-bar\"") && final_svg.contains("1 diameter"));
+    // A crop that meets no grain is refused, naming the bed's extent; the earlier
+    // drawing is left as it was.
+    let o = archtap(&[
+        "render",
+        fin.to_str().unwrap(),
+        "-o",
+        svg.to_str().unwrap(),
+        "--crop",
+        "100,100,110,110",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--crop") && err.contains("meeting the bed"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&svg).unwrap(), text);
     // export to extended XYZ.
     let xyz = d.path().join("bed.xyz");
     archtap_ok(&[

@@ -138,6 +138,7 @@ pub(super) fn bed_panel(
     let opt = RenderOptions {
         crop: Some(crop),
         arches: crate::render::arch_drawings(&snap),
+        scale_bar: false,
         scale: Some(24.0),
     };
     let drawing = (at.0, at.1, 320.0, 224.0, bed_svg(&snap, &opt));
@@ -355,6 +356,7 @@ pub(super) fn fig5(o: &mut Out, runs: &[Finished]) -> Result<()> {
                 let opt = RenderOptions {
                     crop: Some(crop),
                     arches: crate::render::arch_drawings(&snap),
+                    scale_bar: false,
                     scale: Some(12.0),
                 };
                 let (x, y, pw, ph) = (8.0 + k as f64 * 240.0, 430.0, 224.0, 134.0);

@@ -393,7 +393,14 @@ fn execute(
     write_atomic(&out.join("final.json"), snap.to_json().as_bytes())?;
     write_atomic(
         &out.join("final.svg"),
-        svg(&snap, &RenderOptions::default()).as_bytes(),
+        svg(
+            &snap,
+            &RenderOptions {
+                scale_bar: true,
+                ..Default::default()
+            },
+        )
+        .as_bytes(),
     )?;
     write_atomic(&out.join("summary.json"), text.as_bytes())?;
     let _ = std::fs::remove_file(out.join("checkpoint.json"));
