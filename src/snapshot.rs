@@ -372,9 +372,115 @@ impl Snapshot {
             .map_err(|e| bad(format!("params: {e}")))
     }
 
-    /// Serialises to pretty JSON.
+    /// Serialises to JSON with one grain per line: the top-level fields and the elements of
+    /// the top-level arrays (grains, arches) each on a line of their own, everything inside a
+    /// grain on its line without spaces. The fields are those of the pretty form, in its
+    /// order; only the white space differs (a 256-gon's vertices no longer take 512 lines).
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("snapshots serialise")
+        let mut out = Vec::new();
+        let mut ser = serde_json::Serializer::with_formatter(&mut out, Shallow::default());
+        serde::Serialize::serialize(self, &mut ser).expect("snapshots serialise");
+        out.push(b'\n');
+        String::from_utf8(out).expect("JSON is UTF-8")
+    }
+}
+
+/// A JSON formatter that lays out the outer [`SHALLOW_DEPTH`] levels of nesting as
+/// `serde_json`'s pretty printer does (two spaces per level) and writes everything deeper
+/// compactly, on the line of the value that holds it.
+#[derive(Default)]
+struct Shallow {
+    depth: usize,
+    has_value: bool,
+}
+
+/// Levels of nesting [`Shallow`] lays out over lines: the snapshot's fields (1) and the
+/// elements of its arrays and objects (2).
+const SHALLOW_DEPTH: usize = 2;
+
+impl Shallow {
+    fn line<W: ?Sized + std::io::Write>(&self, w: &mut W, depth: usize) -> std::io::Result<()> {
+        w.write_all(b"\n")?;
+        for _ in 0..depth {
+            w.write_all(b"  ")?;
+        }
+        Ok(())
+    }
+}
+
+impl serde_json::ser::Formatter for Shallow {
+    fn begin_array<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.depth += 1;
+        self.has_value = false;
+        w.write_all(b"[")
+    }
+
+    fn end_array<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.depth -= 1;
+        if self.depth < SHALLOW_DEPTH && self.has_value {
+            self.line(w, self.depth)?;
+        }
+        w.write_all(b"]")
+    }
+
+    fn begin_array_value<W: ?Sized + std::io::Write>(
+        &mut self,
+        w: &mut W,
+        first: bool,
+    ) -> std::io::Result<()> {
+        if !first {
+            w.write_all(b",")?;
+        }
+        if self.depth <= SHALLOW_DEPTH {
+            self.line(w, self.depth)?;
+        }
+        Ok(())
+    }
+
+    fn end_array_value<W: ?Sized + std::io::Write>(&mut self, _w: &mut W) -> std::io::Result<()> {
+        self.has_value = true;
+        Ok(())
+    }
+
+    fn begin_object<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.depth += 1;
+        self.has_value = false;
+        w.write_all(b"{")
+    }
+
+    fn end_object<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.depth -= 1;
+        if self.depth < SHALLOW_DEPTH && self.has_value {
+            self.line(w, self.depth)?;
+        }
+        w.write_all(b"}")
+    }
+
+    fn begin_object_key<W: ?Sized + std::io::Write>(
+        &mut self,
+        w: &mut W,
+        first: bool,
+    ) -> std::io::Result<()> {
+        if !first {
+            w.write_all(b",")?;
+        }
+        if self.depth <= SHALLOW_DEPTH {
+            self.line(w, self.depth)?;
+        }
+        Ok(())
+    }
+
+    fn begin_object_value<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        if self.depth <= SHALLOW_DEPTH {
+            w.write_all(b": ")
+        } else {
+            w.write_all(b":")
+        }
+    }
+
+    fn end_object_value<W: ?Sized + std::io::Write>(&mut self, _w: &mut W) -> std::io::Result<()> {
+        self.has_value = true;
+        Ok(())
     }
 }
 
@@ -495,4 +601,44 @@ pub fn ensure_dir(dir: &Path) -> Result<()> {
     })?;
     let _ = std::fs::remove_file(probe);
     Ok(())
+}
+
+#[cfg(test)]
+mod layout_tests {
+    use super::*;
+    use crate::engine::{DepositParams, deposit};
+    use crate::grain::{Polygon, PolygonKind};
+    use crate::shape::ShapeSpec;
+
+    #[test]
+    fn a_snapshot_is_written_one_grain_per_line_with_the_pretty_form_s_fields() {
+        let params = DepositParams {
+            grains: 40,
+            width: 5.0,
+            ..Default::default()
+        };
+        let spec = ShapeSpec::polygon(7).unwrap();
+        let mut bed = deposit::<Polygon>(&spec, PolygonKind::new(7).unwrap(), &params).unwrap();
+        let obs = crate::observables::measure(&mut bed, 3.0, 3.0);
+        let snap = Snapshot::from_bed(&bed, &params, obs);
+        let text = snap.to_json();
+        let grain_lines: Vec<&str> = text
+            .lines()
+            .filter(|l| l.starts_with("    {\"id\":"))
+            .collect();
+        assert_eq!(grain_lines.len(), snap.grains.len());
+        for (k, l) in grain_lines.iter().enumerate() {
+            let g: serde_json::Value = serde_json::from_str(l.trim_end_matches(',')).unwrap();
+            assert_eq!(g["id"], k, "grain {k} on its own line, whole");
+            assert_eq!(g["vertices"].as_array().unwrap().len(), 7);
+        }
+        // The same fields in the same order: laid out again, the pretty form to the byte.
+        let back: Snapshot = serde_json::from_str(&text).unwrap();
+        assert_eq!(
+            serde_json::to_string_pretty(&back).unwrap(),
+            serde_json::to_string_pretty(&snap).unwrap()
+        );
+        assert!(text.ends_with("}\n") && text.starts_with("{\n  \"schema\": "));
+        assert!(text.len() * 3 < serde_json::to_string_pretty(&snap).unwrap().len() * 2);
+    }
 }

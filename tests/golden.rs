@@ -46,6 +46,13 @@ fn before_geometry(series: &str) -> String {
     first_columns(series, 17)
 }
 
+/// A snapshot laid out as the pin's snapshots were (`serde_json`'s pretty printer): the
+/// writer now puts one grain per line, and only the white space differs.
+fn pretty(text: &str) -> String {
+    let snap: archtap::snapshot::Snapshot = serde_json::from_str(text).unwrap();
+    serde_json::to_string_pretty(&snap).unwrap()
+}
+
 /// The final snapshot without the lines added after the pin (the `phi_inner` observable and
 /// the `contact_rule` parameter, after `contact_tol`, whose line then ends with a comma).
 fn original_final(text: &str) -> String {
@@ -115,7 +122,10 @@ fn run(jobs: &str, dir: &std::path::Path) -> (u64, u64, u64) {
     let series = std::fs::read_to_string(d.join("series.csv")).unwrap();
     (
         fnv(original_columns(&series).as_bytes()),
-        fnv(original_final(&std::fs::read_to_string(d.join("final.json")).unwrap()).as_bytes()),
+        fnv(original_final(&pretty(
+            &std::fs::read_to_string(d.join("final.json")).unwrap(),
+        ))
+        .as_bytes()),
         fnv(series.as_bytes()),
     )
 }
