@@ -346,6 +346,13 @@ fn legend_svg(spec: &PlotSpec, y0: f64, cols: usize, entry: f64) -> String {
     g
 }
 
+/// The legend of `spec`'s labelled series alone, as a strip `w` pixels wide whose top is at
+/// `y0`: its height and its SVG elements. For composites whose panels share one legend.
+pub fn legend_strip(spec: &PlotSpec, w: f64, y0: f64) -> (f64, String) {
+    let (h, cols, entry) = legend_layout(spec, w);
+    (h, legend_svg(spec, y0, cols, entry))
+}
+
 /// Renders `spec` to SVG text: the axes and data from plotters, the legend in a strip below.
 pub fn svg(spec: &PlotSpec) -> String {
     let (w, h) = (spec.size.0 as f64, spec.size.1 as f64);

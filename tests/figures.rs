@@ -327,6 +327,11 @@ fn a_miniature_sides_campaign_plots_observables_against_n() {
         ),
         "the arch geometry follows the former columns"
     );
+    assert_eq!(
+        svg.matches("class=\"legend\"").count(),
+        1,
+        "the eight panels share one legend"
+    );
     for l in ["mean arch span (diameters)", "mean arch height (diameters)"] {
         assert!(svg.contains(l), "missing '{l}'");
     }

@@ -8,7 +8,7 @@ use super::findings::{fmt, trend};
 use super::paper::{base_plot, bed_panel, plural, series_of};
 use super::{Finished, Out, Written};
 use crate::error::Result;
-use crate::plot::{Line, Marker, compose, sequential, svg, with_extra};
+use crate::plot::{Line, Marker, compose, legend_strip, sequential, svg, with_extra};
 use crate::snapshot::ensure_dir;
 use crate::stats::fit_line;
 use std::fmt::Write as _;
@@ -56,9 +56,8 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
         dir: out,
         written: Vec::new(),
     };
-    let (csv, panels) = (observables_csv(&by_n), observables_panels(&by_n, &amps));
-    let rows = panels.len().div_ceil(2) as u32;
-    o.put("sides_observables_vs_n", "φ, ⟨z⟩, number of arches, fraction of grains in arches, mean and largest arch size, mean arch span and height against 1/n (n the number of sides), one curve per A (disks at 1/n = 0), error bars from seeds where there are two", &compose((960, 380 * rows), &panels, &[]), &csv)?;
+    let csv = observables_csv(&by_n);
+    o.put("sides_observables_vs_n", "φ, ⟨z⟩, number of arches, fraction of grains in arches, mean and largest arch size, mean arch span and height against 1/n (n the number of sides), one curve per A (disks at 1/n = 0), error bars from seeds where there are two", &observables_figure(&by_n, &amps), &csv)?;
     let (plot, csv2) = phi_vs_a(&by_n);
     o.put(
         "sides_phi_vs_A",
@@ -234,13 +233,17 @@ fn observables_csv(by_n: &ByN) -> String {
     csv
 }
 
-/// The panels of `sides_observables_vs_n`, two per row: (x, y, width, height, svg).
-fn observables_panels(by_n: &ByN, amps: &[f64]) -> Vec<(f64, f64, f64, f64, String)> {
+/// `sides_observables_vs_n`: eight panels, two per row, without legends of their own, and
+/// one legend for all of them in a strip below (the curves are the amplitudes, alike in
+/// every panel).
+fn observables_figure(by_n: &ByN, amps: &[f64]) -> String {
+    let (pw, ph) = (480.0, 340.0);
     let mut parts = Vec::new();
+    let mut legend = base_plot("", "");
     // Grains per span is in the CSV and the account; eight panels keep the page even.
     for (k, (label, _, get)) in observables().iter().take(8).enumerate() {
         let mut p = base_plot("1/n (n sides; disks at 0)", label);
-        p.size = (480, 380);
+        p.size = (pw as u32, ph as u32);
         for (j, &a) in amps.iter().enumerate() {
             let pts: Vec<(f64, f64, f64)> = by_n
                 .iter()
@@ -250,27 +253,23 @@ fn observables_panels(by_n: &ByN, amps: &[f64]) -> Vec<(f64, f64, f64, f64, Stri
                         .map(|q| (inverse_order(*sides), get(q).v, get(q).e))
                 })
                 .collect();
-            // Every panel carries its legend, so that all panels have one size.
-            p.series.push(series_of(
-                format!("A = {a}"),
-                pts,
-                Some(5),
-                true,
-                Line::Solid,
-                j,
-            ));
-            p.series.last_mut().expect("just pushed").marker = Marker::Circle;
+            let mut line = series_of(format!("A = {a}"), pts, Some(5), true, Line::Solid, j);
+            line.marker = Marker::Circle;
+            if k == 0 {
+                legend.series.push(line.clone());
+            }
+            line.label.clear();
+            p.series.push(line);
         }
         // Two columns, so that the page-wide figure keeps its text at 8 pt or more.
-        parts.push((
-            (k % 2) as f64 * 480.0,
-            (k / 2) as f64 * 380.0,
-            480.0,
-            380.0,
-            svg(&p),
-        ));
+        parts.push(((k % 2) as f64 * pw, (k / 2) as f64 * ph, pw, ph, svg(&p)));
     }
-    parts
+    let rows = parts.len().div_ceil(2) as f64;
+    let (strip, legend_svg) = legend_strip(&legend, 2.0 * pw, rows * ph);
+    with_extra(
+        &compose((2 * pw as u32, (rows * ph + strip) as u32), &parts, &[]),
+        &legend_svg,
+    )
 }
 
 /// `sides_phi_vs_A`: the plot and its data.
