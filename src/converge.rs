@@ -234,8 +234,10 @@ pub fn figure(ladders: &[Ladder]) -> String {
         size: (480, 360),
         annotations: Vec::new(),
         x_infinity: None,
+        y_nonnegative: false,
     };
     let mut err = panel("ms per tap", "|φ(δ) − φ(δ→0)|", false);
+    err.y_nonnegative = true;
     let mut cost = panel("δ (diameters)", "ms per tap", true);
     for (k, ladder) in ladders.iter().enumerate() {
         let rungs = &ladder.rungs;

@@ -230,6 +230,7 @@ pub fn plot(rows: &[LagRow]) -> String {
         size: (480, 420),
         annotations: Vec::new(),
         x_infinity: None,
+        y_nonnegative: false,
     })
 }
 

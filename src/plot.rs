@@ -131,6 +131,9 @@ pub struct PlotSpec {
     /// Label x ticks at or beyond this value "∞" (disks plotted at the right end of an
     /// axis of polygon orders).
     pub x_infinity: Option<f64>,
+    /// The y values cannot be negative (an absolute value): the axis stops at 0 however far
+    /// the error bars reach below it.
+    pub y_nonnegative: bool,
 }
 
 /// Colours of successive series (colour-blind friendly).
@@ -144,6 +147,10 @@ pub const PALETTE: [(u8, u8, u8); 8] = [
     (0, 0, 0),
     (240, 228, 66),
 ];
+
+/// Fraction of the x range added on the right of a plot with annotations, so that a point
+/// label at the right end is not clipped.
+const ANNOTATION_ROOM: f64 = 0.22;
 
 /// Anchors of [`sequential`]: viridis at 0, 1/4, 1/2, 3/4 and 1 (its yellow end darkened to
 /// stay readable on white).
@@ -199,11 +206,18 @@ fn bounds(spec: &PlotSpec) -> ((f64, f64), (f64, f64)) {
         };
         (a - d, b + d)
     };
-    let xr = pad(x0, x1, 0.05);
+    let mut xr = pad(x0, x1, 0.05);
+    if !spec.annotations.is_empty() {
+        // Room on the right for the labels of the rightmost points.
+        xr.1 += (xr.1 - xr.0) * ANNOTATION_ROOM;
+    }
     let yr = if spec.log_y {
-        (y0 / 2.0, y1 * 2.0)
+        // From the power of ten at or below half the lowest point, so that the axis has a
+        // labelled tick under the data (plotters labels powers of ten first).
+        (10f64.powf((y0 / 2.0).log10().floor()), y1 * 2.0)
     } else {
-        pad(y0, y1, 0.08)
+        let (a, b) = pad(y0, y1, 0.08);
+        (if spec.y_nonnegative { a.max(0.0) } else { a }, b)
     };
     (xr, yr)
 }
@@ -678,5 +692,42 @@ mod tests {
         let colours: std::collections::BTreeSet<_> =
             (0..15).map(|k| sequential(f64::from(k) / 14.0)).collect();
         assert_eq!(colours.len(), 15, "fifteen orders, fifteen colours");
+    }
+
+    #[test]
+    fn axes_keep_absolute_values_above_zero_a_log_tick_under_the_data_and_room_for_labels() {
+        let spec = |pts: Vec<(f64, f64, f64)>, log_y: bool| PlotSpec {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            log_y,
+            series: vec![SeriesSpec {
+                label: String::new(),
+                points: pts,
+                marker: Marker::Circle,
+                filled: true,
+                line: Line::None,
+                color: PALETTE[0],
+            }],
+            size: (480, 360),
+            annotations: Vec::new(),
+            x_infinity: None,
+            y_nonnegative: false,
+        };
+        // |phi - phi0| with error bars reaching below zero.
+        let mut abs = spec(vec![(1.0, 0.001, 0.003), (2.0, 0.01, 0.001)], false);
+        assert!(bounds(&abs).1.0 < 0.0);
+        abs.y_nonnegative = true;
+        assert_eq!(bounds(&abs).1.0, 0.0);
+        // Times of 3 to 4.5 ms: the axis reaches down to 1, a labelled power of ten.
+        let ms = spec(vec![(0.01, 3.0, 0.0), (0.1, 4.5, 0.0)], true);
+        assert_eq!(bounds(&ms).1.0, 1.0);
+        let ns = spec(vec![(2.0, 0.003, 0.0), (3.0, 50.0, 0.0)], true);
+        assert!((bounds(&ns).1.0 - 0.001).abs() < 1e-15);
+        // A label at the rightmost point gets room.
+        let mut lab = spec(vec![(0.0, 1.0, 0.0), (10.0, 2.0, 0.0)], false);
+        let plain = bounds(&lab).0.1;
+        lab.annotations.push((10.0, 2.0, " δ = 0.005".into()));
+        assert!(bounds(&lab).0.1 > plain + 2.0);
     }
 }

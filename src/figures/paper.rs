@@ -42,6 +42,7 @@ pub(super) fn base_plot(x: &str, y: &str) -> PlotSpec {
         size: (480, 360),
         annotations: Vec::new(),
         x_infinity: None,
+        y_nonnegative: false,
     }
 }
 
