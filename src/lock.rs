@@ -9,9 +9,12 @@
 //! A file system shared between hosts may not forward `flock` (NFS without its lock
 //! service, Lustre without its `flock` mount option): there a lock taken on one host is
 //! invisible on another. So a lock file that names *another* host is not taken over even
-//! when the kernel's lock is free: only that host can tell whether its writer still runs.
-//! A lock file naming this host whose kernel lock is free is stale (its writer died without
-//! removing it), and is taken over.
+//! when the kernel's lock is free, as long as it is fresh: a writer refreshes its file's
+//! modification time at least every [`HEARTBEAT`] (after a tap), and a file left unrefreshed
+//! for [`STALE_AFTER`] names a writer that is gone. A lock file naming this host whose kernel
+//! lock is free is stale at once (the kernel releases a lock however its holder ends), and a
+//! line naming the Slurm job this process runs in (`$SLURM_JOB_ID`, which a requeued job
+//! keeps) is this job's own, left by its previous attempt.
 
 use crate::error::{Error, Result};
 use std::fs::{File, OpenOptions, TryLockError};
@@ -26,12 +29,23 @@ pub const LOCK_FILE: &str = ".archtap.lock";
 pub struct RunLock {
     _file: File,
     dir: PathBuf,
+    beat: std::cell::Cell<std::time::Instant>,
 }
+
+/// How often a writer refreshes its lock file's modification time ([`RunLock::heartbeat`]).
+pub const HEARTBEAT: std::time::Duration = std::time::Duration::from_secs(60);
+
+/// How long a lock file naming another host stays a live writer's without a refresh.
+pub const STALE_AFTER: std::time::Duration = std::time::Duration::from_secs(15 * 60);
 
 impl RunLock {
     /// Takes the lock of run directory `dir` (which must exist), or fails with
     /// [`Error::Locked`] naming the process that holds it.
     pub fn acquire(dir: &Path) -> Result<RunLock> {
+        RunLock::acquire_attempt(dir, 0)
+    }
+
+    fn acquire_attempt(dir: &Path, attempt: u32) -> Result<RunLock> {
         let path = dir.join(LOCK_FILE);
         let mut file = OpenOptions::new()
             .read(true)
@@ -55,23 +69,29 @@ impl RunLock {
                 return Err(Error::Write { path, source: e });
             }
         }
-        // The kernel's lock is ours; a holder line naming another host may still be a live
-        // writer whose lock this host cannot see.
-        let previous = read_holder(&mut file);
-        if let Some(other) = holder_host(&previous).filter(|h| *h != host_name()) {
-            return Err(Error::Locked {
-                dir: dir.to_path_buf(),
-                holder: format!(
-                    "{previous} (on another host, whose lock this one cannot see: run the command on {other}, which takes the lock over if its writer is gone, or remove {} once no process there writes the run)",
-                    path.display()
-                ),
-            });
-        }
         // Another process may have removed the file between our open and our lock (its
         // holder ending): then the lock is on a file nobody else will open; start again.
         if !same_file(&file, &path) {
             drop(file);
-            return RunLock::acquire(dir);
+            if attempt >= 3 {
+                return Err(Error::Locked {
+                    dir: dir.to_path_buf(),
+                    holder: "writers that come and go faster than the lock can be taken".into(),
+                });
+            }
+            return RunLock::acquire_attempt(dir, attempt + 1);
+        }
+        // The kernel's lock is ours; a fresh holder line naming another host may still be a
+        // live writer whose lock this host cannot see.
+        let previous = read_holder(&mut file);
+        if let Some(why) = held_elsewhere(&file, &previous) {
+            return Err(Error::Locked {
+                dir: dir.to_path_buf(),
+                holder: format!(
+                    "{previous} ({why}: run the command there, which takes the lock over if its writer is gone, or remove {} once no process there writes the run)",
+                    path.display()
+                ),
+            });
         }
         let line = holder_line();
         let written = file
@@ -82,7 +102,17 @@ impl RunLock {
         Ok(RunLock {
             _file: file,
             dir: dir.to_path_buf(),
+            beat: std::cell::Cell::new(std::time::Instant::now()),
         })
+    }
+
+    /// Refreshes the lock file's modification time when [`HEARTBEAT`] has passed since the
+    /// last refresh, so that other hosts see the writer alive. Cheap to call after every tap.
+    pub fn heartbeat(&self) {
+        if self.beat.get().elapsed() >= HEARTBEAT {
+            let _ = self._file.set_modified(std::time::SystemTime::now());
+            self.beat.set(std::time::Instant::now());
+        }
     }
 
     /// The directory this lock guards.
@@ -146,10 +176,45 @@ pub fn holder(dir: &Path) -> Option<String> {
     // A shared probe: it conflicts only with a writer's exclusive lock, and dropping the file
     // releases it at once.
     match file.try_lock_shared() {
-        Ok(()) => None,
+        Ok(()) => {
+            let line = read_holder(&mut file);
+            held_elsewhere(&file, &line).map(|why| format!("{line} ({why})"))
+        }
         Err(TryLockError::WouldBlock) => Some(read_holder(&mut file)),
         Err(TryLockError::Error(_)) => None,
     }
+}
+
+/// Why the holder `line` of the open lock `file`, whose kernel lock is free here, may still
+/// be a live writer: it names another host, was refreshed within [`STALE_AFTER`], and is not
+/// this Slurm job's own. `None`: the line is stale (or names no host), and may be taken over.
+fn held_elsewhere(file: &File, line: &str) -> Option<String> {
+    held_elsewhere_in_job(file, line, std::env::var("SLURM_JOB_ID").ok().as_deref())
+}
+
+/// [`held_elsewhere`] for a process in Slurm job `job` (none outside Slurm).
+fn held_elsewhere_in_job(file: &File, line: &str, job: Option<&str>) -> Option<String> {
+    let other = holder_host(line)?;
+    if other == host_name() {
+        return None;
+    }
+    if let Some(job) = job
+        && line.contains(&format!("(slurm job {job})"))
+    {
+        return None;
+    }
+    let age = file
+        .metadata()
+        .and_then(|m| m.modified())
+        .ok()
+        .and_then(|t| t.elapsed().ok())
+        .unwrap_or_default();
+    (age < STALE_AFTER).then(|| {
+        format!(
+            "on host {other}, refreshed {} s ago, whose lock this host cannot see",
+            age.as_secs()
+        )
+    })
 }
 
 fn read_holder(file: &mut File) -> String {
@@ -170,8 +235,9 @@ fn holder_line() -> String {
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
     let args: Vec<String> = std::env::args().collect();
+    let job = std::env::var("SLURM_JOB_ID").map_or(String::new(), |j| format!(" (slurm job {j})"));
     format!(
-        "process {} on {host} since unix time {since}: {}\n",
+        "process {} on {host} since unix time {since}{job}: {}\n",
         std::process::id(),
         args.join(" ")
     )
@@ -218,10 +284,28 @@ mod tests {
         let msg = err.to_string();
         assert!(matches!(err, Error::Locked { .. }), "{msg}");
         assert!(
-            msg.contains("node-17.cluster") && msg.contains("another host"),
+            msg.contains("node-17.cluster") && msg.contains("cannot see"),
             "{msg}"
         );
         assert!(path.exists(), "the other host's line is kept");
+        assert!(holder(dir.path()).is_some_and(|h| h.contains("node-17.cluster")));
+        // Left unrefreshed for longer than STALE_AFTER: its writer is gone.
+        let old = std::time::SystemTime::now() - STALE_AFTER - std::time::Duration::from_secs(5);
+        File::options()
+            .write(true)
+            .open(&path)
+            .unwrap()
+            .set_modified(old)
+            .unwrap();
+        assert!(holder(dir.path()).is_none());
+        drop(RunLock::acquire(dir.path()).unwrap());
+        // This Slurm job's own line, from an attempt before a requeue on another node.
+        let line = "process 4242 on node-3 since unix time 1 (slurm job 99): x";
+        std::fs::write(&path, format!("{line}\n")).unwrap();
+        let f = File::open(&path).unwrap();
+        assert!(held_elsewhere_in_job(&f, line, None).is_some());
+        assert!(held_elsewhere_in_job(&f, line, Some("98")).is_some());
+        assert!(held_elsewhere_in_job(&f, line, Some("99")).is_none());
         // The same line naming this host: its writer is gone (the kernel lock is free).
         std::fs::write(
             &path,
@@ -246,5 +330,31 @@ mod tests {
             Some("h")
         );
         assert_eq!(holder_host("another archtap process"), None);
+    }
+
+    #[test]
+    fn a_writer_refreshes_its_lock_file_for_other_hosts_to_see() {
+        let dir = tempfile::tempdir().unwrap();
+        let lock = RunLock::acquire(dir.path()).unwrap();
+        let path = dir.path().join(LOCK_FILE);
+        let old = std::time::SystemTime::now() - std::time::Duration::from_secs(3600);
+        File::options()
+            .write(true)
+            .open(&path)
+            .unwrap()
+            .set_modified(old)
+            .unwrap();
+        let mtime = || std::fs::metadata(&path).unwrap().modified().unwrap();
+        lock.heartbeat();
+        assert_eq!(
+            mtime(),
+            old,
+            "within HEARTBEAT of the last refresh: left alone"
+        );
+        if let Some(then) = std::time::Instant::now().checked_sub(HEARTBEAT) {
+            lock.beat.set(then);
+            lock.heartbeat();
+            assert!(mtime().elapsed().unwrap() < std::time::Duration::from_secs(60));
+        }
     }
 }

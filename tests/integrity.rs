@@ -299,7 +299,7 @@ fn a_writer_on_another_host_is_not_joined_and_a_finished_run_leaves_no_lock() {
     let o = archtap(&["tap", "--resume", dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("compute-42") && stderr(&o).contains("another host"),
+        stderr(&o).contains("compute-42") && stderr(&o).contains("cannot see"),
         "{}",
         stderr(&o)
     );

@@ -85,6 +85,8 @@ struct Runner<'a> {
     resume: Option<Checkpoint>,
     start: Option<Snapshot>,
     progress: bool,
+    /// The run directory's lock, refreshed after each tap for other hosts to see.
+    lock: &'a RunLock,
 }
 
 struct Outcome {
@@ -193,6 +195,7 @@ impl ShapeVisitor for Runner<'_> {
                 write_atomic(&out.join("checkpoint.json"), text.as_bytes())?;
             }
             pb.inc(1);
+            self.lock.heartbeat();
         }
         pb.finish_and_clear();
         let mut snapshot = Snapshot::from_bed(&bed, &params, obs);
@@ -261,7 +264,7 @@ pub fn run_keeping(spec: &RunSpec, out: &Path, progress: bool) -> Result<(Summar
     crate::snapshot::remove_stale_temps(out);
     let text = serde_json::to_string_pretty(spec).expect("specs serialise");
     write_atomic(&out.join("run.json"), text.as_bytes())?;
-    let result = execute(spec, out, None, start, progress);
+    let result = execute(spec, out, None, start, progress, &lock);
     if let Err(e) = &result
         && e.is_input_error()
         && !series_taps(out).is_ok_and(|rows| !rows.is_empty())
@@ -273,7 +276,6 @@ pub fn run_keeping(spec: &RunSpec, out: &Path, progress: bool) -> Result<(Summar
         }
         drop(lock);
         if created {
-            let _ = std::fs::remove_file(out.join(crate::lock::LOCK_FILE));
             let _ = std::fs::remove_dir(out);
         }
     }
@@ -329,7 +331,7 @@ pub fn resume_keeping(dir: &Path, progress: bool) -> Result<(Summary, Option<Sna
         (None, Some(p)) => Some(Snapshot::read(p)?),
         _ => None,
     };
-    execute(&spec, dir, cp, start, progress).map(|(summary, snap)| (summary, Some(snap)))
+    execute(&spec, dir, cp, start, progress, &_lock).map(|(summary, snap)| (summary, Some(snap)))
 }
 
 fn execute(
@@ -338,6 +340,7 @@ fn execute(
     cp: Option<Checkpoint>,
     start: Option<Snapshot>,
     progress: bool,
+    lock: &RunLock,
 ) -> Result<(Summary, Snapshot)> {
     let shape = match (&cp, &start) {
         (Some(c), _) => c.snapshot.shape_spec()?,
@@ -352,6 +355,7 @@ fn execute(
             resume: cp,
             start,
             progress,
+            lock,
         },
     )?;
     let snap = outcome.snapshot;
