@@ -560,10 +560,26 @@ eval "exec ${commands[$k]}"
 
 /// An error of a run's parameters in the words of a campaign file: the library names the
 /// command line's flags (`--window-margin`), a campaign file has keys (`'window_margin'`).
+/// Only a parameter error's name and its valid range are rewritten, never the value given.
 fn in_campaign_words(e: &Error) -> String {
-    let text = e.to_string();
+    match e {
+        Error::Param {
+            param,
+            value,
+            valid,
+        } => format!(
+            "invalid {} = {value}: must be {}",
+            flags_as_keys(param),
+            flags_as_keys(valid)
+        ),
+        other => other.to_string(),
+    }
+}
+
+/// `text` with every `--flag-name` written as the campaign key `'flag_name'`.
+fn flags_as_keys(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
-    let mut rest = text.as_str();
+    let mut rest = text;
     while let Some(at) = rest.find("--") {
         out.push_str(&rest[..at]);
         let flag = &rest[at + 2..];

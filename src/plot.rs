@@ -491,6 +491,9 @@ where
             if e > 0.0 {
                 let lo = if spec.log_y {
                     (y - e).max(y * 1e-3)
+                } else if spec.y_nonnegative {
+                    // The axis stops at 0; plotters does not clip what lies below it.
+                    (y - e).max(0.0)
                 } else {
                     y - e
                 };

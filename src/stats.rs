@@ -291,8 +291,8 @@ pub struct LineFit {
     pub points: usize,
 }
 
-/// Fits `y = a + b x` to points `(x, y, err)` with weights `1 / err^2` (errors below
-/// [`FIT_ERR_FLOOR`] are raised to it). The parameters' errors come from the weights and,
+/// Fits `y = a + b x` to points `(x, y, err)` with weights `1 / err^2` (a point whose error
+/// is at most [`FIT_ERR_FLOOR`] takes the smallest error of the others). The parameters' errors come from the weights and,
 /// when the scatter exceeds the errors (chi-square per degree of freedom above 1), are scaled
 /// up by its square root. `None` for fewer than two points, non-finite values, or points
 /// that all share one x.
@@ -304,7 +304,18 @@ pub fn fit_line(pts: &[(f64, f64, f64)]) -> Option<LineFit> {
     {
         return None;
     }
-    let w = |e: f64| 1.0 / e.abs().max(FIT_ERR_FLOOR).powi(2);
+    // A point given no error (one frozen run, say) is weighted like the best-measured
+    // point, not infinitely; with no errors at all the fit is unweighted.
+    let least = pts
+        .iter()
+        .map(|p| p.2.abs())
+        .filter(|&e| e > FIT_ERR_FLOOR)
+        .fold(f64::INFINITY, f64::min);
+    let floor = if least.is_finite() { least } else { 1.0 };
+    let w = |e: f64| {
+        let e = e.abs();
+        1.0 / if e > FIT_ERR_FLOOR { e } else { floor }.powi(2)
+    };
     let (mut s, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for &(x, y, e) in pts {
         let wi = w(e);
@@ -337,8 +348,8 @@ pub fn fit_line(pts: &[(f64, f64, f64)]) -> Option<LineFit> {
     })
 }
 
-/// Smallest error [`fit_line`] weighs a point by: a point given no error (a frozen run, one
-/// seed) would otherwise take all the weight.
+/// Errors at most this are no error to [`fit_line`]: such a point (a frozen run, one seed)
+/// would otherwise take all the weight.
 pub const FIT_ERR_FLOOR: f64 = 1e-9;
 
 #[cfg(test)]
@@ -481,6 +492,9 @@ mod tests {
         // A heavy point pulls the line: weights matter.
         let w = fit_line(&[(0.0, 0.0, 1.0), (1.0, 1.0, 1.0), (2.0, 0.0, 0.001)]).unwrap();
         assert!(w.slope < 0.5);
+        // A point without error weighs like the best-measured one, not infinitely.
+        let z = fit_line(&[(0.0, 0.0, 0.0), (1.0, 1.0, 0.1), (2.0, 2.0, 0.1)]).unwrap();
+        assert!((z.slope - 1.0).abs() < 1e-12 && z.slope_err > 0.01 && z.slope_err.is_finite());
         // Degenerate inputs.
         assert!(fit_line(&[(1.0, 1.0, 0.1)]).is_none());
         assert!(fit_line(&[(1.0, 1.0, 0.1), (1.0, 2.0, 0.1)]).is_none());

@@ -103,7 +103,7 @@ const FINDINGS: [Finding; 10] = [
         judge: plateau,
         rule: || {
             format!(
-                "reproduced when the averaged window of every A is steady: not frozen, Geweke z within ±{}, and the MSER-5 truncation point at or before the window's first tap",
+                "reproduced when every seed's averaged window at every A is steady: not frozen, Geweke z within ±{}, and the MSER-5 truncation point at or before the window's first tap",
                 crate::stats::GEWEKE_Z
             )
         },
@@ -113,7 +113,7 @@ const FINDINGS: [Finding; 10] = [
         key: "pentagon_phi_rises",
         judge: pentagon_phi_rises,
         rule: || {
-            "reproduced with at least 3 A when no step between neighbouring A falls by more than 2 combined σ, φ at the last A exceeds φ at the first by more than 2 combined σ, and φ at the last A is not above the sequential limit by more than 2 (σ + σ_limit)".into()
+            "reproduced with at least 3 A when no step between neighbouring A falls by more than 2 combined σ, φ at the last A exceeds φ at the first by more than 2 combined σ, and, when a sequential-limit run exists, φ at the last A is not above the limit by more than 2 (σ + σ_limit)".into()
         },
         rests_on: |d| vec![("pentagons", &d.pent)],
     },
@@ -146,7 +146,7 @@ const FINDINGS: [Finding; 10] = [
         judge: pentagon_long_arches,
         rule: || {
             format!(
-                "reproduced when, at the A closest to 1.2, the largest pentagon arch seen has at least {LONG_ARCH} grains (half the paper's ~20: the largest seen grows with the bed and the taps averaged) and more than the largest disk arch, which has fewer than {DISK_ARCH_LIMIT}"
+                "reproduced when, at each shape's A closest to 1.2, the largest pentagon arch seen has at least {LONG_ARCH} grains (half the paper's ~20: the largest seen grows with the bed and the taps averaged) and more than the largest disk arch, which has fewer than {DISK_ARCH_LIMIT}"
             )
         },
         rests_on: |d| vec![("disks", &d.disks), ("pentagons", &d.pent)],
@@ -164,7 +164,7 @@ const FINDINGS: [Finding; 10] = [
         judge: anneal_retraces,
         rule: || {
             format!(
-                "reproduced when at most {}% of the anneal's points deviate from the constant-A curve at their A by more than {ANNEAL_SIGMAS} combined σ",
+                "reproduced when at most {}% of the anneal's points (those at an A the constant-A curve of their shape has; pentagons against pentagons, any other shape against the disks) deviate from that curve by more than {ANNEAL_SIGMAS} combined σ",
                 (ANNEAL_OUTLIERS * 100.0).round()
             )
         },
@@ -174,7 +174,7 @@ const FINDINGS: [Finding; 10] = [
         key: "quench",
         judge: quench,
         rule: || {
-            "reproduced when the mean φ over the taps after the drop is below the mean before it, and the mean number of arches above".into()
+            "reproduced when, in the first quench run found, the mean φ over the averaged window (the run's last taps) after the drop is below that before it, and the mean number of arches above (central values)".into()
         },
         rests_on: |_| vec![],
     },

@@ -57,7 +57,7 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
         written: Vec::new(),
     };
     let csv = observables_csv(&by_n);
-    o.put("sides_observables_vs_n", "φ, ⟨z⟩, number of arches, fraction of grains in arches, mean and largest arch size, mean arch span and height against 1/n (n the number of sides), one curve per A (disks at 1/n = 0), error bars from seeds where there are two", &observables_figure(&by_n, &amps), &csv)?;
+    o.put("sides_observables_vs_n", "φ, ⟨z⟩, number of arches, fraction of grains in arches, mean and largest arch size, mean arch span and height against 1/n (n the number of sides), one curve per A (disks at 1/n = 0); error bars: the runs' own errors or, with two seeds, their spread where larger", &observables_figure(&by_n, &amps), &csv)?;
     let (plot, csv2) = phi_vs_a(&by_n);
     o.put(
         "sides_phi_vs_A",
@@ -396,8 +396,10 @@ pub const FIT_FROM: u32 = 6;
 fn sigmas(d: f64, e: f64) -> String {
     if e > 0.0 {
         format!("{:+.1}σ", d / e)
+    } else if d == 0.0 {
+        "equal".into()
     } else {
-        "exact".into()
+        format!("{d:+.4}, no error")
     }
 }
 
@@ -483,10 +485,11 @@ fn approach_row(series: &[(u32, Val)], d: Val) -> String {
             opposed.then(|| format!("{} → {} ({})", w[0].0, w[1].0, sigmas(step, e)))
         })
         .collect();
-    cells.push(if against.is_empty() {
-        "none".into()
-    } else {
-        against.join(", ")
+    cells.push(match (against.is_empty(), dir == 0.0) {
+        (true, _) => "none".into(),
+        // No change from triangles to disks: the significant steps themselves.
+        (false, true) => format!("no trend; steps beyond 2σ: {}", against.join(", ")),
+        (false, false) => against.join(", "),
     });
     // Orders within errors of the disks; "from n on" when all larger orders are too.
     let close: Vec<bool> = series

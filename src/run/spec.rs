@@ -186,7 +186,26 @@ impl RunSpec {
         }
         for (k, s) in self.schedule.iter().enumerate() {
             if let Some(a) = s.amplitude {
-                self.tap_params(a).validate()?;
+                // An amplitude is named by the flag that set it: a quench's --a1 and --a2,
+                // an anneal's ends.
+                self.tap_params(a).validate().map_err(|e| match e {
+                    Error::Param {
+                        param: "--amplitude",
+                        value,
+                        valid,
+                    } => Error::Param {
+                        param: match (self.protocol.as_str(), k) {
+                            ("quench", 0) => "--a1",
+                            ("quench", _) => "--a2",
+                            ("anneal", 0) => "--from-amplitude",
+                            ("anneal", _) => "--to-amplitude",
+                            _ => "--amplitude",
+                        },
+                        value,
+                        valid,
+                    },
+                    other => other,
+                })?;
             }
             if s.taps == 0 || s.taps > MAX_TAPS {
                 // A quench's two segments take their taps from --t1 and --t2.
