@@ -358,6 +358,11 @@ fn a_miniature_sides_campaign_plots_observables_against_n() {
     assert!(snaps.contains("(a) triangles, A = 1.5"));
     assert!(snaps.contains("(b) disks, A = 1.5"));
     assert!(!snaps.contains("(c)"));
+    let readme_text = std::fs::read_to_string(out.join("README.md")).unwrap();
+    assert!(
+        readme_text.contains("for n = 3 and disks, arches as segments"),
+        "the caption names the orders drawn"
+    );
     let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
     assert!(readme.contains("How the number of sides changes"));
     let account = readme

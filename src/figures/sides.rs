@@ -69,15 +69,25 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
         o.put(
             "sides_arch_size_distribution",
             &format!(
-                "n(s) at A = {} for n = 3, 4, 5, 8, 24 and disks",
-                fmt_a(&by_n)
+                "n(s) at A = {} for {}",
+                fmt_a(&by_n),
+                drawn(&by_n, &N_S_ORDERS)
             ),
             &plot,
             &csv,
         )?;
     }
     if let Some((plot, csv)) = snapshots(&by_n)? {
-        o.put("sides_snapshots", &format!("part of the bed after the last tap at A = {} for n = 3, 5, 12 and disks, arches as segments", fmt_a(&by_n)), &plot, &csv)?;
+        o.put(
+            "sides_snapshots",
+            &format!(
+                "part of the bed after the last tap at A = {} for {}, arches as segments",
+                fmt_a(&by_n),
+                drawn(&by_n, &SNAPSHOT_ORDERS)
+            ),
+            &plot,
+            &csv,
+        )?;
     }
     Ok(o.written)
 }
@@ -115,6 +125,22 @@ const N_S_ORDERS: [Option<u32>; 6] = [Some(3), Some(4), Some(5), Some(8), Some(2
 
 /// The orders the snapshot figure shows (disks as `None`).
 const SNAPSHOT_ORDERS: [Option<u32>; 4] = [Some(3), Some(5), Some(12), None];
+
+/// The orders of `wanted` the runs hold, in words: `n = 3, 5, 12 and disks`.
+fn drawn(by_n: &ByN, wanted: &[Option<u32>]) -> String {
+    let have: Vec<Option<u32>> = wanted
+        .iter()
+        .copied()
+        .filter(|w| by_n.iter().any(|(k, _)| k.1 == *w))
+        .collect();
+    let ns: Vec<String> = have.iter().flatten().map(|n| n.to_string()).collect();
+    match (ns.is_empty(), have.contains(&None)) {
+        (true, true) => "disks".into(),
+        (true, false) => "none of the orders".into(),
+        (false, true) => format!("n = {} and disks", ns.join(", ")),
+        (false, false) => format!("n = {}", ns.join(", ")),
+    }
+}
 
 /// The amplitude closest to [`LOW_A`] among the curves, as printed.
 fn fmt_a(by_n: &ByN) -> String {
