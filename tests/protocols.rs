@@ -194,7 +194,10 @@ fn bad_protocol_input_exits_2() {
     let o = o.to_str().unwrap();
     for (args, needle) in [
         (vec!["anneal", "--step", "0", "--out", o], "--step"),
-        (vec!["quench", "--a2", "0.9", "--out", o], "--amplitude"),
+        (
+            vec!["quench", "--a2", "0.9", "--out", o],
+            "invalid --a2 = 0.9",
+        ),
         (
             vec!["sweep", "--amplitudes", "1.2,0.5", "--out", o],
             "--amplitude",
