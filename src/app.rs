@@ -65,14 +65,7 @@ pub fn run_deposit(
     write_atomic(&out.join("snapshot.json"), snap.to_json().as_bytes())?;
     write_atomic(
         &out.join("snapshot.svg"),
-        svg(
-            &snap,
-            &RenderOptions {
-                scale_bar: true,
-                ..Default::default()
-            },
-        )
-        .as_bytes(),
+        crate::render::page(&snap).as_bytes(),
     )?;
     Ok(summary_line("deposit", &snap, secs))
 }

@@ -131,6 +131,18 @@ pub fn svg(snap: &Snapshot, opt: &RenderOptions) -> String {
     s
 }
 
+/// The whole bed of `snap` as a page of its own (`final.svg`, `snapshot.svg`): default
+/// options with the one-diameter scale bar.
+pub fn page(snap: &Snapshot) -> String {
+    svg(
+        snap,
+        &RenderOptions {
+            scale_bar: true,
+            ..Default::default()
+        },
+    )
+}
+
 /// The arches of a snapshot, ready to draw: grains and mutually stable pairs.
 pub fn arch_drawings(snap: &Snapshot) -> Vec<ArchDrawing> {
     let set = crate::arches::find_arches(&snap.grain_supports());

@@ -12,7 +12,6 @@ use crate::grain::Grain;
 use crate::lock::RunLock;
 use crate::observables::{Observables, WINDOW_MARGIN, measure};
 use crate::output::{SERIES_COLUMNS, SegmentSummary, Series, Summary, series_row};
-use crate::render::{RenderOptions, svg};
 use crate::shape::ShapeSpec;
 use crate::snapshot::{Snapshot, ensure_dir, write_atomic};
 use crate::stats::SteadyStats;
@@ -397,14 +396,7 @@ fn execute(
     write_atomic(&out.join("final.json"), snap.to_json().as_bytes())?;
     write_atomic(
         &out.join("final.svg"),
-        svg(
-            &snap,
-            &RenderOptions {
-                scale_bar: true,
-                ..Default::default()
-            },
-        )
-        .as_bytes(),
+        crate::render::page(&snap).as_bytes(),
     )?;
     write_atomic(&out.join("summary.json"), text.as_bytes())?;
     let _ = std::fs::remove_file(out.join("checkpoint.json"));
