@@ -9,7 +9,7 @@ use archtap::bed::Bed;
 use archtap::engine::tap::{Engine, PmdmOrder, TapModel};
 use archtap::engine::{DepositParams, TapParams, deposit, tap};
 use archtap::grain::{Disk, Grain, Polygon, PolygonKind};
-use archtap::shape::ShapeSpec;
+use archtap::shape::{ShapeKind, ShapeSpec};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::time::{Duration, Instant};
 
@@ -153,8 +153,9 @@ fn bench_outlines(c: &mut Criterion) {
     let unit = archtap::grain::outline::normalise(&wobbly).unwrap();
     let outline24 = ShapeSpec {
         name: "outline24".into(),
-        sides: Some(24),
-        vertices: Some(unit.iter().map(|v| [v.x, v.y]).collect()),
+        kind: ShapeKind::Outline {
+            vertices: unit.iter().map(|v| [v.x, v.y]).collect(),
+        },
     };
     let mut g = c.benchmark_group("tap 1000 default model outlines");
     g.sample_size(10);

@@ -159,8 +159,8 @@ pub fn combine(runs: &[Rung]) -> Rung {
 pub struct Ladder {
     /// The shape's name.
     pub shape: String,
-    /// Its number of sides (`None`: disks).
-    pub sides: Option<u32>,
+    /// Its shape's family and number of sides.
+    pub class: crate::shape::ShapeClass,
     /// The PMDM order the ladder ran under.
     pub order: PmdmOrder,
     /// Its rungs, one per step.
@@ -266,7 +266,7 @@ pub fn figure(ladders: &[Ladder]) -> String {
         let series = |points: Vec<(f64, f64, f64)>| SeriesSpec {
             label: ladder.label(orders),
             points,
-            marker: ladder.sides.map_or(Marker::Circle, Marker::Polygon),
+            marker: ladder.class.sides().map_or(Marker::Circle, Marker::Polygon),
             filled: ladder.order == PmdmOrder::Height,
             line: if ladder.order == PmdmOrder::Height {
                 Line::Solid
@@ -345,7 +345,7 @@ pub fn run_ladders(
             }
             let ladder = Ladder {
                 shape: spec.name.clone(),
-                sides: spec.sides,
+                class: spec.class(),
                 order,
                 rungs: self::ladder(&base, deltas, seeds, &out.join(dir))?,
             };

@@ -71,7 +71,11 @@ pub struct Summary {
     pub schema: String,
     /// Shape name.
     pub shape: String,
-    /// Number of sides, `None` for disks.
+    /// The shape's family (`"disk"`, `"regular"`, `"outline"`); absent from summaries written
+    /// before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shape_kind: Option<crate::shape::Family>,
+    /// Number of sides (an outline's vertices), `None` for disks.
     pub sides: Option<u32>,
     /// Tap amplitude of the run's last segment (`None`: the sequential limit).
     pub amplitude: Option<f64>,

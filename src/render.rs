@@ -76,6 +76,9 @@ pub fn svg(snap: &Snapshot, opt: &RenderOptions) -> String {
     let visible = |g: &crate::snapshot::GrainRecord| {
         g.x + g.radius >= x0 && g.x - g.radius <= x1 && g.y + g.radius >= y0 && g.y - g.radius <= y1
     };
+    // Each shape family draws its own outline: a disk its circle, a polygon (regular or from
+    // a shape file) its vertices as recorded (checked against the pose on load).
+    let disks = snap.class() == crate::shape::ShapeClass::Disk;
     for g in snap.grains.iter().filter(|g| visible(g)) {
         let fill = if g.fixed {
             BASE_FILL
@@ -84,7 +87,7 @@ pub fn svg(snap: &Snapshot, opt: &RenderOptions) -> String {
         } else {
             GRAIN_FILL
         };
-        if g.vertices.is_empty() {
+        if disks {
             let _ = writeln!(
                 s,
                 r##"<circle cx="{:.5}" cy="{:.5}" r="{:.5}" fill="{fill}" stroke="#333" stroke-width="0.03"/>"##,

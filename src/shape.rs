@@ -9,20 +9,140 @@
 //! `--shape polygon:N` and `--shape PATH/TO/FILE.toml` work too.
 
 use crate::error::{Error, Result};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// A grain shape of one simulation.
+/// A grain shape of one simulation: its name and its kind.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ShapeSpec {
     /// The name written into snapshots (`"pentagon"`, `"disk"`, `"polygon:13"`, ...).
     pub name: String,
-    /// Number of sides (vertices of an outline); `None` for a disk.
-    pub sides: Option<u32>,
-    /// An outline from a shape file, in the normal form of [`crate::grain::outline`]
-    /// (unit circumradius about the centroid, counter-clockwise); `None` for a disk or a
-    /// regular polygon.
-    pub vertices: Option<Vec<[f64; 2]>>,
+    /// The shape's family and what defines it within the family.
+    pub kind: ShapeKind,
+}
+
+/// One kind per shape family, with what defines a shape within it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ShapeKind {
+    /// A disk (its circumcircle is the grain).
+    Disk,
+    /// A regular polygon of `sides` sides, in `[3, MAX_SIDES]`.
+    Regular {
+        /// Number of sides.
+        sides: u32,
+    },
+    /// A convex outline from a shape file, in the normal form of [`crate::grain::outline`]
+    /// (unit circumradius about the centroid, counter-clockwise).
+    Outline {
+        /// The unit outline's vertices (circumradii).
+        vertices: Vec<[f64; 2]>,
+    },
+}
+
+/// A shape's family, as run files record it (`shape_kind`: `"disk"`, `"regular"` or
+/// `"outline"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Family {
+    /// Disks.
+    Disk,
+    /// Regular polygons.
+    Regular,
+    /// Convex outlines from shape files.
+    Outline,
+}
+
+/// What figures and run checks key a shape by besides its name: its family and its number
+/// of sides (an outline's vertices). Small, ordered and copyable, unlike [`ShapeKind`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum ShapeClass {
+    /// A disk.
+    Disk,
+    /// A regular polygon of this many sides.
+    Regular(u32),
+    /// An outline of this many vertices.
+    Outline(u32),
+}
+
+impl Family {
+    /// The name files record (`"disk"`, `"regular"`, `"outline"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Disk => "disk",
+            Family::Regular => "regular",
+            Family::Outline => "outline",
+        }
+    }
+}
+
+impl ShapeClass {
+    /// Number of sides (vertices), `None` for a disk.
+    pub fn sides(self) -> Option<u32> {
+        match self {
+            ShapeClass::Disk => None,
+            ShapeClass::Regular(n) | ShapeClass::Outline(n) => Some(n),
+        }
+    }
+
+    /// In words: "a disk", "a regular polygon of 5 sides", "an outline of 4 vertices".
+    pub fn describe(self) -> String {
+        match self {
+            ShapeClass::Disk => "a disk".into(),
+            ShapeClass::Regular(n) => format!("a regular polygon of {n} sides"),
+            ShapeClass::Outline(n) => format!("an outline of {n} vertices"),
+        }
+    }
+
+    /// The family.
+    pub fn family(self) -> Family {
+        match self {
+            ShapeClass::Disk => Family::Disk,
+            ShapeClass::Regular(_) => Family::Regular,
+            ShapeClass::Outline(_) => Family::Outline,
+        }
+    }
+
+    /// The class a file records as `shape_kind` (absent in files written before kinds were
+    /// recorded) beside `sides`. Without a recorded family, `sides` alone tells a disk from a
+    /// polygon, and `outline` (whether the file records an outline, or its shape resolves to
+    /// one) tells an outline from a regular polygon.
+    pub fn recorded(family: Option<Family>, sides: Option<u32>, outline: bool) -> Self {
+        match (family, sides) {
+            (Some(Family::Disk), _) | (None, None) => ShapeClass::Disk,
+            (Some(Family::Outline), n) => ShapeClass::Outline(n.unwrap_or(0)),
+            (None, Some(n)) if outline => ShapeClass::Outline(n),
+            (_, n) => ShapeClass::Regular(n.unwrap_or(0)),
+        }
+    }
+}
+
+impl ShapeKind {
+    /// Number of sides (an outline's vertices), `None` for a disk.
+    pub fn sides(&self) -> Option<u32> {
+        self.class().sides()
+    }
+
+    /// The family and number of sides.
+    pub fn class(&self) -> ShapeClass {
+        match self {
+            ShapeKind::Disk => ShapeClass::Disk,
+            ShapeKind::Regular { sides } => ShapeClass::Regular(*sides),
+            ShapeKind::Outline { vertices } => ShapeClass::Outline(vertices.len() as u32),
+        }
+    }
+
+    /// The family.
+    pub fn family(&self) -> Family {
+        self.class().family()
+    }
+
+    /// An outline's unit vertices, `None` for a disk or a regular polygon.
+    pub fn outline(&self) -> Option<&[[f64; 2]]> {
+        match self {
+            ShapeKind::Outline { vertices } => Some(vertices),
+            _ => None,
+        }
+    }
 }
 
 #[derive(Deserialize)]
@@ -66,9 +186,18 @@ impl ShapeSpec {
     pub fn disk() -> Self {
         ShapeSpec {
             name: "disk".into(),
-            sides: None,
-            vertices: None,
+            kind: ShapeKind::Disk,
         }
+    }
+
+    /// Number of sides (an outline's vertices), `None` for a disk.
+    pub fn sides(&self) -> Option<u32> {
+        self.kind.sides()
+    }
+
+    /// The family and number of sides.
+    pub fn class(&self) -> ShapeClass {
+        self.kind.class()
     }
 
     /// A regular polygon with `n` sides (named by the catalogue when it has one), `n` in
@@ -80,12 +209,11 @@ impl ShapeSpec {
         let name = BUILT_IN
             .iter()
             .filter_map(|(_, text)| parse(text, "built-in").ok())
-            .find(|s| s.sides == Some(n) && s.vertices.is_none())
+            .find(|s| s.kind == ShapeKind::Regular { sides: n })
             .map_or_else(|| format!("polygon:{n}"), |s| s.name);
         Ok(ShapeSpec {
             name,
-            sides: Some(n),
-            vertices: None,
+            kind: ShapeKind::Regular { sides: n },
         })
     }
 
@@ -130,13 +258,31 @@ impl ShapeSpec {
         })
     }
 
-    /// The same shape as recorded in a snapshot (`shape` name, `sides`, and an outline's
-    /// unit `vertices`, which are checked again).
+    /// The same shape as recorded in a snapshot (`shape` name, `shape_kind` when recorded,
+    /// `sides`, and an outline's unit `vertices`, which are checked again).
     pub fn from_recorded(
         name: &str,
+        family: Option<Family>,
         sides: Option<u32>,
         vertices: Option<&[[f64; 2]]>,
     ) -> Result<Self> {
+        let implied = match (sides, vertices) {
+            (None, _) => Family::Disk,
+            (Some(_), None) => Family::Regular,
+            (Some(_), Some(_)) => Family::Outline,
+        };
+        if let Some(f) = family
+            && f != implied
+        {
+            return Err(Error::param(
+                "shape_kind",
+                f.name(),
+                format!(
+                    "\"{}\", as 'sides' and 'shape_vertices' record",
+                    implied.name()
+                ),
+            ));
+        }
         if let Some(vs) = vertices {
             let unit = crate::grain::outline::normalise(vs).map_err(|e| {
                 Error::param(
@@ -168,20 +314,19 @@ impl ShapeSpec {
             }
             return Ok(ShapeSpec {
                 name: name.to_string(),
-                sides,
-                vertices: Some(vs.to_vec()),
+                kind: ShapeKind::Outline {
+                    vertices: vs.to_vec(),
+                },
             });
         }
         match sides {
             None => Ok(ShapeSpec {
                 name: name.to_string(),
-                sides: None,
-                vertices: None,
+                kind: ShapeKind::Disk,
             }),
             Some(n) if (3..=MAX_SIDES).contains(&n) => Ok(ShapeSpec {
                 name: name.to_string(),
-                sides: Some(n),
-                vertices: None,
+                kind: ShapeKind::Regular { sides: n },
             }),
             Some(n) => Err(Error::param(
                 "sides",
@@ -261,8 +406,7 @@ fn parse(text: &str, origin: &str) -> Result<ShapeSpec> {
     match (f.kind.as_str(), f.sides, f.vertices) {
         ("disk", None, None) => Ok(ShapeSpec {
             name: f.name,
-            sides: None,
-            vertices: None,
+            kind: ShapeKind::Disk,
         }),
         ("disk", _, _) => Err(bad("a disk has no 'sides' and no 'vertices'".into())),
         ("polygon", Some(_), Some(_)) => Err(bad(
@@ -273,14 +417,14 @@ fn parse(text: &str, origin: &str) -> Result<ShapeSpec> {
                 .map_err(|e| bad(format!("'vertices': {e}")))?;
             Ok(ShapeSpec {
                 name: f.name,
-                sides: Some(unit.len() as u32),
-                vertices: Some(unit.iter().map(|p| [p.x, p.y]).collect()),
+                kind: ShapeKind::Outline {
+                    vertices: unit.iter().map(|p| [p.x, p.y]).collect(),
+                },
             })
         }
         ("polygon", Some(n), None) if (3..=MAX_SIDES).contains(&n) => Ok(ShapeSpec {
             name: f.name,
-            sides: Some(n),
-            vertices: None,
+            kind: ShapeKind::Regular { sides: n },
         }),
         ("polygon", _, _) => Err(bad(format!(
             "'sides' must be {SIDES_RANGE} for kind = \"polygon\" (or give 'vertices')"
@@ -297,8 +441,15 @@ mod tests {
 
     #[test]
     fn catalogue_names_resolve() {
-        assert_eq!(ShapeSpec::lookup("pentagon").unwrap().sides, Some(5));
-        assert_eq!(ShapeSpec::lookup("disk").unwrap().sides, None);
+        assert_eq!(
+            ShapeSpec::lookup("pentagon").unwrap().kind,
+            ShapeKind::Regular { sides: 5 }
+        );
+        assert_eq!(ShapeSpec::lookup("disk").unwrap().kind, ShapeKind::Disk);
+        assert_eq!(
+            ShapeSpec::lookup("irregular-pentagon").unwrap().class(),
+            ShapeClass::Outline(5)
+        );
         assert_eq!(ShapeSpec::lookup("polygon:5").unwrap().name, "pentagon");
         assert_eq!(ShapeSpec::lookup("polygon:64").unwrap().name, "polygon:64");
         for (name, _) in BUILT_IN {
@@ -312,5 +463,59 @@ mod tests {
         assert!(e.contains("pentagon") && e.contains("trapezoid"), "{e}");
         assert!(ShapeSpec::lookup("polygon:2").is_err());
         assert!(ShapeSpec::lookup("polygon:x").is_err());
+    }
+
+    #[test]
+    fn a_recorded_family_must_agree_with_what_the_file_records_beside_it() {
+        let square = ShapeSpec::lookup("square").unwrap();
+        assert_eq!(square.class(), ShapeClass::Regular(4));
+        let rect = ShapeSpec::lookup("rectangle").unwrap();
+        let vs = rect.kind.outline().unwrap().to_vec();
+        // With and without the family, the same shapes come back.
+        for fam in [None, Some(Family::Regular)] {
+            let s = ShapeSpec::from_recorded("square", fam, Some(4), None).unwrap();
+            assert_eq!(s, square);
+        }
+        for fam in [None, Some(Family::Outline)] {
+            let s = ShapeSpec::from_recorded("rectangle", fam, Some(4), Some(&vs)).unwrap();
+            assert_eq!(s, rect);
+        }
+        assert_eq!(
+            ShapeSpec::from_recorded("disk", Some(Family::Disk), None, None)
+                .unwrap()
+                .kind,
+            ShapeKind::Disk
+        );
+        // A family that contradicts the record is refused, naming the field and the answer.
+        let e = ShapeSpec::from_recorded("square", Some(Family::Outline), Some(4), None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("shape_kind") && e.contains("\"regular\""), "{e}");
+        assert!(ShapeSpec::from_recorded("x", Some(Family::Disk), Some(4), None).is_err());
+        assert!(ShapeSpec::from_recorded("x", Some(Family::Regular), None, None).is_err());
+    }
+
+    #[test]
+    fn a_class_is_recovered_from_files_written_before_the_family_was_recorded() {
+        assert_eq!(ShapeClass::recorded(None, None, false), ShapeClass::Disk);
+        assert_eq!(
+            ShapeClass::recorded(None, Some(5), false),
+            ShapeClass::Regular(5)
+        );
+        assert_eq!(
+            ShapeClass::recorded(None, Some(5), true),
+            ShapeClass::Outline(5)
+        );
+        // A recorded family wins over the guess.
+        assert_eq!(
+            ShapeClass::recorded(Some(Family::Regular), Some(5), true),
+            ShapeClass::Regular(5)
+        );
+        assert_eq!(ShapeClass::Outline(4).sides(), Some(4));
+        assert_eq!(ShapeClass::Disk.family(), Family::Disk);
+        assert_eq!(
+            serde_json::to_string(&Family::Outline).unwrap(),
+            "\"outline\""
+        );
     }
 }

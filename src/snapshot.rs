@@ -20,7 +20,7 @@ use crate::error::{Error, Result};
 use crate::geom::Pose;
 use crate::grain::{Boundary, Grain};
 use crate::observables::Observables;
-use crate::shape::ShapeSpec;
+use crate::shape::{Family, ShapeClass, ShapeSpec};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -74,7 +74,11 @@ pub struct Snapshot {
     pub schema: String,
     /// Shape name.
     pub shape: String,
-    /// Number of sides, `None` for disks.
+    /// The shape's family (`"disk"`, `"regular"`, `"outline"`); absent from snapshots written
+    /// before it was recorded, which `sides` and `shape_vertices` tell apart.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shape_kind: Option<Family>,
+    /// Number of sides (an outline's vertices), `None` for disks.
     pub sides: Option<u32>,
     /// The unit outline of a shape from a shape file (circumradius 1 about the centroid,
     /// counter-clockwise; absent for disks and regular polygons).
@@ -142,8 +146,9 @@ impl Snapshot {
         Snapshot {
             schema: SCHEMA.into(),
             shape: bed.spec.name.clone(),
-            sides: bed.spec.sides,
-            shape_vertices: bed.spec.vertices.clone(),
+            shape_kind: Some(bed.spec.kind.family()),
+            sides: bed.spec.sides(),
+            shape_vertices: bed.spec.kind.outline().map(<[_]>::to_vec),
             die: Die {
                 width: bed.width(),
                 floor: 0.0,
@@ -161,9 +166,19 @@ impl Snapshot {
         self.grains.iter().map(|g| g.supports.clone()).collect()
     }
 
+    /// The family and number of sides of the shape this snapshot holds.
+    pub fn class(&self) -> ShapeClass {
+        ShapeClass::recorded(self.shape_kind, self.sides, self.shape_vertices.is_some())
+    }
+
     /// The shape this snapshot holds.
     pub fn shape_spec(&self) -> Result<ShapeSpec> {
-        ShapeSpec::from_recorded(&self.shape, self.sides, self.shape_vertices.as_deref())
+        ShapeSpec::from_recorded(
+            &self.shape,
+            self.shape_kind,
+            self.sides,
+            self.shape_vertices.as_deref(),
+        )
     }
 
     /// Rebuilds the bed (poses, sizes, base flags and recorded supports).
@@ -322,16 +337,14 @@ impl Snapshot {
         // A catalogue name must name the shape recorded beside it (a "hexagon" of 5 sides is
         // another tool's slip, not a hexagon).
         if let Some(known) = ShapeSpec::built_in(&self.shape)
-            && (known.sides != spec.sides || known.vertices.is_some() != spec.vertices.is_some())
+            && known.class() != spec.class()
         {
             return Err(bad(format!(
-                "'shape' is \"{}\" but 'sides' is {}: the catalogue's {} has {}",
+                "'shape' is \"{}\" but 'sides' and 'shape_kind' record {}: the catalogue's {} is {}",
                 self.shape,
-                spec.sides.map_or("null (a disk)".into(), |n| n.to_string()),
+                spec.class().describe(),
                 self.shape,
-                known
-                    .sides
-                    .map_or("no sides (a disk)".into(), |n| format!("{n} sides")),
+                known.class().describe(),
             )));
         }
         // (A snapshot without `params`, from before they were kept, reads the defaults.)

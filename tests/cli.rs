@@ -1297,6 +1297,32 @@ fn a_shape_file_with_vertices_runs_and_a_bad_one_names_its_vertex() {
         serde_json::from_str(&std::fs::read_to_string(run.join("final.json")).unwrap()).unwrap();
     assert_eq!(snap["shape"], "kite");
     assert_eq!(snap["sides"], 4);
+    assert_eq!(snap["shape_kind"], "outline", "the family is recorded");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["shape_kind"], "outline");
+    // A snapshot from before the family was recorded reads as the same outline; one whose
+    // family contradicts its outline is refused, naming the field.
+    for (kind, ok) in [(None, true), (Some("regular"), false)] {
+        let mut old = snap.clone();
+        match kind {
+            None => old.as_object_mut().unwrap().remove("shape_kind"),
+            Some(k) => old
+                .as_object_mut()
+                .unwrap()
+                .insert("shape_kind".into(), k.into()),
+        };
+        let path = d.path().join("old.json");
+        std::fs::write(&path, serde_json::to_string(&old).unwrap()).unwrap();
+        let o = archtap(&["analyze", path.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        if ok {
+            assert!(o.status.success(), "{err}");
+        } else {
+            assert_eq!(o.status.code(), Some(2), "{err}");
+            assert!(err.contains("shape_kind"), "{err}");
+        }
+    }
     let unit = snap["shape_vertices"].as_array().unwrap();
     assert_eq!(unit.len(), 4);
     let far = unit

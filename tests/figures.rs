@@ -285,6 +285,7 @@ fn a_miniature_sides_campaign_plots_observables_against_n() {
         ("n04", "square"),
         ("n06", "hexagon"),
         ("disk", "disk"),
+        ("kite", "irregular-pentagon"),
     ] {
         text.push_str(&format!("\n[[run]]\nname = \"{name}\"\nprotocol = \"constant\"\nshape = \"{shape}\"\namplitudes = [1.5, 3.0]\n"));
     }
@@ -321,6 +322,10 @@ fn a_miniature_sides_campaign_plots_observables_against_n() {
         "disks have an empty sides cell"
     );
     assert!(csv.lines().any(|l| l.starts_with("4,square,1.5,")));
+    assert!(
+        !csv.contains("irregular-pentagon"),
+        "an outline's vertices are no order of a regular polygon"
+    );
     assert!(
         csv.lines().next().unwrap().ends_with(
             ",arch_span,arch_span_err,arch_height,arch_height_err,grains_per_span,grains_per_span_err"

@@ -53,15 +53,18 @@ fn pretty(text: &str) -> String {
     serde_json::to_string_pretty(&snap).unwrap()
 }
 
-/// The final snapshot without the lines added after the pin (the `phi_inner` observable and
-/// the `contact_rule` parameter, after `contact_tol`, whose line then ends with a comma).
+/// The final snapshot without the lines added after the pin (the `phi_inner` observable, the
+/// `shape_kind` field, and the `contact_rule` parameter, after `contact_tol`, whose line then
+/// ends with a comma).
 fn original_final(text: &str) -> String {
     let text = &before_geometry_fields(text);
     let kept: String = text
         .split_inclusive('\n')
         .filter(|l| {
             let l = l.trim_start();
-            !l.starts_with("\"phi_inner\"") && !l.starts_with("\"contact_rule\"")
+            !l.starts_with("\"phi_inner\"")
+                && !l.starts_with("\"contact_rule\"")
+                && !l.starts_with("\"shape_kind\"")
         })
         .collect();
     kept.replace("\"contact_tol\": 1e-9,\n", "\"contact_tol\": 1e-9\n")

@@ -221,6 +221,26 @@ proptest! {
         }
     }
 
+    /// The areas a shape may override (`area`, `area_in_band`) equal their definition from
+    /// `area_in_rect` (over rectangles with room beside the grain), for polygons (regular and
+    /// outlines) and disks, in bands that cut the grain, miss it or hold it whole.
+    #[test]
+    fn area_overrides_equal_their_definitions((a, _b) in pair(), r in 0.25..0.75f64,
+                                              y0 in -1.0..1.0f64, h in 0.0..2.0f64) {
+        fn check<G: Grain>(g: &G, y0: f64, h: f64) -> Result<(), TestCaseError> {
+            let ((x0, x1), (lo, hi), pad) = (g.x_extent(), g.y_extent(), g.radius());
+            let (x0, x1) = (x0 - pad, x1 + pad);
+            let whole = g.area_in_rect(x0, lo - pad, x1, hi + pad);
+            prop_assert!((g.area() - whole).abs() <= 1e-12 * whole, "{} vs {}", g.area(), whole);
+            let (b0, b1) = (g.pose().y + y0, g.pose().y + y0 + h);
+            let band = g.area_in_rect(x0, b0, x1, b1);
+            prop_assert!((g.area_in_band(b0, b1) - band).abs() <= 1e-12, "{} vs {band}", g.area_in_band(b0, b1));
+            Ok(())
+        }
+        check(&a, y0, h)?;
+        check(&disk(r, 0.3, -0.2), y0, h)?;
+    }
+
     #[test]
     fn contacts_are_symmetric((a, b) in pair()) {
         // Slide a onto b so that many cases touch.

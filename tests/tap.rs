@@ -669,7 +669,7 @@ fn the_catalogue_outlines_rest_through_a_deposit_and_100_taps() {
         "irregular-pentagon",
     ] {
         let spec = ShapeSpec::lookup(name).unwrap();
-        assert!(spec.vertices.is_some(), "{name} is an outline");
+        assert!(spec.kind.outline().is_some(), "{name} is an outline");
         catalogue_shape_rests(name, 150, 8.0, 100);
         shape_rests(name, 120, 8.0, 10, 0.5);
     }

@@ -13,7 +13,7 @@ pub use sequential::{deposit, fill_sequentially};
 pub use tap::{TapParams, TapStats, tap};
 
 use crate::grain::{Disk, Grain, Polygon, PolygonKind};
-use crate::shape::ShapeSpec;
+use crate::shape::{ShapeKind, ShapeSpec};
 
 /// Code generic over the grain type, run for the type a [`ShapeSpec`] names.
 pub trait ShapeVisitor {
@@ -34,13 +34,15 @@ pub fn dispatch<V: ShapeVisitor>(spec: &ShapeSpec, v: V) -> V::Output {
 /// The polygon kind of `spec`: its outline from a shape file, or the regular polygon of its
 /// number of sides; `None` for a disk.
 pub fn polygon_kind(spec: &ShapeSpec) -> Option<PolygonKind> {
-    let n = spec.sides?;
-    Some(match &spec.vertices {
-        Some(vs) => {
-            let unit: Vec<crate::geom::Vec2> =
-                vs.iter().map(|p| crate::geom::v2(p[0], p[1])).collect();
-            PolygonKind::from_unit(&unit)
+    match &spec.kind {
+        ShapeKind::Disk => None,
+        ShapeKind::Regular { sides } => Some(PolygonKind::new((*sides).max(3)).expect("n >= 3")),
+        ShapeKind::Outline { vertices } => {
+            let unit: Vec<crate::geom::Vec2> = vertices
+                .iter()
+                .map(|p| crate::geom::v2(p[0], p[1]))
+                .collect();
+            Some(PolygonKind::from_unit(&unit))
         }
-        None => PolygonKind::new(n.max(3)).expect("n >= 3"),
-    })
+    }
 }

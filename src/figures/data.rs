@@ -4,22 +4,23 @@
 use super::Finished;
 use crate::error::{Error, Result};
 use crate::output::Summary;
+use crate::shape::ShapeClass;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-/// Sides of the paper's polygon (a curve key's second field).
-pub const PENTAGON: Option<u32> = Some(5);
-/// Disks have no sides.
-pub const DISK: Option<u32> = None;
+/// The paper's polygon, the regular pentagon (a curve key's second field).
+pub const PENTAGON: ShapeClass = ShapeClass::Regular(5);
+/// Disks.
+pub const DISK: ShapeClass = ShapeClass::Disk;
 /// The paper's dispersion, 0.05, in thousandths (a curve key's third field).
 pub const MAIN_DISPERSION: i64 = 50;
 /// The wide dispersion of the paper's Fig. 6, 0.5, in thousandths.
 pub const WIDE_DISPERSION: i64 = 500;
 
-/// The curve of the shape with `sides` at dispersion `disp` (thousandths), or none.
-pub fn curve(cv: &Curves, sides: Option<u32>, disp: i64) -> Vec<Point> {
+/// The curve of the shape of class `class` at dispersion `disp` (thousandths), or none.
+pub fn curve(cv: &Curves, class: ShapeClass, disp: i64) -> Vec<Point> {
     cv.iter()
-        .find(|(k, _)| k.1 == sides && k.2 == disp)
+        .find(|(k, _)| k.1 == class && k.2 == disp)
         .map(|(_, v)| v.clone())
         .unwrap_or_default()
 }
@@ -118,20 +119,20 @@ pub(super) fn col(s: &Summary, name: &str) -> Val {
     )
 }
 
-/// Key of a curve: shape name, sides, dispersion in thousandths.
-pub type CurveKey = (String, Option<u32>, i64);
+/// Key of a curve: shape name, shape class (family and sides), dispersion in thousandths.
+pub type CurveKey = (String, ShapeClass, i64);
 
 /// Constant-amplitude curves by [`CurveKey`].
 pub type Curves = BTreeMap<CurveKey, Vec<Point>>;
 
-/// The runs one point of a curve pools as seeds: shape name, sides, dispersion in
+/// The runs one point of a curve pools as seeds: shape name, shape class, dispersion in
 /// thousandths, amplitude in millionths.
-pub(super) type PoolKey = (String, Option<u32>, i64, i64);
+pub(super) type PoolKey = (String, ShapeClass, i64, i64);
 
 pub(super) fn pool_key(r: &Finished) -> PoolKey {
     (
         r.summary.shape.clone(),
-        r.summary.sides,
+        r.class,
         (r.spec.deposit.dispersion * 1000.0).round() as i64,
         (r.summary.amplitude.unwrap_or(f64::NAN) * 1e6).round() as i64,
     )
@@ -202,7 +203,7 @@ pub fn curves(runs: &[Finished]) -> Curves {
         groups.entry(key).or_default().push(r);
     }
     let mut out: Curves = BTreeMap::new();
-    for ((shape, sides, disp, _), rs) in groups {
+    for ((shape, class, disp, _), rs) in groups {
         let get =
             |name: &str| combine(&rs.iter().map(|r| col(&r.summary, name)).collect::<Vec<_>>());
         let mut n_s = BTreeMap::new();
@@ -224,7 +225,7 @@ pub fn curves(runs: &[Finished]) -> Curves {
             .iter()
             .filter_map(|r| r.summary.columns.get("phi"))
             .collect();
-        out.entry((shape, sides, disp)).or_default().push(Point {
+        out.entry((shape, class, disp)).or_default().push(Point {
             a: rs[0].summary.amplitude.unwrap_or(f64::NAN),
             phi: get("phi"),
             z: get("z"),
@@ -281,6 +282,36 @@ pub(super) fn closest(points: &[Point], a: f64) -> Option<&Point> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_paper_s_pentagons_are_the_regular_ones_whatever_else_has_five_vertices() {
+        let pt = |a: f64| Point {
+            a,
+            ..Default::default()
+        };
+        let mut cv: Curves = BTreeMap::new();
+        // "irregular-pentagon" sorts first; keyed by sides alone, it stood for the pentagons.
+        cv.insert(
+            (
+                "irregular-pentagon".into(),
+                ShapeClass::Outline(5),
+                MAIN_DISPERSION,
+            ),
+            vec![pt(1.0)],
+        );
+        cv.insert(
+            ("pentagon".into(), ShapeClass::Regular(5), MAIN_DISPERSION),
+            vec![pt(2.0)],
+        );
+        cv.insert(("disk".into(), DISK, MAIN_DISPERSION), vec![pt(3.0)]);
+        assert_eq!(curve(&cv, PENTAGON, MAIN_DISPERSION)[0].a, 2.0);
+        assert_eq!(
+            curve(&cv, ShapeClass::Outline(5), MAIN_DISPERSION)[0].a,
+            1.0
+        );
+        assert_eq!(curve(&cv, DISK, MAIN_DISPERSION)[0].a, 3.0);
+        assert!(curve(&cv, DISK, WIDE_DISPERSION).is_empty());
+    }
 
     #[test]
     fn a_point_writes_its_seeds_and_their_spread() {

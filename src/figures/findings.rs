@@ -276,7 +276,7 @@ fn pentagon_phi_rises(d: &Data) -> Judged {
     let pent = &d.pent;
     let seq: Vec<Val> = runs
         .iter()
-        .filter(|r| r.summary.protocol == "seqlimit" && r.summary.sides == PENTAGON)
+        .filter(|r| r.summary.protocol == "seqlimit" && r.class == PENTAGON)
         .map(|r| col(&r.summary, "phi"))
         .collect();
     let seqv = (!seq.is_empty()).then(|| combine(&seq));
@@ -473,11 +473,7 @@ fn anneal_retraces(d: &Data) -> Judged {
     let disks = &d.disks;
     let mut devs = Vec::new();
     for r in runs.iter().filter(|r| r.summary.protocol == "anneal") {
-        let cpts = if r.summary.sides == PENTAGON {
-            &pent
-        } else {
-            &disks
-        };
+        let cpts = if r.class == PENTAGON { &pent } else { &disks };
         for s in &r.summary.segments {
             if let (Some(a), Some(c)) = (s.amplitude, s.columns.get("phi"))
                 && let Some(p) = cpts.iter().find(|p| (p.a - a).abs() < 1e-9)

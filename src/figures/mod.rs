@@ -25,6 +25,7 @@ use crate::error::Result;
 use crate::output::Summary;
 use crate::plot::print_size;
 use crate::run::{RunSpec, read_spec};
+use crate::shape::{Family, ShapeClass, ShapeSpec};
 use crate::snapshot::{ensure_dir, write_atomic};
 use std::path::{Path, PathBuf};
 
@@ -37,6 +38,9 @@ pub struct Finished {
     pub spec: RunSpec,
     /// Its summary.
     pub summary: Summary,
+    /// Its shape's family and number of sides (from the summary, or for a summary written
+    /// before it recorded the family, from the shape its specification names).
+    pub class: ShapeClass,
 }
 
 /// A run directory below the root that [`collect`] left out, and why.
@@ -92,10 +96,18 @@ fn read_finished(d: &Path) -> std::result::Result<Finished, String> {
     let mut summary =
         serde_json::from_str::<Summary>(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     crate::run::restat(&mut summary, &spec, d).map_err(|e| e.to_string())?;
+    let outline =
+        || ShapeSpec::lookup(&spec.shape).is_ok_and(|s| s.kind.family() == Family::Outline);
+    let class = ShapeClass::recorded(
+        summary.shape_kind,
+        summary.sides,
+        summary.shape_kind.is_none() && outline(),
+    );
     Ok(Finished {
         dir: d.to_path_buf(),
         spec,
         summary,
+        class,
     })
 }
 

@@ -1,7 +1,7 @@
 //! The paper's figures, one function each. Each draws what the runs allow and skips
 //! itself otherwise; each writes its SVG with its data as CSV (through [`Out::put`]).
 
-use super::data::{Curves, MAIN_DISPERSION, Point, Val, closest, col, combine};
+use super::data::{Curves, DISK, MAIN_DISPERSION, Point, Val, closest, col, combine};
 use super::dispersion_label;
 use super::findings::frozen_label;
 use super::{Finished, Out};
@@ -11,6 +11,7 @@ use crate::plot::{
     Line, Marker, PALETTE, Placed, PlotSpec, SeriesSpec, compose, scale_bar, svg, with_extra,
 };
 use crate::render::{RenderOptions, svg as bed_svg};
+use crate::shape::ShapeClass;
 use crate::snapshot::Snapshot;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -20,8 +21,8 @@ fn is_main(d: i64) -> bool {
     d == MAIN_DISPERSION
 }
 
-pub(super) fn marker_of(sides: Option<u32>) -> Marker {
-    sides.map_or(Marker::Circle, Marker::Polygon)
+pub(super) fn marker_of(class: ShapeClass) -> Marker {
+    class.sides().map_or(Marker::Circle, Marker::Polygon)
 }
 
 pub(super) fn plural(shape: &str) -> String {
@@ -49,7 +50,7 @@ pub(super) fn base_plot(x: &str, y: &str) -> PlotSpec {
 pub(super) fn series_of(
     label: String,
     pts: Vec<(f64, f64, f64)>,
-    sides: Option<u32>,
+    marker: Marker,
     filled: bool,
     line: Line,
     k: usize,
@@ -57,7 +58,7 @@ pub(super) fn series_of(
     SeriesSpec {
         label,
         points: pts,
-        marker: marker_of(sides),
+        marker,
         filled,
         line,
         color: PALETTE[k % PALETTE.len()],
@@ -78,7 +79,14 @@ pub(super) fn fig1(o: &mut Out, pent: &[Point]) -> Result<()> {
             for &(t, v, _) in &pts {
                 let _ = writeln!(csv, "{},{},{}", pt.a, t, v);
             }
-            let mut s = series_of(format!("A = {}", pt.a), pts, None, true, Line::Solid, k);
+            let mut s = series_of(
+                format!("A = {}", pt.a),
+                pts,
+                Marker::None,
+                true,
+                Line::Solid,
+                k,
+            );
             s.marker = Marker::None;
             p.series.push(s);
         }
@@ -185,7 +193,7 @@ pub(super) fn fig3(o: &mut Out, runs: &[Finished], cv: &Curves) -> Result<()> {
         fig3.series.push(series_of(
             format!("{}{}", plural(shape), frozen_label(pts)),
             pts.iter().map(|p| (p.a, p.phi.v, p.phi.e)).collect(),
-            *sides,
+            marker_of(*sides),
             true,
             Line::Solid,
             k,
@@ -195,11 +203,11 @@ pub(super) fn fig3(o: &mut Out, runs: &[Finished], cv: &Curves) -> Result<()> {
         .iter()
         .filter(|r| r.summary.protocol == "seqlimit")
         .collect();
-    let mut seq_vals: BTreeMap<String, (Option<u32>, Vec<Val>)> = BTreeMap::new();
+    let mut seq_vals: BTreeMap<String, (ShapeClass, Vec<Val>)> = BTreeMap::new();
     for r in &seq {
         seq_vals
             .entry(r.summary.shape.clone())
-            .or_insert((r.summary.sides, Vec::new()))
+            .or_insert((r.class, Vec::new()))
             .1
             .push(col(&r.summary, "phi"));
     }
@@ -230,7 +238,7 @@ pub(super) fn fig3(o: &mut Out, runs: &[Finished], cv: &Curves) -> Result<()> {
             let mut s = series_of(
                 format!("{} sequential limit", plural(shape)),
                 vec![(amin, v.v, 0.0), (amax, v.v, 0.0)],
-                *sides,
+                marker_of(*sides),
                 false,
                 Line::Dashed,
                 1,
@@ -272,7 +280,7 @@ pub(super) fn fig4(o: &mut Out, cv: &Curves) -> Result<()> {
                 fig4.series.push(series_of(
                     format!("{}, A = {}", plural(shape), p.a),
                     pts4,
-                    *sides,
+                    marker_of(*sides),
                     filled,
                     Line::None,
                     k,
@@ -327,15 +335,27 @@ pub(super) fn fig5(o: &mut Out, runs: &[Finished]) -> Result<()> {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                 (a.min(v), b.max(v))
             });
-        let mut s1 = series_of(format!("A = {a1}"), before, None, true, Line::Solid, 0);
-        s1.marker = Marker::None;
-        let mut s2 = series_of(format!("A = {a2}"), after, None, true, Line::Solid, 1);
-        s2.marker = Marker::None;
+        let s1 = series_of(
+            format!("A = {a1}"),
+            before,
+            Marker::None,
+            true,
+            Line::Solid,
+            0,
+        );
+        let s2 = series_of(
+            format!("A = {a2}"),
+            after,
+            Marker::None,
+            true,
+            Line::Solid,
+            1,
+        );
         // The quench: a dashed vertical line at its tap.
         let mut mark = series_of(
             format!("quench at tap {t1}"),
             vec![(t1, lo, 0.0), (t1, hi, 0.0)],
-            None,
+            Marker::None,
             true,
             Line::Dashed,
             6,
@@ -381,7 +401,7 @@ pub(super) fn fig6(o: &mut Out, cv: &Curves) -> Result<()> {
     let mut fig6 = base_plot("A", "φ");
     let mut csv6 =
         String::from("dispersion,amplitude,phi,phi_err,frozen_runs,seeds,phi_seed_err\n");
-    for (k, ((_, sides, disp), pts)) in cv.iter().filter(|(key, _)| key.1.is_none()).enumerate() {
+    for (k, ((_, sides, disp), pts)) in cv.iter().filter(|(key, _)| key.1 == DISK).enumerate() {
         for p in pts {
             let _ = writeln!(
                 csv6,
@@ -401,7 +421,7 @@ pub(super) fn fig6(o: &mut Out, cv: &Curves) -> Result<()> {
                 frozen_label(pts)
             ),
             pts.iter().map(|p| (p.a, p.phi.v, p.phi.e)).collect(),
-            *sides,
+            marker_of(*sides),
             k == 0,
             Line::Solid,
             k,
@@ -452,16 +472,13 @@ pub(super) fn fig7(o: &mut Out, runs: &[Finished], cv: &Curves) -> Result<()> {
             fig7.series.push(series_of(
                 format!("{} anneal, {branch}", plural(&r.summary.shape)),
                 pts,
-                r.summary.sides,
+                marker_of(r.class),
                 filled,
                 Line::Dashed,
                 kk,
             ));
         }
-        if let Some((_, pts)) = cv
-            .iter()
-            .find(|(k, _)| k.1 == r.summary.sides && is_main(k.2))
-        {
+        if let Some((_, pts)) = cv.iter().find(|(k, _)| k.1 == r.class && is_main(k.2)) {
             for p in pts {
                 let _ = writeln!(
                     csv7,
@@ -472,7 +489,7 @@ pub(super) fn fig7(o: &mut Out, runs: &[Finished], cv: &Curves) -> Result<()> {
             fig7.series.push(series_of(
                 format!("{} constant A", plural(&r.summary.shape)),
                 pts.iter().map(|p| (p.a, p.phi.v, p.phi.e)).collect(),
-                r.summary.sides,
+                marker_of(r.class),
                 true,
                 Line::Solid,
                 kk + 1,
@@ -514,7 +531,7 @@ pub(super) fn fig8(o: &mut Out, cv: &Curves) -> Result<()> {
         pz.series.push(series_of(
             plural(shape),
             pts.iter().map(|p| (p.a, p.z.v, p.z.e)).collect(),
-            *sides,
+            marker_of(*sides),
             true,
             Line::Solid,
             k,
@@ -522,7 +539,7 @@ pub(super) fn fig8(o: &mut Out, cv: &Curves) -> Result<()> {
         pa.series.push(series_of(
             plural(shape),
             pts.iter().map(|p| (p.a, p.arches.v, p.arches.e)).collect(),
-            *sides,
+            marker_of(*sides),
             true,
             Line::Solid,
             k,

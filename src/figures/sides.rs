@@ -5,10 +5,11 @@
 use super::data::closest;
 use super::data::{CurveKey, Point, Val, check_pools, curves};
 use super::findings::{fmt, trend};
-use super::paper::{base_plot, bed_panel, plural, series_of};
+use super::paper::{base_plot, bed_panel, marker_of, plural, series_of};
 use super::{Finished, Out, Written};
 use crate::error::Result;
 use crate::plot::{Line, Marker, compose, legend_strip, sequential, svg, with_extra};
+use crate::shape::ShapeClass;
 use crate::snapshot::ensure_dir;
 use crate::stats::fit_line;
 use std::fmt::Write as _;
@@ -25,14 +26,25 @@ fn inverse_order(sides: Option<u32>) -> f64 {
     sides.map_or(0.0, |n| 1.0 / f64::from(n))
 }
 
-/// True when the runs hold constant-amplitude curves for at least three polygon orders.
+/// True for the shapes the figures over n draw: disks and regular polygons (an outline's
+/// number of vertices is no order of a regular polygon).
+fn in_order(class: ShapeClass) -> bool {
+    matches!(class, ShapeClass::Disk | ShapeClass::Regular(_))
+}
+
+/// True when the runs hold constant-amplitude curves for at least three regular polygon
+/// orders.
 pub fn has_sides(runs: &[Finished]) -> bool {
-    let orders: std::collections::BTreeSet<Option<u32>> = curves(runs)
+    let orders: std::collections::BTreeSet<ShapeClass> = curves(runs)
         .keys()
         .filter(|k| k.2 == 50)
         .map(|k| k.1)
         .collect();
-    orders.iter().filter(|o| o.is_some()).count() >= 3
+    orders
+        .iter()
+        .filter(|o| matches!(o, ShapeClass::Regular(_)))
+        .count()
+        >= 3
 }
 
 /// The figures over polygon orders: every observable against 1/n for each A (disks at 0),
@@ -42,8 +54,11 @@ pub fn render_sides(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     ensure_dir(out)?;
     let cv = curves(runs);
     let by_n: Vec<(&CurveKey, &Vec<Point>)> = {
-        let mut v: Vec<_> = cv.iter().filter(|(k, _)| k.2 == 50).collect();
-        v.sort_by(|a, b| order_of(a.0.1).total_cmp(&order_of(b.0.1)));
+        let mut v: Vec<_> = cv
+            .iter()
+            .filter(|(k, _)| k.2 == 50 && in_order(k.1))
+            .collect();
+        v.sort_by(|a, b| order_of(a.0.1.sides()).total_cmp(&order_of(b.0.1.sides())));
         v
     };
     let mut amps: Vec<f64> = by_n
@@ -131,7 +146,7 @@ fn drawn(by_n: &ByN, wanted: &[Option<u32>]) -> String {
     let have: Vec<Option<u32>> = wanted
         .iter()
         .copied()
-        .filter(|w| by_n.iter().any(|(k, _)| k.1 == *w))
+        .filter(|w| by_n.iter().any(|(k, _)| k.1.sides() == *w))
         .collect();
     let ns: Vec<String> = have.iter().flatten().map(|n| n.to_string()).collect();
     match (ns.is_empty(), have.contains(&None)) {
@@ -157,7 +172,8 @@ fn n_s_by_order(by_n: &ByN) -> Option<(String, String)> {
     p.log_y = true;
     let mut csv = String::from("sides,shape,amplitude,s,n_s,n_s_err\n");
     for (k, want) in N_S_ORDERS.iter().enumerate() {
-        let Some(((shape, sides, _), pts)) = by_n.iter().find(|(key, _)| key.1 == *want) else {
+        let Some(((shape, class, _), pts)) = by_n.iter().find(|(key, _)| key.1.sides() == *want)
+        else {
             continue;
         };
         let Some(q) = closest(pts, LOW_A) else {
@@ -169,15 +185,21 @@ fn n_s_by_order(by_n: &ByN) -> Option<(String, String)> {
             let _ = writeln!(
                 csv,
                 "{},{shape},{},{s_},{n},{}",
-                sides.map_or(String::new(), |n| n.to_string()),
+                class.sides().map_or(String::new(), |n| n.to_string()),
                 q.a,
                 e.map_or(String::new(), |e| e.to_string())
             );
             pts_s.push((s_ as f64, n, e.unwrap_or(0.0)));
         }
         let label = format!("{}, A = {}", plural(shape), q.a);
-        p.series
-            .push(series_of(label, pts_s, *sides, true, Line::Solid, k));
+        p.series.push(series_of(
+            label,
+            pts_s,
+            marker_of(*class),
+            true,
+            Line::Solid,
+            k,
+        ));
     }
     (!p.series.is_empty()).then(|| (svg(&p), csv))
 }
@@ -191,7 +213,7 @@ fn snapshots(by_n: &ByN) -> Result<Option<(String, String)>> {
     let mut bars = String::new();
     let mut csv = String::from("panel,amplitude,id,x,y,angle,radius,fixed,arch\n");
     for want in SNAPSHOT_ORDERS {
-        let Some(((shape, _, _), pts)) = by_n.iter().find(|(key, _)| key.1 == want) else {
+        let Some(((shape, _, _), pts)) = by_n.iter().find(|(key, _)| key.1.sides() == want) else {
             continue;
         };
         let Some(q) = closest(pts, LOW_A) else {
@@ -227,7 +249,8 @@ fn observables_csv(by_n: &ByN) -> String {
     let mut csv = String::from(
         "sides,shape,amplitude,phi,phi_err,arches,arches_err,z,z_err,arch_fraction,arch_fraction_err,mean_arch_size,mean_arch_size_err,max_arch_size,max_arch_size_err,seeds,phi_seed_err,arch_span,arch_span_err,arch_height,arch_height_err,grains_per_span,grains_per_span_err\n",
     );
-    for ((shape, sides, _), pts) in by_n {
+    for ((shape, class, _), pts) in by_n {
+        let sides = class.sides();
         for p in pts.iter() {
             let _ = writeln!(
                 csv,
@@ -273,14 +296,21 @@ fn observables_figure(by_n: &ByN, amps: &[f64]) -> String {
         for (j, &a) in amps.iter().enumerate() {
             let pts: Vec<(f64, f64, f64)> = by_n
                 .iter()
-                .filter_map(|((_, sides, _), pts)| {
+                .filter_map(|((_, class, _), pts)| {
+                    let sides = class.sides();
                     pts.iter()
                         .find(|q| (q.a - a).abs() < 1e-9)
-                        .map(|q| (inverse_order(*sides), get(q).v, get(q).e))
+                        .map(|q| (inverse_order(sides), get(q).v, get(q).e))
                 })
                 .collect();
-            let mut line = series_of(format!("A = {a}"), pts, Some(5), true, Line::Solid, j);
-            line.marker = Marker::Circle;
+            let mut line = series_of(
+                format!("A = {a}"),
+                pts,
+                Marker::Circle,
+                true,
+                Line::Solid,
+                j,
+            );
             if k == 0 {
                 legend.series.push(line.clone());
             }
@@ -302,7 +332,8 @@ fn observables_figure(by_n: &ByN, amps: &[f64]) -> String {
 fn phi_vs_a(by_n: &ByN) -> (String, String) {
     let mut p = base_plot("A", "φ");
     let mut csv2 = String::from("sides,shape,amplitude,phi,phi_err,seeds,phi_seed_err\n");
-    for (k, ((shape, sides, _), pts)) in by_n.iter().enumerate() {
+    for (k, ((shape, class, _), pts)) in by_n.iter().enumerate() {
+        let sides = class.sides();
         for q in pts.iter() {
             let _ = writeln!(
                 csv2,
@@ -318,14 +349,14 @@ fn phi_vs_a(by_n: &ByN) -> (String, String) {
         let mut line = series_of(
             label,
             pts.iter().map(|q| (q.a, q.phi.v, q.phi.e)).collect(),
-            *sides,
+            marker_of(*class),
             true,
             Line::Solid,
             k,
         );
         // A sequential map over the polygons in order of n, the disks black: neighbouring
         // orders get neighbouring colours and no two curves share one.
-        let polygons = by_n.iter().filter(|c| c.0.1.is_some()).count();
+        let polygons = by_n.iter().filter(|c| c.0.1.sides().is_some()).count();
         line.color = match sides {
             Some(_) => sequential(k as f64 / (polygons.max(2) - 1) as f64),
             None => (0, 0, 0),
@@ -341,8 +372,8 @@ pub fn sides_account(runs: &[Finished]) -> String {
     let cv = curves(runs);
     let mut by_n: Vec<(Option<u32>, Vec<Point>)> = cv
         .iter()
-        .filter(|(k, _)| k.2 == 50)
-        .map(|(k, v)| (k.1, v.clone()))
+        .filter(|(k, _)| k.2 == 50 && in_order(k.1))
+        .map(|(k, v)| (k.1.sides(), v.clone()))
         .collect();
     by_n.sort_by(|a, b| order_of(a.0).total_cmp(&order_of(b.0)));
     let mut s = String::from("## How the number of sides changes packing and arching\n\n");

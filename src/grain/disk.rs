@@ -51,10 +51,6 @@ impl Grain for Disk {
         d
     }
 
-    fn sides(_: &()) -> Option<u32> {
-        None
-    }
-
     fn pose(&self) -> Pose {
         self.pose
     }
@@ -156,10 +152,6 @@ impl Grain for Disk {
         (t <= max).then_some(t)
     }
 
-    fn fall_blocked_by(&self, other: &Self, _ct: &Contact, tol: f64) -> bool {
-        self.cast_passing(other, v2(0.0, -1.0), tol, tol).is_some()
-    }
-
     fn cast_passing(&self, other: &Self, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
         // The centre's ray c + t dir against the circle of radius R = r + r_k about c_k: it
         // passes at h = sqrt(|D|^2 - b^2) from c_k (D = c - c_k, b = dir . D), and overlaps
@@ -186,18 +178,6 @@ impl Grain for Disk {
             c0 / (-b + disc.sqrt())
         };
         (t <= max).then_some(t)
-    }
-
-    fn roll_blocked_by(
-        &self,
-        pivot: Vec2,
-        sense: Sense,
-        other: &Self,
-        tol: f64,
-        lever: f64,
-    ) -> bool {
-        self.rotate_toi_passing(pivot, sense, other, tol / lever, tol)
-            .is_some()
     }
 
     fn rotate_toi_passing(

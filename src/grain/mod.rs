@@ -22,21 +22,23 @@ use crate::support::gives_support;
 
 /// A grain shape with its size and pose, as the engine drives it.
 ///
-/// Implementations: [`Disk`] and [`Polygon`] (regular n-gons). Every method is exact (closed
+/// Implementations: [`Disk`] and [`Polygon`] (regular n-gons and outlines). Every method is exact (closed
 /// form); `tol` is the contact tolerance (diameters, default 1e-9).
 ///
-/// A new shape implements the required methods. The provided ones (`gap_below`, `touches`,
-/// `supported_by`, `contact_bounded`, `release_angle_at`, `release_angle_capped`) are
-/// defined from them; a shape overrides one only to answer the same faster (the polygons
-/// do), and `tests/properties.rs` checks every override against its definition.
+/// A new shape implements the 23 required methods (`docs/shapes.md` walks through them).
+/// The provided ones are defined from them: `area` and `area_in_band` from `area_in_rect`;
+/// `gap_below`, `touches`, `supported_by` and `contact_bounded` from `gap` and `contact`;
+/// `fall_blocked_by` and `roll_blocked_by` (the travel rule) from `cast_passing` and
+/// `rotate_toi_passing`; `release_angle_at` and `release_angle_capped` from
+/// `release_angle`; `side_profile` is `None` (a curved side). A shape overrides one only to
+/// answer the same faster or in closed form (the disks and polygons do), and
+/// `tests/properties.rs` checks the overrides against their definitions.
 pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     /// What is shared by every grain of one simulation (the number of sides, tables).
     type Kind: Clone + std::fmt::Debug + Send + Sync;
 
     /// A grain of this kind with circumradius `radius` (diameters) at `pose`.
     fn make(kind: &Self::Kind, radius: f64, pose: Pose) -> Self;
-    /// Number of sides, `None` for a disk.
-    fn sides(kind: &Self::Kind) -> Option<u32>;
 
     /// Current pose.
     fn pose(&self) -> Pose;
@@ -44,8 +46,14 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     fn set_pose(&mut self, pose: Pose);
     /// Circumradius (diameters).
     fn radius(&self) -> f64;
-    /// Area (square diameters).
-    fn area(&self) -> f64;
+    /// Area (square diameters). Defined as [`Grain::area_in_rect`] over a rectangle holding
+    /// the grain with room on every side (its extents grown by its radius: a rectangle edge
+    /// at a tangency of a curved side costs a closed form like the disk's up to 2e-9 of the
+    /// area, measured); the disks and polygons answer it in closed form.
+    fn area(&self) -> f64 {
+        let ((x0, x1), (y0, y1), pad) = (self.x_extent(), self.y_extent(), self.radius());
+        self.area_in_rect(x0 - pad, y0 - pad, x1 + pad, y1 + pad)
+    }
     /// World-frame vertices (diameters), counter-clockwise; empty for a disk. Borrowed
     /// when the grain stores them, built when it computes them as asked (many-sided
     /// polygons): not for hot loops.
@@ -54,8 +62,13 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     fn y_extent(&self) -> (f64, f64);
     /// Leftmost and rightmost x of the grain.
     fn x_extent(&self) -> (f64, f64);
-    /// Area of the grain inside the horizontal band `y0 <= y <= y1`, exactly.
-    fn area_in_band(&self, y0: f64, y1: f64) -> f64;
+    /// Area of the grain inside the horizontal band `y0 <= y <= y1`, exactly. Defined as
+    /// [`Grain::area_in_rect`] over the grain's x extent with room (as [`Grain::area`]); the disks and polygons answer the
+    /// same from a band formula (`tests/properties.rs` checks them against the definition).
+    fn area_in_band(&self, y0: f64, y1: f64) -> f64 {
+        let ((x0, x1), pad) = (self.x_extent(), self.radius());
+        self.area_in_rect(x0 - pad, y0, x1 + pad, y1)
+    }
     /// Area of the grain inside the rectangle `[x0, x1] x [y0, y1]`, exactly.
     fn area_in_rect(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> f64;
     /// Highest y of the grain over the vertical slab `x0 <= x <= x1`, if it reaches the slab.
@@ -146,25 +159,27 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     /// Under [`crate::support::ContactRule::Travel`]: whether the contact `ct` with `other` (as
     /// [`Grain::contact`] reports it), which constrains by its cone (the only case the bed
     /// asks about), blocks a straight fall, that is whether the fall continued by `tol`
-    /// (diameters) would make the two overlap. The default keeps the cone's answer (`true`),
-    /// exact for shapes whose gaps change linearly along a translation; curved shapes decide
-    /// it from the fall's exact time of impact.
+    /// (diameters) would make the two overlap. Defined (the default) from
+    /// [`Grain::cast_passing`]: a time of impact within `tol`. Shapes whose gaps change
+    /// linearly along a translation, where the cone's answer is exact, may answer `true`
+    /// without the cast (the polygons do).
     fn fall_blocked_by(&self, other: &Self, ct: &Contact, tol: f64) -> bool {
-        let _ = (other, ct, tol);
-        true
+        let _ = ct;
+        self.cast_passing(other, crate::geom::v2(0.0, -1.0), tol, tol)
+            .is_some()
     }
-    /// [`Grain::cast`] under [`crate::support::ContactRule::Travel`]: the distance (diameters, at most
-    /// `max`) to the first overlap with `other` also when the two touch now, a tangency
-    /// (the move overlapping by at most [`crate::support::graze_depth`] where it passes deepest) not being a hit. The default is
-    /// [`Grain::cast`]: for shapes whose contacts the cone settles exactly, the pairs
-    /// touching now block the move or never meet it.
-    fn cast_passing(&self, other: &Self, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
-        self.cast(other, dir, max, tol)
-    }
-    /// Under [`crate::support::ContactRule::Travel`]: whether the contact `ct` with `other`, which blocks
-    /// the roll about `pivot` in `sense` by its cone, stops it: turning on by `tol / lever`
-    /// radians (`lever` the farthest any point is from the pivot) would make the two
-    /// overlap. The default keeps the cone's answer (`true`).
+    /// [`Grain::cast`] under [`crate::support::ContactRule::Travel`]: the distance
+    /// (diameters, at most `max`) to the first overlap with `other` also when the two touch
+    /// now, a tangency (the move overlapping by at most [`crate::support::graze_depth`] where
+    /// it passes deepest) not being a hit. No default: a shape states how a move passes what
+    /// it touches. For shapes whose contacts the cone settles exactly (the polygons), the
+    /// pairs touching now block the move or never meet it, and this is [`Grain::cast`].
+    fn cast_passing(&self, other: &Self, dir: Vec2, max: f64, tol: f64) -> Option<f64>;
+    /// Under [`crate::support::ContactRule::Travel`]: whether the contact with `other`, which
+    /// blocks the roll about `pivot` in `sense` by its cone, stops it: turning on by
+    /// `tol / lever` radians (`lever` the farthest any point is from the pivot) would make
+    /// the two overlap. Defined (the default) from [`Grain::rotate_toi_passing`]; shapes
+    /// whose cone answers exactly may answer `true` without it (the polygons do).
     fn roll_blocked_by(
         &self,
         pivot: Vec2,
@@ -173,12 +188,12 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
         tol: f64,
         lever: f64,
     ) -> bool {
-        let _ = (pivot, sense, other, tol, lever);
-        true
+        self.rotate_toi_passing(pivot, sense, other, tol / lever, tol)
+            .is_some()
     }
-    /// [`Grain::rotate_toi`] under [`crate::support::ContactRule::Travel`], also when the two touch now, a
-    /// tangency not being a hit (as [`Grain::cast_passing`]). The default is
-    /// [`Grain::rotate_toi`].
+    /// [`Grain::rotate_toi`] under [`crate::support::ContactRule::Travel`], also when the two
+    /// touch now, a tangency not being a hit (as [`Grain::cast_passing`]). No default, as
+    /// for [`Grain::cast_passing`]; for the polygons it is [`Grain::rotate_toi`].
     fn rotate_toi_passing(
         &self,
         pivot: Vec2,
@@ -186,9 +201,7 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
         other: &Self,
         max: f64,
         tol: f64,
-    ) -> Option<f64> {
-        self.rotate_toi(pivot, sense, other, max, tol)
-    }
+    ) -> Option<f64>;
     /// Angle of rotation about `pivot` in `sense` after which the contact with `other`
     /// (`None`: the floor) no longer blocks a straight fall: the release. Infinite when turning
     /// never releases it.

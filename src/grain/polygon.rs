@@ -229,10 +229,6 @@ impl Grain for Polygon {
         p
     }
 
-    fn sides(kind: &PolygonKind) -> Option<u32> {
-        Some(kind.n)
-    }
-
     fn pose(&self) -> Pose {
         self.pose
     }
@@ -427,6 +423,43 @@ impl Grain for Polygon {
         tol: f64,
     ) -> Option<f64> {
         k::rotate_toi(&self.shape(), pivot, sense, &other.shape(), max, tol)
+    }
+
+    // The travel rule's hooks: a polygon keeps the cone's answer under both rules. Its
+    // contacts are flat, so along a translation a touching pair's gap changes linearly and
+    // the cone decides a move as the rule would, but for stops short of a contact by under
+    // 1e-7 diameters (a few in ten thousand to 1e-5, measured: `docs/grazing.md`); the
+    // passing casts are the plain ones, and both rules move polygons bit for bit alike
+    // (`tests/tap.rs`).
+
+    fn fall_blocked_by(&self, _other: &Self, _ct: &Contact, _tol: f64) -> bool {
+        true
+    }
+
+    fn cast_passing(&self, other: &Self, dir: Vec2, max: f64, tol: f64) -> Option<f64> {
+        self.cast(other, dir, max, tol)
+    }
+
+    fn roll_blocked_by(
+        &self,
+        _pivot: Vec2,
+        _sense: Sense,
+        _other: &Self,
+        _tol: f64,
+        _lever: f64,
+    ) -> bool {
+        true
+    }
+
+    fn rotate_toi_passing(
+        &self,
+        pivot: Vec2,
+        sense: Sense,
+        other: &Self,
+        max: f64,
+        tol: f64,
+    ) -> Option<f64> {
+        self.rotate_toi(pivot, sense, other, max, tol)
     }
 
     fn rotate_toi_boundary(

@@ -380,6 +380,7 @@ fn execute(
     let summary = Summary {
         schema: "archtap.summary.v1".into(),
         shape: snap.shape.clone(),
+        shape_kind: Some(snap.class().family()),
         sides: snap.sides,
         amplitude: last.amplitude,
         taps: series.rows.len(),

@@ -2,7 +2,7 @@ use crate::engine::tap::TapModel;
 use crate::engine::{DepositParams, TapParams};
 use crate::error::{Error, Result};
 use crate::observables::{MAX_WALL_MARGIN, WALL_MARGIN};
-use crate::shape::ShapeSpec;
+use crate::shape::{Family, ShapeSpec};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -168,7 +168,7 @@ impl RunSpec {
         if self == other {
             return true;
         }
-        let polygon = ShapeSpec::lookup(&self.shape).is_ok_and(|s| s.sides.is_some());
+        let polygon = ShapeSpec::lookup(&self.shape).is_ok_and(|s| s.kind.family() != Family::Disk);
         let mut o = other.clone();
         o.deposit.contact_rule = self.deposit.contact_rule;
         polygon && self.shape == other.shape && *self == o

@@ -92,7 +92,7 @@ pub fn assert_resting_bed<G: Grain>(bed: &mut Bed<G>) -> (f64, usize) {
     // rectangles, 16 of 136 rhombi (60 degree corners), 20 of 133 isosceles triangles (37
     // degrees), 4 of 140 irregular pentagons; 11 of 172, 15 of 169, 24 of 164 and 4 of 173
     // over 30 taps of 186.
-    let limit = if bed.spec.sides == Some(3) || bed.spec.vertices.is_some() {
+    let limit = if bed.spec.sides() == Some(3) || bed.spec.kind.outline().is_some() {
         20
     } else {
         4
