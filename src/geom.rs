@@ -190,6 +190,37 @@ pub fn entering_root(alpha: f64, beta: f64, gamma: f64) -> Option<f64> {
     Some(t.rem_euclid(std::f64::consts::TAU))
 }
 
+/// The tangent-line bound of a fall, the one bound every certificate of a fall rests on: a
+/// convex grain falling straight down by `d >= 0` (diameters) past a convex body that stays
+/// put keeps a gap of at least `gap - d max(u_y, 0)`, where `gap` and the unit `u` (from the
+/// body's closest point towards the grain's) are [`crate::grain::Grain::gap_dir`]'s. The gap
+/// is a convex function of the translation whose slope at the start, along (0, -1), is
+/// `-u_y`: it stays above its tangent line.
+#[inline]
+pub fn fall_gap_bound(gap: f64, u_y: f64, d: f64) -> f64 {
+    gap - fall_gap_rate(u_y) * d
+}
+
+/// The slope of [`fall_gap_bound`]: the gap lost per unit of fall, at most.
+#[inline]
+pub fn fall_gap_rate(u_y: f64) -> f64 {
+    u_y.max(0.0)
+}
+
+/// The inverse of [`fall_gap_bound`]: how far the grain can fall while its bound stays above
+/// `keep` (diameters); infinite when the fall does not close the gap, 0 when the gap is at
+/// most `keep` now.
+#[inline]
+pub fn fall_before_gap(gap: f64, u_y: f64, keep: f64) -> f64 {
+    if gap <= keep {
+        0.0
+    } else if u_y > 0.0 {
+        (gap - keep) / u_y
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// Distance from point `p` to the segment `[a, b]`.
 #[inline]
 pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {

@@ -2,9 +2,11 @@
 //!
 //! - `state.rs`: the grains, their recorded supports, the grid and the queries that read them;
 //! - `moves.rs`: the moves (fall, roll, rest) of model.md, "Contacts, support points,
-//!   rolling"; which contacts support a grain is `crate::support`.
+//!   rolling"; which contacts support a grain is `crate::support`;
+//! - `rule.rs`: the contact rule (which touching bodies block a move), in one place.
 
 mod moves;
+mod rule;
 mod state;
 
 pub use moves::{Clearance, MAX_SETTLE_MOVES, STOP_SHORT, Step};

@@ -6,15 +6,16 @@
 //! or the pivot contact releases it. Walls are frictionless: never a pivot.
 //!
 //! Every move stops [`STOP_SHORT`] contact tolerances short of its time of impact, so no
-//! move overlaps a body it meets; under [`ContactRule::Travel`] a disk may pass a body it
+//! move overlaps a body it meets; under [`crate::support::ContactRule::Travel`] a disk may pass a body it
 //! overlaps by at most [`crate::support::graze_depth`] (3/4 of the tolerance) and end a
 //! move there, never deeper.
 
+use super::rule;
 use super::state::{Bed, GAP_SLACK, Owner, Supports};
 use crate::error::{Error, Result};
 use crate::geom::{Sense, Vec2, perp, v2};
 use crate::grain::{Boundary, Contact, ContactPoints, Grain};
-use crate::support::{ContactRule, straddling};
+use crate::support::straddling;
 use smallvec::{SmallVec, smallvec};
 use std::f64::consts::{FRAC_PI_2, TAU};
 
@@ -157,15 +158,8 @@ impl<G: Grain> Bed<G> {
     /// `tol + margin` from grain `j` where it is, by the tangent line of their gap; infinite
     /// when the fall does not close the gap, 0 when the gap is that small now.
     pub fn pair_fall_clearance(&self, i: usize, j: usize, margin: f64) -> f64 {
-        let near_gap = self.tol + margin;
         let (gap, u) = self.grains[i].gap_dir(&self.grains[j]);
-        if gap <= near_gap {
-            0.0
-        } else if u.y > 0.0 {
-            (gap - near_gap) / u.y
-        } else {
-            f64::INFINITY
-        }
+        crate::geom::fall_before_gap(gap, u.y, self.tol + margin)
     }
 
     /// A free fall of grain `i` by `d` (diameters) that the caller knows [`Bed::step`] would
@@ -301,7 +295,6 @@ impl<G: Grain> Bed<G> {
         if contacts.iter().any(|(_, ct)| ct.constrains()) {
             return Ok(Step::Wedged);
         }
-        let travel = self.rule == ContactRule::Travel;
         let g = &self.grains[i];
         let (x0, x1) = g.x_extent();
         let (y0, y1) = g.y_extent();
@@ -332,11 +325,7 @@ impl<G: Grain> Bed<G> {
                 continue;
             }
             let o = &self.grains[j];
-            let hit = if travel {
-                g.cast_passing(o, down, cap, self.tol)
-            } else {
-                g.cast(o, down, cap, self.tol)
-            };
+            let hit = rule::cast(self.rule, g, o, down, cap, self.tol);
             if let Some(t) = hit
                 && best.is_none_or(|b| t < b)
             {
@@ -382,12 +371,11 @@ impl<G: Grain> Bed<G> {
         let vel = |x: Vec2| perp(x - p) * s;
         let arm = (c - p).norm();
         let lever = arm + r;
-        let travel = self.rule == ContactRule::Travel;
         if let Some((o, _)) = contacts.iter().find(|(o, ct)| {
             ct.blocks_motion(vel)
-                && match (travel, o) {
-                    (true, Owner::Grain(j)) => {
-                        g.roll_blocked_by(p, sense, &self.grains[*j], self.tol, lever)
+                && match o {
+                    Owner::Grain(j) => {
+                        rule::holds_roll(self.rule, g, p, sense, &self.grains[*j], self.tol, lever)
                     }
                     _ => true,
                 }
@@ -449,7 +437,6 @@ impl<G: Grain> Bed<G> {
     ) -> Option<(f64, Owner)> {
         let g = &self.grains[i];
         let (c, r) = (g.pose().centre(), g.radius());
-        let travel = self.rule == ContactRule::Travel;
         // Swept region: the grain's box grown by the farthest any point travels.
         let sweep = (max * lever).min(2.0 * lever);
         let (x0, x1) = g.x_extent();
@@ -496,11 +483,7 @@ impl<G: Grain> Bed<G> {
                 continue;
             }
             let o = &self.grains[j];
-            let hit = if travel {
-                g.rotate_toi_passing(p, sense, o, cap, self.tol)
-            } else {
-                g.rotate_toi(p, sense, o, cap, self.tol)
-            };
+            let hit = rule::rotate_toi(self.rule, g, p, sense, o, cap, self.tol);
             if let Some(t) = hit
                 && best.is_none_or(|x| t < x.0)
             {

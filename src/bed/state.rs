@@ -153,8 +153,7 @@ impl<G: Grain> Bed<G> {
     /// [`ContactRule::Travel`] a contact whose cone blocks a fall that the fall would slide
     /// past ([`Grain::fall_blocked_by`]) does not constrain.
     pub(super) fn apply_rule(&self, g: &G, o: &G, c: &mut Contact) {
-        if self.rule == ContactRule::Travel && c.constrains() && !g.fall_blocked_by(o, c, self.tol)
-        {
+        if c.constrains() && !super::rule::holds_fall(self.rule, g, o, c, self.tol) {
             c.slide_past();
         }
     }
@@ -488,10 +487,7 @@ impl<G: Grain> Bed<G> {
                 return false;
             }
         }
-        match self.rule {
-            ContactRule::Cone => g.cast(o, v2(0.0, -1.0), limit, self.tol).is_none(),
-            ContactRule::Travel => g.cast_passing(o, v2(0.0, -1.0), limit, self.tol).is_none(),
-        }
+        super::rule::cast(self.rule, g, o, v2(0.0, -1.0), limit, self.tol).is_none()
     }
 
     /// Number of grains touching grain `i` (walls and the floor not counted; a face contact

@@ -4,7 +4,7 @@
 use super::lines::{Kind, Line, Tangent};
 use super::tracking::*;
 use crate::bed::Bed;
-use crate::geom::Pose;
+use crate::geom::{Pose, fall_gap_bound, fall_gap_rate};
 use crate::grain::{Boundary, Grain};
 use smallvec::SmallVec;
 
@@ -22,7 +22,7 @@ pub(super) fn tangent_clear<G: Grain>(
 ) -> bool {
     let y = bed.grain(i).pose().y;
     let j_moved = bed.moved_at(j);
-    let clear = |t: &Tangent| t.gap - t.u_y.max(0.0) * (t.y - y + delta) > bed.tol() + GAP_SLACK;
+    let clear = |t: &Tangent| fall_gap_bound(t.gap, t.u_y, t.y - y + delta) > bed.tol() + GAP_SLACK;
     if let Some(t) = cache.iter().find(|t| t.j == j as u32)
         && t.streak == streak
         && t.j_moved == j_moved
@@ -224,7 +224,7 @@ pub(super) fn member_check<G: Grain>(
         let (g, u) = bed.grain(i).gap_dir(bed.grain(j));
         clear = clear.min(g);
         // The gap stays above its tangent line along the fall (a convex function).
-        let rate = own * u.y.max(0.0) + extra;
+        let rate = own * fall_gap_rate(u.y) + extra;
         if rate > 0.0 {
             sweeps = sweeps.min((g - m.keep) / rate);
         }

@@ -17,7 +17,7 @@ mod tracking;
 
 use crate::bed::{Bed, Step};
 use crate::error::{Error, Result};
-use crate::geom::{Pose, v2};
+use crate::geom::{Pose, fall_gap_bound, v2};
 use crate::grain::Grain;
 use crate::grid::Grid;
 use checks::*;
@@ -538,7 +538,7 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
                         // against the other, stays above the tolerance (above its tangent line).
                         // In that sweep each of the two moves through those relative positions.
                         let (g, u) = self.bed.grain(i).gap_dir(self.bed.grain(j));
-                        if g - self.delta * u.y.max(0.0) <= self.tol + GAP_SLACK {
+                        if fall_gap_bound(g, u.y, self.delta) <= self.tol + GAP_SLACK {
                             self.cand.rejected[i] = true;
                             self.cand.rejected[j] = true;
                         }
