@@ -7,7 +7,7 @@
 
 use archtap::bed::Bed;
 use archtap::engine::tap::{Engine, PmdmOrder, TapModel};
-use archtap::engine::{DepositParams, TapParams, deposit, tap};
+use archtap::engine::{DepositParams, TapParams, Workspace, deposit, tap, tap_in};
 use archtap::grain::{Disk, Grain, Polygon, PolygonKind};
 use archtap::shape::{ShapeKind, ShapeSpec};
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -116,11 +116,13 @@ fn group(
 ) {
     fn run<G: Grain>(bed: &Bed<G>, q: &TapParams, k: u64, taps: u64, iters: u64) -> Duration {
         let mut total = Duration::ZERO;
+        // The fast engine's buffers, kept from tap to tap as a run keeps them.
+        let mut ws = Workspace::new();
         for _ in 0..iters {
             let mut b = bed.clone();
             let t = Instant::now();
             for j in k..k + taps {
-                tap(&mut b, q, 1, j).unwrap();
+                tap_in(&mut b, q, 1, j, &mut ws).unwrap();
             }
             total += t.elapsed() / taps as u32;
         }

@@ -3,6 +3,7 @@
 use crate::engine::{DepositParams, ShapeVisitor, deposit, dispatch};
 use crate::error::{Error, Result};
 use crate::grain::Grain;
+use crate::names;
 use crate::observables::{WINDOW_MARGIN, measure};
 use crate::output::Series;
 use crate::render::{RenderOptions, arch_drawings, svg};
@@ -42,18 +43,18 @@ pub fn run_deposit(
     force: bool,
 ) -> Result<String> {
     params.validate()?;
-    if out.join("run.json").exists() {
+    if out.join(names::RUN).exists() {
         return Err(Error::param(
-            "--out",
+            "out",
             out.display(),
             "a directory holding no run (this one holds a run: deposit elsewhere)",
         ));
     }
-    if !force && out.join("snapshot.json").exists() {
+    if !force && out.join(names::SNAPSHOT).exists() {
         return Err(Error::param(
-            "--out",
+            "out",
             out.display(),
-            "a directory holding no snapshot (this one holds one: --force replaces it)",
+            "a directory holding no snapshot (this one holds one: 'force' replaces it)",
         ));
     }
     let t = Instant::now();
@@ -62,9 +63,9 @@ pub fn run_deposit(
     let snap = deposit_snapshot(spec, params)?;
     let secs = t.elapsed().as_secs_f64();
     ensure_dir(out)?;
-    write_atomic(&out.join("snapshot.json"), snap.to_json().as_bytes())?;
+    write_atomic(&out.join(names::SNAPSHOT), snap.to_json().as_bytes())?;
     write_atomic(
-        &out.join("snapshot.svg"),
+        &out.join(names::SNAPSHOT_SVG),
         crate::render::page(&snap).as_bytes(),
     )?;
     Ok(summary_line("deposit", &snap, secs))
@@ -103,7 +104,7 @@ pub fn run_protocol(
     let secs = t.elapsed().as_secs_f64();
     let snap = match snap {
         Some(s) => s,
-        None => Snapshot::read(&dir.join("final.json"))?,
+        None => Snapshot::read(&dir.join(names::FINAL))?,
     };
     Ok(format!(
         "{} run, {} taps: {}; phi {} over the last {} taps",
@@ -279,7 +280,7 @@ pub fn render_file(
         && !(x1 > x0 && y1 > y0 && [x0, y0, x1, y1].iter().all(|v| v.is_finite()))
     {
         return Err(Error::param(
-            "--crop",
+            "crop",
             format!("{x0},{y0},{x1},{y1}"),
             "x0,y0,x1,y1 with x1 > x0 and y1 > y0",
         ));
@@ -300,7 +301,7 @@ pub fn render_file(
                 (lo.min(g.y - g.radius), hi.max(g.y + g.radius))
             });
         return Err(Error::param(
-            "--crop",
+            "crop",
             format!("{x0},{y0},{x1},{y1}"),
             format!(
                 "a rectangle meeting the bed, which spans x in [0, {:.3}] and y in [{lo:.3}, {hi:.3}] (diameters)",
@@ -370,7 +371,7 @@ pub fn to_extxyz(snap: &Snapshot) -> String {
 /// `archtap export`: writes a snapshot in another format (`xyz`: extended XYZ).
 pub fn export_file(path: &Path, format: &str, out: &Path) -> Result<()> {
     if format != "xyz" {
-        return Err(Error::param("--format", format, "xyz"));
+        return Err(Error::param("format", format, "xyz"));
     }
     let snap = Snapshot::read(path)?;
     write_atomic(out, to_extxyz(&snap).as_bytes())
@@ -443,7 +444,7 @@ pub fn make_figures(
     }
     if found.is_empty() {
         return Err(Error::param(
-            "--from",
+            "from",
             root.display(),
             "a directory holding finished runs (run.json and summary.json)",
         ));
@@ -499,8 +500,9 @@ impl ShapeVisitor for LagJob<'_> {
                     ..Default::default()
                 };
                 p.validate()?;
+                let mut ws = crate::engine::tap::Workspace::new();
                 for t in 1..=src.taps {
-                    crate::engine::tap(&mut bed, &p, src.params.seed, t)?;
+                    crate::engine::tap::tap_in(&mut bed, &p, src.params.seed, t, &mut ws)?;
                 }
                 bed
             }

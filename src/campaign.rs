@@ -128,7 +128,7 @@ impl Campaign {
     pub fn preset(name: &str) -> Result<Campaign> {
         let (_, text) = PRESETS.iter().find(|(n, _)| *n == name).ok_or_else(|| {
             Error::param(
-                "--preset",
+                "preset",
                 name,
                 PRESETS.iter().map(|p| p.0).collect::<Vec<_>>().join(" | "),
             )
@@ -487,7 +487,7 @@ impl SlurmLimits {
             && parts.iter().any(|p| !p.trim_start_matches('0').is_empty());
         if !time_ok {
             return Err(Error::param(
-                "--time",
+                "time",
                 self.time.as_str(),
                 "a Slurm time limit: minutes, MM:SS, HH:MM:SS or D-HH:MM:SS, above zero",
             ));
@@ -498,7 +498,7 @@ impl SlurmLimits {
             && self.mem.len() - digits.len() <= 1)
         {
             return Err(Error::param(
-                "--mem",
+                "mem",
                 self.mem.as_str(),
                 "a memory size above zero as Slurm writes it: a number, with K, M, G or T",
             ));
@@ -558,46 +558,18 @@ eval "exec ${commands[$k]}"
     s
 }
 
-/// An error of a run's parameters in the words of a campaign file: the library names the
-/// command line's flags (`--window-margin`), a campaign file has keys (`'window_margin'`).
-/// Only a parameter error's name and its valid range are rewritten, never the value given.
+/// An error of a run's parameters in the words of a campaign file: the library names a
+/// parameter by its key (`window_margin`, and `'width'` within the valid range), which is
+/// the campaign file's key, quoted. The value given is shown as it was.
 fn in_campaign_words(e: &Error) -> String {
     match e {
         Error::Param {
             param,
             value,
             valid,
-        } => format!(
-            "invalid {} = {value}: must be {}",
-            flags_as_keys(param),
-            flags_as_keys(valid)
-        ),
+        } => format!("invalid '{param}' = {value}: must be {valid}"),
         other => other.to_string(),
     }
-}
-
-/// `text` with every `--flag-name` written as the campaign key `'flag_name'`.
-fn flags_as_keys(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    let mut rest = text;
-    while let Some(at) = rest.find("--") {
-        out.push_str(&rest[..at]);
-        let flag = &rest[at + 2..];
-        let end = flag
-            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '-'))
-            .unwrap_or(flag.len());
-        let name = &flag[..end];
-        if name.is_empty() {
-            out.push_str("--");
-        } else {
-            out.push('\'');
-            out.push_str(&name.replace('-', "_"));
-            out.push('\'');
-        }
-        rest = &flag[end..];
-    }
-    out.push_str(rest);
-    out
 }
 
 #[cfg(test)]
@@ -607,9 +579,9 @@ mod tests {
     #[test]
     fn a_campaign_error_names_the_key_not_the_flag() {
         let e = Error::param(
-            "--window-margin",
+            "window_margin",
             9.0,
-            "a number in [0, 5], less than --width / 2",
+            "a number in [0, 5], less than 'width' / 2",
         );
         let m = in_campaign_words(&e);
         assert!(

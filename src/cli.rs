@@ -3,6 +3,7 @@
 
 use archtap::engine::DepositParams;
 use archtap::error::Error;
+use archtap::names;
 use archtap::support::ContactRule;
 use clap::parser::ValueSource;
 use clap::{ArgMatches, Args, Parser, Subcommand};
@@ -443,10 +444,10 @@ impl RunArgs {
         if self.force || self.resume.is_some() {
             return Ok(());
         }
-        let holds = out.join("run.json").exists()
+        let holds = out.join(names::RUN).exists()
             || std::fs::read_dir(out).is_ok_and(|rd| {
                 rd.filter_map(|e| e.ok())
-                    .any(|e| e.path().join("run.json").exists())
+                    .any(|e| e.path().join(names::RUN).exists())
             });
         if holds {
             return Err(archtap::error::Error::param(

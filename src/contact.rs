@@ -54,9 +54,7 @@ pub struct Cone {
     pub hi: Vec2,
 }
 
-/// Angular tolerance (radians) of [`Cone::blocks`]: a motion within this of a cone's boundary
-/// slides along the other body and is not blocked.
-pub const CONE_ANGLE_TOL: f64 = 1e-8;
+pub use crate::tolerances::{CONE_ANGLE_TOL, STILL_SPEED};
 
 /// A number that increases with the angle atan2(s, c) over (-pi, pi], without trigonometry
 /// (the "diamond angle" scaled to [-2, 2]).
@@ -75,10 +73,6 @@ pub(crate) fn pseudo_angle(s: f64, c: f64) -> f64 {
         -2.0 - t
     }
 }
-
-/// Speed (diameters per unit of motion) below which a contact point counts as not moving:
-/// in a rotation at unit angular speed, points closer than this to the pivot.
-pub const STILL_SPEED: f64 = 1e-9;
 
 impl Cone {
     /// The half-plane of directions `v` with `n . v < 0`: what a face or a disk with outward

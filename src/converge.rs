@@ -75,7 +75,7 @@ pub const MAX_SEEDS: u64 = 1000;
 pub fn ladder(base: &RunSpec, deltas: &[f64], seeds: u64, out: &Path) -> Result<Vec<Rung>> {
     if !(1..=MAX_SEEDS).contains(&seeds) {
         return Err(Error::param(
-            "--seeds",
+            "seeds",
             seeds,
             format!("an integer in [1, {MAX_SEEDS}]"),
         ));
@@ -84,7 +84,7 @@ pub fn ladder(base: &RunSpec, deltas: &[f64], seeds: u64, out: &Path) -> Result<
         .schedule
         .first()
         .and_then(|s| s.amplitude)
-        .ok_or_else(|| Error::param("--amplitude", "none", "a number > 1"))?;
+        .ok_or_else(|| Error::param("amplitude", "none", "a number > 1"))?;
     let taps = base.total_taps();
     for &d in deltas {
         let mut s = base.clone();

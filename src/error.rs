@@ -8,11 +8,13 @@ pub enum Error {
     /// A parameter outside its valid range.
     #[error("invalid {param} = {value}: must be {valid}")]
     Param {
-        /// The parameter's name as the user spells it (a CLI flag or a config key).
+        /// The parameter's key (`window_margin`), as campaign files and run specifications
+        /// spell it; the command line shows it as its flag (`--window-margin`).
         param: &'static str,
         /// The value given.
         value: String,
-        /// The valid range, in words.
+        /// The valid range, in words; other parameters named in it are quoted keys
+        /// (`'width'`), which the command line shows as flags too.
         valid: String,
     },
     /// A shape name that is neither in the catalogue, nor `polygon:N`, nor a readable file.

@@ -15,7 +15,7 @@
 //! the mean fall and its spread.
 
 use crate::bed::Bed;
-use crate::engine::tap::{Engine, Picks, expand, pmdm_ordered};
+use crate::engine::tap::{Engine, Picks, Workspace, expand, pmdm_ordered};
 use crate::error::{Error, Result};
 use crate::grain::Grain;
 use crate::plot::{Line, Marker, PALETTE, PlotSpec, SeriesSpec, svg};
@@ -78,7 +78,7 @@ impl LagRow {
 pub fn validate(expand_by: f64, deltas: &[f64], heights: &[f64]) -> Result<()> {
     if !(MIN_EXPAND..=MAX_EXPAND).contains(&expand_by) {
         return Err(Error::param(
-            "--expand",
+            "expand",
             expand_by,
             format!("a number in [{MIN_EXPAND}, {MAX_EXPAND}]"),
         ));
@@ -86,14 +86,14 @@ pub fn validate(expand_by: f64, deltas: &[f64], heights: &[f64]) -> Result<()> {
     let (lo, hi) = (crate::engine::tap::MIN_DELTA, crate::engine::tap::MAX_DELTA);
     if deltas.is_empty() || deltas.iter().any(|d| !(lo..=hi).contains(d)) {
         return Err(Error::param(
-            "--deltas",
+            "deltas",
             format!("{deltas:?}"),
             format!("steps in [{lo:e}, {hi}] diameters, at least one"),
         ));
     }
     if heights.is_empty() || heights.iter().any(|h| !(*h > 0.0 && *h <= 100.0)) {
         return Err(Error::param(
-            "--heights",
+            "heights",
             format!("{heights:?}"),
             "fall heights in (0, 100] diameters, at least one",
         ));
@@ -119,13 +119,14 @@ pub fn lag_law<G: Grain>(
         .map(|i| raised.grain(i).pose().y)
         .collect();
     let mut rows = Vec::new();
+    let mut ws = Workspace::new();
     for &delta in deltas {
         for &h in heights {
             let sweeps = (h / delta).ceil() as u64;
             for (order, picks) in [("random", Some(Picks { seed, tap: 1 })), ("height", None)] {
                 let mut b = raised.clone();
                 // Cut off after `sweeps`: a deposition still going is what is measured.
-                match pmdm_ordered(&mut b, delta, sweeps, None, Engine::Fast, picks) {
+                match pmdm_ordered(&mut b, delta, sweeps, None, Engine::Fast, picks, &mut ws) {
                     Ok(_) | Err(Error::SweepCap { .. }) => {}
                     Err(e) => return Err(e),
                 }

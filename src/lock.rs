@@ -22,7 +22,7 @@ use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 /// Name of the lock file inside a run directory.
-pub const LOCK_FILE: &str = ".archtap.lock";
+pub const LOCK_FILE: &str = crate::names::LOCK;
 
 /// A held lock on a run directory; dropping it releases the lock.
 #[derive(Debug)]

@@ -1,8 +1,10 @@
 //! The `archtap` command: parse, run, exit status (0 ok, 1 failure, 2 bad input).
 
 mod cli;
+mod flag_words;
 
 use archtap::error::Error;
+use archtap::names;
 use archtap::run::Segment;
 use archtap::shape::ShapeSpec;
 use cli::{Cli, Command};
@@ -259,7 +261,7 @@ fn protocol(run: &cli::RunArgs, spec: archtap::run::RunSpec) -> anyhow::Result<(
     run.check_out()?;
     let dir = run.dir();
     let line = if run.resume.is_some() {
-        if !dir.join("checkpoint.json").exists() && !dir.join("final.json").exists() {
+        if !dir.join(names::CHECKPOINT).exists() && !dir.join(names::FINAL).exists() {
             eprintln!(
                 "archtap: {} has no checkpoint yet: the run starts again from tap 1",
                 dir.display()
@@ -290,10 +292,15 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if quiet_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("archtap: error: {e}");
-            let input = e
-                .downcast_ref::<archtap::error::Error>()
-                .is_some_and(|e| e.is_input_error());
+            // A library error without context is told in the command line's words.
+            let lib = e.downcast_ref::<archtap::error::Error>();
+            match lib {
+                Some(le) if e.chain().count() == 1 => {
+                    eprintln!("archtap: error: {}", flag_words::in_flag_words(le));
+                }
+                _ => eprintln!("archtap: error: {e}"),
+            }
+            let input = lib.is_some_and(|e| e.is_input_error());
             ExitCode::from(if input { 2 } else { 1 })
         }
     }

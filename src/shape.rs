@@ -229,10 +229,9 @@ impl ShapeSpec {
     pub fn lookup(arg: &str) -> Result<Self> {
         let arg = arg.trim();
         if let Some(n) = arg.strip_prefix("polygon:") {
-            let n: u32 = n
-                .parse()
-                .map_err(|_| Error::param("--shape polygon:N", n, SIDES_RANGE))?;
-            return Self::polygon(n).map_err(|_| Error::param("--shape polygon:N", n, SIDES_RANGE));
+            let bad = || Error::param("shape", arg, format!("polygon:N with N {SIDES_RANGE}"));
+            let n: u32 = n.parse().map_err(|_| bad())?;
+            return Self::polygon(n).map_err(|_| bad());
         }
         if let Some((_, text)) = BUILT_IN.iter().find(|(name, _)| *name == arg) {
             return parse(text, arg);

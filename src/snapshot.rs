@@ -19,6 +19,7 @@ use crate::engine::DepositParams;
 use crate::error::{Error, Result};
 use crate::geom::Pose;
 use crate::grain::{Boundary, Grain};
+use crate::names;
 use crate::observables::Observables;
 use crate::shape::{Family, ShapeClass, ShapeSpec};
 use serde::{Deserialize, Serialize};
@@ -62,10 +63,7 @@ pub struct GrainRecord {
     pub wall_supports: Vec<String>,
 }
 
-/// How far (diameters) a recorded vertex may lie from the one its grain's pose gives: far
-/// above the rounding of JSON's shortest round-trip printing (exact) and of the vertex
-/// construction, far below any real disagreement.
-const VERTEX_SLACK: f64 = 1e-9;
+use crate::tolerances::VERTEX_SLACK;
 
 /// A whole snapshot.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -589,7 +587,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// Removes the temporary files that [`write_atomic`] leaves in `dir` (and in its
 /// `snapshots` folder) when a process is killed in the middle of a write.
 pub fn remove_stale_temps(dir: &Path) {
-    for d in [dir.to_path_buf(), dir.join("snapshots")] {
+    for d in [dir.to_path_buf(), dir.join(names::SNAPSHOTS)] {
         let Ok(entries) = std::fs::read_dir(&d) else {
             continue;
         };
@@ -608,7 +606,7 @@ pub fn ensure_dir(dir: &Path) -> Result<()> {
     // directory being made (permission, space) is the machine's failure (exit 1).
     if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
         return Err(Error::param(
-            "--out",
+            "out",
             dir.display(),
             format!("a directory path ({} is a file)", file.display()),
         ));

@@ -62,24 +62,7 @@ impl ContactRule {
     }
 }
 
-/// How deep (a fraction of the contact tolerance) a move may overlap a body at the deepest
-/// point of passing it and still slide past it under [`ContactRule::Travel`] ([`graze_depth`]).
-///
-/// An ordered bed's slots are their grains' width only to within the gaps its moves leave
-/// (each stops a quarter of the tolerance short of its time of impact, and those gaps add up
-/// along a row to a few 1e-10 diameters): a disk entering a slot of its own width must pass
-/// its side neighbours that much too close, or it stops above the pocket resting on side
-/// contacts tilted by the grazing alone (issue 38). Three quarters of the tolerance pass every
-/// such slot seen in monodisperse deposits of up to twenty rows, and leave a quarter of the
-/// tolerance before an overlap counts (`tests/grazing.rs`).
-pub const GRAZE_FRACTION: f64 = 0.75;
-
-/// The deepest overlap (diameters) a passing may make under [`ContactRule::Travel`]:
-/// [`GRAZE_FRACTION`] of the contact tolerance `tol`.
-#[inline]
-pub fn graze_depth(tol: f64) -> f64 {
-    GRAZE_FRACTION * tol
-}
+pub use crate::tolerances::{GRAZE_FRACTION, graze_depth};
 
 /// True when contact `ct` gives support points (rule 1 above).
 #[inline]

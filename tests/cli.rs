@@ -185,7 +185,7 @@ fn bad_input_is_named_with_its_range_and_exits_2() {
     for n in ["4097", "10000", "100000"] {
         assert_bad(
             &["deposit", "--shape", &format!("polygon:{n}"), "--out", o],
-            "--shape polygon:N",
+            &format!("--shape = polygon:{n}: must be polygon:N with N an integer in [3, 4096]"),
             &out,
         );
     }

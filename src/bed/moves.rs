@@ -11,7 +11,7 @@
 //! move there, never deeper.
 
 use super::rule;
-use super::state::{Bed, GAP_SLACK, Owner, Supports};
+use super::state::{Bed, Owner, Supports};
 use crate::error::{Error, Result};
 use crate::geom::{Sense, Vec2, perp, v2};
 use crate::grain::{Boundary, Contact, ContactPoints, Grain};
@@ -19,12 +19,8 @@ use crate::support::straddling;
 use smallvec::{SmallVec, smallvec};
 use std::f64::consts::{FRAC_PI_2, TAU};
 
-/// Fraction of the contact tolerance by which a move stops short of its time of impact, so
-/// that the gap it leaves to the body it meets lies in (0, contact_tol].
-pub const STOP_SHORT: f64 = 0.25;
-
-/// Length (diameters) of the trial move [`Bed::is_at_rest`] makes and undoes.
-const PROBE_MOVE: f64 = 1e-12;
+pub use crate::tolerances::STOP_SHORT;
+use crate::tolerances::{GAP_SLACK, PROBE_MOVE};
 
 /// Cap on the moves one grain may make in one sequential settle.
 pub const MAX_SETTLE_MOVES: usize = 200_000;

@@ -8,9 +8,14 @@ use crate::shape::ShapeSpec;
 use crate::support::ContactRule;
 use smallvec::SmallVec;
 
-/// Margin (diameters) by which a gap's lower bound must exceed a move's reach before the
-/// move's time-of-impact test with that grain is skipped: far above rounding.
-pub(super) const GAP_SLACK: f64 = 1e-9;
+use crate::tolerances::GAP_SLACK;
+
+/// An order key for heights (diameters): ascending keys are ascending `f64::total_cmp`.
+#[inline]
+pub fn height_key(y: f64) -> u64 {
+    let b = y.to_bits();
+    if b >> 63 == 1 { !b } else { b | (1 << 63) }
+}
 
 /// The owners of a resting grain's support points (at most two: one on each side of its
 /// centre, or one face or point under it), kept inline.
@@ -192,6 +197,19 @@ impl<G: Grain> Bed<G> {
     /// Grain `i`.
     pub fn grain(&self, i: usize) -> &G {
         &self.grains[i]
+    }
+
+    /// Grain `i`'s place in the order every sweep visits grains in (model.md, PMDM): by
+    /// centre height, lowest first, ties by id. Keys compare as `(y.total_cmp, id)`.
+    #[inline]
+    pub fn visit_key(&self, i: usize) -> (u64, u32) {
+        (height_key(self.grains[i].pose().y), i as u32)
+    }
+
+    /// Sorts grain ids into the visiting order of [`Bed::visit_key`].
+    pub fn sort_by_visit(&self, order: &mut [usize]) {
+        // Nearly sorted from one sweep to the next: the adaptive sort is close to linear.
+        order.sort_by_key(|&i| self.visit_key(i));
     }
 
     /// True for base grains (they never move).

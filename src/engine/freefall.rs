@@ -3,11 +3,11 @@
 //!
 //! When a visit of a free grain (no contact but with the walls) ends in a full fall, the grain's
 //! *clearance* is measured ([`Bed::fall_clearance`], at most [`HORIZON`]): how far it can fall
-//! on from there while staying more than the tolerance and [`MARGIN`] from everything, by
+//! on from there while staying more than the tolerance and [`GAP_SLACK`] from everything, by
 //! the tangent line of its gap to each grain near the fall (the gap of two convex bodies is
 //! convex in their relative translation, so it stays above that line). Its later visits fall
 //! by their limit at once, without a contact test or a time of impact, while the clearance
-//! left exceeds the limit by [`MARGIN`]; each such fall uses up its length. Such a fall is
+//! left exceeds the limit by [`GAP_SLACK`]; each such fall uses up its length. Such a fall is
 //! what [`Bed::step`] gives (the argument in `docs/engine.md`, "Free-fall certificates"):
 //!
 //! - Against bodies that stay put, no gap comes within the tolerance over the certified
@@ -20,7 +20,7 @@
 //!   were measured, or by a full step, below.
 //! - After every move made by a full step (a fall, a roll), each certified grain whose
 //!   certified region (its circumcircle swept down by its clearance left) comes within the
-//!   tolerance and [`MARGIN`] of the mover's circumcircle keeps the least of its clearance
+//!   tolerance and [`GAP_SLACK`] of the mover's circumcircle keeps the least of its clearance
 //!   and its tangent-line clearance to the mover where the mover now is
 //!   ([`Bed::pair_fall_clearance`]), or, without a pair yet, makes the mover its pair.
 //!
@@ -46,14 +46,8 @@ use smallvec::SmallVec;
 /// swept box is a quarter diameter taller than a visit's).
 pub const HORIZON: f64 = 0.25;
 
-/// How much more than a visit's limit the clearance left must be (diameters): far above the
-/// rounding of times of impact and of repeated translations (1e-13 at 100 diameters).
-pub const MARGIN: f64 = 1e-9;
-
-/// Width (diameters) within which a polygon's vertices count as lying on its extreme
-/// vertical side ([`Grain::side_profile`]): far above the rounding of vertex coordinates
-/// (1e-14 at 100 diameters), far below the contact tolerance.
-pub const SIDE_WIDTH: f64 = 1e-11;
+use crate::tolerances::GAP_SLACK;
+pub use crate::tolerances::SIDE_WIDTH;
 
 /// The certificates of one deposition.
 pub struct FreeFalls {
@@ -92,7 +86,7 @@ impl FreeFalls {
     /// `limit`. After a fall that came that near, `j`'s own certificate is bounded by the
     /// grain where it is now (as after a full step).
     pub fn try_fall<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize, limit: f64) -> bool {
-        if self.left[i] - limit <= MARGIN {
+        if self.left[i] - limit <= GAP_SLACK {
             // A certificate used up: a grain that fell freely all along it is likely to be
             // free still; its clearance is measured anew where it is now.
             if self.left[i] <= 0.0 || !self.slides[i].is_empty() {
@@ -114,7 +108,7 @@ impl FreeFalls {
                 return false;
             }
         }
-        // Whether the fall stays farther than the tolerance and MARGIN from every body, and
+        // Whether the fall stays farther than the tolerance and GAP_SLACK from every body, and
         // the pair it comes nearer to, if any.
         let mut clear = self.slides[i].is_empty();
         let mut near_pair = None;
@@ -159,10 +153,12 @@ impl FreeFalls {
         limit: f64,
         except: &[u32],
     ) -> bool {
-        let c = bed.fall_clearance(i, HORIZON, MARGIN, except);
+        let c = bed.fall_clearance(i, HORIZON, GAP_SLACK, except);
         let (left, pair) = match c.worst {
-            _ if c.all - limit > MARGIN => (c.all, None),
-            Some((j, without)) if without - limit > MARGIN => (without, Some(Pair::new(bed, i, j))),
+            _ if c.all - limit > GAP_SLACK => (c.all, None),
+            Some((j, without)) if without - limit > GAP_SLACK => {
+                (without, Some(Pair::new(bed, i, j)))
+            }
             _ => {
                 self.drop(i);
                 return false;
@@ -186,7 +182,7 @@ impl FreeFalls {
         {
             return;
         }
-        let c = bed.pair_fall_clearance(j, i, MARGIN);
+        let c = bed.pair_fall_clearance(j, i, GAP_SLACK);
         if c < left {
             if self.pair[j].is_none() {
                 self.pair[j] = Some(Pair::new(bed, j, i));
@@ -225,11 +221,11 @@ impl FreeFalls {
 
     /// Brings the certificates near grain `i`, which a full step just moved, up to date: a
     /// certified grain whose region (its circumcircle swept down by its clearance left) may
-    /// come within the tolerance and [`MARGIN`] of grain `i`'s circumcircle, keeps as clearance the
+    /// come within the tolerance and [`GAP_SLACK`] of grain `i`'s circumcircle, keeps as clearance the
     /// least of what it had and its tangent-line clearance to grain `i` now
     /// ([`Bed::pair_fall_clearance`]).
     fn update_near<G: Grain>(&mut self, bed: &Bed<G>, i: usize) {
-        let e = bed.tol() + MARGIN;
+        let e = bed.tol() + GAP_SLACK;
         let g = bed.grain(i);
         let (c, rg) = (g.pose().centre(), g.radius());
         // A certified grain whose region meets the circle has its centre within its radius
@@ -270,7 +266,7 @@ impl FreeFalls {
 /// The grain `j` that a certified grain `i`'s clearance leaves out, and what bounds a
 /// fall of `i` against it alone: `clear`, how far `i` can fall clear of `j` by their
 /// tangent line ([`Bed::pair_fall_clearance`]) measured with `j` at `pose` and used up by
-/// `i`'s falls since. While it exceeds a visit's limit by [`MARGIN`], nothing about `j` can
+/// `i`'s falls since. While it exceeds a visit's limit by [`GAP_SLACK`], nothing about `j` can
 /// stop the fall; otherwise the visit checks `j` exactly ([`Bed::fall_clear`]).
 #[derive(Clone, Copy, Debug)]
 struct Pair {
@@ -285,7 +281,7 @@ impl Pair {
         Pair {
             j: j as u32,
             pose: bed.grain(j).pose(),
-            clear: bed.pair_fall_clearance(i, j, MARGIN),
+            clear: bed.pair_fall_clearance(i, j, GAP_SLACK),
         }
     }
 
@@ -301,10 +297,10 @@ impl Pair {
                 && pj.angle == self.pose.angle
                 && pj.y < self.pose.y
                 && self.clear.is_finite());
-        if !kept || self.clear - limit <= MARGIN {
+        if !kept || self.clear - limit <= GAP_SLACK {
             *self = Pair::new(bed, i, j);
         }
-        if self.clear - limit > MARGIN {
+        if self.clear - limit > GAP_SLACK {
             PairCheck::Clear
         } else if bed.fall_clear(i, j, limit) {
             PairCheck::Near
@@ -316,7 +312,7 @@ impl Pair {
 
 /// What a certified grain's pair makes of a visit ([`Pair::check`]).
 enum PairCheck {
-    /// The fall stays farther than the tolerance and [`MARGIN`] from it.
+    /// The fall stays farther than the tolerance and [`GAP_SLACK`] from it.
     Clear,
     /// The fall comes nearer, but nothing about it stops the fall.
     Near,
@@ -336,10 +332,10 @@ enum PairCheck {
 /// moves towards only where two corners of the sides pass each other (a meeting at a
 /// distance of rounding: a polygon's time of impact counts it). So a step of `i` falls by its
 /// limit as far as `j` is concerned when, at the step:
-/// - j's side reaches above i's lowest point by more than `4 tol + MARGIN` (below it, `i`
+/// - j's side reaches above i's lowest point by more than `4 tol + GAP_SLACK` (below it, `i`
 ///   would rest on j's corner): `b_hi - a_lo - r > margin`;
 /// - the fall does not bring i's lower corner to j's (`lo_i - lo_j = r + a_lo - b_lo` not in
-///   `(0, limit + MARGIN]`), nor i's upper corner to j's (`r + a_hi - b_hi` likewise). The
+///   `(0, limit + GAP_SLACK]`), nor i's upper corner to j's (`r + a_hi - b_hi` likewise). The
 ///   other passings do not close a gap: i's upper corner passing below j's lower one, or a
 ///   corner passing the other side's vertical edge.
 #[derive(Clone, Copy, Debug)]
@@ -362,7 +358,7 @@ impl Slide {
     /// grain j, now at `pj`, is concerned.
     fn holds(&self, yi: f64, pj: Pose, limit: f64, margin: f64) -> bool {
         let r = yi - pj.y;
-        let passes = |e: f64| e > 0.0 && e <= limit + MARGIN;
+        let passes = |e: f64| e > 0.0 && e <= limit + GAP_SLACK;
         pj.x.to_bits() == self.x.to_bits()
             && pj.angle.to_bits() == self.angle.to_bits()
             && self.reach - r > margin
@@ -373,7 +369,7 @@ impl Slide {
 
 /// How far (diameters) a side slid past must reach above the grain's lowest point on it.
 fn slide_margin(tol: f64) -> f64 {
-    4.0 * tol + MARGIN
+    4.0 * tol + GAP_SLACK
 }
 
 /// The grains that grain `i`, which a full step just moved straight down, slides past

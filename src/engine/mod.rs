@@ -10,7 +10,7 @@ pub mod tap;
 pub use base::build_base;
 pub use params::{DepositParams, MAX_GRAINS, MAX_WIDTH};
 pub use sequential::{deposit, fill_sequentially};
-pub use tap::{TapParams, TapStats, tap};
+pub use tap::{TapParams, TapStats, Workspace, tap, tap_in};
 
 use crate::grain::{Disk, Grain, Polygon, PolygonKind};
 use crate::shape::{ShapeKind, ShapeSpec};

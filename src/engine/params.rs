@@ -3,13 +3,7 @@
 use crate::error::{Error, Result};
 use crate::support::ContactRule;
 
-/// Smallest contact tolerance accepted (diameters): far above the rounding of coordinates
-/// (about 1e-14 at 100 diameters), below which two bodies resting on each other need not
-/// be found touching and a grain may never come to rest.
-pub const MIN_CONTACT_TOL: f64 = 1e-12;
-
-/// Largest contact tolerance accepted (diameters).
-pub const MAX_CONTACT_TOL: f64 = 1e-3;
+pub use crate::tolerances::{MAX_CONTACT_TOL, MIN_CONTACT_TOL};
 
 /// Parameters of a deposit. Lengths in mean diameters.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -42,7 +36,7 @@ impl Default for DepositParams {
             dispersion: 0.05,
             base_roughness: 0.5,
             seed: 1,
-            contact_tol: 1e-9,
+            contact_tol: crate::tolerances::DEFAULT_CONTACT_TOL,
             contact_rule: ContactRule::default(),
         }
     }
@@ -58,21 +52,21 @@ impl DepositParams {
     pub fn validate(&self) -> Result<()> {
         if !(self.width.is_finite() && (2.0..=MAX_WIDTH).contains(&self.width)) {
             return Err(Error::param(
-                "--width",
+                "width",
                 self.width,
                 format!("a number in [2, {MAX_WIDTH}]"),
             ));
         }
         if !(self.dispersion.is_finite() && (0.0..1.0).contains(&self.dispersion)) {
             return Err(Error::param(
-                "--dispersion",
+                "dispersion",
                 self.dispersion,
                 "a number in [0, 1)",
             ));
         }
         if !(self.base_roughness.is_finite() && (0.0..=1.0).contains(&self.base_roughness)) {
             return Err(Error::param(
-                "--base-roughness",
+                "base_roughness",
                 self.base_roughness,
                 "a number in [0, 1]",
             ));
@@ -81,14 +75,14 @@ impl DepositParams {
             && (MIN_CONTACT_TOL..=MAX_CONTACT_TOL).contains(&self.contact_tol))
         {
             return Err(Error::param(
-                "--contact-tol",
+                "contact_tol",
                 self.contact_tol,
                 format!("a number in [{MIN_CONTACT_TOL:e}, {MAX_CONTACT_TOL:e}]"),
             ));
         }
         if self.grains < 2 || self.grains > MAX_GRAINS {
             return Err(Error::param(
-                "--grains",
+                "grains",
                 self.grains,
                 format!("an integer in [2, {MAX_GRAINS}], more than the base needs"),
             ));

@@ -25,7 +25,7 @@ pub fn deposit<G: Grain>(spec: &ShapeSpec, kind: G::Kind, p: &DepositParams) -> 
     let base = build_base(&mut bed, p);
     if p.grains <= base {
         return Err(Error::param(
-            "--grains",
+            "grains",
             p.grains,
             format!(
                 "more than the {base} grains the base of a die {} wide needs",

@@ -160,13 +160,13 @@ pub fn check_pools(runs: &[Finished]) -> Result<()> {
             Some((other, w)) if *w != v => {
                 let field = differing_field(w, &v, "");
                 return Err(Error::param(
-                    "--from",
+                    "from",
                     format!(
                         "{} and {} (runs of one shape and amplitude that differ in {field})",
                         other.dir.display(),
                         r.dir.display()
                     ),
-                    "runs whose specifications differ only in the seed, which figures pools as seeds (put different experiments under different --from directories)",
+                    "runs whose specifications differ only in the seed, which figures pools as seeds (put different experiments under different 'from' directories)",
                 ));
             }
             Some(_) => {}

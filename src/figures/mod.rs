@@ -22,6 +22,7 @@ pub use readme::write_readme;
 pub use sides::{has_sides, render_sides, sides_account};
 
 use crate::error::Result;
+use crate::names;
 use crate::output::Summary;
 use crate::plot::print_size;
 use crate::run::{RunSpec, read_spec};
@@ -60,7 +61,7 @@ pub fn collect(root: &Path) -> (Vec<Finished>, Vec<Skipped>) {
     let mut skipped = Vec::new();
     let mut stack = vec![root.to_path_buf()];
     while let Some(d) = stack.pop() {
-        if d.join("run.json").exists() {
+        if d.join(names::RUN).exists() {
             match read_finished(&d) {
                 Ok(f) => out.push(f),
                 Err(why) => skipped.push(Skipped {
@@ -91,7 +92,7 @@ fn read_finished(d: &Path) -> std::result::Result<Finished, String> {
         return Err("unfinished (archtap tap --resume DIR continues it)".into());
     }
     let spec = read_spec(d).map_err(|e| e.to_string())?;
-    let path = d.join("summary.json");
+    let path = d.join(names::SUMMARY);
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut summary =
         serde_json::from_str::<Summary>(&text).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -168,7 +169,7 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
     paper::fig8(&mut o, &cv)?;
     if o.written.is_empty() {
         return Err(crate::error::Error::param(
-            "--from",
+            "from",
             format!("a directory of {} finished runs", runs.len()),
             "a directory holding finished runs a figure can be drawn from (constant-amplitude sweeps, protocols)",
         ));

@@ -6,6 +6,7 @@ use super::dispersion_label;
 use super::findings::frozen_label;
 use super::{Finished, Out};
 use crate::error::Result;
+use crate::names;
 use crate::output::Series;
 use crate::plot::{
     Line, Marker, PALETTE, Placed, PlotSpec, SeriesSpec, compose, scale_bar, svg, with_extra,
@@ -72,7 +73,7 @@ pub(super) fn fig1(o: &mut Out, pent: &[Point]) -> Result<()> {
         let mut p = base_plot("tap", "φ");
         let mut csv = String::from("amplitude,tap,phi\n");
         for (k, pt) in pent.iter().enumerate() {
-            let series = Series::read(&pt.dirs[0].join("series.csv"))?;
+            let series = Series::read(&pt.dirs[0].join(names::SERIES))?;
             let ci = series.columns.iter().position(|c| c == "phi").unwrap_or(2);
             let pts: Vec<(f64, f64, f64)> =
                 series.rows.iter().map(|r| (r[0], r[ci], 0.0)).collect();
@@ -140,7 +141,7 @@ pub(super) fn bed_panel(
     panel: &str,
     csv: &mut String,
 ) -> Result<(Placed, String)> {
-    let snap = Snapshot::read(&pt.dirs[0].join("final.json"))?;
+    let snap = Snapshot::read(&pt.dirs[0].join(names::FINAL))?;
     let w = snap.die.width.min(20.0);
     let y0 = snap.observables.base_top;
     let crop = (0.0, y0, w, y0 + 0.7 * w);
@@ -304,7 +305,7 @@ pub(super) fn fig4(o: &mut Out, cv: &Curves) -> Result<()> {
 pub(super) fn fig5(o: &mut Out, runs: &[Finished]) -> Result<()> {
     // Fig. 5: a quench, with snapshots before and after as insets.
     if let Some(q) = runs.iter().find(|r| r.summary.protocol == "quench") {
-        let series = Series::read(&q.dir.join("series.csv"))?;
+        let series = Series::read(&q.dir.join(names::SERIES))?;
         let ci = |n: &str| series.columns.iter().position(|c| c == n).unwrap_or(0);
         let (cp, ca, cam) = (ci("phi"), ci("arches"), ci("amplitude"));
         let mut csv = String::from("tap,amplitude,phi,arches\n");
@@ -369,7 +370,7 @@ pub(super) fn fig5(o: &mut Out, runs: &[Finished]) -> Result<()> {
         let mut labels = Vec::new();
         let mut bars = String::new();
         for (k, t) in q.spec.snapshot_at.iter().enumerate() {
-            let path = q.dir.join("snapshots").join(format!("tap-{t:06}.json"));
+            let path = q.dir.join(names::SNAPSHOTS).join(names::tap_snapshot(*t));
             if let Ok(snap) = Snapshot::read(&path) {
                 let w = snap.die.width.min(12.0);
                 let y0 = snap.observables.base_top + 2.0;

@@ -1,5 +1,6 @@
 use super::spec::RunSpec;
 use crate::error::{Error, Result};
+use crate::names;
 use crate::output::SERIES_COLUMNS;
 use crate::snapshot::{Snapshot, write_atomic};
 use serde::{Deserialize, Serialize};
@@ -73,7 +74,7 @@ pub(super) fn truncate_series(path: &Path, rows: u64) -> Result<()> {
 
 /// Reads the specification of the run in `dir`.
 pub fn read_spec(dir: &Path) -> Result<RunSpec> {
-    let path = dir.join("run.json");
+    let path = dir.join(names::RUN);
     let text = std::fs::read_to_string(&path).map_err(io_err("cannot read --resume run", &path))?;
     serde_json::from_str(&text).map_err(|e| Error::RunFile {
         what: "run specification",
@@ -84,14 +85,14 @@ pub fn read_spec(dir: &Path) -> Result<RunSpec> {
 
 /// True when the run in `dir` has finished.
 pub fn is_complete(dir: &Path) -> bool {
-    dir.join("summary.json").exists()
-        && dir.join("final.json").exists()
-        && !dir.join("checkpoint.json").exists()
+    dir.join(names::SUMMARY).exists()
+        && dir.join(names::FINAL).exists()
+        && !dir.join(names::CHECKPOINT).exists()
 }
 
 /// The tap numbers of the complete rows of `dir/series.csv`, in file order.
 pub(super) fn series_taps(dir: &Path) -> Result<Vec<u64>> {
-    let path = dir.join("series.csv");
+    let path = dir.join(names::SERIES);
     let text = std::fs::read_to_string(&path).map_err(io_err("cannot read", &path))?;
     let mut lines = text.split_inclusive('\n').filter(|l| l.ends_with('\n'));
     let header = lines.next().unwrap_or_default();
@@ -128,7 +129,7 @@ pub fn check_finished(dir: &Path, spec: &RunSpec) -> Result<()> {
     }
     Err(Error::RunFile {
         what: "series",
-        path: dir.join("series.csv"),
+        path: dir.join(names::SERIES),
         msg: format!(
             "the run is marked finished, but it holds {} {}rows for the {total} taps of run.json (rerun it with --force)",
             rows.len(),

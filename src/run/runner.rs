@@ -5,11 +5,13 @@ use super::files::{
 use super::spec::RunSpec;
 use crate::arches::{ArchBins, ArchGeometry};
 use crate::bed::Bed;
-use crate::engine::{ShapeVisitor, deposit, dispatch, tap};
+use crate::engine::tap::{Workspace, tap_in};
+use crate::engine::{ShapeVisitor, deposit, dispatch};
 use crate::error::{Error, Result};
 use crate::geom::Pose;
 use crate::grain::Grain;
 use crate::lock::RunLock;
+use crate::names;
 use crate::observables::{Observables, WINDOW_MARGIN, measure};
 use crate::output::{SERIES_COLUMNS, SegmentSummary, Series, Summary, series_row};
 use crate::shape::ShapeSpec;
@@ -23,13 +25,7 @@ use std::path::Path;
 /// deposits them one at a time, lowest first (the paper's sequential limiting case).
 pub fn sequential_limit<G: Grain>(bed: &mut Bed<G>) -> Result<()> {
     let mut order: Vec<usize> = (0..bed.len()).filter(|&i| !bed.is_fixed(i)).collect();
-    order.sort_by(|&a, &b| {
-        bed.grain(a)
-            .pose()
-            .y
-            .total_cmp(&bed.grain(b).pose().y)
-            .then(a.cmp(&b))
-    });
+    bed.sort_by_visit(&mut order);
     let top = bed.top();
     let step = 2.0 * bed.grains().iter().map(|g| g.radius()).fold(0.0, f64::max) + 0.5;
     for (k, &i) in order.iter().enumerate() {
@@ -99,12 +95,12 @@ impl ShapeVisitor for Runner<'_> {
     fn visit<G: Grain>(self, spec_shape: &ShapeSpec, kind: G::Kind) -> Result<Outcome> {
         let spec = self.spec;
         let out = self.out;
-        let series_path = out.join("series.csv");
+        let series_path = out.join(names::SERIES);
         let (mut bed, params, base_taps, done, mut windows, mut geometry) = match self.resume {
             Some(cp) => {
                 let bed = cp
                     .snapshot
-                    .to_bed::<G>(kind, &out.join("checkpoint.json"))?;
+                    .to_bed::<G>(kind, &out.join(names::CHECKPOINT))?;
                 truncate_series(&series_path, cp.taps_done)?;
                 let base = cp.snapshot.taps - cp.taps_done;
                 (
@@ -144,17 +140,20 @@ impl ShapeVisitor for Runner<'_> {
         pb.set_position(done);
         let mut obs: Observables = measure(&mut bed, WINDOW_MARGIN, spec.window_margin);
         if !spec.snapshot_at.is_empty() {
-            ensure_dir(&out.join("snapshots"))?;
+            ensure_dir(&out.join(names::SNAPSHOTS))?;
         }
+        // The fast engine's buffers, kept from one tap to the next.
+        let mut ws = Workspace::new();
         for t in done + 1..=total {
             let (k, seg) = spec.segment_of(t);
             let number = base_taps + t;
             let stats = match seg.amplitude {
-                Some(a) => tap(
+                Some(a) => tap_in(
                     &mut bed,
                     &spec.tap_params(a),
                     spec.tap_seed.unwrap_or(params.seed),
                     number,
+                    &mut ws,
                 )?,
                 None => {
                     sequential_limit(&mut bed)?;
@@ -167,7 +166,7 @@ impl ShapeVisitor for Runner<'_> {
             let amp = seg.amplitude.unwrap_or(f64::INFINITY);
             // One whole row per write, so that a kill leaves at most one partial last line.
             let row = format!("{}\n", series_row(number, amp, &obs, &stats));
-            crate::fault::write_all(&mut series, "series.csv", row.as_bytes())
+            crate::fault::write_all(&mut series, names::SERIES, row.as_bytes())
                 .map_err(write_err)?;
             let snap_now = || {
                 let mut s = Snapshot::from_bed(&bed, &params, obs.clone());
@@ -177,7 +176,7 @@ impl ShapeVisitor for Runner<'_> {
             if spec.snapshot_at.contains(&t) {
                 let s = snap_now();
                 write_atomic(
-                    &out.join("snapshots").join(format!("tap-{t:06}.json")),
+                    &out.join(names::SNAPSHOTS).join(names::tap_snapshot(t)),
                     s.to_json().as_bytes(),
                 )?;
             }
@@ -191,7 +190,7 @@ impl ShapeVisitor for Runner<'_> {
                     geometry: geometry.clone(),
                 };
                 let text = serde_json::to_string(&cp).expect("checkpoints serialise");
-                write_atomic(&out.join("checkpoint.json"), text.as_bytes())?;
+                write_atomic(&out.join(names::CHECKPOINT), text.as_bytes())?;
             }
             pb.inc(1);
             self.lock.heartbeat();
@@ -256,13 +255,18 @@ pub fn run_keeping(spec: &RunSpec, out: &Path, progress: bool) -> Result<(Summar
     let lock = RunLock::acquire(out)?;
     // A run replaced with --force must not leave the old run's results beside the new
     // specification (they would make the new run look finished).
-    for f in ["checkpoint.json", "final.json", "final.svg", "summary.json"] {
+    for f in [
+        names::CHECKPOINT,
+        names::FINAL,
+        names::FINAL_SVG,
+        names::SUMMARY,
+    ] {
         let _ = std::fs::remove_file(out.join(f));
     }
-    let _ = std::fs::remove_dir_all(out.join("snapshots"));
+    let _ = std::fs::remove_dir_all(out.join(names::SNAPSHOTS));
     crate::snapshot::remove_stale_temps(out);
     let text = serde_json::to_string_pretty(spec).expect("specs serialise");
-    write_atomic(&out.join("run.json"), text.as_bytes())?;
+    write_atomic(&out.join(names::RUN), text.as_bytes())?;
     let result = execute(spec, out, None, start, progress, &lock);
     if let Err(e) = &result
         && e.is_input_error()
@@ -270,7 +274,7 @@ pub fn run_keeping(spec: &RunSpec, out: &Path, progress: bool) -> Result<(Summar
     {
         // Refused before its first tap (a deposit the parameters do not allow): no run
         // is left behind, and no directory this call made.
-        for f in ["run.json", "series.csv"] {
+        for f in [names::RUN, names::SERIES] {
             let _ = std::fs::remove_file(out.join(f));
         }
         drop(lock);
@@ -296,7 +300,7 @@ pub fn resume_keeping(dir: &Path, progress: bool) -> Result<(Summary, Option<Sna
     // A killed run may have left a half-written temporary file.
     crate::snapshot::remove_stale_temps(dir);
     if is_complete(dir) {
-        let path = dir.join("summary.json");
+        let path = dir.join(names::SUMMARY);
         let text = std::fs::read_to_string(&path).map_err(io_err("cannot read", &path))?;
         let summary: Summary = serde_json::from_str(&text).map_err(|e| Error::RunFile {
             what: "summary",
@@ -306,7 +310,7 @@ pub fn resume_keeping(dir: &Path, progress: bool) -> Result<(Summary, Option<Sna
         check_finished(dir, &spec)?;
         return Ok((summary, None));
     }
-    let cp_path = dir.join("checkpoint.json");
+    let cp_path = dir.join(names::CHECKPOINT);
     let cp = match std::fs::read_to_string(&cp_path) {
         Ok(text) => {
             let cp: Checkpoint = serde_json::from_str(&text).map_err(|e| Error::RunFile {
@@ -358,7 +362,7 @@ fn execute(
         },
     )?;
     let snap = outcome.snapshot;
-    let series = Series::read(&out.join("series.csv"))?;
+    let series = Series::read(&out.join(names::SERIES))?;
     let segments: Vec<SegmentSummary> = segment_columns(spec, &series)
         .into_iter()
         .zip(&spec.schedule)
@@ -394,13 +398,13 @@ fn execute(
         model: spec.model,
     };
     let text = serde_json::to_string_pretty(&summary).expect("summaries serialise");
-    write_atomic(&out.join("final.json"), snap.to_json().as_bytes())?;
+    write_atomic(&out.join(names::FINAL), snap.to_json().as_bytes())?;
     write_atomic(
-        &out.join("final.svg"),
+        &out.join(names::FINAL_SVG),
         crate::render::page(&snap).as_bytes(),
     )?;
-    write_atomic(&out.join("summary.json"), text.as_bytes())?;
-    let _ = std::fs::remove_file(out.join("checkpoint.json"));
+    write_atomic(&out.join(names::SUMMARY), text.as_bytes())?;
+    let _ = std::fs::remove_file(out.join(names::CHECKPOINT));
     Ok((summary, snap))
 }
 
@@ -427,7 +431,7 @@ fn segment_columns(spec: &RunSpec, series: &Series) -> Vec<BTreeMap<String, Stea
 /// n(s), which needs the configurations, is kept.
 pub fn restat(summary: &mut Summary, spec: &RunSpec, dir: &Path) -> Result<()> {
     check_finished(dir, spec)?;
-    let series = Series::read(&dir.join("series.csv"))?;
+    let series = Series::read(&dir.join(names::SERIES))?;
     let mut columns = segment_columns(spec, &series);
     if summary.segments.is_empty() {
         // A summary from before segments were kept: only the last segment's columns.
@@ -438,7 +442,7 @@ pub fn restat(summary: &mut Summary, spec: &RunSpec, dir: &Path) -> Result<()> {
     if columns.len() != summary.segments.len() {
         return Err(Error::RunFile {
             what: "summary",
-            path: dir.join("summary.json"),
+            path: dir.join(names::SUMMARY),
             msg: format!(
                 "{} segments, the run's schedule has {}",
                 summary.segments.len(),

@@ -44,13 +44,13 @@ impl Segment {
     /// the first (the error names the flag).
     pub fn anneal_checked(from: f64, to: f64, step: f64, taps: u64) -> Result<Vec<Segment>> {
         if !(step.is_finite() && step > 0.0) {
-            return Err(Error::param("--step", step, "a number > 0"));
+            return Err(Error::param("step", step, "a number > 0"));
         }
         if to.is_nan() || to < from {
             return Err(Error::param(
-                "--to-amplitude",
+                "to_amplitude",
                 to,
-                "a number >= --from-amplitude",
+                "a number >= 'from_amplitude'",
             ));
         }
         Ok(Segment::anneal(from, to, step, taps))
@@ -186,20 +186,20 @@ impl RunSpec {
         }
         for (k, s) in self.schedule.iter().enumerate() {
             if let Some(a) = s.amplitude {
-                // An amplitude is named by the flag that set it: a quench's --a1 and --a2,
+                // An amplitude is named by the parameter that set it: a quench's a1 and a2,
                 // an anneal's ends.
                 self.tap_params(a).validate().map_err(|e| match e {
                     Error::Param {
-                        param: "--amplitude",
+                        param: "amplitude",
                         value,
                         valid,
                     } => Error::Param {
                         param: match (self.protocol.as_str(), k) {
-                            ("quench", 0) => "--a1",
-                            ("quench", _) => "--a2",
-                            ("anneal", 0) => "--from-amplitude",
-                            ("anneal", _) => "--to-amplitude",
-                            _ => "--amplitude",
+                            ("quench", 0) => "a1",
+                            ("quench", _) => "a2",
+                            ("anneal", 0) => "from_amplitude",
+                            ("anneal", _) => "to_amplitude",
+                            _ => "amplitude",
                         },
                         value,
                         valid,
@@ -208,11 +208,11 @@ impl RunSpec {
                 })?;
             }
             if s.taps == 0 || s.taps > MAX_TAPS {
-                // A quench's two segments take their taps from --t1 and --t2.
+                // A quench's two segments take their taps from t1 and t2.
                 let param = match (self.protocol.as_str(), k) {
-                    ("quench", 0) => "--t1",
-                    ("quench", _) => "--t2",
-                    _ => "--taps",
+                    ("quench", 0) => "t1",
+                    ("quench", _) => "t2",
+                    _ => "taps",
                 };
                 return Err(Error::param(
                     param,
@@ -226,18 +226,18 @@ impl RunSpec {
             && (0.0..=MAX_WALL_MARGIN).contains(&self.window_margin))
         {
             return Err(Error::param(
-                "--window-margin",
+                "window_margin",
                 self.window_margin,
                 format!("a number in [0, {MAX_WALL_MARGIN}], less than half the die's width"),
             ));
         }
         if self.last == 0 {
-            return Err(Error::param("--last", self.last, "an integer >= 1"));
+            return Err(Error::param("last", self.last, "an integer >= 1"));
         }
         let total = self.total_taps();
         if let Some(&bad) = self.snapshot_at.iter().find(|&&t| t == 0 || t > total) {
             return Err(Error::param(
-                "--snapshot-at",
+                "snapshot_at",
                 bad,
                 format!("taps in [1, {total}]"),
             ));

@@ -2,6 +2,7 @@ use super::files::{io_err, read_spec};
 use super::runner::{resume, run};
 use super::spec::{RunSpec, Segment};
 use crate::error::{Error, Result};
+use crate::names;
 use crate::output::Summary;
 use crate::snapshot::ensure_dir;
 use std::path::{Path, PathBuf};
@@ -22,7 +23,7 @@ pub fn sweep(
 ) -> Result<Vec<Summary>> {
     if amplitudes.is_empty() {
         return Err(Error::param(
-            "--amplitudes",
+            "amplitudes",
             "empty",
             "a comma-separated list of numbers > 1",
         ));
@@ -34,7 +35,7 @@ pub fn sweep(
             .any(|&b| amplitude_dir(b) == amplitude_dir(a))
         {
             return Err(Error::param(
-                "--amplitudes",
+                "amplitudes",
                 format!("{a} listed twice"),
                 "amplitudes that differ in their first three decimals, each listed once",
             ));
@@ -65,14 +66,14 @@ pub fn resume_sweep(dir: &Path, jobs: usize) -> Result<Vec<Summary>> {
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(io_err("cannot read --resume sweep", dir))?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("run.json").exists())
+        .filter(|p| p.join(names::RUN).exists())
         .collect();
     dirs.sort();
     if dirs.is_empty() {
         return Err(Error::param(
-            "--resume",
+            "resume",
             dir.display(),
-            "a sweep's directory, holding one run per amplitude (A*/run.json); tap --resume continues a single run",
+            "a sweep's directory, holding one run per amplitude (A*/run.json); tap 'resume' continues a single run",
         ));
     }
     let specs = dirs
@@ -95,7 +96,7 @@ pub fn run_many(
         .build()
         .map_err(|e| {
             Error::param(
-                "--jobs",
+                "jobs",
                 jobs,
                 format!("a thread count this machine can start ({e})"),
             )
@@ -139,7 +140,7 @@ pub fn run_many(
         .map(|m| {
             m.into_inner()
                 .unwrap_or_else(|e| e.into_inner())
-                .unwrap_or_else(|| Err(Error::param("--jobs", jobs, "at least 1")))
+                .unwrap_or_else(|| Err(Error::param("jobs", jobs, "at least 1")))
         })
         .collect::<Result<Vec<_>>>();
     pb.finish_and_clear();

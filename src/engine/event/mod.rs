@@ -14,6 +14,9 @@
 mod checks;
 mod lines;
 mod tracking;
+mod workspace;
+
+pub use workspace::Workspace;
 
 use crate::bed::{Bed, Step};
 use crate::error::{Error, Result};
@@ -23,13 +26,14 @@ use crate::grid::Grid;
 use checks::*;
 use lines::KeptLines;
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 use tracking::*;
 
 /// The fast PMDM's state through one deposition: the bed, the margins, the group, and what
 /// the engine tracks of every grain. One method per stage of a sweep.
 struct FastPmdm<'b, G: Grain> {
     bed: &'b mut Bed<G>,
+    /// The buffers a deposition fills and empties again, the caller's.
+    ws: &'b mut Workspace,
     delta: f64,
     tol: f64,
     m: Margins,
@@ -46,12 +50,6 @@ struct FastPmdm<'b, G: Grain> {
     next_awake: Vec<usize>,
     dirty: Vec<usize>,
     sweep_of: SweepMarks,
-    /// The sweep's order: the grains visited from its start, sorted, and those a move
-    /// queues later in it (resting grains it touched, higher up), merged in by height.
-    order: Vec<(u64, u32)>,
-    queue: BinaryHeap<Reverse<(u64, u32)>>,
-    candidates: Vec<usize>,
-    check: Vec<(usize, bool)>,
     moves: u64,
     /// Visit clock; for each grain the visit since which it has fallen a full delta at
     /// every visit (NEVER: it has not), and the visit of its last test.
@@ -59,18 +57,13 @@ struct FastPmdm<'b, G: Grain> {
     streak: Vec<u64>,
     tested_at: Vec<u64>,
     cand: Candidates,
-    edges: Vec<(u32, f64)>,
     span: Vec<(usize, usize)>,
-    spread: Vec<usize>,
-    bounds: Vec<(f64, u32)>,
-    touched: Vec<(usize, f64)>,
-    around: Vec<usize>,
     kept: KeptLines,
     ceiling: Ceiling,
 }
 
 impl<'b, G: Grain> FastPmdm<'b, G> {
-    fn new(bed: &'b mut Bed<G>, delta: f64) -> Self {
+    fn new(bed: &'b mut Bed<G>, delta: f64, ws: &'b mut Workspace) -> Self {
         let n = bed.len();
         let tol = bed.tol();
         let reach = bed
@@ -94,7 +87,7 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
             since: vec![0; n],
             frame_y: vec![0.0; n],
             wake: vec![0; n],
-            wheel: Group::wheel(),
+            wheel: ws.take_wheel(),
             members: 0,
         };
         let resting = Resting::new(n);
@@ -102,12 +95,6 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
         let next_awake: Vec<usize> = Vec::new();
         let dirty: Vec<usize> = Vec::new();
         let sweep_of = SweepMarks::new(n);
-        // The sweep's order: the grains visited from its start, sorted, and those a move queues
-        // later in it (resting grains it touched, higher up), merged in by height.
-        let order: Vec<(u64, u32)> = Vec::new();
-        let queue: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
-        let candidates: Vec<usize> = Vec::new();
-        let check: Vec<(usize, bool)> = Vec::new();
         let moves = 0u64;
         // Visit clock; for each grain the visit since which it has fallen a full delta at every
         // visit (NEVER: it has not), and the visit of its last test.
@@ -115,12 +102,7 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
         let streak = vec![NEVER; n];
         let tested_at = vec![0u64; n];
         let cand = Candidates::new(n);
-        let edges: Vec<(u32, f64)> = Vec::new();
         let span = vec![(0usize, 0usize); n];
-        let spread: Vec<usize> = Vec::new();
-        let bounds: Vec<(f64, u32)> = Vec::new();
-        let touched: Vec<(usize, f64)> = Vec::new();
-        let around: Vec<usize> = Vec::new();
         let kept = KeptLines::new(n);
         // A grain farther than this from a grain about to fall can neither touch it nor meet
         // its fall.
@@ -134,8 +116,10 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
             since: 1,
             rise: m.approach - delta,
         };
+        ws.clear();
         FastPmdm {
             bed,
+            ws,
             delta,
             tol,
             m,
@@ -148,30 +132,53 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
             next_awake,
             dirty,
             sweep_of,
-            order,
-            queue,
-            candidates,
-            check,
             moves,
             now,
             streak,
             tested_at,
             cand,
-            edges,
             span,
-            spread,
-            bounds,
-            touched,
-            around,
             kept,
             ceiling,
         }
     }
 
+    /// The deposition: sweeps until one moves nothing (returns the sweeps and the moves),
+    /// at most `cap` of them.
+    fn run(&mut self, cap: u64) -> Result<(u64, u64)> {
+        let e = self;
+        for s in 0..=cap {
+            if s == 0 {
+                e.seed();
+            } else {
+                e.check_members(s);
+                #[cfg(debug_assertions)]
+                audit(
+                    e.bed,
+                    s,
+                    &e.state,
+                    &mut e.group,
+                    &e.ceiling,
+                    &e.m,
+                    e.delta,
+                    &e.streak,
+                    &mut e.ws.bounds,
+                );
+                if !e.sweep(s)? {
+                    return Ok((s, e.moves));
+                }
+            }
+            e.join(s);
+        }
+        // Leave no grain detached, even on an error.
+        e.release(cap);
+        Err(Error::SweepCap { sweeps: cap })
+    }
+
     /// Before the first sweep every mobile grain is a candidate: those clear of everything
     /// join at once (they would fall a full delta in it) and are never tested in it.
     fn seed(&mut self) {
-        self.candidates.extend(self.awake.iter().copied());
+        self.ws.candidates.extend(self.awake.iter().copied());
         self.next_awake.extend(self.awake.iter().copied());
     }
 
@@ -191,8 +198,8 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
             self.ceiling.base = base;
             self.ceiling.since = s;
         }
-        self.group.due(s, &mut self.check);
-        while let Some((i, scheduled)) = self.check.pop() {
+        self.group.due(s, &mut self.ws.check);
+        while let Some((i, scheduled)) = self.ws.check.pop() {
             if self.state[i] != State::Falling {
                 continue;
             }
@@ -202,7 +209,7 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
                 i,
                 pose,
                 &self.m,
-                &mut self.bounds,
+                &mut self.ws.bounds,
                 Outside::at(&self.state, &self.streak, &self.ceiling, s),
                 Some(&mut self.kept.members[i]),
             );
@@ -249,7 +256,7 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
                         - self.bed.grain(j).radius();
                     let above = low - self.ceiling.base - self.m.keep;
                     if above < 0.0 {
-                        self.check.push((j, false));
+                        self.ws.check.push((j, false));
                     } else {
                         let at = s + sleep_for(above / self.m.approach);
                         if at < self.group.wake[j] {
@@ -265,11 +272,11 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
                 pose.x,
                 self.group.frame_y[i],
                 &self.m,
-                &mut self.touched,
+                &mut self.ws.touched,
             );
-            for &(j, d) in &self.touched {
+            for &(j, d) in &self.ws.touched {
                 if d < self.m.keep {
-                    self.check.push((j, false));
+                    self.ws.check.push((j, false));
                 } else {
                     let at = s + self.m.sleep(d, d);
                     if at < self.group.wake[j] {
@@ -285,16 +292,15 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
     /// moved (the members' falls included).
     fn sweep(&mut self, s: u64) -> Result<bool> {
         let falling = self.group.members as u64;
-        self.queue.clear();
-        self.order.clear();
+        self.ws.queue.clear();
+        self.ws.order.clear();
         for &i in self.awake.iter().chain(self.dirty.iter()) {
             if self.sweep_of.queued[i] != s && self.state[i] != State::Falling {
                 self.sweep_of.queued[i] = s;
-                self.order
-                    .push((height_key(self.bed.grain(i).pose().y), i as u32));
+                self.ws.order.push(self.bed.visit_key(i));
             }
         }
-        self.order.sort_unstable();
+        self.ws.order.sort_unstable();
         let mut next = 0;
         self.dirty.clear();
         self.awake.clear();
@@ -303,12 +309,13 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
             // The lower of the two heads: the order at the sweep's start, and the resting
             // grains woken above the grain visited.
             let from_queue = self
+                .ws
                 .queue
                 .peek()
-                .is_some_and(|Reverse(b)| self.order.get(next).is_none_or(|a| b < a));
+                .is_some_and(|Reverse(b)| self.ws.order.get(next).is_none_or(|a| b < a));
             let (key, i) = if from_queue {
-                self.queue.pop().expect("peeked").0
-            } else if let Some(&a) = self.order.get(next) {
+                self.ws.queue.pop().expect("peeked").0
+            } else if let Some(&a) = self.ws.order.get(next) {
                 next += 1;
                 a
             } else {
@@ -377,7 +384,7 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
                 .m
                 .could_join(self.cand.clear[i], self.cand.evaluated[i], s)
         {
-            self.candidates.push(i);
+            self.ws.candidates.push(i);
         }
         // Resting grains it touched before or touches now: their test depends
         // on their contacts alone. Visited later in this sweep if they come
@@ -434,8 +441,8 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
         // (delta), and both move until the sweep ends (approach).
         let fy = old.y + self.delta * s as f64;
         self.group
-            .near(self.bed, i, old.x, fy, &self.m, &mut self.touched);
-        for &(j, d) in &self.touched {
+            .near(self.bed, i, old.x, fy, &self.m, &mut self.ws.touched);
+        for &(j, d) in &self.ws.touched {
             // Its clearance at the next sweep's start is at least d.
             let d = d - self.delta - self.m.approach;
             let at = if d < self.m.keep {
@@ -461,13 +468,13 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
             old.y.min(new.y) - h,
             old.x.max(new.x) + h,
             old.y.max(new.y) + h,
-            |j| self.around.push(j),
+            |j| self.ws.around.push(j),
         );
-        for j in self.around.drain(..) {
+        for j in self.ws.around.drain(..) {
             if self.state[j] != State::Resting {
                 continue;
             }
-            let kj = (height_key(self.bed.grain(j).pose().y), j as u32);
+            let kj = self.bed.visit_key(j);
             let later = kj > (key, i as u32);
             // After a move in lockstep nothing else touches it: every resting
             // grain its test could involve but those resting on it was found
@@ -489,7 +496,7 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
             }
             if later {
                 self.sweep_of.queued[j] = s;
-                self.queue.push(Reverse(kj));
+                self.ws.queue.push(Reverse(kj));
             } else {
                 self.sweep_of.marked[j] = s;
                 self.dirty.push(j);
@@ -508,19 +515,19 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
     /// Each candidate's clearances to everything outside the group, and its gaps to the
     /// other candidates near it; a candidate too close to a non-candidate is rejected.
     fn evaluate_candidates(&mut self, s: u64) {
-        for &i in &self.candidates {
+        for &i in &self.ws.candidates {
             self.cand.is_candidate[i] = true;
             self.cand.rejected[i] = false;
         }
-        self.edges.clear();
-        for &i in &self.candidates {
-            let first = self.edges.len();
+        self.ws.edges.clear();
+        for &i in &self.ws.candidates {
+            let first = self.ws.edges.len();
             self.cand.evaluated[i] = s;
             let (cf, cm) = clearances(
                 self.bed,
                 i,
                 &self.m,
-                &mut self.bounds,
+                &mut self.ws.bounds,
                 &self.state,
                 |j, lb| {
                     if !self.cand.is_candidate[j] {
@@ -528,10 +535,10 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
                     }
                     // Pairs of candidates: exact gaps only where they decide a rejection.
                     if lb >= self.m.keep {
-                        self.edges.push((j as u32, lb));
+                        self.ws.edges.push((j as u32, lb));
                         return true;
                     }
-                    let first = |k: usize| (height_key(self.bed.grain(k).pose().y), k);
+                    let first = |k: usize| self.bed.visit_key(k);
                     let gap = if s == 0 && first(i) < first(j) {
                         // Before the first sweep nothing says that near candidates fall together:
                         // they do when the gap of the first visited (i), lowered by up to delta
@@ -546,11 +553,11 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
                     } else {
                         self.bed.grain(i).gap(self.bed.grain(j))
                     };
-                    self.edges.push((j as u32, gap));
+                    self.ws.edges.push((j as u32, gap));
                     true
                 },
             );
-            self.span[i] = (first, self.edges.len());
+            self.span[i] = (first, self.ws.edges.len());
             self.cand.clear[i] = cf.min(cm);
             self.cand.clear_fixed[i] = cf;
             if self.cand.clear[i] < self.m.keep {
@@ -562,28 +569,29 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
     /// Rejection spreads along pairs of candidates closer than the joining margin.
     fn spread_rejections(&mut self) {
         // The pair relation is symmetric: each candidate lists the others near it.
-        self.spread.clear();
-        self.spread.extend(
-            self.candidates
+        self.ws.spread.clear();
+        self.ws.spread.extend(
+            self.ws
+                .candidates
                 .iter()
                 .copied()
                 .filter(|&i| self.cand.rejected[i]),
         );
-        while let Some(r) = self.spread.pop() {
+        while let Some(r) = self.ws.spread.pop() {
             let (a, b) = self.span[r];
-            for &(q, gap) in &self.edges[a..b] {
+            for &(q, gap) in &self.ws.edges[a..b] {
                 let q = q as usize;
                 if gap < self.m.keep && !self.cand.rejected[q] {
                     self.cand.rejected[q] = true;
-                    self.spread.push(q);
+                    self.ws.spread.push(q);
                 }
             }
         }
         // Every candidate's clearance counts the rejected candidates near it too (for a
         // rejected one, this is what keeps it from being evaluated again too soon).
-        for &i in &self.candidates {
+        for &i in &self.ws.candidates {
             let (a, b) = self.span[i];
-            for &(q, gap) in &self.edges[a..b] {
+            for &(q, gap) in &self.ws.edges[a..b] {
                 if self.cand.rejected[q as usize] {
                     self.cand.clear[i] = self.cand.clear[i].min(gap);
                 }
@@ -600,7 +608,7 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
         if s == 0 {
             self.now += 1;
         }
-        for &i in &self.candidates {
+        for &i in &self.ws.candidates {
             self.cand.is_candidate[i] = false;
             if self.cand.rejected[i] {
                 // Most grains refused before the first sweep lacked only the evidence of a
@@ -631,7 +639,7 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
                 s + 1 + self.m.sleep(self.cand.clear_fixed[i], self.cand.clear[i]),
             );
         }
-        self.candidates.clear();
+        self.ws.candidates.clear();
         std::mem::swap(&mut self.awake, &mut self.next_awake);
         self.awake.retain(|&i| self.state[i] == State::Awake);
         self.next_awake.clear();
@@ -650,32 +658,15 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
 
 /// The fast PMDM (see the module's documentation). Returns (sweeps, moves), the moves
 /// counting each member's fall in each sweep, as the reference counts them.
-pub fn pmdm_fast<G: Grain>(bed: &mut Bed<G>, delta: f64, cap: u64) -> Result<(u64, u64)> {
-    let mut e = FastPmdm::new(bed, delta);
-    for s in 0..=cap {
-        if s == 0 {
-            e.seed();
-        } else {
-            e.check_members(s);
-            #[cfg(debug_assertions)]
-            audit(
-                e.bed,
-                s,
-                &e.state,
-                &mut e.group,
-                &e.ceiling,
-                &e.m,
-                e.delta,
-                &e.streak,
-                &mut e.bounds,
-            );
-            if !e.sweep(s)? {
-                return Ok((s, e.moves));
-            }
-        }
-        e.join(s);
-    }
-    // Leave no grain detached, even on an error.
-    e.release(cap);
-    Err(Error::SweepCap { sweeps: cap })
+pub fn pmdm_fast<G: Grain>(
+    bed: &mut Bed<G>,
+    delta: f64,
+    cap: u64,
+    ws: &mut Workspace,
+) -> Result<(u64, u64)> {
+    let mut e = FastPmdm::new(bed, delta, ws);
+    let result = e.run(cap);
+    let wheel = std::mem::take(&mut e.group.wheel);
+    e.ws.keep_wheel(wheel);
+    result
 }

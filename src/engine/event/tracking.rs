@@ -6,7 +6,6 @@ use crate::geom::{Pose, lowered};
 use crate::grain::Grain;
 use crate::grid::Grid;
 use smallvec::SmallVec;
-use std::cell::RefCell;
 
 /// The clearances (diameters) that govern the free-falling group, for a step `delta`, a
 /// contact tolerance `tol` and grains none of whose points moves more than `reach delta` in
@@ -134,9 +133,9 @@ pub(super) enum State {
 /// a multiple of `4 * 2^min(k, MAX_BACKOFF)` (8 after its first rejection, at most 1024).
 pub(super) const MAX_BACKOFF: u32 = 8;
 
-/// Slack (diameters) added to the margins and subtracted from the gaps they are compared
-/// with, so that a gap's rounding error never lets a member come closer than its margin.
-pub(super) const GAP_SLACK: f64 = 1e-9;
+/// Added to the margins and subtracted from the gaps they are compared with, so that a
+/// gap's rounding error never lets a member come closer than its margin.
+pub(super) use crate::tolerances::GAP_SLACK;
 
 /// The wait (sweeps) after a candidate's first refusal: 8.
 pub(super) const BACKOFF_FIRST: u64 = 8;
@@ -155,12 +154,6 @@ pub(super) fn retry_after(s: u64, refusals: u32) -> u64 {
 
 /// No visit: the grain is not falling in lockstep.
 pub(super) const NEVER: u64 = u64::MAX;
-
-/// An order key for the heights: ascending keys are ascending `f64::total_cmp`.
-pub(super) fn height_key(y: f64) -> u64 {
-    let b = y.to_bits();
-    if b >> 63 == 1 { !b } else { b | (1 << 63) }
-}
 
 /// Group bookkeeping: a member's pose was `pose` at the start of sweep `since`; its position
 /// in the group's own grid is `(x, y + delta * since)`.
@@ -184,34 +177,7 @@ pub(super) const WHEEL: usize = 1024;
 /// it (a steady pentagon tap schedules about 12 000 checks).
 pub(super) const WHEEL_SLOT: usize = 16;
 
-thread_local! {
-    /// The wheel of this thread's last call, its slots' room kept: a tap would otherwise
-    /// allocate and free [`WHEEL`] slots.
-    static SPARE_WHEEL: RefCell<Vec<Vec<(u64, u32)>>> = const { RefCell::new(Vec::new()) };
-}
-
-impl Drop for Group {
-    fn drop(&mut self) {
-        let wheel = std::mem::take(&mut self.wheel);
-        // At a thread's end there is nothing to keep it for.
-        let _ = SPARE_WHEEL.try_with(|w| *w.borrow_mut() = wheel);
-    }
-}
-
 impl Group {
-    /// An empty wheel: the thread's spare one if it has one, else a new one.
-    pub(super) fn wheel() -> Vec<Vec<(u64, u32)>> {
-        let mut wheel = SPARE_WHEEL
-            .try_with(|w| std::mem::take(&mut *w.borrow_mut()))
-            .unwrap_or_default();
-        if wheel.len() == WHEEL {
-            wheel.iter_mut().for_each(Vec::clear);
-        } else {
-            wheel = (0..WHEEL).map(|_| Vec::with_capacity(WHEEL_SLOT)).collect();
-        }
-        wheel
-    }
-
     pub(super) fn schedule(&mut self, i: usize, at: u64) {
         self.wake[i] = at;
         self.wheel[at as usize % WHEEL].push((at, i as u32));
