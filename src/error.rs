@@ -9,7 +9,8 @@ pub enum Error {
     #[error("invalid {param} = {value}: must be {valid}")]
     Param {
         /// The parameter's key (`window_margin`), as campaign files and run specifications
-        /// spell it; the command line shows it as its flag (`--window-margin`).
+        /// spell it; the command line shows it as its flag (`--window-margin`). The command
+        /// line's own checks name their flags directly (`--jobs`).
         param: &'static str,
         /// The value given.
         value: String,

@@ -1,12 +1,15 @@
 //! The snapshot format `archtap.snapshot.v1` (a contract: other tools read it).
 //!
 //! One JSON object:
-//! - `schema`: `"archtap.snapshot.v1"`; `shape`: the shape's name; `sides`: the number of
-//!   sides, or `null` for disks;
+//! - `schema`: `"archtap.snapshot.v1"`; `shape`: the shape's name; `shape_kind`: its family
+//!   (`"disk"`, `"regular"`, `"outline"`; absent from snapshots written before it was
+//!   recorded); `sides`: the number of sides, or `null` for disks; `shape_vertices`: an
+//!   outline's unit vertices (absent for disks and regular polygons);
 //! - `die`: `{"width": W, "floor": 0.0}` (diameters);
 //! - `params`: the deposit parameters the bed was built with (see [`DepositParams`]);
 //! - `grains`: per grain `{"id", "x", "y", "angle", "radius" (circumradius), "fixed" (base),
-//!   "vertices" ([[x, y], ...] counter-clockwise, world frame; empty for disks),
+//!   "vertices" ([[x, y], ...] counter-clockwise, world frame; empty for disks; derived
+//!   from the pose when read without them),
 //!   "supports" (ids of supporting grains), "wall_supports" (`"left"`, `"right"`, `"floor"`)}`;
 //! - `observables`: see [`Observables`] (`phi`, `phi_bulk`, `window`, `z`, `arches`, ...);
 //! - `arches`: each arch as a list of grain ids; `taps`: taps applied since the deposit.
@@ -310,13 +313,19 @@ impl Snapshot {
         s.check(path)?;
         // The geometry too (inside the die, no overlap beyond the tolerance, supports that
         // exist), before anything is written from it.
-        crate::engine::dispatch(
+        let derived = crate::engine::dispatch(
             &s.shape_spec()?,
             Validate {
                 snap: &s,
                 path: path.to_path_buf(),
             },
         )?;
+        // A polygon's vertices left out by the tool that wrote it are derived, so that what
+        // reads the snapshot (render, export) sees every outline.
+        let mut s = s;
+        for (k, vs) in derived {
+            s.grains[k].vertices = vs;
+        }
         Ok(s)
     }
 
@@ -553,9 +562,23 @@ struct Validate<'a> {
 }
 
 impl crate::engine::ShapeVisitor for Validate<'_> {
-    type Output = Result<()>;
-    fn visit<G: Grain>(self, _: &ShapeSpec, kind: G::Kind) -> Result<()> {
-        self.snap.to_bed::<G>(kind, &self.path).map(|_| ())
+    /// The vertices of the polygon grains that were recorded without them, derived from
+    /// their poses.
+    type Output = Result<Vec<(usize, Vec<[f64; 2]>)>>;
+    fn visit<G: Grain>(self, _: &ShapeSpec, kind: G::Kind) -> Self::Output {
+        let bed = self.snap.to_bed::<G>(kind, &self.path)?;
+        Ok(self
+            .snap
+            .grains
+            .iter()
+            .enumerate()
+            .filter(|(_, g)| g.vertices.is_empty())
+            .map(|(k, _)| {
+                let vs = bed.grain(k).vertices();
+                (k, vs.iter().map(|v| [v.x, v.y]).collect::<Vec<_>>())
+            })
+            .filter(|(_, vs)| !vs.is_empty())
+            .collect())
     }
 }
 

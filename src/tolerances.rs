@@ -8,11 +8,12 @@
 //! - **Rounding guards**, absolute (diameters or radians): they keep a comparison of two
 //!   computed numbers on the safe side of the rounding of coordinates (about 1e-14 at 100
 //!   diameters, 1e-13 after many translations) and of the kernels' closed forms. Rounding does
-//!   not scale with `tol`, so neither do they; each lies below the smallest accepted `tol`
-//!   or far below the default.
+//!   not scale with `tol`, so neither do they: each is at least a hundred times the rounding
+//!   it guards against and at most the default tolerance.
 //!
-//! The exact kernels' own slacks (`kernels/polygon`: separating-axis culls, angular windows,
-//! root brackets) are private to the algorithm that needs them and are stated beside it.
+//! The exact kernels' own slacks are private to the algorithm that needs them and are stated
+//! beside it: `kernels/polygon` (separating-axis culls, angular windows, root brackets), the
+//! disks' root bracket (`grain/disk.rs`) and the cone bisector's (`contact.rs`).
 
 /// Default contact tolerance (diameters): two bodies touch when their gap is at most this.
 pub const DEFAULT_CONTACT_TOL: f64 = 1e-9;
@@ -57,12 +58,12 @@ pub fn graze_depth(tol: f64) -> f64 {
 pub const GAP_SLACK: f64 = 1e-9;
 
 /// Length (diameters) of the trial move `Bed::is_at_rest` makes and undoes: far above the
-/// rounding of a pose, far below any tolerance a run accepts.
+/// rounding of a pose, no longer than the smallest tolerance a run accepts.
 pub const PROBE_MOVE: f64 = 1e-12;
 
 /// Width (diameters) within which a polygon's vertices count as lying on its extreme
 /// vertical side (`Grain::side_profile`): far above the rounding of vertex coordinates
-/// (1e-14 at 100 diameters), far below the contact tolerance.
+/// (1e-14 at 100 diameters), far below the default contact tolerance.
 pub const SIDE_WIDTH: f64 = 1e-11;
 
 /// How far (diameters) a recorded vertex may lie from the one its grain's pose gives when a

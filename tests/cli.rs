@@ -1465,3 +1465,60 @@ fn foreign_snapshot_defects_are_refused_naming_grain_and_field() {
     std::fs::write(d.path().join("same.json"), edit(&|_| {})).unwrap();
     archtap_ok(&["analyze", d.path().join("same.json").to_str().unwrap()]);
 }
+
+/// A snapshot another tool wrote without the grains' vertices is drawn with every outline:
+/// the vertices are derived from the poses on reading.
+#[test]
+fn a_snapshot_without_vertices_renders_every_outline() {
+    let d = tmp();
+    let out = d.path().join("dep");
+    archtap_ok(&[
+        "deposit",
+        "--grains",
+        "60",
+        "--width",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let path = out.join("snapshot.json");
+    let mut snap: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let with: Vec<serde_json::Value> = snap["grains"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g["vertices"].clone())
+        .collect();
+    for g in snap["grains"].as_array_mut().unwrap() {
+        g.as_object_mut().unwrap().remove("vertices");
+    }
+    let bare = d.path().join("bare.json");
+    std::fs::write(&bare, serde_json::to_string(&snap).unwrap()).unwrap();
+    let svg = d.path().join("bare.svg");
+    archtap_ok(&[
+        "render",
+        bare.to_str().unwrap(),
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert_eq!(text.matches("<polygon points=\"").count(), 60);
+    assert!(!text.contains("points=\"\""), "an outline drawn empty");
+    // The derived vertices are those the writer recorded: grain 0's outline is drawn
+    // where the full snapshot puts it.
+    let want: Vec<String> = with[0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| {
+            format!(
+                "{:.5},{:.5}",
+                v[0].as_f64().unwrap(),
+                v[1].as_f64().unwrap()
+            )
+        })
+        .collect();
+    let first = text.split("<polygon points=\"").nth(1).unwrap();
+    assert_eq!(first.split('"').next().unwrap(), want.join(" "));
+}

@@ -12,7 +12,7 @@ use crate::tolerances::GAP_SLACK;
 
 /// An order key for heights (diameters): ascending keys are ascending `f64::total_cmp`.
 #[inline]
-pub fn height_key(y: f64) -> u64 {
+fn height_key(y: f64) -> u64 {
     let b = y.to_bits();
     if b >> 63 == 1 { !b } else { b | (1 << 63) }
 }

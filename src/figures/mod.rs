@@ -26,7 +26,7 @@ use crate::names;
 use crate::output::Summary;
 use crate::plot::print_size;
 use crate::run::{RunSpec, read_spec};
-use crate::shape::{Family, ShapeClass, ShapeSpec};
+use crate::shape::{Family, ShapeClass};
 use crate::snapshot::{ensure_dir, write_atomic};
 use std::path::{Path, PathBuf};
 
@@ -97,19 +97,53 @@ fn read_finished(d: &Path) -> std::result::Result<Finished, String> {
     let mut summary =
         serde_json::from_str::<Summary>(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     crate::run::restat(&mut summary, &spec, d).map_err(|e| e.to_string())?;
-    let outline =
-        || ShapeSpec::lookup(&spec.shape).is_ok_and(|s| s.kind.family() == Family::Outline);
-    let class = ShapeClass::recorded(
-        summary.shape_kind,
-        summary.sides,
-        summary.shape_kind.is_none() && outline(),
-    );
+    let class = run_class(d, &summary)?;
     Ok(Finished {
         dir: d.to_path_buf(),
         spec,
         summary,
         class,
     })
+}
+
+/// A finished run's shape class: from its summary's `shape_kind`, checked against its
+/// `sides`; for a summary written before the family was recorded, from the run's final
+/// snapshot, which records an outline's vertices (the shape file the run was made from
+/// may be gone, moved or edited).
+fn run_class(d: &Path, summary: &Summary) -> std::result::Result<ShapeClass, String> {
+    match (summary.shape_kind, summary.sides) {
+        (Some(Family::Disk), None) => Ok(ShapeClass::Disk),
+        (Some(Family::Regular), Some(n)) => Ok(ShapeClass::Regular(n)),
+        (Some(Family::Outline), Some(n)) => Ok(ShapeClass::Outline(n)),
+        (Some(f), sides) => Err(format!(
+            "{}: 'shape_kind' is \"{}\" but 'sides' is {}",
+            d.join(names::SUMMARY).display(),
+            f.name(),
+            sides.map_or("null (a disk)".into(), |n| n.to_string())
+        )),
+        (None, None) => Ok(ShapeClass::Disk),
+        (None, Some(_)) => {
+            /// The shape fields of a snapshot, the grains skipped.
+            #[derive(serde::Deserialize)]
+            struct Head {
+                #[serde(default)]
+                shape_kind: Option<Family>,
+                sides: Option<u32>,
+                #[serde(default)]
+                shape_vertices: Option<serde::de::IgnoredAny>,
+            }
+            let path = d.join(names::FINAL);
+            let text =
+                std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let head: Head =
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+            Ok(ShapeClass::recorded(
+                head.shape_kind,
+                head.sides,
+                head.shape_vertices.is_some(),
+            ))
+        }
+    }
 }
 
 /// What one figure wrote.
@@ -175,4 +209,65 @@ pub fn render(runs: &[Finished], out: &Path) -> Result<Vec<Written>> {
         ));
     }
     Ok(o.written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary(kind: Option<Family>, sides: Option<u32>) -> Summary {
+        let text = serde_json::json!({
+            "schema": "archtap.summary.v1", "shape": "kite", "sides": sides,
+            "amplitude": 1.5, "taps": 2, "last": 1, "columns": {}, "n_s": {},
+            "protocol": "constant", "segments": []
+        });
+        let mut s: Summary = serde_json::from_value(text).unwrap();
+        s.shape_kind = kind;
+        s
+    }
+
+    #[test]
+    fn a_run_s_class_is_read_from_its_summary_or_for_an_old_one_from_its_final_snapshot() {
+        let d = tempfile::tempdir().unwrap();
+        let write = |v: serde_json::Value| {
+            std::fs::write(d.path().join(names::FINAL), v.to_string()).unwrap()
+        };
+        // Recorded: taken as it is, the final snapshot not read.
+        let c = run_class(d.path(), &summary(Some(Family::Outline), Some(5)));
+        assert_eq!(c, Ok(ShapeClass::Outline(5)));
+        assert_eq!(
+            run_class(d.path(), &summary(Some(Family::Regular), Some(5))),
+            Ok(ShapeClass::Regular(5))
+        );
+        // Old, of an outline from a shape file that may be gone: its final snapshot records
+        // the outline, so a five-vertex kite is not the paper's pentagon.
+        write(
+            serde_json::json!({"sides": 5, "shape_vertices": [[1, 0], [0, 1], [-1, 0], [0, -1], [0.5, -0.9]]}),
+        );
+        assert_eq!(
+            run_class(d.path(), &summary(None, Some(5))),
+            Ok(ShapeClass::Outline(5))
+        );
+        write(serde_json::json!({"sides": 5}));
+        assert_eq!(
+            run_class(d.path(), &summary(None, Some(5))),
+            Ok(ShapeClass::Regular(5))
+        );
+        assert_eq!(
+            run_class(d.path(), &summary(None, None)),
+            Ok(ShapeClass::Disk)
+        );
+        // A family that contradicts the sides is refused, naming the field.
+        for (kind, sides) in [
+            (Family::Disk, Some(5)),
+            (Family::Regular, None),
+            (Family::Outline, None),
+        ] {
+            let e = run_class(d.path(), &summary(Some(kind), sides)).unwrap_err();
+            assert!(
+                e.contains("'shape_kind'") && e.contains("summary.json"),
+                "{e}"
+            );
+        }
+    }
 }

@@ -80,7 +80,7 @@ pub(super) fn fig1(o: &mut Out, pent: &[Point]) -> Result<()> {
             for &(t, v, _) in &pts {
                 let _ = writeln!(csv, "{},{},{}", pt.a, t, v);
             }
-            let mut s = series_of(
+            let s = series_of(
                 format!("A = {}", pt.a),
                 pts,
                 Marker::None,
@@ -88,7 +88,6 @@ pub(super) fn fig1(o: &mut Out, pent: &[Point]) -> Result<()> {
                 Line::Solid,
                 k,
             );
-            s.marker = Marker::None;
             p.series.push(s);
         }
         o.put(
@@ -353,7 +352,7 @@ pub(super) fn fig5(o: &mut Out, runs: &[Finished]) -> Result<()> {
             1,
         );
         // The quench: a dashed vertical line at its tap.
-        let mut mark = series_of(
+        let mark = series_of(
             format!("quench at tap {t1}"),
             vec![(t1, lo, 0.0), (t1, hi, 0.0)],
             Marker::None,
@@ -361,7 +360,6 @@ pub(super) fn fig5(o: &mut Out, runs: &[Finished]) -> Result<()> {
             Line::Dashed,
             6,
         );
-        mark.marker = Marker::None;
         p.series = vec![s1, s2, mark];
         p.size = (480, 400);
         let main = svg(&p);

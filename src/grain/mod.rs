@@ -30,9 +30,12 @@ use crate::support::gives_support;
 /// `gap_below`, `touches`, `supported_by` and `contact_bounded` from `gap` and `contact`;
 /// `fall_blocked_by` and `roll_blocked_by` (the travel rule) from `cast_passing` and
 /// `rotate_toi_passing`; `release_angle_at` and `release_angle_capped` from
-/// `release_angle`; `side_profile` is `None` (a curved side). A shape overrides one only to
+/// `release_angle`; `side_profile` is `None` (a curved side). A shape overrides one to
 /// answer the same faster or in closed form (the disks and polygons do), and
-/// `tests/properties.rs` checks the overrides against their definitions.
+/// `tests/properties.rs` checks those overrides against their definitions. One exception,
+/// stated where it is made: `Polygon` answers the travel rule's two blocking questions with
+/// its contact's cone (`true`), whose answer differs from the definition only by stops
+/// shorter than 1e-7 diameters (`docs/grazing.md`).
 pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     /// What is shared by every grain of one simulation (the number of sides, tables).
     type Kind: Clone + std::fmt::Debug + Send + Sync;
