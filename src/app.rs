@@ -348,9 +348,10 @@ pub fn to_extxyz(snap: &Snapshot) -> String {
         .replace(|c: char| c.is_whitespace() || c == ':' || c == '"', "_");
     let mut s = format!("{}\n", snap.grains.len());
     s.push_str(&format!(
-        "Lattice=\"{w} 0.0 0.0 0.0 {top} 0.0 0.0 0.0 1.0\" Properties=species:S:1:pos:R:3:shape:S:1:angle:R:1:orientation:R:4:radius:R:1:sides:I:1:fixed:I:1:arch:I:1 pbc=\"F F F\" shape={shape} taps={}\n",
+        "Lattice=\"{w} 0.0 0.0 0.0 {top} 0.0 0.0 0.0 1.0\" Properties=species:S:1:pos:R:3:shape:S:1:angle:R:1:orientation:R:4:radius:R:1:sides:I:1:fixed:I:1:arch:I:1 pbc=\"F F F\" shape={shape} shape_kind={kind} taps={}\n",
         snap.taps,
         w = snap.die.width,
+        kind = snap.class().family().name(),
     ));
     for g in &snap.grains {
         let (sin, cos) = (g.angle / 2.0).sin_cos();

@@ -772,6 +772,7 @@ for k, r in enumerate(g):
     assert abs(2 * math.atan2(q[2], q[3]) - r["angle"]) < 1e-9, k
     assert a.arrays["shape"][k] == s["shape"], k
     assert a.arrays["fixed"][k] == int(r["fixed"]), k
+assert a.info["shape_kind"] == s.get("shape_kind", "disk"), a.info
 in_arch = sum(1 for v in a.arrays["arch"] if v >= 0)
 assert in_arch == sum(len(x) for x in s["arches"]), in_arch
 print("ok", len(a))
