@@ -310,7 +310,7 @@ impl TapModelArgs {
             return Err(archtap::error::Error::param(
                 "--x-noise-width",
                 w,
-                "only with --x-noise all",
+                "given only with --x-noise all (the wall shake's width is --wall-gap)",
             ));
         }
         let m = TapModel {

@@ -228,7 +228,9 @@ impl RunSpec {
             return Err(Error::param(
                 "window_margin",
                 self.window_margin,
-                format!("a number in [0, {MAX_WALL_MARGIN}], less than half the die's width"),
+                format!(
+                    "a number in [0, {MAX_WALL_MARGIN}] (from half the die's width on, no inner window is left and phi_inner is empty)"
+                ),
             ));
         }
         if self.last == 0 {
