@@ -104,8 +104,8 @@ impl ShapeClass {
 
     /// The class a file records as `shape_kind` (absent in files written before kinds were
     /// recorded) beside `sides`. Without a recorded family, `sides` alone tells a disk from a
-    /// polygon, and `outline` (whether the file records an outline, or its shape resolves to
-    /// one) tells an outline from a regular polygon.
+    /// polygon, and `outline` (whether the file, or for a summary the run's final snapshot,
+    /// records an outline's vertices) tells an outline from a regular polygon.
     pub fn recorded(family: Option<Family>, sides: Option<u32>, outline: bool) -> Self {
         match (family, sides) {
             (Some(Family::Disk), _) | (None, None) => ShapeClass::Disk,
