@@ -4,6 +4,7 @@ mod base;
 pub mod event;
 pub mod freefall;
 mod params;
+mod rest;
 mod sequential;
 pub mod tap;
 

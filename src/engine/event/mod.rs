@@ -19,6 +19,7 @@ mod workspace;
 pub use workspace::Workspace;
 
 use crate::bed::{Bed, Step};
+use crate::engine::rest::RestMemo;
 use crate::error::{Error, Result};
 use crate::geom::{Pose, fall_gap_bound, v2};
 use crate::grain::Grain;
@@ -45,7 +46,7 @@ struct FastPmdm<'b, G: Grain> {
     closable: f64,
     state: Vec<State>,
     group: Group,
-    resting: Resting,
+    resting: RestMemo,
     awake: Vec<usize>,
     next_awake: Vec<usize>,
     dirty: Vec<usize>,
@@ -90,7 +91,7 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
             wheel: ws.take_wheel(),
             members: 0,
         };
-        let resting = Resting::new(n);
+        let resting = RestMemo::new(n);
         let awake: Vec<usize> = (0..n).filter(|&i| !bed.is_fixed(i)).collect();
         let next_awake: Vec<usize> = Vec::new();
         let dirty: Vec<usize> = Vec::new();
@@ -368,9 +369,7 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
             // A stable grain's test depends on its supporting contacts alone; a
             // wedged grain's rolls on all of them.
             self.state[i] = State::Resting;
-            self.resting.stable[i] = step == Step::Rest;
-            self.resting.touch[i].clear();
-            self.resting.touch[i].extend(self.bed.last_contact_grains(self.resting.stable[i]));
+            self.resting.record(self.bed, i, step == Step::Rest);
             return Ok(false);
         }
         self.moves += 1;
@@ -417,7 +416,7 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
                     if self.streak[j] <= t0 || self.bed.circle_gap(i, j) > self.out_of_reach {
                         return true;
                     }
-                    if !self.resting.touch[j].contains(&(i as u32)) {
+                    if !self.resting.touched(j, i) {
                         return tangent_clear(
                             self.bed,
                             i,
@@ -481,16 +480,12 @@ impl<'b, G: Grain> FastPmdm<'b, G> {
             // out of reach or clear of the fall by its tangent line.
             if (later && self.sweep_of.queued[j] == s)
                 || (!later && self.sweep_of.marked[j] == s)
-                || !(self.resting.touch[j].contains(&(i as u32))
+                || !(self.resting.touched(j, i)
                     || !lockstep
                         && self.bed.gap_before_move(i, j) <= self.closable
-                        && if self.resting.stable[j] {
-                            // A new contact matters to a stable grain only
-                            // when it supports it.
-                            self.bed.grain(j).supported_by(self.bed.grain(i), self.tol)
-                        } else {
-                            self.bed.grain(j).touches(self.bed.grain(i), self.tol)
-                        })
+                        // A new contact matters to a stable grain only when it
+                        // supports it (`engine/rest.rs`).
+                        && self.resting.counts_now(self.bed, j, i))
             {
                 continue;
             }

@@ -5,7 +5,6 @@ use crate::bed::Bed;
 use crate::geom::{Pose, lowered};
 use crate::grain::Grain;
 use crate::grid::Grid;
-use smallvec::SmallVec;
 
 /// The clearances (diameters) that govern the free-falling group, for a step `delta`, a
 /// contact tolerance `tol` and grains none of whose points moves more than `reach delta` in
@@ -243,22 +242,6 @@ impl Group {
         self.pose[i] = p;
         self.since[i] = s;
         p
-    }
-}
-
-/// What the fast engine knows of resting grains: the grains touching each when it was last
-/// tested (for a stable grain, those that support it), and whether it was stable.
-pub(super) struct Resting {
-    pub(super) touch: Vec<SmallVec<[u32; 6]>>,
-    pub(super) stable: Vec<bool>,
-}
-
-impl Resting {
-    pub(super) fn new(n: usize) -> Self {
-        Resting {
-            touch: vec![SmallVec::new(); n],
-            stable: vec![false; n],
-        }
     }
 }
 

@@ -6,6 +6,7 @@ use super::params::Engine;
 use crate::bed::{Bed, Step};
 use crate::engine::event::Workspace;
 use crate::engine::freefall::FreeFalls;
+use crate::engine::rest::RestMemo;
 use crate::error::{Error, Result};
 use crate::grain::Grain;
 use crate::rng::Stream;
@@ -179,6 +180,8 @@ struct RestCache {
     /// The grains that could touch each resting grain, with their poses, when last tested.
     near: Vec<Vec<(u32, crate::geom::Pose)>>,
     scratch: Vec<(u32, crate::geom::Pose)>,
+    /// What each resting grain's last test read (`engine/rest.rs`).
+    memo: RestMemo,
     /// The free-fall certificates (off for the reference engine).
     falls: FreeFalls,
 }
@@ -190,11 +193,14 @@ impl RestCache {
             rested_at: vec![None; n],
             near: vec![Vec::new(); n],
             scratch: Vec::new(),
+            memo: RestMemo::new(n),
             falls: FreeFalls::new(n),
         }
     }
 
-    /// True when grain `i` was found at rest and nothing that could touch it moved since.
+    /// True when grain `i` was found at rest and no move since can change its test: nothing
+    /// that could touch it moved, or what moved near it neither counted in its last test nor
+    /// counts now (the memo's rule, `engine/rest.rs`).
     fn still_at_rest<G: Grain>(&mut self, bed: &mut Bed<G>, i: usize) -> bool {
         let Some((t, cell)) = self.rested_at[i].filter(|_| self.enabled) else {
             return false;
@@ -202,14 +208,28 @@ impl RestCache {
         if !bed.moved_near_cell_since(cell, t) {
             return true;
         }
-        // Something moved in the cells around: if no grain that could touch it moved,
-        // nothing changed.
         bed.near_poses(i, &mut self.scratch);
-        if self.scratch == self.near[i] {
-            self.rested_at[i] = Some((bed.clock(), cell));
-            return true;
+        if self.scratch != self.near[i] {
+            let (was, now) = (&self.near[i], &self.scratch);
+            let pose_in = |list: &[(u32, crate::geom::Pose)], k: u32| {
+                list.iter().find(|(j, _)| *j == k).map(|(_, p)| *p)
+            };
+            // A grain near it now that moved (or came near) and counts; one no longer near
+            // that counted in its test.
+            let moved_in = now.iter().any(|&(k, p)| {
+                pose_in(was, k) != Some(p) && self.memo.may_change(bed, i, k as usize)
+            });
+            let left = || {
+                was.iter()
+                    .any(|&(k, _)| pose_in(now, k).is_none() && self.memo.touched(i, k as usize))
+            };
+            if moved_in || left() {
+                return false;
+            }
+            std::mem::swap(&mut self.near[i], &mut self.scratch);
         }
-        false
+        self.rested_at[i] = Some((bed.clock(), cell));
+        true
     }
 
     /// A sweep's visit of grain `i`: nothing if it is known to be at rest, else one
@@ -234,6 +254,7 @@ impl RestCache {
                 .after_move(bed, i, limit, step == Step::Fell(limit));
         } else {
             self.rested_at[i] = Some((before, bed.cell_of(i)));
+            self.memo.record(bed, i, step == Step::Rest);
             bed.near_poses(i, &mut self.near[i]);
         }
         Ok(step)
