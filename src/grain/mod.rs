@@ -7,7 +7,10 @@
 //! - a gap is a signed distance: positive apart, zero touching, negative overlapping;
 //! - a time of impact is the distance (translation) or the angle (rotation) at which the moving
 //!   grain first touches a body it is not touching now; contacts that exist now are the
-//!   engine's to judge, through their [`Cone`].
+//!   engine's to judge, through their [`Cone`]. A time of impact of 0 (blocked at once) is
+//!   answered only for a body the grain touches now (within the contact tolerance): the
+//!   engines' resting-grain memo (`engine/rest.rs`) relies on a resting grain's step reading
+//!   its contacts alone.
 
 mod disk;
 pub mod outline;

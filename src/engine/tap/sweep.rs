@@ -227,6 +227,17 @@ impl RestCache {
                 return false;
             }
             std::mem::swap(&mut self.near[i], &mut self.scratch);
+            // Debug builds check the skip against the step it saves: at rest again, with
+            // the same supports (a step that does not move moves nothing and marks no cell).
+            #[cfg(debug_assertions)]
+            {
+                let before = bed.supports(i).to_vec();
+                let step = bed.step(i, Some(crate::tolerances::PROBE_MOVE));
+                assert!(
+                    matches!(step, Ok(Step::Rest | Step::Wedged)) && bed.supports(i) == before,
+                    "grain {i}, skipped as at rest, steps {step:?}"
+                );
+            }
         }
         self.rested_at[i] = Some((bed.clock(), cell));
         true
