@@ -247,6 +247,19 @@ fn holder_line() -> String {
 mod tests {
     use super::*;
 
+    /// Sets `path`'s modification time `ago` in the past, as a writer that stopped
+    /// refreshing it that long ago leaves it; returns the time set.
+    fn backdate(path: &Path, ago: std::time::Duration) -> std::time::SystemTime {
+        let old = std::time::SystemTime::now() - ago;
+        File::options()
+            .write(true)
+            .open(path)
+            .unwrap()
+            .set_modified(old)
+            .unwrap();
+        old
+    }
+
     #[test]
     fn a_second_lock_is_refused_and_names_the_first() {
         let dir = tempfile::tempdir().unwrap();
@@ -290,13 +303,7 @@ mod tests {
         assert!(path.exists(), "the other host's line is kept");
         assert!(holder(dir.path()).is_some_and(|h| h.contains("node-17.cluster")));
         // Left unrefreshed for longer than STALE_AFTER: its writer is gone.
-        let old = std::time::SystemTime::now() - STALE_AFTER - std::time::Duration::from_secs(5);
-        File::options()
-            .write(true)
-            .open(&path)
-            .unwrap()
-            .set_modified(old)
-            .unwrap();
+        backdate(&path, STALE_AFTER + std::time::Duration::from_secs(5));
         assert!(holder(dir.path()).is_none());
         drop(RunLock::acquire(dir.path()).unwrap());
         // This Slurm job's own line, from an attempt before a requeue on another node.
@@ -337,13 +344,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let lock = RunLock::acquire(dir.path()).unwrap();
         let path = dir.path().join(LOCK_FILE);
-        let old = std::time::SystemTime::now() - std::time::Duration::from_secs(3600);
-        File::options()
-            .write(true)
-            .open(&path)
-            .unwrap()
-            .set_modified(old)
-            .unwrap();
+        let old = backdate(&path, std::time::Duration::from_secs(3600));
         let mtime = || std::fs::metadata(&path).unwrap().modified().unwrap();
         lock.heartbeat();
         assert_eq!(

@@ -106,12 +106,29 @@ impl ShapeClass {
     /// recorded) beside `sides`. Without a recorded family, `sides` alone tells a disk from a
     /// polygon, and `outline` (whether the file, or for a summary the run's final snapshot,
     /// records an outline's vertices) tells an outline from a regular polygon.
+    /// A recorded family that contradicts `sides` is taken as recorded, its count of sides
+    /// as 0 (callers that must refuse it check [`ShapeClass::of`] first).
     pub fn recorded(family: Option<Family>, sides: Option<u32>, outline: bool) -> Self {
+        let family = family.unwrap_or(match (sides, outline) {
+            (None, _) => Family::Disk,
+            (Some(_), false) => Family::Regular,
+            (Some(_), true) => Family::Outline,
+        });
+        Self::of(family, sides).unwrap_or(match family {
+            Family::Disk => ShapeClass::Disk,
+            Family::Regular => ShapeClass::Regular(0),
+            Family::Outline => ShapeClass::Outline(0),
+        })
+    }
+
+    /// The class of `family` with `sides`, `None` when the two contradict each other (a
+    /// disk with sides, a polygon without).
+    pub fn of(family: Family, sides: Option<u32>) -> Option<Self> {
         match (family, sides) {
-            (Some(Family::Disk), _) | (None, None) => ShapeClass::Disk,
-            (Some(Family::Outline), n) => ShapeClass::Outline(n.unwrap_or(0)),
-            (None, Some(n)) if outline => ShapeClass::Outline(n),
-            (_, n) => ShapeClass::Regular(n.unwrap_or(0)),
+            (Family::Disk, None) => Some(ShapeClass::Disk),
+            (Family::Regular, Some(n)) => Some(ShapeClass::Regular(n)),
+            (Family::Outline, Some(n)) => Some(ShapeClass::Outline(n)),
+            _ => None,
         }
     }
 }
@@ -265,11 +282,7 @@ impl ShapeSpec {
         sides: Option<u32>,
         vertices: Option<&[[f64; 2]]>,
     ) -> Result<Self> {
-        let implied = match (sides, vertices) {
-            (None, _) => Family::Disk,
-            (Some(_), None) => Family::Regular,
-            (Some(_), Some(_)) => Family::Outline,
-        };
+        let implied = ShapeClass::recorded(None, sides, vertices.is_some()).family();
         if let Some(f) = family
             && f != implied
         {
@@ -511,6 +524,21 @@ mod tests {
             ShapeClass::Regular(5)
         );
         assert_eq!(ShapeClass::Outline(4).sides(), Some(4));
+        assert_eq!(
+            ShapeClass::of(Family::Outline, Some(4)),
+            Some(ShapeClass::Outline(4))
+        );
+        assert_eq!(ShapeClass::of(Family::Disk, Some(5)), None);
+        assert_eq!(ShapeClass::of(Family::Regular, None), None);
+        // A contradicting record is taken as recorded, with no sides.
+        assert_eq!(
+            ShapeClass::recorded(Some(Family::Disk), Some(5), false),
+            ShapeClass::Disk
+        );
+        assert_eq!(
+            ShapeClass::recorded(Some(Family::Outline), None, false),
+            ShapeClass::Outline(0)
+        );
         assert_eq!(ShapeClass::Disk.family(), Family::Disk);
         assert_eq!(
             serde_json::to_string(&Family::Outline).unwrap(),

@@ -146,6 +146,20 @@ fn shapes_by_name_by_order_and_by_path() {
     }
 }
 
+/// A deposit of 60 pentagons at width 5 into `out`; returns its snapshot's path.
+fn small_deposit(out: &Path) -> std::path::PathBuf {
+    archtap_ok(&[
+        "deposit",
+        "--grains",
+        "60",
+        "--width",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    out.join("snapshot.json")
+}
+
 fn assert_bad(args: &[&str], needle: &str, out: &Path) {
     let o = archtap(args);
     assert_eq!(o.status.code(), Some(2), "{args:?}");
@@ -599,17 +613,7 @@ fn a_snapshot_with_overlaps_or_grains_outside_the_die_is_refused_naming_the_grai
 #[test]
 fn flags_that_cannot_apply_are_refused() {
     let d = tempfile::tempdir().unwrap();
-    let dep = d.path().join("dep");
-    archtap_ok(&[
-        "deposit",
-        "--grains",
-        "60",
-        "--width",
-        "5",
-        "--out",
-        dep.to_str().unwrap(),
-    ]);
-    let snap = dep.join("snapshot.json");
+    let snap = small_deposit(&d.path().join("dep"));
     let snap = snap.to_str().unwrap();
     let run = d.path().join("run");
     let run = run.to_str().unwrap();
@@ -1472,25 +1476,10 @@ fn foreign_snapshot_defects_are_refused_naming_grain_and_field() {
 #[test]
 fn a_snapshot_without_vertices_renders_every_outline() {
     let d = tmp();
-    let out = d.path().join("dep");
-    archtap_ok(&[
-        "deposit",
-        "--grains",
-        "60",
-        "--width",
-        "5",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let path = out.join("snapshot.json");
+    let path = small_deposit(&d.path().join("dep"));
     let mut snap: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    let with: Vec<serde_json::Value> = snap["grains"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|g| g["vertices"].clone())
-        .collect();
+    let recorded = snap["grains"][0]["vertices"].clone();
     for g in snap["grains"].as_array_mut().unwrap() {
         g.as_object_mut().unwrap().remove("vertices");
     }
@@ -1508,7 +1497,7 @@ fn a_snapshot_without_vertices_renders_every_outline() {
     assert!(!text.contains("points=\"\""), "an outline drawn empty");
     // The derived vertices are those the writer recorded: grain 0's outline is drawn
     // where the full snapshot puts it.
-    let want: Vec<String> = with[0]
+    let want: Vec<String> = recorded
         .as_array()
         .unwrap()
         .iter()

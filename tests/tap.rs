@@ -575,8 +575,8 @@ fn free_fall_certificates_reproduce_the_reference() {
     );
 }
 
-/// The contact rule changes nothing for polygons (their contacts are flat, and the shape
-/// keeps the cone's answers, `Grain`'s defaults): squares, pentagons and hexagons with
+/// The contact rule changes nothing for polygons (their contacts are flat, and `Polygon`
+/// answers the rule's blocking questions with the cone's): squares, pentagons and hexagons with
 /// dispersion 0.3, deposited and tapped 6 times at A = 1.3 and 2.5 under each rule, end in
 /// the same poses bit for bit, with the same supports; disks do not (the rule is for them).
 #[test]

@@ -112,15 +112,14 @@ fn read_finished(d: &Path) -> std::result::Result<Finished, String> {
 /// may be gone, moved or edited).
 fn run_class(d: &Path, summary: &Summary) -> std::result::Result<ShapeClass, String> {
     match (summary.shape_kind, summary.sides) {
-        (Some(Family::Disk), None) => Ok(ShapeClass::Disk),
-        (Some(Family::Regular), Some(n)) => Ok(ShapeClass::Regular(n)),
-        (Some(Family::Outline), Some(n)) => Ok(ShapeClass::Outline(n)),
-        (Some(f), sides) => Err(format!(
-            "{}: 'shape_kind' is \"{}\" but 'sides' is {}",
-            d.join(names::SUMMARY).display(),
-            f.name(),
-            sides.map_or("null (a disk)".into(), |n| n.to_string())
-        )),
+        (Some(f), sides) => ShapeClass::of(f, sides).ok_or_else(|| {
+            format!(
+                "{}: 'shape_kind' is \"{}\" but 'sides' is {}",
+                d.join(names::SUMMARY).display(),
+                f.name(),
+                sides.map_or("null (a disk)".into(), |n| n.to_string())
+            )
+        }),
         (None, None) => Ok(ShapeClass::Disk),
         (None, Some(_)) => {
             /// The shape fields of a snapshot, the grains skipped.
