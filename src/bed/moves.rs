@@ -64,8 +64,9 @@ enum Rolled {
     /// It rolled by this centre arc (diameters) and the step ends.
     By(f64),
     /// It rolled by this centre arc and met its pivot's body again: a hand-over of the pivot,
-    /// after which the step goes on ([`Bed::roll_on`]).
-    HandedOver(f64),
+    /// after which the step goes on ([`Bed::roll_on`]). `reach`: no point of the grain
+    /// travelled farther (diameters).
+    HandedOver { arc: f64, reach: f64 },
     /// No roll could start: held by these supports (wedged).
     Blocked(Supports),
 }
@@ -188,7 +189,7 @@ impl<G: Grain> Bed<G> {
         self.supports[i].clear();
         match self.roll_lowest(i, contacts, limit) {
             Rolled::By(arc) => Ok(Step::Rolled(arc)),
-            Rolled::HandedOver(arc) => self.roll_on(i, arc, limit),
+            Rolled::HandedOver { arc, reach } => self.roll_on(i, arc, reach, limit),
             Rolled::Blocked(wedge) => {
                 // Wedged: held by its lowest pivot and what blocks the roll about it.
                 self.supports[i] = wedge;
@@ -252,7 +253,18 @@ impl<G: Grain> Bed<G> {
     /// every roll is blocked at once. Each part is exactly the step [`Bed::step`] would make
     /// next with nothing else moving in between; a state that would make the next step a
     /// rest, a fall or a wedge ends the step without making it.
-    fn roll_on(&mut self, i: usize, mut done: f64, limit: Option<f64>) -> Result<Step> {
+    ///
+    /// `reach`: no point of the grain travelled farther in the part before (diameters); each
+    /// part's contact query keeps the gaps the one before bounded less that
+    /// ([`Bed::contacts_after`]), so that the neighbours a roll cannot reach are not tested
+    /// again at each hand-over.
+    fn roll_on(
+        &mut self,
+        i: usize,
+        mut done: f64,
+        mut reach: f64,
+        limit: Option<f64>,
+    ) -> Result<Step> {
         // Parts of ever shorter hand-overs (a time of impact halved again and again) end the
         // step after this many: the step is then what it was before hand-overs went on, a
         // roll to the last one.
@@ -262,7 +274,7 @@ impl<G: Grain> Bed<G> {
                 Some(d) => Some(d - done),
                 None => None,
             };
-            let contacts = self.contacts(i);
+            let contacts = self.contacts_after(i, Some(reach));
             let c = self.grains[i].pose().centre();
             let go_on = contacts.iter().any(|(_, ct)| ct.constrains())
                 && straddling(c.x, &contacts, self.tol).is_none();
@@ -274,7 +286,10 @@ impl<G: Grain> Bed<G> {
             self.cache.contacts_buf = contacts;
             match next {
                 Rolled::By(arc) => return Ok(Step::Rolled(done + arc)),
-                Rolled::HandedOver(arc) => done += arc,
+                Rolled::HandedOver { arc, reach: r } => {
+                    done += arc;
+                    reach = r;
+                }
                 Rolled::Blocked(_) => return Ok(Step::Rolled(done)),
             }
         }
@@ -412,7 +427,10 @@ impl<G: Grain> Bed<G> {
         let pose = self.grains[i].pose().rotated_about(p, s * theta);
         self.set_pose(i, pose);
         Ok(if again {
-            Rolled::HandedOver(theta * arm)
+            Rolled::HandedOver {
+                arc: theta * arm,
+                reach: theta * lever,
+            }
         } else {
             Rolled::By(theta * arm)
         })

@@ -89,6 +89,9 @@ pub(super) struct QueryCache {
     /// follow skip time-of-impact tests with grains the move cannot reach.
     pub(super) apart: Vec<f64>,
     apart_ids: Vec<u32>,
+    /// Scratch for [`Bed::contacts_after`]: the carried bounds, by position in its
+    /// neighbour list.
+    carried_buf: Vec<f64>,
     pub(super) apart_of: usize,
     /// The grain whose own move was the last change of pose, when its contact query came
     /// just before it: `apart` then bounds its gaps before that move.
@@ -421,9 +424,27 @@ impl<G: Grain> Bed<G> {
 
     /// Every contact of grain `i` (grains and boundaries within the tolerance).
     pub fn contacts(&mut self, i: usize) -> Vec<(Owner, Contact)> {
+        self.contacts_after(i, None)
+    }
+
+    /// [`Bed::contacts`] of grain `i` after its own move by [`Bed::step`] in which no point
+    /// of it travelled farther than `reach` (diameters), when the contact query came just
+    /// before that move: a neighbour whose gap was bounded then by more than `reach` and
+    /// the tolerance is not touching now, and its bound less `reach` is kept without a
+    /// contact test. The contacts are the same as [`Bed::contacts`] finds.
+    pub(super) fn contacts_after(&mut self, i: usize, reach: Option<f64>) -> Vec<(Owner, Contact)> {
         let mut out = std::mem::take(&mut self.cache.contacts_buf);
         out.clear();
         let near = self.neighbours(i);
+        // The bounds before the move, for the neighbours found now, before they are cleared.
+        let mut carried = std::mem::take(&mut self.cache.carried_buf);
+        carried.clear();
+        if let Some(d) = reach
+            && self.cache.memo
+            && self.cache.apart_before == i
+        {
+            carried.extend(near.iter().map(|&j| self.cache.apart[j] - d));
+        }
         for j in self.cache.apart_ids.drain(..) {
             self.cache.apart[j as usize] = f64::NEG_INFINITY;
         }
@@ -435,7 +456,15 @@ impl<G: Grain> Bed<G> {
         let then = self.cache.contacts_at[i];
         let still = self.cache.memo && then != 0 && self.moved_at[i] <= then;
         let last = &self.cache.last_contacts[i];
-        for &j in &near {
+        let skip = self.tol + GAP_SLACK;
+        for (k, &j) in near.iter().enumerate() {
+            if let Some(&lb) = carried.get(k)
+                && lb > skip
+            {
+                self.cache.apart[j] = lb;
+                self.cache.apart_ids.push(j as u32);
+                continue;
+            }
             if still && self.moved_at[j] <= then {
                 if let Some(c) = last.iter().find(|(o, _)| *o == Owner::Grain(j)) {
                     out.push(*c);
@@ -454,6 +483,7 @@ impl<G: Grain> Bed<G> {
             }
         }
         self.cache.near_buf = near;
+        self.cache.carried_buf = carried;
         if still {
             out.extend(last.iter().filter(|(o, _)| !matches!(o, Owner::Grain(_))));
         } else {

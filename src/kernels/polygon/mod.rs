@@ -895,6 +895,100 @@ mod tests {
         assert!(shortcuts > 1_000, "{shortcuts} shortcuts");
     }
 
+    /// A touching pair's turn about its contact point is found from the vertices and edges
+    /// next to the pivot ([`rotate::touching_toi`]): the same value, bit for bit, as the
+    /// scan of the windows, for many-sided pairs of 17 to 4096 sides, near-monodisperse and
+    /// dispersed (one up to six times the other), slid into touch (point and face contacts,
+    /// either end of a face), turned both ways by short and long turns, a hit and no hit
+    /// both common; a face the turn presses, and a pivot where two overlapping polygons'
+    /// boundaries cross, are refused.
+    #[test]
+    fn a_touching_pair_s_turn_is_the_scan_s() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(41);
+        let tol = 1e-9;
+        let (mut hits, mut misses, mut faces, mut refused) = (0, 0, 0, 0);
+        for n in [17u32, 24, 64, 256, 1024, 4096] {
+            let kind = PolygonKind::new(n).unwrap();
+            for case in 0..300 {
+                let radii = if case % 2 == 0 { 0.45..0.55 } else { 0.1..0.6 };
+                let ra = rng.random_range(radii.clone());
+                let rb = rng.random_range(radii);
+                let a = Polygon::make(&kind, ra, Pose::new(0.0, 0.0, rng.random_range(0.0..7.0)));
+                let ang: f64 = rng.random_range(0.0..7.0);
+                let dir = v2(ang.cos(), ang.sin());
+                // Every third pair face to face: B turned so that an edge faces A's nearest.
+                let tb = if case % 3 == 0 {
+                    let step = TAU / n as f64;
+                    let ka = ((ang - a.pose().angle) / step - 0.5).round();
+                    let na = a.pose().angle + step * (ka + 0.5);
+                    na + std::f64::consts::PI - step * 0.5
+                } else {
+                    rng.random_range(0.0..7.0)
+                };
+                let b = Polygon::make(&kind, rb, Pose::new(dir.x * 2.0, dir.y * 2.0, tb));
+                let t = b.cast(&a, -dir, 4.0, tol).expect("B meets A");
+                let c = b.pose().centre() - dir * (t - 0.25 * tol);
+                let b = Polygon::make(&kind, rb, Pose::new(c.x, c.y, tb));
+                let (sa, sb) = (a.shape(), b.shape());
+                let ct = contact(&sa, &sb, tol).expect("touching");
+                let pivots = match ct.points() {
+                    ContactPoints::Point { at, .. } => vec![at],
+                    ContactPoints::Face { a, b } => {
+                        faces += 1;
+                        vec![a, b]
+                    }
+                };
+                for pivot in pivots {
+                    for sense in [Sense::Cw, Sense::Ccw] {
+                        let max = [1e-6, 0.003, 0.05, 0.5, 3.0][rng.random_range(0..5)];
+                        let scan = rotate::scanned_toi(&sa, pivot, sense, &sb, max, tol);
+                        // A face the turn presses: refused, the scan decides.
+                        let Some(fast) = rotate::touching_toi(&sa, pivot, sense, &sb, max, tol)
+                        else {
+                            refused += 1;
+                            continue;
+                        };
+                        assert_eq!(
+                            fast.map(f64::to_bits),
+                            scan.map(f64::to_bits),
+                            "n {n} case {case} {sense:?} max {max}"
+                        );
+                        if fast.is_some() {
+                            hits += 1;
+                        } else {
+                            misses += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            hits > 1500 && misses > 1000 && faces > 200 && refused > 0 && refused <= faces * 2,
+            "{hits} hits, {misses} misses, {faces} faces, {refused} refused"
+        );
+        // Overlapping 24-gons, the pivot a vertex of A where it crosses B's boundary (a pair
+        // of the windows' test): not a touching pair, whose first meeting the scan finds far
+        // from the pivot.
+        let kind = PolygonKind::new(24).unwrap();
+        let a = Polygon::make(
+            &kind,
+            0.40335402963579225,
+            Pose::new(3.671877211126543, 23.436441675235116, 0.11450898015855743),
+        );
+        let b = Polygon::make(
+            &kind,
+            0.45277476282499124,
+            Pose::new(4.281565899370765, 23.836697495549274, 0.12034621431168996),
+        );
+        let (sa, sb) = (a.shape(), b.shape());
+        let pivot = v2(3.8323211164075857, 23.80651224483178);
+        assert!(rotate::touching_toi(&sa, pivot, Sense::Ccw, &sb, 3.0, tol).is_none());
+        assert_eq!(
+            rotate_toi(&sa, pivot, Sense::Ccw, &sb, 3.0, tol),
+            rotate::scanned_toi(&sa, pivot, Sense::Ccw, &sb, 3.0, tol)
+        );
+    }
+
     /// The edge windows of many-sided polygons change no result: the fall and rotation
     /// times of impact equal, bit for bit, those of every vertex against every edge (the
     /// kernels' loops before the windows), for pairs of 17- to 256-gons placed at random
