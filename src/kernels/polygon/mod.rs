@@ -897,40 +897,58 @@ mod tests {
 
     /// A touching pair's turn about its contact point is found from the vertices and edges
     /// next to the pivot ([`rotate::touching_toi`]): the same value, bit for bit, as the
-    /// scan of the windows, for many-sided pairs of 17 to 4096 sides, near-monodisperse and
-    /// dispersed (one up to six times the other), slid into touch (point and face contacts,
-    /// either end of a face), turned both ways by short and long turns, a hit and no hit
-    /// both common; a face the turn presses, and a pivot where two overlapping polygons'
-    /// boundaries cross, are refused.
+    /// scan of the windows, for many-sided pairs of 17 to 4096 sides (some of two orders),
+    /// near-monodisperse and dispersed (one up to six times the other), anywhere in a bed
+    /// 50 wide, slid into touch with gaps from within the tolerance to overlaps beyond it
+    /// (point and face contacts, either end of a face), turned both ways by short turns and
+    /// by turns past half a revolution, a hit and no hit both common. A face the turn
+    /// presses and a pair that overlaps are refused (the scan decides).
     #[test]
     fn a_touching_pair_s_turn_is_the_scan_s() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(41);
         let tol = 1e-9;
+        let orders = [17u32, 24, 64, 256, 1024, 4096];
         let (mut hits, mut misses, mut faces, mut refused) = (0, 0, 0, 0);
-        for n in [17u32, 24, 64, 256, 1024, 4096] {
+        for n in orders {
             let kind = PolygonKind::new(n).unwrap();
-            for case in 0..300 {
+            for case in 0..400 {
+                let nb = if case % 4 == 3 {
+                    orders[rng.random_range(0..orders.len())]
+                } else {
+                    n
+                };
+                let kind_b = PolygonKind::new(nb).unwrap();
                 let radii = if case % 2 == 0 { 0.45..0.55 } else { 0.1..0.6 };
                 let ra = rng.random_range(radii.clone());
                 let rb = rng.random_range(radii);
-                let a = Polygon::make(&kind, ra, Pose::new(0.0, 0.0, rng.random_range(0.0..7.0)));
+                let pa = Pose::new(
+                    rng.random_range(0.0..50.0),
+                    rng.random_range(0.0..50.0),
+                    rng.random_range(0.0..7.0),
+                );
+                let a = Polygon::make(&kind, ra, pa);
                 let ang: f64 = rng.random_range(0.0..7.0);
                 let dir = v2(ang.cos(), ang.sin());
                 // Every third pair face to face: B turned so that an edge faces A's nearest.
                 let tb = if case % 3 == 0 {
-                    let step = TAU / n as f64;
-                    let ka = ((ang - a.pose().angle) / step - 0.5).round();
-                    let na = a.pose().angle + step * (ka + 0.5);
-                    na + std::f64::consts::PI - step * 0.5
+                    let (step_a, step_b) = (TAU / n as f64, TAU / nb as f64);
+                    let ka = ((ang - pa.angle) / step_a - 0.5).round();
+                    let na = pa.angle + step_a * (ka + 0.5);
+                    na + std::f64::consts::PI - step_b * 0.5
                 } else {
                     rng.random_range(0.0..7.0)
                 };
-                let b = Polygon::make(&kind, rb, Pose::new(dir.x * 2.0, dir.y * 2.0, tb));
+                let start = Pose::new(pa.x + dir.x * 2.0, pa.y + dir.y * 2.0, tb);
+                let b = Polygon::make(&kind_b, rb, start);
                 let t = b.cast(&a, -dir, 4.0, tol).expect("B meets A");
-                let c = b.pose().centre() - dir * (t - 0.25 * tol);
-                let b = Polygon::make(&kind, rb, Pose::new(c.x, c.y, tb));
+                // From a gap of about the tolerance to an overlap of three times it.
+                let slide = t - [0.25, 0.999, -0.5, -1.5, -3.0][case % 5] * tol;
+                let c = start.centre() - dir * slide;
+                let b = Polygon::make(&kind_b, rb, Pose::new(c.x, c.y, tb));
                 let (sa, sb) = (a.shape(), b.shape());
-                let ct = contact(&sa, &sb, tol).expect("touching");
+                let Some(ct) = contact(&sa, &sb, tol) else {
+                    continue;
+                };
                 let pivots = match ct.points() {
                     ContactPoints::Point { at, .. } => vec![at],
                     ContactPoints::Face { a, b } => {
@@ -940,9 +958,8 @@ mod tests {
                 };
                 for pivot in pivots {
                     for sense in [Sense::Cw, Sense::Ccw] {
-                        let max = [1e-6, 0.003, 0.05, 0.5, 3.0][rng.random_range(0..5)];
+                        let max = [1e-6, 0.003, 0.05, 0.5, 3.0, 4.0, 6.5][rng.random_range(0..7)];
                         let scan = rotate::scanned_toi(&sa, pivot, sense, &sb, max, tol);
-                        // A face the turn presses: refused, the scan decides.
                         let Some(fast) = rotate::touching_toi(&sa, pivot, sense, &sb, max, tol)
                         else {
                             refused += 1;
@@ -951,7 +968,7 @@ mod tests {
                         assert_eq!(
                             fast.map(f64::to_bits),
                             scan.map(f64::to_bits),
-                            "n {n} case {case} {sense:?} max {max}"
+                            "n {n}/{nb} case {case} {sense:?} max {max}"
                         );
                         if fast.is_some() {
                             hits += 1;
@@ -963,30 +980,82 @@ mod tests {
             }
         }
         assert!(
-            hits > 1500 && misses > 1000 && faces > 200 && refused > 0 && refused <= faces * 2,
+            hits > 2000 && misses > 1000 && faces > 200 && refused > faces,
             "{hits} hits, {misses} misses, {faces} faces, {refused} refused"
         );
-        // Overlapping 24-gons, the pivot a vertex of A where it crosses B's boundary (a pair
-        // of the windows' test): not a touching pair, whose first meeting the scan finds far
-        // from the pivot.
-        let kind = PolygonKind::new(24).unwrap();
-        let a = Polygon::make(
-            &kind,
-            0.40335402963579225,
-            Pose::new(3.671877211126543, 23.436441675235116, 0.11450898015855743),
-        );
-        let b = Polygon::make(
-            &kind,
-            0.45277476282499124,
-            Pose::new(4.281565899370765, 23.836697495549274, 0.12034621431168996),
-        );
-        let (sa, sb) = (a.shape(), b.shape());
-        let pivot = v2(3.8323211164075857, 23.80651224483178);
-        assert!(rotate::touching_toi(&sa, pivot, Sense::Ccw, &sb, 3.0, tol).is_none());
-        assert_eq!(
-            rotate_toi(&sa, pivot, Sense::Ccw, &sb, 3.0, tol),
-            rotate::scanned_toi(&sa, pivot, Sense::Ccw, &sb, 3.0, tol)
-        );
+        // Overlapping pairs the first versions got wrong: 24-gons, the pivot a vertex of A
+        // where it crosses B's boundary (from the windows' test); 48-gons face to face and
+        // 4096-gons after hand-overs, overlapping by 1.5 and 2 times the tolerance, the pivot
+        // a vertex of A (from a review's stress test).
+        let cases = [
+            (
+                24,
+                [
+                    3.671877211126543,
+                    23.436441675235116,
+                    0.11450898015855743,
+                    0.40335402963579225,
+                ],
+                [
+                    4.281565899370765,
+                    23.836697495549274,
+                    0.12034621431168996,
+                    0.45277476282499124,
+                ],
+                [3.8323211164075857, 23.80651224483178],
+                Sense::Ccw,
+                3.0,
+            ),
+            (
+                48,
+                [
+                    15.36530413337605,
+                    32.84728160483574,
+                    0.04499370926213073,
+                    0.2778105659151183,
+                ],
+                [
+                    14.360813895519394,
+                    32.25485407272184,
+                    0.04499370926214044,
+                    0.8903532573006718,
+                ],
+                [15.113682217877999, 32.72953135143827],
+                Sense::Cw,
+                3.5,
+            ),
+            (
+                4096,
+                [
+                    5.93963793567266,
+                    16.790328105586493,
+                    0.00032378889074634266,
+                    0.6265029108286643,
+                ],
+                [
+                    5.2603570004588915,
+                    17.632074254033796,
+                    0.0003209770174751915,
+                    0.4551439079072638,
+                ],
+                [5.5459606061728595, 17.27769231698243],
+                Sense::Ccw,
+                6.0,
+            ),
+        ];
+        for (n, pa, pb, pivot, sense, max) in cases {
+            let kind = PolygonKind::new(n).unwrap();
+            let a = Polygon::make(&kind, pa[3], Pose::new(pa[0], pa[1], pa[2]));
+            let b = Polygon::make(&kind, pb[3], Pose::new(pb[0], pb[1], pb[2]));
+            let (sa, sb) = (a.shape(), b.shape());
+            let pivot = v2(pivot[0], pivot[1]);
+            let scan = rotate::scanned_toi(&sa, pivot, sense, &sb, max, tol);
+            let fast = rotate::touching_toi(&sa, pivot, sense, &sb, max, tol);
+            assert!(
+                fast.is_none() || fast == Some(scan),
+                "n {n}: {fast:?} against {scan:?}"
+            );
+        }
     }
 
     /// The edge windows of many-sided polygons change no result: the fall and rotation

@@ -113,8 +113,9 @@ const TOUCHING_SPAN: i64 = 1;
 /// check it against [`scanned_toi`]).
 ///
 /// Not such a pair either: one whose vertices next to the pivot leave no line through it
-/// between the two polygons (they overlap), or whose turn presses a vertex next to the pivot
-/// into the other polygon's edge it touches now (the gap on the closing side is shut).
+/// between the two polygons, or lie behind an edge next to it by more than the tolerance
+/// (they overlap), or whose turn presses a vertex next to the pivot into the other
+/// polygon's edge it touches now (the gap on the closing side is shut).
 pub(super) fn touching_toi(
     a: &Shape,
     pivot: Vec2,
@@ -145,24 +146,24 @@ pub(super) fn touching_toi(
                 continue;
             }
             for &(e0, e1, n) in &q.edges {
-                // Farther from the edge (or its line) than it travels (arc >= chord): it
-                // cannot meet it.
                 let reach = lever * best + tol + CULL_SLACK;
                 let d0 = n.dot(&(w - e0));
-                if d0.abs() > reach {
+                let beta = sp * (n.y * u.x - n.x * u.y);
+                // A vertex within the edge's slab and touching its line now (or behind it)
+                // while the turn presses it in (a face turned into its partner), or behind it
+                // by more than the tolerance (the pair overlaps): the gap on the closing side
+                // is shut, the sector argument does not hold, and the scan, which leaves a
+                // crossing happening now out, decides. The margin `on` keeps this test on
+                // the safe side of the root's own `tol` test, whose rounding differs.
+                if d0 <= on && (d0 < -tol || beta < 0.0) && in_slab(w, e0, e1, on) {
+                    return None;
+                }
+                // Farther from the edge (or its line) than it travels (arc >= chord): it
+                // cannot meet it.
+                if d0.abs() > reach || segment_distance_exceeds(w, e0, e1, reach) {
                     continue;
                 }
                 let alpha = n.dot(&u);
-                let beta = sp * (n.y * u.x - n.x * u.y);
-                // A vertex touching the edge now and turning into it (a face pressed by the
-                // turn): the gap on the closing side is shut already, the sector argument
-                // does not hold, and the scan, which leaves that crossing out, decides.
-                if d0.abs() <= tol && beta < 0.0 && !segment_distance_exceeds(w, e0, e1, on) {
-                    return None;
-                }
-                if segment_distance_exceeds(w, e0, e1, reach) {
-                    continue;
-                }
                 // Its distance from the edge's line stays positive over the best turn so far
                 // ([`trig_lower_bound`]): no root within it.
                 if best <= std::f64::consts::PI
@@ -181,6 +182,14 @@ pub(super) fn touching_toi(
         }
     }
     Some(hit.then_some(best))
+}
+
+/// True when the point `w` projects onto the segment `[e0, e1]`, or within `d` of it.
+#[inline]
+fn in_slab(w: Vec2, e0: Vec2, e1: Vec2, d: f64) -> bool {
+    let e = e1 - e0;
+    let l = e.norm();
+    (w - e0).dot(&e) >= -d * l && (w - e1).dot(&e) <= d * l
 }
 
 /// True when the point `w` lies farther than `d` from the segment `[e0, e1]`.
