@@ -36,11 +36,9 @@ pub(super) fn turning_point_root(
 /// Angle A can turn about `pivot` in `sense`, at most `max`, before touching B. Vertices at
 /// the pivot are skipped (they do not move), and so are crossings happening now.
 ///
-/// Many-sided, the turn is first tried up to `TRIAL_TURNS` (2) of A's vertex spacing: a turn
-/// about a point of its boundary meets a neighbour that near within about one spacing, and
-/// the windows of the shorter turn hold far fewer vertices. The first meeting within the
-/// trial is the first within `max` (every test keeps exactly the meetings within its cap);
-/// without one the whole turn is scanned.
+/// Two many-sided polygons touching at the pivot (a roll's own pivot body) are answered from
+/// the vertices and edges next to it (`touching_toi`), every other pair by the scan
+/// (`scanned_toi`); the answer is the scan's either way, bit for bit.
 pub fn rotate_toi(
     a: &Shape,
     pivot: Vec2,
@@ -53,15 +51,14 @@ pub fn rotate_toi(
         debug_assert_eq!(
             t.map(f64::to_bits),
             scanned_toi(a, pivot, sense, b, max, tol).map(f64::to_bits),
-            "touching pair's turn at {pivot:?} sense {sense:?} max {max} tol {tol} A c {:?} r {} a {} th {} n {} B c {:?} r {} a {} th {} n {}",
+            "touching pair's turn about {pivot:?}, {sense:?}, max {max}, tol {tol}: A at {:?} \
+             (r {}, theta {}, {} sides), B at {:?} (r {}, theta {}, {} sides)",
             a.c,
             a.r,
-            a.a,
             a.theta,
             a.n(),
             b.c,
             b.r,
-            b.a,
             b.theta,
             b.n()
         );
@@ -71,6 +68,12 @@ pub fn rotate_toi(
 }
 
 /// [`rotate_toi`] by the windows of the vertices and edges the turn can reach.
+///
+/// Many-sided, the turn is first tried up to `TRIAL_TURNS` (2) of A's vertex spacing: a turn
+/// about a point of its boundary meets a neighbour that near within about one spacing, and
+/// the windows of the shorter turn hold far fewer vertices. The first meeting within the
+/// trial is the first within `max` (every test keeps exactly the meetings within its cap);
+/// without one the whole turn is scanned.
 pub(super) fn scanned_toi(
     a: &Shape,
     pivot: Vec2,
