@@ -174,10 +174,7 @@ pub(super) fn touching_toi(
                 {
                     continue;
                 }
-                if let Some(t) = turning_point_root(w, pivot, sp, e0, n, tol)
-                    && t <= best
-                    && on_segment(pivot + rotate(u, sp * t), e0, e1)
-                {
+                if let Some(t) = meeting_within(w, pivot, sp, (e0, e1, n), tol, best) {
                     best = t;
                     hit = true;
                 }
@@ -185,6 +182,23 @@ pub(super) fn touching_toi(
         }
     }
     Some(hit.then_some(best))
+}
+
+/// The turn at which the point `w`, turning about `pivot` with sign `s`, first meets the
+/// edge `(e0, e1, n)` ([`turning_point_root`]), when that is at most `best` and the point
+/// then lies on the edge: the one test of a meeting, which the scan and [`touching_toi`]
+/// share, so that both accept the same roots bit for bit.
+#[inline(always)]
+fn meeting_within(
+    w: Vec2,
+    pivot: Vec2,
+    s: f64,
+    (e0, e1, n): (Vec2, Vec2, Vec2),
+    tol: f64,
+    best: f64,
+) -> Option<f64> {
+    let t = turning_point_root(w, pivot, s, e0, n, tol)?;
+    (t <= best && on_segment(pivot + rotate(w - pivot, s * t), e0, e1)).then_some(t)
 }
 
 /// True when the point `w` projects onto the segment `[e0, e1]`, or within `d` of it.
@@ -387,10 +401,7 @@ fn rotate_toi_within<const N: usize>(
                 if lever * lever > far + 2.0 * tol * lever + tol * tol {
                     return;
                 }
-                if let Some(t) = turning_point_root(w, pivot, sp, e0, n, tol)
-                    && t <= best
-                    && on_segment(pivot + rotate(u, sp * t), e0, e1)
-                {
+                if let Some(t) = meeting_within(w, pivot, sp, (e0, e1, n), tol, best) {
                     best = t;
                     hit = true;
                 }
