@@ -1,5 +1,6 @@
 //! Kernels and whole deposits. `cargo bench --bench kernels`.
 
+use archtap::contact::ContactPoints;
 use archtap::engine::{DepositParams, TapParams, deposit, tap};
 use archtap::geom::{Pose, Sense, v2};
 use archtap::grain::{Disk, Grain, Polygon, PolygonKind};
@@ -94,6 +95,21 @@ fn sides(c: &mut Criterion) {
         g.bench_function(format!("n={n} rotation toi, one step, touching"), |bn| {
             bn.iter(|| black_box(&near).rotate_toi(contact, Sense::Cw, black_box(&far), 0.02, TOL))
         });
+        // The same about the pair's own contact point (the pivot a roll takes), which the
+        // nearest vertex above need not be: from 17 sides the kernel answers such a pair
+        // from the vertices and edges next to the pivot.
+        let pivot = match near.contact(&far, TOL).expect("in touch").points() {
+            ContactPoints::Point { at, .. } => at,
+            ContactPoints::Face { a, .. } => a,
+        };
+        g.bench_function(
+            format!("n={n} rotation toi, about the contact point"),
+            |bn| {
+                bn.iter(|| {
+                    black_box(&near).rotate_toi(pivot, Sense::Cw, black_box(&far), 0.02, TOL)
+                })
+            },
+        );
         g.bench_function(format!("n={n} set pose"), |bn| {
             let mut m = a.clone();
             bn.iter(|| m.set_pose(black_box(Pose::new(0.3, 0.8, 0.41))))
