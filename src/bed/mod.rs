@@ -1,10 +1,12 @@
 //! A bed: the die, its grains, and the elementary moves every deposition is made of.
 //!
 //! - `state.rs`: the grains, their recorded supports, the grid and the queries that read them;
+//! - `contacts.rs`: the contact query, with its memos;
 //! - `moves.rs`: the moves (fall, roll, rest) of model.md, "Contacts, support points,
 //!   rolling"; which contacts support a grain is `crate::support`;
 //! - `rule.rs`: the contact rule (which touching bodies block a move), in one place.
 
+mod contacts;
 mod moves;
 mod rule;
 mod state;

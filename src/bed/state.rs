@@ -8,8 +8,6 @@ use crate::shape::ShapeSpec;
 use crate::support::ContactRule;
 use smallvec::SmallVec;
 
-use crate::tolerances::GAP_SLACK;
-
 /// An order key for heights (diameters): ascending keys are ascending `f64::total_cmp`.
 #[inline]
 fn height_key(y: f64) -> u64 {
@@ -82,20 +80,20 @@ pub(super) struct QueryCache {
     pub(super) near_buf: Vec<usize>,
     /// Per grain, the clock when [`Bed::contacts`] last ran for it (0: never), and what it
     /// found: a pair neither of whose grains moved since has the same contact, or none.
-    contacts_at: Vec<u64>,
-    last_contacts: Vec<Vec<(Owner, Contact)>>,
+    pub(super) contacts_at: Vec<u64>,
+    pub(super) last_contacts: Vec<Vec<(Owner, Contact)>>,
     /// Lower bounds on the gaps of grain `apart_of` to the neighbours its last contact
     /// query found apart (minus infinity elsewhere), listed in `apart_ids`: the moves that
     /// follow skip time-of-impact tests with grains the move cannot reach.
     pub(super) apart: Vec<f64>,
-    apart_ids: Vec<u32>,
+    pub(super) apart_ids: Vec<u32>,
     /// Scratch for [`Bed::contacts_after`]: the carried bounds, by position in its
     /// neighbour list.
-    carried_buf: Vec<f64>,
+    pub(super) carried_buf: Vec<f64>,
     pub(super) apart_of: usize,
     /// The grain whose own move was the last change of pose, when its contact query came
     /// just before it: `apart` then bounds its gaps before that move.
-    apart_before: usize,
+    pub(super) apart_before: usize,
 }
 
 impl<G: Grain> Bed<G> {
@@ -412,97 +410,6 @@ impl<G: Grain> Bed<G> {
                 out.push(j)
             }
         });
-        out
-    }
-
-    /// Grains that may touch grain `i` now (centres in adjacent cells).
-    fn neighbours(&mut self, i: usize) -> Vec<usize> {
-        let p = self.grains[i].pose();
-        let h = self.grid.cell();
-        self.near(p.x - h, p.y - h, p.x + h, p.y + h, i)
-    }
-
-    /// Every contact of grain `i` (grains and boundaries within the tolerance).
-    pub fn contacts(&mut self, i: usize) -> Vec<(Owner, Contact)> {
-        self.contacts_after(i, None)
-    }
-
-    /// [`Bed::contacts`] of grain `i` after its own move by [`Bed::step`] in which no point
-    /// of it travelled farther than `reach` (diameters), when the contact query came just
-    /// before that move: a neighbour whose gap was bounded then by more than `reach` and
-    /// the tolerance is not touching now, and its bound less `reach` is kept without a
-    /// contact test. The contacts are the same as [`Bed::contacts`] finds.
-    pub(super) fn contacts_after(&mut self, i: usize, reach: Option<f64>) -> Vec<(Owner, Contact)> {
-        let mut out = std::mem::take(&mut self.cache.contacts_buf);
-        out.clear();
-        let near = self.neighbours(i);
-        // The bounds before the move, for the neighbours found now, before they are cleared.
-        let mut carried = std::mem::take(&mut self.cache.carried_buf);
-        carried.clear();
-        if let Some(d) = reach
-            && self.cache.memo
-            && self.cache.apart_before == i
-        {
-            carried.extend(near.iter().map(|&j| self.cache.apart[j] - d));
-        }
-        for j in self.cache.apart_ids.drain(..) {
-            self.cache.apart[j as usize] = f64::NEG_INFINITY;
-        }
-        self.cache.apart_of = i;
-        self.cache.apart_before = usize::MAX;
-        let g = &self.grains[i];
-        // Contacts are functions of the two poses: while grain i has not moved since the
-        // last call, a neighbour that has not moved either has the contact found then.
-        let then = self.cache.contacts_at[i];
-        let still = self.cache.memo && then != 0 && self.moved_at[i] <= then;
-        let last = &self.cache.last_contacts[i];
-        let skip = self.tol + GAP_SLACK;
-        for (k, &j) in near.iter().enumerate() {
-            if let Some(&lb) = carried.get(k)
-                && lb > skip
-            {
-                self.cache.apart[j] = lb;
-                self.cache.apart_ids.push(j as u32);
-                continue;
-            }
-            if still && self.moved_at[j] <= then {
-                if let Some(c) = last.iter().find(|(o, _)| *o == Owner::Grain(j)) {
-                    out.push(*c);
-                }
-                continue;
-            }
-            match g.contact_bounded(&self.grains[j], self.tol) {
-                (Some(mut c), _) => {
-                    self.apply_rule(g, &self.grains[j], &mut c);
-                    out.push((Owner::Grain(j), c))
-                }
-                (None, lb) => {
-                    self.cache.apart[j] = lb;
-                    self.cache.apart_ids.push(j as u32);
-                }
-            }
-        }
-        self.cache.near_buf = near;
-        self.cache.carried_buf = carried;
-        if still {
-            out.extend(last.iter().filter(|(o, _)| !matches!(o, Owner::Grain(_))));
-        } else {
-            let (centre, r) = (g.pose().centre(), g.radius());
-            for o in [Owner::Floor, Owner::Left, Owner::Right] {
-                let b = o.boundary(self.width).unwrap();
-                // Its circle out of reach: no contact.
-                if b.distance(centre) - r > self.tol + GAP_SLACK {
-                    continue;
-                }
-                if let Some(c) = g.contact_boundary(b, self.tol) {
-                    out.push((o, c));
-                }
-            }
-        }
-        self.cache.contacts_at[i] = self.clock;
-        let keep = &mut self.cache.last_contacts[i];
-        keep.clear();
-        keep.extend_from_slice(&out);
         out
     }
 

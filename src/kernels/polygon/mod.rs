@@ -26,6 +26,7 @@ mod cast;
 mod contact;
 mod rotate;
 mod sat;
+mod touching;
 
 pub use cast::{cast, cast_boundary};
 #[cfg(test)]
@@ -896,7 +897,7 @@ mod tests {
     }
 
     /// A touching pair's turn about its contact point is found from the vertices and edges
-    /// next to the pivot ([`rotate::touching_toi`]): the same value, bit for bit, as the
+    /// next to the pivot ([`touching::touching_toi`]): the same value, bit for bit, as the
     /// scan of the windows, for many-sided pairs of 17 to 4096 sides (some of two orders),
     /// near-monodisperse and dispersed (one up to six times the other), anywhere in a bed
     /// 50 wide, slid into touch with gaps from within the tolerance to overlaps beyond it
@@ -960,7 +961,7 @@ mod tests {
                     for sense in [Sense::Cw, Sense::Ccw] {
                         let max = [1e-6, 0.003, 0.05, 0.5, 3.0, 4.0, 6.5][rng.random_range(0..7)];
                         let scan = rotate::scanned_toi(&sa, pivot, sense, &sb, max, tol);
-                        let Some(fast) = rotate::touching_toi(&sa, pivot, sense, &sb, max, tol)
+                        let Some(fast) = touching::touching_toi(&sa, pivot, sense, &sb, max, tol)
                         else {
                             refused += 1;
                             continue;
@@ -1050,7 +1051,7 @@ mod tests {
             let (sa, sb) = (a.shape(), b.shape());
             let pivot = v2(pivot[0], pivot[1]);
             let scan = rotate::scanned_toi(&sa, pivot, sense, &sb, max, tol);
-            let fast = rotate::touching_toi(&sa, pivot, sense, &sb, max, tol);
+            let fast = touching::touching_toi(&sa, pivot, sense, &sb, max, tol);
             assert!(
                 fast.is_none() || fast == Some(scan),
                 "n {n}: {fast:?} against {scan:?}"

@@ -1,6 +1,7 @@
 //! Times of impact of rotations about a pivot, and the angle at which a roll releases.
 
 use super::contact::tangent_dirs;
+use super::touching::touching_toi;
 use super::{CULL_SLACK, ROOT_ANGLE_EPS, Shape, common_sides, meeting_stretch, on_segment};
 use crate::contact::Boundary;
 use crate::geom::{Sense, Vec2, cross, entering_root, rotate, v2, window_atan2};
@@ -96,100 +97,12 @@ pub(super) fn scanned_toi(
     )
 }
 
-/// Vertices either side of the edge under the pivot that [`touching_toi`] tests (and the
-/// edges either side of that edge).
-const TOUCHING_SPAN: i64 = 1;
-
-/// [`rotate_toi`] of two many-sided polygons touching at the pivot (within the tolerance of
-/// both boundaries), from the vertices and edges next to it; `None` when the pair is not
-/// such (not both many-sided, or the pivot off a boundary).
-///
-/// Why those suffice (the sector argument): seen from a point of both boundaries, each
-/// convex body lies within an angle of at most half a turn whose sides are its boundary's
-/// two rays from the point, along its edges there; the two angles meet only at the point.
-/// Turning A about it turns A's angle rigidly, so the first meeting comes when A's ray on
-/// the closing side reaches B's, and it is made by the nearer of the two rays' far ends: a
-/// vertex of A or of B next to the pivot, landing on an edge next to it (within the shorter
-/// of the two edges, so within one vertex spacing of either polygon's vertex or edge under
-/// the pivot). Every pair of such a vertex and edge is tested with the scan's own root and
-/// segment test, so the least root is the scan's: the same value, bit for bit (debug builds
-/// check it against [`scanned_toi`]).
-///
-/// Not such a pair either: one whose vertices next to the pivot leave no line through it
-/// between the two polygons, or lie behind an edge next to it by more than the tolerance
-/// (they overlap), or whose turn presses a vertex next to the pivot into the other
-/// polygon's edge it touches now (the gap on the closing side is shut).
-pub(super) fn touching_toi(
-    a: &Shape,
-    pivot: Vec2,
-    sense: Sense,
-    b: &Shape,
-    max: f64,
-    tol: f64,
-) -> Option<Option<f64>> {
-    if !(a.windowed() && b.windowed()) {
-        return None;
-    }
-    let on = tol + CULL_SLACK;
-    let near_a = Near::of(a, pivot, on)?;
-    let near_b = Near::of(b, pivot, on)?;
-    if !near_a.apart_from(&near_b, pivot, on) {
-        return None;
-    }
-    let s = sense.sign();
-    let mut best = max;
-    let mut hit = false;
-    // A's vertices turn with sign s against B's edges; in A's frame B's vertices turn with
-    // sign -s against A's edges (as in the scan).
-    for (p, q, sp) in [(&near_a, &near_b, s), (&near_b, &near_a, -s)] {
-        for &w in &p.verts {
-            let u = w - pivot;
-            let lever = u.norm();
-            if lever <= tol {
-                continue;
-            }
-            for &(e0, e1, n) in &q.edges {
-                let reach = lever * best + tol + CULL_SLACK;
-                let d0 = n.dot(&(w - e0));
-                let beta = sp * (n.y * u.x - n.x * u.y);
-                // A vertex within the edge's slab and touching its line now (or behind it)
-                // while the turn presses it in (a face turned into its partner), or behind it
-                // by more than the tolerance (the pair overlaps): the gap on the closing side
-                // is shut, the sector argument does not hold, and the scan, which leaves a
-                // crossing happening now out, decides. The margin `on` keeps this test on
-                // the safe side of the root's own `tol` test, whose rounding differs.
-                if d0 <= on && (d0 < -tol || beta < 0.0) && in_slab(w, e0, e1, on) {
-                    return None;
-                }
-                // Farther from the edge (or its line) than it travels (arc >= chord): it
-                // cannot meet it.
-                if d0.abs() > reach || segment_distance_exceeds(w, e0, e1, reach) {
-                    continue;
-                }
-                let alpha = n.dot(&u);
-                // Its distance from the edge's line stays positive over the best turn so far
-                // ([`trig_lower_bound`]): no root within it.
-                if best <= std::f64::consts::PI
-                    && trig_lower_bound(d0, alpha, beta, best) > BOUND_SLACK
-                {
-                    continue;
-                }
-                if let Some(t) = meeting_within(w, pivot, sp, (e0, e1, n), tol, best) {
-                    best = t;
-                    hit = true;
-                }
-            }
-        }
-    }
-    Some(hit.then_some(best))
-}
-
 /// The turn at which the point `w`, turning about `pivot` with sign `s`, first meets the
 /// edge `(e0, e1, n)` ([`turning_point_root`]), when that is at most `best` and the point
 /// then lies on the edge: the one test of a meeting, which the scan and [`touching_toi`]
 /// share, so that both accept the same roots bit for bit.
 #[inline(always)]
-fn meeting_within(
+pub(super) fn meeting_within(
     w: Vec2,
     pivot: Vec2,
     s: f64,
@@ -199,72 +112,6 @@ fn meeting_within(
 ) -> Option<f64> {
     let t = turning_point_root(w, pivot, s, e0, n, tol)?;
     (t <= best && on_segment(pivot + rotate(w - pivot, s * t), e0, e1)).then_some(t)
-}
-
-/// True when the point `w` projects onto the segment `[e0, e1]`, or within `d` of it.
-#[inline]
-fn in_slab(w: Vec2, e0: Vec2, e1: Vec2, d: f64) -> bool {
-    let e = e1 - e0;
-    let l = e.norm();
-    (w - e0).dot(&e) >= -d * l && (w - e1).dot(&e) <= d * l
-}
-
-/// True when the point `w` lies farther than `d` from the segment `[e0, e1]`.
-#[inline]
-fn segment_distance_exceeds(w: Vec2, e0: Vec2, e1: Vec2, d: f64) -> bool {
-    let e = e1 - e0;
-    let t = ((w - e0).dot(&e) / e.norm_squared()).clamp(0.0, 1.0);
-    (w - (e0 + e * t)).norm_squared() > d * d
-}
-
-/// The vertices and edges of a many-sided polygon next to a point of its boundary
-/// ([`touching_toi`]).
-struct Near {
-    verts: [Vec2; 2 * TOUCHING_SPAN as usize + 2],
-    edges: [(Vec2, Vec2, Vec2); 2 * TOUCHING_SPAN as usize + 1],
-}
-
-impl Near {
-    /// Those of `shape` about the edge whose arc of polar angle holds `p`; `None` when `p`
-    /// lies farther than `on` from the boundary (by the largest separation from those edges'
-    /// lines, which is the distance inside and a lower bound on it outside).
-    fn of(shape: &Shape, p: Vec2, on: f64) -> Option<Near> {
-        let rel = p - shape.c;
-        // Off the ring between the inradius and the circumradius: off the boundary.
-        let d2 = rel.norm_squared();
-        let (lo, hi) = (shape.a - on, shape.r + on);
-        if d2 > hi * hi || (lo > 0.0 && d2 < lo * lo) {
-            return None;
-        }
-        let n = shape.n() as i64;
-        let k0 = shape.angle_index(window_atan2(rel.y, rel.x)).floor() as i64;
-        let vert = |i: i64| shape.vert((k0 - TOUCHING_SPAN + i).rem_euclid(n) as usize);
-        let verts: [Vec2; 2 * TOUCHING_SPAN as usize + 2] = std::array::from_fn(|i| vert(i as i64));
-        let edges: [(Vec2, Vec2, Vec2); 2 * TOUCHING_SPAN as usize + 1] =
-            std::array::from_fn(|i| {
-                let k = (k0 - TOUCHING_SPAN + i as i64).rem_euclid(n) as usize;
-                (verts[i], verts[i + 1], shape.normal(k))
-            });
-        let sep = edges
-            .iter()
-            .map(|&(e0, _, nrm)| nrm.dot(&(p - e0)))
-            .fold(f64::NEG_INFINITY, f64::max);
-        (sep.abs() <= on).then_some(Near { verts, edges })
-    }
-
-    /// True when a line through `p` along one of the edges of either polygon leaves this
-    /// one's vertices next to `p` on one side and `other`'s on the other (within `on`). A
-    /// convex body lies within the angle its boundary's rays from a point of it span, rays
-    /// to its vertices next to that point, so the line then parts the whole bodies: the
-    /// pair does not overlap (beyond `on`), which the sector argument needs.
-    fn apart_from(&self, other: &Near, p: Vec2, on: f64) -> bool {
-        let parts = |n: Vec2| {
-            self.verts.iter().all(|v| n.dot(&(v - p)) <= on)
-                && other.verts.iter().all(|v| n.dot(&(v - p)) >= -on)
-        };
-        self.edges.iter().any(|&(_, _, n)| parts(n))
-            || other.edges.iter().any(|&(_, _, n)| parts(-n))
-    }
 }
 
 /// The stretch `[from, to]` of P's turn about `pivot` with sign `s`, at most `max`, relative
@@ -326,29 +173,10 @@ fn rotate_toi_within<const N: usize>(
     // A's vertices turn with sign s against B's edges; in A's frame B's vertices turn with
     // sign -s against A's edges.
     for (p, q, sp) in [(a, b, s), (b, a, -s)] {
-        // Many-sided: only the vertices that can face Q during the turn (its centre travels
-        // at most |c_P - pivot| times the turn, [`Shape::for_vertices_facing`]), else those
-        // that can come within reach of it (every point of P turns at most its lever, at
-        // most |c_P - pivot| + r_P, times the turn), from the one nearest Q on, so that the
-        // first hits narrow the later vertices' edge windows (a hit beyond the best so far
-        // is no use).
         let windowed = N == 0 && q.windowed();
         let mut verts: smallvec::SmallVec<[usize; 32]> = smallvec::SmallVec::new();
-        if windowed {
-            let turn = max.min(std::f64::consts::PI);
-            let arm = (p.c - pivot).norm();
-            // Circumcircles that never come near within the whole turn (which may pass half
-            // a revolution): none of this pass's vertices meets Q.
-            let Some((from, to)) = meeting_turns(p, pivot, sp, q, max, tol) else {
-                continue;
-            };
-            // Q's centre from P's at the stretch's start, in P's frame now.
-            let rel = rotate(q.c - pivot, -sp * from) - (p.c - pivot);
-            let span = to - from;
-            if !p.for_vertices_facing(rel, q, tol, span, arm * span, |k| verts.push(k)) {
-                let turn_reach = (arm + p.r) * turn + tol;
-                p.for_vertices_near(q.c, q.r + turn_reach + CULL_SLACK, |k| verts.push(k));
-            }
+        if windowed && !turning_vertices(p, pivot, sp, q, max, tol, &mut verts) {
+            continue;
         }
         // Few-sided: every vertex, by index (no list to fill on the hot path).
         let count = if windowed {
@@ -411,17 +239,50 @@ fn rotate_toi_within<const N: usize>(
     hit.then_some(best)
 }
 
+/// The vertices of many-sided P, turning about `pivot` with sign `s` by at most `max`, that
+/// can meet Q, into `verts`; false when none can (their circumcircles never come near within
+/// the whole turn, which may pass half a revolution). Only the vertices that can face Q
+/// during the turn (its centre travels at most |c_P - pivot| times the turn,
+/// [`Shape::for_vertices_facing`]), else those that can come within reach of it (every point
+/// of P turns at most its lever, at most |c_P - pivot| + r_P, times the turn), from the one
+/// nearest Q on, so that the first hits narrow the later vertices' edge windows (a hit
+/// beyond the best so far is no use).
+#[inline(always)]
+fn turning_vertices(
+    p: &Shape,
+    pivot: Vec2,
+    s: f64,
+    q: &Shape,
+    max: f64,
+    tol: f64,
+    verts: &mut smallvec::SmallVec<[usize; 32]>,
+) -> bool {
+    let turn = max.min(std::f64::consts::PI);
+    let arm = (p.c - pivot).norm();
+    let Some((from, to)) = meeting_turns(p, pivot, s, q, max, tol) else {
+        return false;
+    };
+    // Q's centre from P's at the stretch's start, in P's frame now.
+    let rel = rotate(q.c - pivot, -s * from) - (p.c - pivot);
+    let span = to - from;
+    if !p.for_vertices_facing(rel, q, tol, span, arm * span, |k| verts.push(k)) {
+        let turn_reach = (arm + p.r) * turn + tol;
+        p.for_vertices_near(q.c, q.r + turn_reach + CULL_SLACK, |k| verts.push(k));
+    }
+    true
+}
+
 /// Slack (diameters) of the trigonometry-free bound [`arc_stays_out`]: a point it keeps out
 /// stays out by this much more than the culls' own slack, so that no root the exact tests
 /// would find within the turn (whose rounding near a tangency reaches 1e-8 radians) is left
 /// out.
-const BOUND_SLACK: f64 = 1e-7;
+pub(super) const BOUND_SLACK: f64 = 1e-7;
 
 /// Lower bound over `t` in `[0, turn]` (`turn <= pi`) of `f0 + a (cos t - 1) + b sin t`:
 /// `a (cos t - 1) >= -a t^2 / 2` for `a >= 0` (else `>= 0`), `b sin t >= b t` for `b < 0`
 /// (else `>= 0`).
 #[inline]
-fn trig_lower_bound(f0: f64, a: f64, b: f64, turn: f64) -> f64 {
+pub(super) fn trig_lower_bound(f0: f64, a: f64, b: f64, turn: f64) -> f64 {
     f0 - a.max(0.0) * 0.5 * turn * turn + b.min(0.0) * turn
 }
 
