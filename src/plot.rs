@@ -454,14 +454,7 @@ fn x_ticks(spec: &PlotSpec) -> usize {
 /// Pixels of plot width per x tick label (see [`x_ticks`]).
 const X_TICK_PX: u32 = 80;
 
-fn draw_all<'a, Y>(
-    chart: &mut ChartContext<
-        'a,
-        SVGBackend<'a>,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, Y>,
-    >,
-    spec: &PlotSpec,
-) -> Result<(), String>
+fn draw_all<Y>(chart: &mut Chart<'_, Y>, spec: &PlotSpec) -> Result<(), String>
 where
     Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
 {
@@ -473,95 +466,9 @@ where
             .copied()
             .filter(|p| p.0.is_finite() && p.1.is_finite() && (!spec.log_y || p.1 > 0.0))
             .collect();
-        let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
-        match s.line {
-            Line::Solid => {
-                chart
-                    .draw_series(LineSeries::new(line.clone(), c.stroke_width(1)))
-                    .map_err(err)?;
-            }
-            Line::Dashed => {
-                chart
-                    .draw_series(DashedLineSeries::new(line.clone(), 6, 4, c.stroke_width(2)))
-                    .map_err(err)?;
-            }
-            Line::None => {}
-        }
-        for &(x, y, e) in &pts {
-            if e > 0.0 {
-                let lo = if spec.log_y {
-                    (y - e).max(y * 1e-3)
-                } else if spec.y_nonnegative {
-                    // The axis stops at 0; plotters does not clip what lies below it.
-                    (y - e).max(0.0)
-                } else {
-                    y - e
-                };
-                chart
-                    .draw_series(std::iter::once(ErrorBar::new_vertical(
-                        x,
-                        lo,
-                        y,
-                        y + e,
-                        c.stroke_width(1),
-                        6,
-                    )))
-                    .map_err(err)?;
-            }
-        }
-        let style = if s.filled {
-            c.filled()
-        } else {
-            c.stroke_width(1)
-        };
-        let label_style = style;
-        let marker = s.marker;
-        let anno = match marker {
-            Marker::None => {
-                let a = chart
-                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                    .map_err(err)?;
-                let col = c;
-                if s.line == Line::Dashed {
-                    a.legend(move |(x, y)| {
-                        PathElement::new(vec![(x - 8, y), (x + 8, y)], col.stroke_width(2))
-                    })
-                } else {
-                    a.legend(move |(x, y)| {
-                        PathElement::new(vec![(x - 8, y), (x + 8, y)], col.stroke_width(1))
-                    })
-                }
-            }
-            Marker::Circle => chart
-                .draw_series(pts.iter().map(|&(x, y, _)| Circle::new((x, y), 4, style)))
-                .map_err(err)?
-                .legend(move |(x, y)| Circle::new((x, y), 4, label_style)),
-            Marker::Polygon(_) => {
-                let shape = marker_points(marker, 5.0);
-                let sh = shape.clone();
-                if s.filled {
-                    chart
-                        .draw_series(pts.iter().map(|&(x, y, _)| {
-                            EmptyElement::at((x, y)) + Polygon::new(shape.clone(), style)
-                        }))
-                        .map_err(err)?
-                        .legend(move |(x, y)| {
-                            EmptyElement::at((x, y)) + Polygon::new(sh.clone(), label_style)
-                        })
-                } else {
-                    chart
-                        .draw_series(pts.iter().map(|&(x, y, _)| {
-                            EmptyElement::at((x, y)) + PathElement::new(shape.clone(), style)
-                        }))
-                        .map_err(err)?
-                        .legend(move |(x, y)| {
-                            EmptyElement::at((x, y)) + PathElement::new(sh.clone(), label_style)
-                        })
-                }
-            }
-        };
-        // The legend is drawn below the axes (legend_svg), not by plotters.
-        let _ = anno;
+        draw_line(chart, s.line, &pts, c)?;
+        draw_error_bars(chart, spec, &pts, c)?;
+        draw_markers(chart, s, &pts, c)?;
     }
     for (x, y, t) in &spec.annotations {
         chart
@@ -571,6 +478,115 @@ where
                 ("sans-serif", TICK_FONT).into_font(),
             )))
             .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// The chart type [`draw_all`] and its helpers draw on.
+type Chart<'a, Y> =
+    ChartContext<'a, SVGBackend<'a>, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>;
+
+/// A series' line through its points `pts` (x, y, error), in colour `c`.
+fn draw_line<Y>(
+    chart: &mut Chart<'_, Y>,
+    line: Line,
+    pts: &[(f64, f64, f64)],
+    c: RGBColor,
+) -> Result<(), String>
+where
+    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    let line_pts = pts.iter().map(|p| (p.0, p.1));
+    match line {
+        Line::Solid => {
+            chart
+                .draw_series(LineSeries::new(line_pts, c.stroke_width(1)))
+                .map_err(err)?;
+        }
+        Line::Dashed => {
+            chart
+                .draw_series(DashedLineSeries::new(line_pts, 6, 4, c.stroke_width(2)))
+                .map_err(err)?;
+        }
+        Line::None => {}
+    }
+    Ok(())
+}
+
+/// The error bars of the points `pts` (x, y, error) with an error, in colour `c`: clipped
+/// at 0 on a non-negative axis, and at a thousandth of the value on a logarithmic one.
+fn draw_error_bars<Y>(
+    chart: &mut Chart<'_, Y>,
+    spec: &PlotSpec,
+    pts: &[(f64, f64, f64)],
+    c: RGBColor,
+) -> Result<(), String>
+where
+    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    for &(x, y, e) in pts.iter().filter(|p| p.2 > 0.0) {
+        let lo = if spec.log_y {
+            (y - e).max(y * 1e-3)
+        } else if spec.y_nonnegative {
+            // The axis stops at 0; plotters does not clip what lies below it.
+            (y - e).max(0.0)
+        } else {
+            y - e
+        };
+        chart
+            .draw_series(std::iter::once(ErrorBar::new_vertical(
+                x,
+                lo,
+                y,
+                y + e,
+                c.stroke_width(1),
+                6,
+            )))
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// The markers of series `s` at its points `pts`, in colour `c` (the legend is drawn below
+/// the axes by [`legend_svg`], not by plotters).
+fn draw_markers<Y>(
+    chart: &mut Chart<'_, Y>,
+    s: &SeriesSpec,
+    pts: &[(f64, f64, f64)],
+    c: RGBColor,
+) -> Result<(), String>
+where
+    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    let style = if s.filled {
+        c.filled()
+    } else {
+        c.stroke_width(1)
+    };
+    let at = pts.iter().map(|&(x, y, _)| (x, y));
+    match s.marker {
+        Marker::None => {}
+        Marker::Circle => {
+            chart
+                .draw_series(at.map(|p| Circle::new(p, 4, style)))
+                .map_err(err)?;
+        }
+        Marker::Polygon(_) => {
+            let shape = marker_points(s.marker, 5.0);
+            if s.filled {
+                chart
+                    .draw_series(
+                        at.map(|p| EmptyElement::at(p) + Polygon::new(shape.clone(), style)),
+                    )
+                    .map_err(err)?;
+            } else {
+                chart
+                    .draw_series(
+                        at.map(|p| EmptyElement::at(p) + PathElement::new(shape.clone(), style)),
+                    )
+                    .map_err(err)?;
+            }
+        }
     }
     Ok(())
 }
