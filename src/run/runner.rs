@@ -90,43 +90,110 @@ struct Outcome {
     geometry: Vec<VecDeque<ArchBins>>,
 }
 
+/// Where a run's taps begin: its bed, deposit parameters, taps before the run (a start
+/// snapshot's), taps of the run already done (a checkpoint's), and its windows.
+struct Begun<G: Grain> {
+    bed: Bed<G>,
+    params: crate::engine::DepositParams,
+    base_taps: u64,
+    done: u64,
+    windows: Vec<VecDeque<BTreeMap<usize, usize>>>,
+    geometry: Vec<VecDeque<ArchBins>>,
+}
+
+impl Runner<'_> {
+    /// The run resumed from its checkpoint (the series cut back to the taps it holds), or
+    /// begun afresh with a new series file.
+    fn begin<G: Grain>(
+        &self,
+        spec_shape: &ShapeSpec,
+        kind: G::Kind,
+        series_path: &Path,
+    ) -> Result<Begun<G>> {
+        let spec = self.spec;
+        let segments = spec.schedule.len();
+        let mut begun = match &self.resume {
+            Some(cp) => {
+                let bed = cp
+                    .snapshot
+                    .to_bed::<G>(kind, &self.out.join(names::CHECKPOINT))?;
+                truncate_series(series_path, cp.taps_done)?;
+                Begun {
+                    bed,
+                    params: cp.snapshot.params.clone(),
+                    base_taps: cp.snapshot.taps - cp.taps_done,
+                    done: cp.taps_done,
+                    windows: cp.windows.clone(),
+                    geometry: cp.geometry.clone(),
+                }
+            }
+            None => {
+                let (bed, params, base_taps) =
+                    start_bed::<G>(self.start.as_ref(), spec, spec_shape, kind, series_path)?;
+                Begun {
+                    bed,
+                    params,
+                    base_taps,
+                    done: 0,
+                    windows: Vec::new(),
+                    geometry: Vec::new(),
+                }
+            }
+        };
+        begun.windows.resize(segments, VecDeque::new());
+        begun.geometry.resize(segments, VecDeque::new());
+        Ok(begun)
+    }
+
+    /// After tap `t` of the run: its snapshot when asked for, and the checkpoint every
+    /// `checkpoint_every` taps before the last (`snap`: the bed's snapshot now).
+    fn save_after(
+        &self,
+        t: u64,
+        snap: impl Fn() -> Snapshot,
+        windows: &[VecDeque<BTreeMap<usize, usize>>],
+        geometry: &[VecDeque<ArchBins>],
+    ) -> Result<()> {
+        let spec = self.spec;
+        if spec.snapshot_at.contains(&t) {
+            write_atomic(
+                &self.out.join(names::SNAPSHOTS).join(names::tap_snapshot(t)),
+                snap().to_json().as_bytes(),
+            )?;
+        }
+        if spec.checkpoint_every > 0
+            && t.is_multiple_of(spec.checkpoint_every)
+            && t < spec.total_taps()
+        {
+            let cp = Checkpoint {
+                schema: CHECKPOINT_SCHEMA.into(),
+                spec: Some(spec.clone()),
+                taps_done: t,
+                snapshot: snap(),
+                windows: windows.to_vec(),
+                geometry: geometry.to_vec(),
+            };
+            let text = serde_json::to_string(&cp).expect("checkpoints serialise");
+            write_atomic(&self.out.join(names::CHECKPOINT), text.as_bytes())?;
+        }
+        Ok(())
+    }
+}
+
 impl ShapeVisitor for Runner<'_> {
     type Output = Result<Outcome>;
     fn visit<G: Grain>(self, spec_shape: &ShapeSpec, kind: G::Kind) -> Result<Outcome> {
         let spec = self.spec;
         let out = self.out;
         let series_path = out.join(names::SERIES);
-        let (mut bed, params, base_taps, done, mut windows, mut geometry) = match self.resume {
-            Some(cp) => {
-                let bed = cp
-                    .snapshot
-                    .to_bed::<G>(kind, &out.join(names::CHECKPOINT))?;
-                truncate_series(&series_path, cp.taps_done)?;
-                let base = cp.snapshot.taps - cp.taps_done;
-                (
-                    bed,
-                    cp.snapshot.params.clone(),
-                    base,
-                    cp.taps_done,
-                    cp.windows,
-                    cp.geometry,
-                )
-            }
-            None => {
-                let (bed, params, base) =
-                    start_bed::<G>(self.start.as_ref(), spec, spec_shape, kind, &series_path)?;
-                (
-                    bed,
-                    params,
-                    base,
-                    0,
-                    vec![VecDeque::new(); spec.schedule.len()],
-                    vec![VecDeque::new(); spec.schedule.len()],
-                )
-            }
-        };
-        windows.resize(spec.schedule.len(), VecDeque::new());
-        geometry.resize(spec.schedule.len(), VecDeque::new());
+        let Begun {
+            mut bed,
+            params,
+            base_taps,
+            done,
+            mut windows,
+            mut geometry,
+        } = self.begin::<G>(spec_shape, kind, &series_path)?;
         let write_err = |e| Error::Write {
             path: series_path.clone(),
             source: e,
@@ -173,25 +240,7 @@ impl ShapeVisitor for Runner<'_> {
                 s.taps = number;
                 s
             };
-            if spec.snapshot_at.contains(&t) {
-                let s = snap_now();
-                write_atomic(
-                    &out.join(names::SNAPSHOTS).join(names::tap_snapshot(t)),
-                    s.to_json().as_bytes(),
-                )?;
-            }
-            if spec.checkpoint_every > 0 && t % spec.checkpoint_every == 0 && t < total {
-                let cp = Checkpoint {
-                    schema: CHECKPOINT_SCHEMA.into(),
-                    spec: Some(spec.clone()),
-                    taps_done: t,
-                    snapshot: snap_now(),
-                    windows: windows.clone(),
-                    geometry: geometry.clone(),
-                };
-                let text = serde_json::to_string(&cp).expect("checkpoints serialise");
-                write_atomic(&out.join(names::CHECKPOINT), text.as_bytes())?;
-            }
+            self.save_after(t, snap_now, &windows, &geometry)?;
             pb.inc(1);
             self.lock.heartbeat();
         }
