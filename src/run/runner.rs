@@ -91,7 +91,8 @@ struct Outcome {
 }
 
 /// Where a run's taps begin: its bed, deposit parameters, taps before the run (a start
-/// snapshot's), taps of the run already done (a checkpoint's), and its windows.
+/// snapshot's), taps of the run already done (a checkpoint's), and its windows of arch
+/// sizes and arch geometry.
 struct Begun<G: Grain> {
     bed: Bed<G>,
     params: crate::engine::DepositParams,
@@ -102,17 +103,18 @@ struct Begun<G: Grain> {
 }
 
 impl Runner<'_> {
-    /// The run resumed from its checkpoint (the series cut back to the taps it holds), or
-    /// begun afresh with a new series file.
+    /// The run resumed from its checkpoint `resume` (the series cut back to the taps it
+    /// holds), or begun afresh with a new series file.
     fn begin<G: Grain>(
         &self,
+        resume: Option<Checkpoint>,
         spec_shape: &ShapeSpec,
         kind: G::Kind,
         series_path: &Path,
     ) -> Result<Begun<G>> {
         let spec = self.spec;
         let segments = spec.schedule.len();
-        let mut begun = match &self.resume {
+        let mut begun = match resume {
             Some(cp) => {
                 let bed = cp
                     .snapshot
@@ -123,8 +125,8 @@ impl Runner<'_> {
                     params: cp.snapshot.params.clone(),
                     base_taps: cp.snapshot.taps - cp.taps_done,
                     done: cp.taps_done,
-                    windows: cp.windows.clone(),
-                    geometry: cp.geometry.clone(),
+                    windows: cp.windows,
+                    geometry: cp.geometry,
                 }
             }
             None => {
@@ -182,10 +184,11 @@ impl Runner<'_> {
 
 impl ShapeVisitor for Runner<'_> {
     type Output = Result<Outcome>;
-    fn visit<G: Grain>(self, spec_shape: &ShapeSpec, kind: G::Kind) -> Result<Outcome> {
+    fn visit<G: Grain>(mut self, spec_shape: &ShapeSpec, kind: G::Kind) -> Result<Outcome> {
         let spec = self.spec;
         let out = self.out;
         let series_path = out.join(names::SERIES);
+        let resume = self.resume.take();
         let Begun {
             mut bed,
             params,
@@ -193,7 +196,7 @@ impl ShapeVisitor for Runner<'_> {
             done,
             mut windows,
             mut geometry,
-        } = self.begin::<G>(spec_shape, kind, &series_path)?;
+        } = self.begin::<G>(resume, spec_shape, kind, &series_path)?;
         let write_err = |e| Error::Write {
             path: series_path.clone(),
             source: e,
