@@ -111,6 +111,48 @@ fn sweeps_do_not_depend_on_the_number_of_jobs() {
     let two = run("two", "2");
     assert_eq!(one, two);
     assert!(one.contains_key("A1.200/summary.json") && one.contains_key("A3.000/series.csv"));
+
+    // Without a terminal (here a pipe), one line on standard error as each run ends.
+    let out = d.path().join("logged");
+    let o = archtap(&[
+        "sweep",
+        "--shape",
+        "disk",
+        "--grains",
+        "120",
+        "--width",
+        "8",
+        "--taps",
+        "2",
+        "--delta",
+        "0.05",
+        "--amplitudes",
+        "1.2,2",
+        "--jobs",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    let ended: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("archtap: run "))
+        .collect();
+    assert_eq!(ended.len(), 2, "{err}");
+    for (k, line) in ended.iter().enumerate() {
+        assert!(
+            line.starts_with(&format!("archtap: run {}/2 finished in ", k + 1)),
+            "{line}"
+        );
+    }
+    for dir in ["A1.200", "A2.000"] {
+        assert_eq!(
+            ended.iter().filter(|l| l.ends_with(dir)).count(),
+            1,
+            "{err}"
+        );
+    }
 }
 
 #[test]

@@ -83,9 +83,21 @@ pub fn resume_sweep(dir: &Path, jobs: usize) -> Result<Vec<Summary>> {
     run_many(&specs, jobs, true)
 }
 
+/// The line that tells, without a terminal, that the `k`-th of `total` runs to end (in
+/// `dir`, after `took`) is finished or failed (its error is reported after every run ends).
+fn run_ended(k: usize, total: usize, dir: &Path, ok: bool, took: std::time::Duration) -> String {
+    format!(
+        "archtap: run {k}/{total} {} in {:.0} s: {}",
+        if ok { "finished" } else { "failed" },
+        took.as_secs_f64(),
+        dir.display()
+    )
+}
+
 /// Runs independent runs `jobs` at a time, longest first (taps times grains); each resumes
 /// when `resume_existing` and its directory holds a run with the same specification.
 /// Results come in the order of `specs`, and each run's output is the same whatever `jobs`.
+/// Progress goes to standard error: a bar on a terminal, else one line as each run ends.
 pub fn run_many(
     specs: &[(RunSpec, PathBuf)],
     jobs: usize,
@@ -101,8 +113,11 @@ pub fn run_many(
                 format!("a thread count this machine can start ({e})"),
             )
         })?;
-    // Progress over runs on a terminal (each run's own bar would interleave).
+    // Progress over runs on a terminal (each run's own bar would interleave); without one
+    // (a log file, a pipe), a line on standard error as each run ends.
     let pb = crate::output::progress_bar(specs.len() as u64, true);
+    let lines = !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let ended = std::sync::atomic::AtomicUsize::new(0);
     if let Ok(style) = indicatif::ProgressStyle::with_template(
         "{bar:40} {pos}/{len} runs  elapsed {elapsed}  ETA {eta}",
     ) {
@@ -124,12 +139,20 @@ pub fn run_many(
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     let Some(&idx) = order.get(k) else { break };
                     let (s, dir) = &specs[idx];
+                    let began = std::time::Instant::now();
                     let r = if resume_existing && read_spec(dir).is_ok_and(|old| s.same_run(&old)) {
                         resume(dir, false)
                     } else {
                         run(s, dir, false)
                     };
                     pb.inc(1);
+                    if lines {
+                        let k = ended.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                        eprintln!(
+                            "{}",
+                            run_ended(k, specs.len(), dir, r.is_ok(), began.elapsed())
+                        );
+                    }
                     *results[idx].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
                 }
             });
