@@ -117,7 +117,8 @@ pub fn run_many(
     // (a log file, a pipe), a line on standard error as each run ends.
     let pb = crate::output::progress_bar(specs.len() as u64, true);
     let lines = !std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let ended = std::sync::atomic::AtomicUsize::new(0);
+    // Runs ended so far, counted and told under one lock, so that the lines come in order.
+    let ended = std::sync::Mutex::new(0usize);
     if let Ok(style) = indicatif::ProgressStyle::with_template(
         "{bar:40} {pos}/{len} runs  elapsed {elapsed}  ETA {eta}",
     ) {
@@ -147,10 +148,11 @@ pub fn run_many(
                     };
                     pb.inc(1);
                     if lines {
-                        let k = ended.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                        let mut k = ended.lock().unwrap_or_else(|e| e.into_inner());
+                        *k += 1;
                         eprintln!(
                             "{}",
-                            run_ended(k, specs.len(), dir, r.is_ok(), began.elapsed())
+                            run_ended(*k, specs.len(), dir, r.is_ok(), began.elapsed())
                         );
                     }
                     *results[idx].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
