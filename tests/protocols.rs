@@ -86,7 +86,7 @@ fn sweeps_do_not_depend_on_the_number_of_jobs() {
     let d = tempfile::tempdir().unwrap();
     let run = |name: &str, jobs: &str| {
         let out = d.path().join(name);
-        archtap_ok(&[
+        let o = archtap(&[
             "sweep",
             "--shape",
             "disk",
@@ -105,48 +105,28 @@ fn sweeps_do_not_depend_on_the_number_of_jobs() {
             "--out",
             out.to_str().unwrap(),
         ]);
-        files(&out)
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{err}");
+        (files(&out), err)
     };
-    let one = run("one", "1");
-    let two = run("two", "2");
+    let (one, _) = run("one", "1");
+    let (two, err) = run("two", "2");
     assert_eq!(one, two);
     assert!(one.contains_key("A1.200/summary.json") && one.contains_key("A3.000/series.csv"));
 
     // Without a terminal (here a pipe), one line on standard error as each run ends.
-    let out = d.path().join("logged");
-    let o = archtap(&[
-        "sweep",
-        "--shape",
-        "disk",
-        "--grains",
-        "120",
-        "--width",
-        "8",
-        "--taps",
-        "2",
-        "--delta",
-        "0.05",
-        "--amplitudes",
-        "1.2,2",
-        "--jobs",
-        "2",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
     let ended: Vec<&str> = err
         .lines()
         .filter(|l| l.starts_with("archtap: run "))
         .collect();
-    assert_eq!(ended.len(), 2, "{err}");
+    assert_eq!(ended.len(), 3, "{err}");
     for (k, line) in ended.iter().enumerate() {
         assert!(
-            line.starts_with(&format!("archtap: run {}/2 finished in ", k + 1)),
+            line.starts_with(&format!("archtap: run {}/3 finished in ", k + 1)),
             "{line}"
         );
     }
-    for dir in ["A1.200", "A2.000"] {
+    for dir in ["A1.200", "A2.000", "A3.000"] {
         assert_eq!(
             ended.iter().filter(|l| l.ends_with(dir)).count(),
             1,

@@ -74,10 +74,7 @@ fn x_ticks(spec: &PlotSpec) -> usize {
 /// Pixels of plot width per x tick label (see [`x_ticks`]).
 const X_TICK_PX: u32 = 80;
 
-fn draw_all<Y>(chart: &mut Chart<'_, Y>, spec: &PlotSpec) -> Result<(), String>
-where
-    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
-{
+fn draw_all<Y: YAxis>(chart: &mut Chart<'_, Y>, spec: &PlotSpec) -> Result<(), String> {
     for s in &spec.series {
         let c = RGBColor(s.color.0, s.color.1, s.color.2);
         let pts: Vec<(f64, f64, f64)> = s
@@ -103,19 +100,20 @@ where
 }
 
 /// The chart type [`draw_all`] and its helpers draw on.
+/// The y axes a chart is drawn on: linear or logarithmic, over `f64` values.
+trait YAxis: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64> {}
+impl<T: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>> YAxis for T {}
+
 type Chart<'a, Y> =
     ChartContext<'a, SVGBackend<'a>, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>;
 
 /// A series' line through its points `pts` (x, y, error), in colour `c`.
-fn draw_line<Y>(
+fn draw_line<Y: YAxis>(
     chart: &mut Chart<'_, Y>,
     line: Line,
     pts: &[(f64, f64, f64)],
     c: RGBColor,
-) -> Result<(), String>
-where
-    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
-{
+) -> Result<(), String> {
     let line_pts = pts.iter().map(|p| (p.0, p.1));
     match line {
         Line::Solid => {
@@ -135,15 +133,12 @@ where
 
 /// The error bars of the points `pts` (x, y, error) with an error, in colour `c`: clipped
 /// at 0 on a non-negative axis, and at a thousandth of the value on a logarithmic one.
-fn draw_error_bars<Y>(
+fn draw_error_bars<Y: YAxis>(
     chart: &mut Chart<'_, Y>,
     spec: &PlotSpec,
     pts: &[(f64, f64, f64)],
     c: RGBColor,
-) -> Result<(), String>
-where
-    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
-{
+) -> Result<(), String> {
     for &(x, y, e) in pts.iter().filter(|p| p.2 > 0.0) {
         let lo = if spec.log_y {
             (y - e).max(y * 1e-3)
@@ -169,15 +164,12 @@ where
 
 /// The markers of series `s` at its points `pts`, in colour `c` (the legend is drawn below
 /// the axes by [`super::legend_svg`], not by plotters).
-fn draw_markers<Y>(
+fn draw_markers<Y: YAxis>(
     chart: &mut Chart<'_, Y>,
     s: &SeriesSpec,
     pts: &[(f64, f64, f64)],
     c: RGBColor,
-) -> Result<(), String>
-where
-    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
-{
+) -> Result<(), String> {
     let style = if s.filled {
         c.filled()
     } else {
