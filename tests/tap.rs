@@ -471,18 +471,28 @@ fn the_fast_engine_reproduces_the_reference_over_a_long_gentle_run() {
 /// The free-fall certificates behind random picks and step noise (`engine/freefall.rs`)
 /// against the reference: the same tap statistics, poses bit for bit, supports and
 /// observables, on disks, pentagons, squares (also monodisperse on a flat base, sliding past
-/// each other) and a high-dispersion pentagon bed, at a gentle,
+/// each other), 64-gons and a high-dispersion pentagon bed, at a gentle,
 /// a middle and a strong amplitude, with the wall shake alone and with the all-grain noise,
-/// and with step noise under height order.
+/// at steps from 0.001 to 0.5, and with step noise under height order.
 #[test]
 fn free_fall_certificates_reproduce_the_reference() {
     use archtap::engine::tap::{Engine, XNoise};
     fn agree<G: Grain>(bed: &Bed<G>, a: f64, model: TapModel, step_noise: f64, what: &str) {
+        agree_at(bed, a, 0.02, model, step_noise, what);
+    }
+    fn agree_at<G: Grain>(
+        bed: &Bed<G>,
+        a: f64,
+        delta: f64,
+        model: TapModel,
+        step_noise: f64,
+        what: &str,
+    ) {
         let run = |engine: Engine| {
             let mut b = bed.clone();
             let p = TapParams {
                 amplitude: a,
-                delta: 0.02,
+                delta,
                 step_noise,
                 engine,
                 model,
@@ -573,6 +583,18 @@ fn free_fall_certificates_reproduce_the_reference() {
         0.5,
         "step noise",
     );
+    // Many sides (the windowed kernels, and pairs that slide past each other's near-flat
+    // sides), and the extreme steps: a thousandth of a diameter (certificates that serve
+    // hundreds of visits) and half a diameter (longer than HORIZON: none serves two).
+    let few = DepositParams {
+        grains: 80,
+        ..p.clone()
+    };
+    agree(&polygon_bed(64, &few), 1.5, random, 0.0, "64-gons");
+    let wall = model(PmdmOrder::Random, XNoise::Wall);
+    agree_at(&polygon_bed(5, &few), 1.2, 0.001, wall, 0.0, "delta 0.001");
+    agree_at(&pentagons, 2.0, 0.5, wall, 0.0, "delta 0.5");
+    agree_at(&disks, 2.0, 0.5, wall, 0.0, "disks, delta 0.5");
 }
 
 /// The contact rule changes nothing for polygons (their contacts are flat, and `Polygon`
