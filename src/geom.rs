@@ -221,6 +221,17 @@ pub fn fall_before_gap(gap: f64, u_y: f64, keep: f64) -> f64 {
     }
 }
 
+/// Moves stop `margin` short of a time of impact `t`; a time shorter than twice the margin is
+/// halved instead, so that a grain always gets closer to a contact it is heading for.
+#[inline]
+pub fn stop_short(t: f64, margin: f64) -> f64 {
+    if t > 2.0 * margin {
+        t - margin
+    } else {
+        0.5 * t
+    }
+}
+
 /// Distance from point `p` to the segment `[a, b]`.
 #[inline]
 pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {

@@ -388,7 +388,13 @@ fn gap_direction_of_touching_pentagons_is_the_gap() {
 #[test]
 fn a_roll_step_goes_on_through_pivot_hand_overs() {
     use archtap::grain::PolygonKind;
-    for (n, delta) in [(16u32, 0.3), (64, 0.2), (256, 0.1), (1024, 0.05)] {
+    for (n, delta) in [
+        (16u32, 0.3),
+        (64, 0.2),
+        (256, 0.1),
+        (1024, 0.05),
+        (4096, 0.04),
+    ] {
         let kind = PolygonKind::new(n).unwrap();
         let start = || {
             let grains = vec![poly(n, R, 3.0, 1.0, 0.0), poly(n, R, 3.07, 3.0, 0.013)];
@@ -436,5 +442,102 @@ fn a_roll_step_goes_on_through_pivot_hand_overs() {
             (p.centre() - q.centre()).norm() < 1e-8 && (p.angle - q.angle).abs() < 1e-8,
             "{n}-gon: {p:?} against {q:?}"
         );
+    }
+}
+
+/// Issue 38: flush landings in closed form (`kernels::polygon::flush`, regular polygons of
+/// at least `FLUSH_MIN_SIDES` sides) end each roll where the parts found one by one end it
+/// (`Bed::set_part_by_part`: a contact query and a time of impact at each landing), to 1e-7
+/// diameters and radians: steps of delta down the top of a fixed grain of another size,
+/// and a roll to the next event (the deposit's), which goes on past the flush landings' guard
+/// to the release. Each step leaves the pair touching, not overlapping.
+#[test]
+fn flush_landings_in_closed_form_end_where_the_parts_end() {
+    use archtap::grain::PolygonKind;
+    for (n, ra, rb, delta) in [
+        (257u32, R, R, 0.05),
+        (1024, 0.47, 0.53, 0.04),
+        (4096, R, R, 0.04),
+        (4096, 0.53, 0.47, 0.02),
+    ] {
+        let kind = PolygonKind::new(n).unwrap();
+        let start = |parts: bool| {
+            let grains = vec![poly(n, rb, 3.0, 1.0, 0.0), poly(n, ra, 3.07, 3.0, 0.013)];
+            let mut bed = bed_of(ShapeSpec::polygon(n).unwrap(), kind.clone(), 6.0, grains, 1);
+            bed.set_part_by_part(parts);
+            assert!(matches!(bed.step(1, None).unwrap(), Step::Fell(_)));
+            bed
+        };
+        let near = |p: Pose, q: Pose| {
+            let turn = ((p.angle - q.angle) / (2.0 * PI / n as f64)).round() * 2.0 * PI / n as f64;
+            (p.centre() - q.centre()).norm() < 1e-7 && (p.angle - q.angle - turn).abs() < 1e-7
+        };
+        let (mut closed, mut parts) = (start(false), start(true));
+        let mut differ = false;
+        for k in 0..6 {
+            let (a, b) = (
+                closed.step(1, Some(delta)).unwrap(),
+                parts.step(1, Some(delta)).unwrap(),
+            );
+            let (Step::Rolled(x), Step::Rolled(y)) = (a, b) else {
+                panic!("{n}-gon, step {k}: {a:?} and {b:?}");
+            };
+            assert_relative_eq!(x, y, max_relative = 1e-9);
+            let (p, q) = (closed.grain(1).pose(), parts.grain(1).pose());
+            assert!(near(p, q), "{n}-gon, step {k}: {p:?} against {q:?}");
+            differ |= p != q;
+            for bed in [&closed, &parts] {
+                let gap = bed.grain(1).gap(bed.grain(0));
+                assert!(
+                    (-TOL..=TOL).contains(&gap),
+                    "{n}-gon, step {k}: gap {gap:e}"
+                );
+            }
+        }
+        // The closed form ran: its rounding is not the parts'.
+        assert!(differ, "{n}-gon: the two rolls are the same bit for bit");
+        // A third grain in the way: the roll meets it (a time of impact of the closed form's
+        // parts against another body) and the pair comes to rest on both.
+        let (mut closed, mut parts) = (start(false), start(true));
+        for bed in [&mut closed, &mut parts] {
+            bed.push(poly(n, rb, 3.0 + 2.0 * rb + 0.1, 1.3, 0.2), true);
+        }
+        for k in 0..60 {
+            let (a, b) = (
+                closed.step(1, Some(delta)).unwrap(),
+                parts.step(1, Some(delta)).unwrap(),
+            );
+            let (p, q) = (closed.grain(1).pose(), parts.grain(1).pose());
+            assert!(
+                near(p, q),
+                "{n}-gon, neighbour, step {k}: {p:?} against {q:?}"
+            );
+            match (a, b) {
+                (Step::Rolled(x), Step::Rolled(y)) => {
+                    assert_relative_eq!(x, y, max_relative = 1e-6)
+                }
+                (Step::Fell(x), Step::Fell(y)) => assert_relative_eq!(x, y, max_relative = 1e-6),
+                (Step::Rest, Step::Rest) | (Step::Wedged, Step::Wedged) => break,
+                _ => panic!("{n}-gon, neighbour, step {k}: {a:?} and {b:?}"),
+            }
+            for bed in [&closed, &parts] {
+                assert!(
+                    bed.min_gap(1) >= -TOL,
+                    "{n}-gon, neighbour, step {k}: overlap"
+                );
+            }
+            assert!(k < 59, "{n}-gon, neighbour: no rest in 60 steps");
+        }
+        assert_eq!(closed.supports(1), parts.supports(1), "{n}-gon, neighbour");
+        // To the next event: the release, past the guard.
+        let (mut closed, mut parts) = (start(false), start(true));
+        let (a, b) = (closed.step(1, None).unwrap(), parts.step(1, None).unwrap());
+        assert!(
+            matches!((a, b), (Step::Rolled(_), Step::Rolled(_))),
+            "{n}-gon: {a:?}, {b:?}"
+        );
+        let (p, q) = (closed.grain(1).pose(), parts.grain(1).pose());
+        assert!(near(p, q), "{n}-gon, to the release: {p:?} against {q:?}");
+        assert!(p.y < 1.0 + 0.5, "{n}-gon: released at {p:?}");
     }
 }

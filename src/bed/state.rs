@@ -62,6 +62,9 @@ pub struct Bed<G: Grain> {
     pub(super) clock: u64,
     /// Per grain, the clock of its last change of pose.
     pub(super) moved_at: Vec<u64>,
+    /// Whether rolls go part by part where flush landings in closed form apply
+    /// ([`Bed::set_part_by_part`]; off by default).
+    pub(super) part_by_part: bool,
     pub(super) cache: QueryCache,
 }
 
@@ -78,6 +81,7 @@ pub(super) struct QueryCache {
     pub(super) memo: bool,
     pub(super) contacts_buf: Vec<(Owner, Contact)>,
     pub(super) near_buf: Vec<usize>,
+    pub(super) circles_buf: Vec<(f64, u32)>,
     /// Per grain, the clock when [`Bed::contacts`] last ran for it (0: never), and what it
     /// found: a pair neither of whose grains moved since has the same contact, or none.
     pub(super) contacts_at: Vec<u64>,
@@ -112,6 +116,7 @@ impl<G: Grain> Bed<G> {
             grid: Grid::new(width, 2.0 * max_radius + 2.0 * tol),
             clock: 0,
             moved_at: Vec::new(),
+            part_by_part: false,
             cache: QueryCache {
                 memo: true,
                 apart_of: usize::MAX,
@@ -169,6 +174,15 @@ impl<G: Grain> Bed<G> {
         self.width = w;
         // Wall contacts change with it.
         self.cache.contacts_at.fill(0);
+    }
+
+    /// With `on`, rolls on many-sided bodies are made part by part (a contact query and a time
+    /// of impact at each landing) even where the flush landings in closed form apply
+    /// (`Grain::flush_roll`, regular polygons of at least
+    /// [`crate::kernels::polygon::FLUSH_MIN_SIDES`] sides): the two agree to the tolerance,
+    /// not bit for bit. Off by default; for comparisons.
+    pub fn set_part_by_part(&mut self, on: bool) {
+        self.part_by_part = on;
     }
 
     /// Turns the query memos on (the default) or off. Off, every contact query and every

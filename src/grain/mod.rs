@@ -21,6 +21,7 @@ pub use polygon::{Polygon, PolygonKind};
 
 pub use crate::contact::{Boundary, CONE_ANGLE_TOL, Cone, Contact, ContactPoints, STILL_SPEED};
 use crate::geom::{Pose, Sense, Vec2};
+use crate::kernels::polygon::{FlushPair, Landing};
 use crate::support::gives_support;
 
 /// A grain shape with its size and pose, as the engine drives it.
@@ -234,5 +235,26 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
         cap: f64,
     ) -> f64 {
         self.release_angle_at(pivot, sense, other, tol).min(cap)
+    }
+    /// The flush state of this grain lying on `other` along their face contact with ends
+    /// `face`, for rolls through flush landings in closed form
+    /// ([`crate::kernels::polygon::next_landing`]); `None` (the default: every shape but
+    /// regular polygons of at least [`crate::kernels::polygon::FLUSH_MIN_SIDES`] sides, both)
+    /// leaves rolls to be made part by part.
+    fn flush_pair(&self, _other: &Self, _face: (Vec2, Vec2)) -> Option<FlushPair> {
+        None
+    }
+    /// The next part of a roll of this grain, at `pose` (its orientation kept unwrapped since
+    /// `flush_pair`), on `other` from the flush state `pair`
+    /// ([`crate::kernels::polygon::next_landing`]; `guard` and `stable` as there).
+    fn flush_landing(
+        &self,
+        _pose: Pose,
+        _other: &Self,
+        _pair: FlushPair,
+        _guard: f64,
+        _stable: Option<&dyn Fn(f64, Vec2, Vec2, Vec2) -> bool>,
+    ) -> Landing {
+        Landing::Stop
     }
 }

@@ -186,6 +186,11 @@ impl Polygon {
             .with_spread(self.r * self.kind.spread)
     }
 
+    /// This regular polygon at `pose`, as the flush landings see it.
+    fn regular(&self, pose: Pose) -> k::Regular<'_> {
+        k::Regular::new(pose, self.r, &self.kind.unit)
+    }
+
     /// True when the vertices are computed when asked for ([`PolygonKind::computes_vertices`]).
     #[inline(always)]
     fn computed(&self) -> bool {
@@ -492,6 +497,29 @@ impl Grain for Polygon {
     ) -> f64 {
         // Uncapped: the exact release (never NaN, so the min with infinity is the identity).
         self.release_angle_capped(pivot, sense, other, tol, f64::INFINITY)
+    }
+
+    fn flush_pair(&self, other: &Self, face: (Vec2, Vec2)) -> Option<k::FlushPair> {
+        let many = |g: &Self| g.kind.regular && g.kind.n >= k::FLUSH_MIN_SIDES;
+        (many(self) && many(other))
+            .then(|| k::flush_pair(&self.regular(self.pose), &other.regular(other.pose), face))
+    }
+
+    fn flush_landing(
+        &self,
+        pose: Pose,
+        other: &Self,
+        pair: k::FlushPair,
+        guard: f64,
+        stable: Option<&dyn Fn(f64, Vec2, Vec2, Vec2) -> bool>,
+    ) -> k::Landing {
+        k::next_landing(
+            &self.regular(pose),
+            &other.regular(other.pose),
+            pair,
+            guard,
+            stable,
+        )
     }
 
     fn release_angle_capped(

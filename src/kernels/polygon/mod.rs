@@ -6,7 +6,8 @@
 //!
 //! One operation per file: `sat.rs` the separating-axis test and the gap, `contact.rs` the
 //! contacts (pairs and boundaries) and the support shortcut, `cast.rs` the translations'
-//! times of impact, `rotate.rs` the rotations' and the release of a roll.
+//! times of impact, `rotate.rs` the rotations' and the release of a roll, `touching.rs` the
+//! turn of a touching pair, `flush.rs` a many-sided roll's flush landings in closed form.
 
 /// Calls the kernel `$f` with the const argument `$n` when it is 3 to 6, else with 0 (the
 /// kernels' code with run-time lengths).
@@ -24,6 +25,7 @@ macro_rules! by_sides {
 
 mod cast;
 mod contact;
+mod flush;
 mod rotate;
 mod sat;
 mod touching;
@@ -34,6 +36,7 @@ pub use contact::tangent_dirs_scanned;
 pub use contact::{
     contact, contact_boundary, contact_bounded, contact_supports, tangent_dirs, touches,
 };
+pub use flush::{FLUSH_MIN_SIDES, FlushPair, Landing, Regular, flush_pair, next_landing};
 pub use rotate::{release_angle, release_angle_capped, rotate_toi, rotate_toi_boundary};
 pub use sat::{gap, gap_below, gap_dir, sat};
 

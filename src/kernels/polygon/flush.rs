@@ -1,0 +1,200 @@
+//! A regular polygon rolling on another through flush landings, in closed form (issue 38).
+//!
+//! Frames and signs: world frame; both polygons counter-clockwise, vertex k of a polygon at
+//! polar angle `angle + 2 pi k / n` about its centre, edge k from vertex k to vertex k + 1,
+//! its outward normal the edge's direction turned by -90 degrees. A is the grain that rolls,
+//! B the body it rolls on, which stays put.
+//!
+//! A roll step of A on B hands its pivot over at every landing (model.md, PMDM): the step goes
+//! on about the new pivot until its arc is used, the grain is released or stable, or it meets
+//! another body. From a **flush** state, A's edge `ka` lying on B's edge `kb` (antiparallel,
+//! within the tolerance), the shared segment ends at a vertex of A or a vertex of B on each
+//! side, and the roll turns about the end nearest A's centre in x (`Bed::roll`'s pivot rule),
+//! in the sense that lowers the centre. Both bodies being convex, the first landing of that
+//! turn is flush again:
+//!
+//! - about A's vertex, the next edge of A (beyond the vertex) comes down onto the line of B's
+//!   edge: the turn is the angle from that edge to B's edge reversed, one exterior angle of A
+//!   less the present misalignment; no other point of A reaches B first, A lying on one side
+//!   of that edge's line and B's boundary turning away from its own edge's line beyond it;
+//! - about B's vertex, A's edge comes down onto B's next edge: the turn is one exterior angle
+//!   of B less the misalignment.
+//!
+//! So each part is the angle between two known edges, without a contact query or a time of
+//! impact against B, and its gap to B stays the pivot's (a rotation about the pivot keeps its
+//! distance to the line it lies on). [`next_landing`] gives one part: its pivot, sense and
+//! landing angle, and the flush pair after it; the caller (`Bed::flush_chain`) turns the
+//! grain, stopping short of the landing as `Bed::roll` does, and deals with every other body.
+//! No part is given where B's edges at the pivot face up less than a guard: far from a
+//! release, the fall straight down stays blocked by B.
+
+use super::turned;
+use crate::geom::Pose;
+use crate::geom::{Sense, Vec2, cross, v2};
+use std::f64::consts::TAU;
+
+/// Fewest sides of both polygons for which rolls go through flush landings in closed form
+/// (`Grain::flush_pair`): above the 256 of every committed set, whose many-sided rolls keep
+/// the bits of their landings found part by part.
+pub const FLUSH_MIN_SIDES: u32 = 257;
+
+/// Most misalignment (radians) of the two edges of a flush state.
+pub const FLUSH_ANGLE: f64 = 1e-4;
+
+/// Shortest shared segment of a flush state, as a fraction of the shorter edge: below it the
+/// ends' order is a matter of rounding.
+const MIN_OVERLAP: f64 = 1e-6;
+
+/// A regular polygon: pose (centre, and polar angle of vertex 0 kept unwrapped by the
+/// caller, so that vertex indices stay), circumradius (diameters), and its vertices on the
+/// unit circle at orientation 0 (vertex k at polar angle 2 pi k / n).
+#[derive(Clone, Copy, Debug)]
+pub struct Regular<'a> {
+    pose: Pose,
+    r: f64,
+    unit: &'a [Vec2],
+    sin_cos: (f64, f64),
+}
+
+impl<'a> Regular<'a> {
+    /// The polygon with `unit` vertices at `pose`, circumradius `r`.
+    pub fn new(pose: Pose, r: f64, unit: &'a [Vec2]) -> Self {
+        Regular {
+            pose,
+            r,
+            unit,
+            sin_cos: pose.angle.sin_cos(),
+        }
+    }
+
+    /// Exterior angle (radians).
+    fn ext(&self) -> f64 {
+        TAU / self.unit.len() as f64
+    }
+
+    /// Vertex `k` (any integer: indices wrap), by the operations of the polygon's own.
+    fn vert(&self, k: i64) -> Vec2 {
+        let u = self.unit[k.rem_euclid(self.unit.len() as i64) as usize];
+        self.pose.centre() + turned(u, self.sin_cos.0, self.sin_cos.1) * self.r
+    }
+
+    /// Unit direction of edge `k`.
+    fn dir(&self, k: i64) -> Vec2 {
+        (self.vert(k + 1) - self.vert(k)).normalize()
+    }
+
+    /// The edge whose polar span (from vertex k to vertex k + 1) holds the direction of `q`
+    /// from the centre.
+    fn edge_towards(&self, q: Vec2) -> i64 {
+        let d = q - self.pose.centre();
+        ((d.y.atan2(d.x) - self.pose.angle) / self.ext()).floor() as i64
+    }
+}
+
+/// A flush state: A's edge `ka` lying on B's edge `kb` (indices of the [`Regular`]s).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FlushPair {
+    ka: i64,
+    kb: i64,
+}
+
+/// The flush pair of A and B whose face contact has ends `face`: the edges whose polar spans
+/// hold the segment's middle.
+pub fn flush_pair(a: &Regular, b: &Regular, face: (Vec2, Vec2)) -> FlushPair {
+    let mid = (face.0 + face.1) * 0.5;
+    FlushPair {
+        ka: a.edge_towards(mid),
+        kb: b.edge_towards(mid),
+    }
+}
+
+/// The next part of a roll from a flush state ([`next_landing`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Landing {
+    /// Turn about `pivot` in `sense` by up to `angle` (radians), where the next edge lands
+    /// flush: the pair `next`.
+    Part {
+        pivot: Vec2,
+        sense: Sense,
+        angle: f64,
+        next: FlushPair,
+    },
+    /// The shared segment straddles A's centre: A rests on B.
+    Stable,
+    /// A state the closed form does not take (edges misaligned by more than
+    /// [`FLUSH_ANGLE`], a segment too short, an edge facing up less than the guard, a pivot
+    /// the lowering sense does not turn about): the roll goes on part by part.
+    Stop,
+}
+
+/// The part that follows the flush state `pair` of A on B: its pivot (the end of the shared
+/// segment nearest A's centre in x), the lowering sense, and the angle to the next flush
+/// landing. With `stable` (the straddling rule for a face contact from one point to another
+/// with a normal), a segment that straddles the centre gives [`Landing::Stable`]. `guard`: the
+/// least upward component of the outward normals of B's edges at the pivot.
+pub fn next_landing(
+    a: &Regular,
+    b: &Regular,
+    pair: FlushPair,
+    guard: f64,
+    stable: Option<&dyn Fn(f64, Vec2, Vec2, Vec2) -> bool>,
+) -> Landing {
+    let FlushPair { ka, kb } = pair;
+    let (b0, b1) = (b.vert(kb), b.vert(kb + 1));
+    let lb = (b1 - b0).norm();
+    let tb = (b1 - b0) / lb;
+    let nb = v2(tb.y, -tb.x);
+    let (a0, a1) = (a.vert(ka), a.vert(ka + 1));
+    let da = (a1 - a0).normalize();
+    if da.dot(&tb) >= 0.0 || cross(da, -tb).abs() > FLUSH_ANGLE || nb.y < guard {
+        return Landing::Stop;
+    }
+    // The shared segment along B's edge, from vertex kb (t = 0) to kb + 1 (t = lb); A's edge
+    // runs the other way.
+    let (t0, t1) = ((a0 - b0).dot(&tb), (a1 - b0).dot(&tb));
+    if t0.min(lb) - t1.max(0.0) <= MIN_OVERLAP * lb.min((a1 - a0).norm()) {
+        return Landing::Stop;
+    }
+    // Each end, and whether it is A's vertex.
+    let high = if t0 < lb { (a0, true) } else { (b1, false) };
+    let low = if t1 > 0.0 { (a1, true) } else { (b0, false) };
+    let c = a.pose.centre();
+    if stable.is_some_and(|f| f(c.x, low.0, high.0, nb)) {
+        return Landing::Stable;
+    }
+    // B's edge facing up, the high end (larger t, counter-clockwise along B) is the left
+    // one, turned about counter-clockwise.
+    let at_high = (high.0.x - c.x).abs() <= (low.0.x - c.x).abs();
+    let ((pivot, of_a), sense) = if at_high {
+        (high, Sense::Ccw)
+    } else {
+        (low, Sense::Cw)
+    };
+    if Sense::lowering(c, pivot) != Some(sense) {
+        return Landing::Stop;
+    }
+    // The edge that turns, the direction it lands in, and the flush pair after the landing.
+    let (turning, onto, next) = match (of_a, at_high) {
+        (true, true) => (a.dir(ka - 1), -tb, (ka - 1, kb)),
+        (true, false) => (a.dir(ka + 1), -tb, (ka + 1, kb)),
+        (false, true) => (da, -b.dir(kb + 1), (ka, kb + 1)),
+        (false, false) => (da, -b.dir(kb - 1), (ka, kb - 1)),
+    };
+    // About B's vertex, A lands on B's next edge, which must face up too.
+    if !of_a && v2(-onto.y, onto.x).y < guard {
+        return Landing::Stop;
+    }
+    let angle = sense.sign() * cross(turning, onto).atan2(turning.dot(&onto));
+    if !(angle > 0.0 && angle < 4.0 * a.ext().max(b.ext())) {
+        return Landing::Stop;
+    }
+    Landing::Part {
+        pivot,
+        sense,
+        angle,
+        next: FlushPair {
+            ka: next.0,
+            kb: next.1,
+        },
+    }
+}
