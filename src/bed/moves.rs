@@ -57,9 +57,11 @@ enum FlushEnd {
 /// ([`Bed::flush_chain`]): the reach of the query that bounds the other bodies.
 pub const FLUSH_SWEEP: f64 = 0.1;
 
-/// Least upward component of the normal of the edge a flush landing turns on: far from a
-/// release, which needs the edge to face sideways (`FlushLimits::guard`).
-pub const FLUSH_GUARD: f64 = 0.25;
+/// Least upward component of the outward normals of the edges of the body rolled on at a
+/// flush landing's pivot (`kernels::polygon::next_landing`): far above the cone's angular
+/// tolerance, so that the fall straight down stays blocked by that body alone and the roll's
+/// release angle is infinite (`kernels::polygon::release_angle`).
+pub const FLUSH_GUARD: f64 = 0.01;
 
 /// What [`Bed::fall_clearance`] measured (diameters).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -379,7 +381,10 @@ impl<G: Grain> Bed<G> {
         let start = self.grains[i].pose();
         self.near_circles(i, start.centre(), FLUSH_SWEEP + e, &mut near);
         near.retain(|&(_, k)| k as usize != j);
+        // The grain at the chain's pose, for the kernels that meet other bodies (its pose set
+        // only when they are asked).
         let mut ghost = self.grains[i].clone();
+        let mut ghost_at = true;
         let mut pose = start;
         let (mut arc, mut reach, mut parts) = (0.0, 0.0, 0usize);
         let arc_max = rest.unwrap_or(f64::INFINITY);
@@ -420,6 +425,10 @@ impl<G: Grain> Bed<G> {
                     break;
                 }
                 close.push(k);
+                if !ghost_at {
+                    ghost.set_pose(pose);
+                    ghost_at = true;
+                }
                 let cap = hit.unwrap_or(max);
                 let o = &self.grains[k as usize];
                 if let Some(t) = rule::rotate_toi(self.rule, &ghost, p, sense, o, cap, tol)
@@ -432,6 +441,10 @@ impl<G: Grain> Bed<G> {
             for bd in boundaries {
                 if bd.distance(c) - r > span {
                     continue;
+                }
+                if !ghost_at {
+                    ghost.set_pose(pose);
+                    ghost_at = true;
                 }
                 let cap = hit.unwrap_or(max);
                 if let Some(t) = ghost.rotate_toi_boundary(p, sense, bd, cap, tol)
@@ -448,7 +461,7 @@ impl<G: Grain> Bed<G> {
                 None => (stop_short(land, STOP_SHORT * tol / lever), None),
             };
             pose = pose.rotated_about(p, sense.sign() * turn);
-            ghost.set_pose(pose);
+            ghost_at = false;
             arc = if done == Some(FlushEnd::Arc) {
                 arc_max
             } else {
@@ -461,14 +474,19 @@ impl<G: Grain> Bed<G> {
             }
             // A body brought within the tolerance: the contact query must see it.
             let c = pose.centre();
-            if close
-                .iter()
-                .any(|&k| ghost.gap_below(&self.grains[k as usize], e).is_some())
-                || boundaries
+            let walls = boundaries.iter().any(|&bd| bd.distance(c) - r <= e);
+            if !close.is_empty() || walls {
+                ghost.set_pose(pose);
+                ghost_at = true;
+                if close
                     .iter()
-                    .any(|&bd| bd.distance(c) - r <= e && -ghost.boundary_overlap(bd) <= e)
-            {
-                break FlushEnd::Handed;
+                    .any(|&k| ghost.gap_below(&self.grains[k as usize], e).is_some())
+                    || boundaries
+                        .iter()
+                        .any(|&bd| bd.distance(c) - r <= e && -ghost.boundary_overlap(bd) <= e)
+                {
+                    break FlushEnd::Handed;
+                }
             }
             pair = next;
         };

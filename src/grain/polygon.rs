@@ -188,6 +188,14 @@ impl Polygon {
 
     /// This regular polygon at `pose`, as the flush landings see it.
     fn regular(&self, pose: Pose) -> k::Regular<'_> {
+        if pose.angle.to_bits() == self.trig.0.to_bits() {
+            return k::Regular::with_sin_cos(
+                pose,
+                self.r,
+                &self.kind.unit,
+                (self.trig.1, self.trig.2),
+            );
+        }
         k::Regular::new(pose, self.r, &self.kind.unit)
     }
 

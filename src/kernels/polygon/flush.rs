@@ -59,11 +59,16 @@ pub struct Regular<'a> {
 impl<'a> Regular<'a> {
     /// The polygon with `unit` vertices at `pose`, circumradius `r`.
     pub fn new(pose: Pose, r: f64, unit: &'a [Vec2]) -> Self {
+        Self::with_sin_cos(pose, r, unit, pose.angle.sin_cos())
+    }
+
+    /// [`Regular::new`] with the sine and cosine of the pose's angle known.
+    pub fn with_sin_cos(pose: Pose, r: f64, unit: &'a [Vec2], sin_cos: (f64, f64)) -> Self {
         Regular {
             pose,
             r,
             unit,
-            sin_cos: pose.angle.sin_cos(),
+            sin_cos,
         }
     }
 
@@ -123,7 +128,8 @@ pub enum Landing {
     Stable,
     /// A state the closed form does not take (edges misaligned by more than
     /// [`FLUSH_ANGLE`], a segment too short, an edge facing up less than the guard, a pivot
-    /// the lowering sense does not turn about): the roll goes on part by part.
+    /// at or above the centre's height, or one the lowering sense does not turn about): the
+    /// roll goes on part by part.
     Stop,
 }
 
@@ -170,7 +176,9 @@ pub fn next_landing(
     } else {
         (low, Sense::Cw)
     };
-    if Sense::lowering(c, pivot) != Some(sense) {
+    // The centre above the pivot (the cap that keeps it so does not act) and the turn the
+    // lowering one.
+    if c.y <= pivot.y || Sense::lowering(c, pivot) != Some(sense) {
         return Landing::Stop;
     }
     // The edge that turns, the direction it lands in, and the flush pair after the landing.
