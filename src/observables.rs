@@ -104,10 +104,17 @@ pub fn free_surface<G: Grain>(bed: &Bed<G>) -> f64 {
     let w = bed.width();
     let cols = (w / SURFACE_COLUMN).ceil().max(1.0) as usize;
     let mut top = vec![f64::NEG_INFINITY; cols];
-    for g in bed.grains() {
+    // The highest grains first (the last deposited, as a rule): a grain whose top lies below
+    // every column it spans has found, by more than the rounding of a point on one of its
+    // edges, cannot raise one (a maximum, so the order changes nothing).
+    for g in bed.grains().iter().rev() {
         let (x0, x1) = g.x_extent();
         let k0 = ((x0 / SURFACE_COLUMN).floor().max(0.0) as usize).min(cols - 1);
         let k1 = ((x1 / SURFACE_COLUMN).floor().max(0.0) as usize).min(cols - 1);
+        let hi = g.y_extent().1;
+        if top[k0..=k1].iter().all(|&t| hi + 1e-12 <= t) {
+            continue;
+        }
         for (k, t) in top.iter_mut().enumerate().take(k1 + 1).skip(k0) {
             let a = k as f64 * SURFACE_COLUMN;
             let b = (a + SURFACE_COLUMN).min(w);

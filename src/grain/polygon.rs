@@ -212,8 +212,13 @@ impl Polygon {
         let sh = self.shape();
         let n = self.kind.n as usize;
         let mut a = 0.0;
+        // Each vertex computed once, the sum in the same order.
+        let first = sh.vert(0);
+        let mut here = first;
         for k in 0..n {
-            a += crate::geom::cross(sh.vert(k), sh.vert(if k + 1 == n { 0 } else { k + 1 }));
+            let next = if k + 1 == n { first } else { sh.vert(k + 1) };
+            a += crate::geom::cross(here, next);
+            here = next;
         }
         (0.5 * a).max(0.0)
     }
