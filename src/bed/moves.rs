@@ -121,7 +121,7 @@ impl<G: Grain> Bed<G> {
     /// How far grain `i` can fall straight down from where it is (diameters, at most
     /// `horizon`) while staying more than `tol + margin` from everything but the grains
     /// `except` (which the caller bounds otherwise): from the tangent line of its gap to
-    /// each grain the fall can meet ([`Grain::gap_dir`]: the gap after a fall `t` is at least
+    /// each grain the fall can meet ([`Grain::gap_line`]: the gap after a fall `t` is at least
     /// `gap - u_y t`, the gap being convex in the translation), and from its gap to the floor
     /// (a fall does not change its gaps to the walls). 0 when something is that close now.
     ///
@@ -189,7 +189,7 @@ impl<G: Grain> Bed<G> {
     /// `tol + margin` from grain `j` where it is, by the tangent line of their gap; infinite
     /// when the fall does not close the gap, 0 when the gap is that small now.
     pub fn pair_fall_clearance(&self, i: usize, j: usize, margin: f64) -> f64 {
-        let (gap, u) = self.grains[i].gap_dir(&self.grains[j]);
+        let (gap, u) = self.grains[i].gap_line(&self.grains[j]);
         crate::geom::fall_before_gap(gap, u.y, self.tol + margin)
     }
 

@@ -103,6 +103,13 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     /// gap at the rate `u . v` at first, and (both being convex) the gap after a translation
     /// `t v` is at least `gap + t u . v`.
     fn gap_dir(&self, other: &Self) -> (f64, Vec2);
+    /// A lower bound on the gap to `other` (diameters) and a unit `u` such that translating
+    /// this grain by `t v` leaves the gap at least `bound + t u . v`, for the free-fall
+    /// certificates' tangent lines: [`Grain::gap_dir`] by default; shapes may answer a
+    /// cheaper, lower line.
+    fn gap_line(&self, other: &Self) -> (f64, Vec2) {
+        self.gap_dir(other)
+    }
     /// The contact with `other` when their gap is at most `tol`.
     fn contact(&self, other: &Self, tol: f64) -> Option<Contact>;
     /// True exactly when [`Grain::contact`] with the same arguments is `Some`, without

@@ -224,6 +224,12 @@ impl Polygon {
     }
 }
 
+/// Largest depth of a regular polygon's edges below its circumcircle, as a fraction of its
+/// circumradius (`1 - cos(pi / n)`), for which the free-fall certificates take the circles'
+/// tangent line (`Grain::gap_line`): from 223 sides, where the circles' gap is short of the
+/// polygons' by at most 1e-4 radii, a few thousandths of the PMDM's default step.
+pub const CIRCLE_LINE_DEPTH: f64 = 1e-4;
+
 impl Grain for Polygon {
     type Kind = PolygonKind;
 
@@ -376,6 +382,21 @@ impl Grain for Polygon {
 
     fn gap_dir(&self, other: &Self) -> (f64, Vec2) {
         k::gap_dir(&self.shape(), &other.shape())
+    }
+
+    /// For two polygons that lie within [`CIRCLE_LINE_DEPTH`] of their circumcircles, the
+    /// circumcircles' line: each polygon lies inside its circle, so its gap is at least the
+    /// circles' after any translation, and the circles' gap is convex in it (so above its
+    /// tangent line). Otherwise [`Grain::gap_dir`]'s.
+    fn gap_line(&self, other: &Self) -> (f64, Vec2) {
+        let round = |g: &Self| g.kind.regular && 1.0 - g.kind.inradius <= CIRCLE_LINE_DEPTH;
+        if !(round(self) && round(other)) {
+            return self.gap_dir(other);
+        }
+        let d = self.pose.centre() - other.pose.centre();
+        let dist = d.norm();
+        let u = if dist > 0.0 { d / dist } else { v2(0.0, 1.0) };
+        (dist - self.r - other.r, u)
     }
 
     fn contact(&self, other: &Self, tol: f64) -> Option<Contact> {
