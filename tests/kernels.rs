@@ -459,6 +459,7 @@ fn flush_landings_in_closed_form_end_where_the_parts_end() {
         (1024, 0.47, 0.53, 0.04),
         (4096, R, R, 0.04),
         (4096, 0.53, 0.47, 0.02),
+        (4096, 0.3, 0.7, 0.02),
     ] {
         let kind = PolygonKind::new(n).unwrap();
         let start = |parts: bool| {
@@ -539,5 +540,54 @@ fn flush_landings_in_closed_form_end_where_the_parts_end() {
         let (p, q) = (closed.grain(1).pose(), parts.grain(1).pose());
         assert!(near(p, q), "{n}-gon, to the release: {p:?} against {q:?}");
         assert!(p.y < 1.0 + 0.5, "{n}-gon: released at {p:?}");
+    }
+}
+
+/// Issue 38: a small many-sided grain rolling down a large one in one roll to the next event
+/// (a deposit's), into the groove it makes with a third grain, ends touching both, and in
+/// steps of delta stays touching all the way down. Landings in closed form keep their
+/// pivot's gap and add the stop short's lift of the landed end, a few 1e-13 diameters a
+/// landing, which over the thousand landings of the long roll would pass the tolerance unless
+/// a part made one by one lands the end again (`FlushBounds::gap`).
+#[test]
+fn flush_landings_stay_in_contact_down_a_large_grain() {
+    use archtap::grain::PolygonKind;
+    for (n, ra, rb) in [(4096u32, 0.25, 1.5), (1024, 0.3, 1.2)] {
+        let kind = PolygonKind::new(n).unwrap();
+        let start = || {
+            let grains = vec![
+                poly(n, rb, 4.0, 1.6, 0.0),
+                poly(n, 0.5, 4.0 + rb + 0.52, 1.3, 0.1),
+                poly(n, ra, 4.03, 1.6 + rb + 0.5, 0.0),
+            ];
+            let mut bed = bed_of(ShapeSpec::polygon(n).unwrap(), kind.clone(), 8.0, grains, 2);
+            assert!(matches!(bed.step(2, None).unwrap(), Step::Fell(_)));
+            bed
+        };
+        let touching = |bed: &archtap::bed::Bed<archtap::grain::Polygon>, j: usize| {
+            let gap = bed.grain(2).gap(bed.grain(j));
+            (-TOL..=TOL).contains(&gap)
+        };
+        let mut bed = start();
+        let step = bed.step(2, None).unwrap();
+        assert!(matches!(step, Step::Rolled(_)), "{n}-gon: {step:?}");
+        assert!(
+            touching(&bed, 0) && touching(&bed, 1),
+            "{n}-gon: not in the groove"
+        );
+        let mut bed = start();
+        for k in 0..2000 {
+            match bed.step(2, Some(0.02)).unwrap() {
+                Step::Rolled(_) => {}
+                Step::Rest | Step::Wedged => break,
+                other => panic!("{n}-gon, step {k}: {other:?}"),
+            }
+            assert!(touching(&bed, 0) || touching(&bed, 1), "{n}-gon, step {k}");
+            assert!(k < 1999, "{n}-gon: no rest");
+        }
+        assert!(
+            touching(&bed, 0) && touching(&bed, 1),
+            "{n}-gon: not at rest in the groove"
+        );
     }
 }

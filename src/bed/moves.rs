@@ -15,7 +15,7 @@ use super::state::{Bed, Owner, Supports};
 use crate::error::{Error, Result};
 use crate::geom::{Sense, Vec2, perp, stop_short, v2};
 use crate::grain::{Boundary, Contact, ContactPoints, Grain};
-use crate::kernels::polygon::Landing;
+use crate::kernels::polygon::{FlushBounds, Landing};
 use crate::support::straddling;
 use smallvec::{SmallVec, smallvec};
 use std::f64::consts::{FRAC_PI_2, TAU};
@@ -391,6 +391,10 @@ impl<G: Grain> Bed<G> {
         let stable = |cx: f64, p: Vec2, q: Vec2, normal: Vec2| {
             straddling(cx, &[(0u8, Contact::face(p, q, normal, 0.0))], tol).is_some()
         };
+        let bounds = FlushBounds {
+            guard: FLUSH_GUARD,
+            gap: STOP_SHORT * tol,
+        };
         let boundaries = [
             Boundary::Floor,
             Boundary::LeftWall,
@@ -399,7 +403,7 @@ impl<G: Grain> Bed<G> {
         let end = loop {
             let check = (parts > 0).then_some(&stable as &dyn Fn(f64, Vec2, Vec2, Vec2) -> bool);
             let (p, sense, land, next) =
-                match ghost.flush_landing(pose, &self.grains[j], pair, FLUSH_GUARD, check) {
+                match ghost.flush_landing(pose, &self.grains[j], pair, bounds, check) {
                     Landing::Part {
                         pivot,
                         sense,

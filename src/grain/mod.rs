@@ -21,7 +21,7 @@ pub use polygon::{Polygon, PolygonKind};
 
 pub use crate::contact::{Boundary, CONE_ANGLE_TOL, Cone, Contact, ContactPoints, STILL_SPEED};
 use crate::geom::{Pose, Sense, Vec2};
-use crate::kernels::polygon::{FlushPair, Landing};
+use crate::kernels::polygon::{FlushBounds, FlushPair, Landing};
 use crate::support::gives_support;
 
 /// A grain shape with its size and pose, as the engine drives it.
@@ -253,13 +253,13 @@ pub trait Grain: Clone + std::fmt::Debug + Send + Sync + 'static {
     }
     /// The next part of a roll of this grain, at `pose` (its orientation kept unwrapped since
     /// `flush_pair`), on `other` from the flush state `pair`
-    /// ([`crate::kernels::polygon::next_landing`]; `guard` and `stable` as there).
+    /// ([`crate::kernels::polygon::next_landing`]; `bounds` and `stable` as there).
     fn flush_landing(
         &self,
         _pose: Pose,
         _other: &Self,
         _pair: FlushPair,
-        _guard: f64,
+        _bounds: FlushBounds,
         _stable: Option<&dyn Fn(f64, Vec2, Vec2, Vec2) -> bool>,
     ) -> Landing {
         Landing::Stop

@@ -544,14 +544,14 @@ impl Grain for Polygon {
         pose: Pose,
         other: &Self,
         pair: k::FlushPair,
-        guard: f64,
+        bounds: k::FlushBounds,
         stable: Option<&dyn Fn(f64, Vec2, Vec2, Vec2) -> bool>,
     ) -> k::Landing {
         k::next_landing(
             &self.regular(pose),
             &other.regular(other.pose),
             pair,
-            guard,
+            bounds,
             stable,
         )
     }

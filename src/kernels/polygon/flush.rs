@@ -113,6 +113,19 @@ pub fn flush_pair(a: &Regular, b: &Regular, face: (Vec2, Vec2)) -> FlushPair {
     }
 }
 
+/// What a flush state must hold for [`next_landing`] to give a part.
+#[derive(Clone, Copy, Debug)]
+pub struct FlushBounds {
+    /// Least upward component of the outward normals of B's edge under the segment and of
+    /// the edges next to it (its vertices' release directions).
+    pub guard: f64,
+    /// Largest gap (diameters) of either end of the shared segment to the other polygon's
+    /// edge: each landing in closed form keeps its pivot's gap and adds the stop short's
+    /// lift of the landed end, so a roll made only so would drift off the body; above this a
+    /// part is made one by one, whose time of impact lands the end on the body.
+    pub gap: f64,
+}
+
 /// The next part of a roll from a flush state ([`next_landing`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Landing {
@@ -136,15 +149,16 @@ pub enum Landing {
 /// The part that follows the flush state `pair` of A on B: its pivot (the end of the shared
 /// segment nearest A's centre in x), the lowering sense, and the angle to the next flush
 /// landing. With `stable` (the straddling rule for a face contact from one point to another
-/// with a normal), a segment that straddles the centre gives [`Landing::Stable`]. `guard`: the
-/// least upward component of the outward normals of B's edges at the pivot.
+/// with a normal), a segment that straddles the centre gives [`Landing::Stable`]. A state
+/// outside `bounds` gives [`Landing::Stop`].
 pub fn next_landing(
     a: &Regular,
     b: &Regular,
     pair: FlushPair,
-    guard: f64,
+    bounds: FlushBounds,
     stable: Option<&dyn Fn(f64, Vec2, Vec2, Vec2) -> bool>,
 ) -> Landing {
+    let guard = bounds.guard;
     let FlushPair { ka, kb } = pair;
     let (b0, b1) = (b.vert(kb), b.vert(kb + 1));
     let lb = (b1 - b0).norm();
@@ -152,7 +166,14 @@ pub fn next_landing(
     let nb = v2(tb.y, -tb.x);
     let (a0, a1) = (a.vert(ka), a.vert(ka + 1));
     let da = (a1 - a0).normalize();
-    if da.dot(&tb) >= 0.0 || cross(da, -tb).abs() > FLUSH_ANGLE || nb.y < guard {
+    // B's edges next to this one face up too (at a pivot within the tolerance of their
+    // vertex, the release reads them): outward normals' y is minus the directions' x.
+    if da.dot(&tb) >= 0.0
+        || cross(da, -tb).abs() > FLUSH_ANGLE
+        || nb.y < guard
+        || -b.dir(kb - 1).x < guard
+        || -b.dir(kb + 1).x < guard
+    {
         return Landing::Stop;
     }
     // The shared segment along B's edge, from vertex kb (t = 0) to kb + 1 (t = lb); A's edge
@@ -164,6 +185,19 @@ pub fn next_landing(
     // Each end, and whether it is A's vertex.
     let high = if t0 < lb { (a0, true) } else { (b1, false) };
     let low = if t1 > 0.0 { (a1, true) } else { (b0, false) };
+    // Each end's gap to the other polygon's edge line: an end of A above B's edge, an end of
+    // B below A's (A's outward normal points at B).
+    let na = v2(da.y, -da.x);
+    let gap = |(q, of_a): (Vec2, bool)| {
+        if of_a {
+            (q - b0).dot(&nb)
+        } else {
+            (q - a0).dot(&na)
+        }
+    };
+    if gap(high).max(gap(low)) > bounds.gap {
+        return Landing::Stop;
+    }
     let c = a.pose.centre();
     if stable.is_some_and(|f| f(c.x, low.0, high.0, nb)) {
         return Landing::Stable;
@@ -188,10 +222,6 @@ pub fn next_landing(
         (false, true) => (da, -b.dir(kb + 1), (ka, kb + 1)),
         (false, false) => (da, -b.dir(kb - 1), (ka, kb - 1)),
     };
-    // About B's vertex, A lands on B's next edge, which must face up too.
-    if !of_a && v2(-onto.y, onto.x).y < guard {
-        return Landing::Stop;
-    }
     let angle = sense.sign() * cross(turning, onto).atan2(turning.dot(&onto));
     if !(angle > 0.0 && angle < 4.0 * a.ext().max(b.ext())) {
         return Landing::Stop;

@@ -36,7 +36,9 @@ pub use contact::tangent_dirs_scanned;
 pub use contact::{
     contact, contact_boundary, contact_bounded, contact_supports, tangent_dirs, touches,
 };
-pub use flush::{FLUSH_MIN_SIDES, FlushPair, Landing, Regular, flush_pair, next_landing};
+pub use flush::{
+    FLUSH_MIN_SIDES, FlushBounds, FlushPair, Landing, Regular, flush_pair, next_landing,
+};
 pub use rotate::{release_angle, release_angle_capped, rotate_toi, rotate_toi_boundary};
 pub use sat::{gap, gap_below, gap_dir, sat};
 
