@@ -236,3 +236,75 @@ pub fn next_landing(
         },
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn unit(n: u32) -> Vec<Vec2> {
+        (0..n)
+            .map(|k| {
+                let a = TAU * k as f64 / n as f64;
+                v2(a.cos(), a.sin())
+            })
+            .collect()
+    }
+
+    /// Two regular polygons face to face, A above B, A's centre beyond the end of their
+    /// shared segment (right of it for `side` 1, left for -1): each landing turns A by one
+    /// exterior angle (the same for both, of as many sides), in the sense that lowers the
+    /// centre, and leaves the pair flush again on the next edges (else no part would
+    /// follow), so that the chain goes on down B.
+    #[test]
+    fn each_landing_turns_by_one_exterior_angle_and_lands_flush() {
+        for (n, ra, rb, side) in [(4096u32, 0.5, 0.5, 1.0), (1024, 0.45, 0.55, -1.0)] {
+            let u = unit(n);
+            let ext = TAU / n as f64;
+            let edge = |r: f64| 2.0 * r * (PI / n as f64).sin();
+            let dx = side * (0.5 * edge(rb) + 0.2 * edge(ra));
+            // B's edge n/4 faces straight up; A's edge 3n/4 straight down.
+            let tb = PI / 2.0 - PI * (2.0 * (n / 4) as f64 + 1.0) / n as f64;
+            let ta = -PI / 2.0 - PI * (2.0 * (3 * n / 4) as f64 + 1.0) / n as f64;
+            let (ia, ib) = ((PI / n as f64).cos() * ra, (PI / n as f64).cos() * rb);
+            let b = Regular::new(Pose::new(0.0, 0.0, tb), rb, &u);
+            let mut pose = Pose::new(dx, ia + ib, ta);
+            let a = Regular::new(pose, ra, &u);
+            // The shared segment: from A's edge end to B's.
+            let ends = (dx - side * 0.5 * edge(ra), side * 0.5 * edge(rb));
+            let mut pair = flush_pair(&a, &b, (v2(ends.0, ib), v2(ends.1, ib)));
+            let bounds = FlushBounds {
+                guard: 0.01,
+                gap: 1e-9,
+            };
+            let mut turned = 0.0;
+            for k in 0..20 {
+                let a = Regular::new(pose, ra, &u);
+                let Landing::Part {
+                    pivot,
+                    sense,
+                    angle,
+                    next,
+                } = next_landing(&a, &b, pair, bounds, None)
+                else {
+                    panic!("{n}-gon, landing {k}: no part");
+                };
+                // Rolling away from the centre's side: right of B's centre, clockwise.
+                assert_eq!(sense, if dx > 0.0 { Sense::Cw } else { Sense::Ccw });
+                assert!(
+                    (angle - ext).abs() < 1e-9,
+                    "{n}-gon, landing {k}: {angle} against {ext}"
+                );
+                pose = pose.rotated_about(pivot, sense.sign() * angle);
+                pair = next;
+                turned += angle;
+            }
+            // Twenty exterior angles down B, the centre lower and farther out.
+            assert!((turned - 20.0 * ext).abs() < 1e-9, "{n}-gon: {turned}");
+            assert!(
+                pose.y < ia + ib && pose.x.abs() > dx.abs(),
+                "{n}-gon: {pose:?}"
+            );
+        }
+    }
+}
