@@ -21,10 +21,12 @@
 //!   of B less the misalignment.
 //!
 //! So each part is the angle between two known edges, without a contact query or a time of
-//! impact against B, and its gap to B stays the pivot's (a rotation about the pivot keeps its
-//! distance to the line it lies on). [`next_landing`] gives one part: its pivot, sense and
-//! landing angle, and the flush pair after it; the caller (`Bed::flush_chain`) turns the
-//! grain, stopping short of the landing as `Bed::roll` does, and deals with every other body.
+//! impact against B, and the landed end's gap to B is the pivot's (a rotation about the pivot
+//! keeps its distance to the line it lies on) plus the lift of the part's stop short: a drift
+//! over many landings, which [`FlushBounds::gap`] bounds. [`next_landing`] gives one part:
+//! its pivot, sense and landing angle, and the flush pair after it; the caller
+//! (`Bed::flush_chain`) turns the grain, stopping short of the landing as `Bed::roll` does,
+//! and deals with every other body.
 //! No part is given where B's edges at the pivot face up less than a guard: far from a
 //! release, the fall straight down stays blocked by B.
 
