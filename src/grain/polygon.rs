@@ -384,7 +384,7 @@ impl Grain for Polygon {
         k::gap_dir(&self.shape(), &other.shape())
     }
 
-    /// For two polygons that lie within [`CIRCLE_LINE_DEPTH`] of their circumcircles, the
+    /// For two polygons that lie within `CIRCLE_LINE_DEPTH` of their circumcircles, the
     /// circumcircles' line: each polygon lies inside its circle, so its gap is at least the
     /// circles' after any translation, and the circles' gap is convex in it (so above its
     /// tangent line). Otherwise [`Grain::gap_dir`]'s.

@@ -142,7 +142,7 @@ pub enum Landing {
     /// The shared segment straddles A's centre: A rests on B.
     Stable,
     /// A state the closed form does not take (edges misaligned by more than
-    /// [`FLUSH_ANGLE`], a segment too short, an edge facing up less than the guard, a pivot
+    /// `FLUSH_ANGLE`, a segment too short, an edge facing up less than the guard, a pivot
     /// at or above the centre's height, or one the lowering sense does not turn about): the
     /// roll goes on part by part.
     Stop,
