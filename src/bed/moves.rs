@@ -312,7 +312,8 @@ impl<G: Grain> Bed<G> {
             let c = self.grains[i].pose().centre();
             let go_on = contacts.iter().any(|(_, ct)| ct.constrains())
                 && straddling(c.x, &contacts, self.tol).is_none();
-            // Flush landings on a many-sided body in closed form, while nothing else is near.
+            // Flush landings on a many-sided body in closed form (other bodies met by their
+            // times of impact, as part by part).
             if go_on && let Some(ch) = self.flush_chain(i, &contacts, rest) {
                 self.cache.contacts_buf = contacts;
                 done += ch.arc;
