@@ -10,12 +10,12 @@
 //! overlaps by at most [`crate::support::graze_depth`] (3/4 of the tolerance) and end a
 //! move there, never deeper.
 
+use super::flush::FlushEnd;
 use super::rule;
 use super::state::{Bed, Owner, Supports};
 use crate::error::{Error, Result};
 use crate::geom::{Sense, Vec2, perp, stop_short, v2};
 use crate::grain::{Boundary, Contact, ContactPoints, Grain};
-use crate::kernels::polygon::{FlushBounds, Landing};
 use crate::support::straddling;
 use smallvec::{SmallVec, smallvec};
 use std::f64::consts::{FRAC_PI_2, TAU};
@@ -29,39 +29,6 @@ pub const MAX_SETTLE_MOVES: usize = 200_000;
 /// Cap on the pivot hand-overs one roll step goes on through ([`Bed::roll_on`]); a regular
 /// 4096-gon rolling an arc of 0.1 passes about 130.
 pub const MAX_HAND_OVERS: usize = 10_000;
-
-/// What a chain of flush landings did ([`Bed::flush_chain`]).
-struct Flush {
-    /// Arc its centre travelled (diameters).
-    arc: f64,
-    /// Farthest any point of the grain travelled, bounded part by part (diameters).
-    reach: f64,
-    /// Why it ended.
-    end: FlushEnd,
-}
-
-/// How a chain of flush landings ended.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum FlushEnd {
-    /// The step's arc is used.
-    Arc,
-    /// It met another body: the step ends.
-    Met,
-    /// The grain is stable on the body it rolls on.
-    Stable,
-    /// At a landing, for the roll to go on part by part.
-    Handed,
-}
-
-/// Farthest (diameters) any point of a grain travels in one chain of flush landings
-/// ([`Bed::flush_chain`]): the reach of the query that bounds the other bodies.
-pub const FLUSH_SWEEP: f64 = 0.1;
-
-/// Least upward component of the outward normals of the edges of the body rolled on at a
-/// flush landing's pivot (`kernels::polygon::next_landing`): far above the cone's angular
-/// tolerance, so that the fall straight down stays blocked by that body alone and the roll's
-/// release angle is infinite (`kernels::polygon::release_angle`).
-pub const FLUSH_GUARD: f64 = 0.01;
 
 /// What [`Bed::fall_clearance`] measured (diameters).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -343,164 +310,6 @@ impl<G: Grain> Bed<G> {
             }
         }
         Ok(Step::Rolled(done))
-    }
-
-    /// The parts of a roll of grain `i` whose only contact, `contacts`, is a face on one
-    /// grain, made as flush landings in closed form ([`Grain::flush_landing`]) with the arc
-    /// `rest` left (`None`: to the next event), and the grain moved to where they end; `None`
-    /// when its shapes have no such roll or no part can be made.
-    ///
-    /// Each part is the turn `Bed::roll` would make next against the body rolled on, and the
-    /// others are met as it meets them: the grains within [`FLUSH_SWEEP`] of it (by their
-    /// circumcircles, a lower bound on the gap, less what the grain travelled so far) and the
-    /// boundaries within a part's reach are tested with the turn's time of impact, and a
-    /// grain that a part brings within the tolerance and [`GAP_SLACK`] ends the chain there
-    /// (the next part's contact query then finds it, as part by part). The chain ends at the
-    /// arc's end, at a contact with another body (the step's end), when the grain is stable,
-    /// or, for the roll to go on part by part, before a part would take it farther than
-    /// [`FLUSH_SWEEP`] in all or where the closed form does not apply.
-    fn flush_chain(
-        &mut self,
-        i: usize,
-        contacts: &[(Owner, Contact)],
-        rest: Option<f64>,
-    ) -> Option<Flush> {
-        let [(Owner::Grain(j), ct)] = contacts else {
-            return None;
-        };
-        let ContactPoints::Face { a, b } = ct.points() else {
-            return None;
-        };
-        let j = *j;
-        if self.part_by_part {
-            return None;
-        }
-        let mut pair = self.grains[i].flush_pair(&self.grains[j], (a, b))?;
-        let (tol, e) = (self.tol, self.tol + GAP_SLACK);
-        let r = self.grains[i].radius();
-        let mut near = std::mem::take(&mut self.cache.circles_buf);
-        let start = self.grains[i].pose();
-        self.near_circles(i, start.centre(), FLUSH_SWEEP + e, &mut near);
-        near.retain(|&(_, k)| k as usize != j);
-        // The grain at the chain's pose, for the kernels that meet other bodies (its pose set
-        // only when they are asked).
-        let mut ghost = self.grains[i].clone();
-        let mut ghost_at = true;
-        let mut pose = start;
-        let (mut arc, mut reach, mut parts) = (0.0, 0.0, 0usize);
-        let arc_max = rest.unwrap_or(f64::INFINITY);
-        let stable = |cx: f64, p: Vec2, q: Vec2, normal: Vec2| {
-            straddling(cx, &[(0u8, Contact::face(p, q, normal, 0.0))], tol).is_some()
-        };
-        let bounds = FlushBounds {
-            guard: FLUSH_GUARD,
-            gap: STOP_SHORT * tol,
-        };
-        let boundaries = [
-            Boundary::Floor,
-            Boundary::LeftWall,
-            Boundary::RightWall(self.width),
-        ];
-        let end = loop {
-            let check = (parts > 0).then_some(&stable as &dyn Fn(f64, Vec2, Vec2, Vec2) -> bool);
-            let (p, sense, land, next) =
-                match ghost.flush_landing(pose, &self.grains[j], pair, bounds, check) {
-                    Landing::Part {
-                        pivot,
-                        sense,
-                        angle,
-                        next,
-                    } => (pivot, sense, angle, next),
-                    Landing::Stable => break FlushEnd::Stable,
-                    Landing::Stop => break FlushEnd::Handed,
-                };
-            let arm = (pose.centre() - p).norm();
-            let lever = arm + r;
-            let max = land.min((arc_max - arc) / arm);
-            if reach + max * lever > FLUSH_SWEEP {
-                break FlushEnd::Handed;
-            }
-            // The other bodies this part may reach: the first meeting, and the grains it may
-            // bring near.
-            let span = max * lever + e;
-            let mut hit: Option<f64> = None;
-            let mut close: SmallVec<[u32; 4]> = SmallVec::new();
-            for &(lb, k) in near.iter() {
-                if lb - reach > span {
-                    break;
-                }
-                close.push(k);
-                if !ghost_at {
-                    ghost.set_pose(pose);
-                    ghost_at = true;
-                }
-                let cap = hit.unwrap_or(max);
-                let o = &self.grains[k as usize];
-                if let Some(t) = rule::rotate_toi(self.rule, &ghost, p, sense, o, cap, tol)
-                    && hit.is_none_or(|h| t < h)
-                {
-                    hit = Some(t);
-                }
-            }
-            let c = pose.centre();
-            for bd in boundaries {
-                if bd.distance(c) - r > span {
-                    continue;
-                }
-                if !ghost_at {
-                    ghost.set_pose(pose);
-                    ghost_at = true;
-                }
-                let cap = hit.unwrap_or(max);
-                if let Some(t) = ghost.rotate_toi_boundary(p, sense, bd, cap, tol)
-                    && hit.is_none_or(|h| t < h)
-                {
-                    hit = Some(t);
-                }
-            }
-            let (turn, done) = match hit {
-                // Touching another body now (rounding): part by part decides.
-                Some(t) if t <= 0.0 => break FlushEnd::Handed,
-                Some(t) => (stop_short(t, STOP_SHORT * tol / lever), Some(FlushEnd::Met)),
-                None if land > max => (max, Some(FlushEnd::Arc)),
-                None => (stop_short(land, STOP_SHORT * tol / lever), None),
-            };
-            pose = pose.rotated_about(p, sense.sign() * turn);
-            ghost_at = false;
-            arc = if done == Some(FlushEnd::Arc) {
-                arc_max
-            } else {
-                arc + turn * arm
-            };
-            reach += turn * lever;
-            parts += 1;
-            if let Some(end) = done {
-                break end;
-            }
-            // A body brought within the tolerance: the contact query must see it.
-            let c = pose.centre();
-            let walls = boundaries.iter().any(|&bd| bd.distance(c) - r <= e);
-            if !close.is_empty() || walls {
-                ghost.set_pose(pose);
-                ghost_at = true;
-                if close
-                    .iter()
-                    .any(|&k| ghost.gap_below(&self.grains[k as usize], e).is_some())
-                    || boundaries
-                        .iter()
-                        .any(|&bd| bd.distance(c) - r <= e && -ghost.boundary_overlap(bd) <= e)
-                {
-                    break FlushEnd::Handed;
-                }
-            }
-            pair = next;
-        };
-        self.cache.circles_buf = near;
-        if parts == 0 {
-            return None;
-        }
-        self.set_pose(i, pose);
-        Some(Flush { arc, reach, end })
     }
 
     fn fall(
