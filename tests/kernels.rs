@@ -455,7 +455,9 @@ fn a_roll_step_goes_on_through_pivot_hand_overs() {
 fn flush_landings_in_closed_form_end_where_the_parts_end() {
     use archtap::grain::PolygonKind;
     for (n, ra, rb, delta) in [
-        (257u32, R, R, 0.05),
+        (129u32, R, R, 0.05),
+        (256, R, R, 0.04),
+        (256, 0.47, 0.53, 0.04),
         (1024, 0.47, 0.53, 0.04),
         (4096, R, R, 0.04),
         (4096, 0.53, 0.47, 0.02),
@@ -552,7 +554,7 @@ fn flush_landings_in_closed_form_end_where_the_parts_end() {
 #[test]
 fn flush_landings_stay_in_contact_down_a_large_grain() {
     use archtap::grain::PolygonKind;
-    for (n, ra, rb) in [(4096u32, 0.25, 1.5), (1024, 0.3, 1.2)] {
+    for (n, ra, rb) in [(4096u32, 0.25, 1.5), (1024, 0.3, 1.2), (256, 0.3, 1.2)] {
         let kind = PolygonKind::new(n).unwrap();
         let start = || {
             let grains = vec![

@@ -718,7 +718,7 @@ fn many_sided_polygons_rest_before_and_after_taps() {
 /// different sizes, grains touching both a wall and a neighbour.
 #[test]
 fn many_sided_polygons_rest_at_high_dispersion() {
-    for n in [64, 512] {
+    for n in [64, 256, 512] {
         shape_rests(&format!("polygon:{n}"), 150, 8.0, 3, 0.5);
     }
 }

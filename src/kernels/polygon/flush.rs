@@ -36,9 +36,10 @@ use crate::geom::{Sense, Vec2, cross, v2};
 use std::f64::consts::TAU;
 
 /// Fewest sides of both polygons for which rolls go through flush landings in closed form
-/// (`Grain::flush_pair`): above the 256 of every committed set, whose many-sided rolls keep
-/// the bits of their landings found part by part.
-pub const FLUSH_MIN_SIDES: u32 = 257;
+/// (`Grain::flush_pair`): 129, so the 256-gons take it and the committed sets of up to 128
+/// sides keep the bits of their landings found part by part (the closed form agrees with
+/// them to 1e-7 diameters, but rounds differently).
+pub const FLUSH_MIN_SIDES: u32 = 129;
 
 /// Most misalignment (radians) of the two edges of a flush state.
 pub const FLUSH_ANGLE: f64 = 1e-4;
