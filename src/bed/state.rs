@@ -178,7 +178,7 @@ impl<G: Grain> Bed<G> {
 
     /// With `on`, rolls on many-sided bodies are made part by part (a contact query and a time
     /// of impact at each landing) even where the flush landings in closed form apply
-    /// (`Grain::flush_roll`, regular polygons of at least
+    /// (`Grain::flush_pair`, regular polygons of at least
     /// [`crate::kernels::polygon::FLUSH_MIN_SIDES`] sides): the two agree to the tolerance,
     /// not bit for bit. Off by default; for comparisons.
     pub fn set_part_by_part(&mut self, on: bool) {
