@@ -32,6 +32,10 @@ pub const MAX_WALL_MARGIN: f64 = 1000.0;
 /// Width (diameters) of the columns over which the free surface is averaged.
 pub const SURFACE_COLUMN: f64 = 1.0;
 
+/// How far (diameters) a grain's top must lie below every column it spans for the free
+/// surface to skip it: more than the rounding of a point on one of its edges.
+pub const SURFACE_SKIP_SLACK: f64 = 1e-12;
+
 /// An axis-aligned rectangle (diameters).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Window {
@@ -112,7 +116,7 @@ pub fn free_surface<G: Grain>(bed: &Bed<G>) -> f64 {
         let k0 = ((x0 / SURFACE_COLUMN).floor().max(0.0) as usize).min(cols - 1);
         let k1 = ((x1 / SURFACE_COLUMN).floor().max(0.0) as usize).min(cols - 1);
         let hi = g.y_extent().1;
-        if top[k0..=k1].iter().all(|&t| hi + 1e-12 <= t) {
+        if top[k0..=k1].iter().all(|&t| hi + SURFACE_SKIP_SLACK <= t) {
             continue;
         }
         for (k, t) in top.iter_mut().enumerate().take(k1 + 1).skip(k0) {

@@ -61,6 +61,11 @@ impl<G: Grain> Ghost<G> {
         }
         &self.grain
     }
+
+    /// The chain's pose changed: the copy's pose is set again when next asked.
+    fn moved(&mut self) {
+        self.fresh = false;
+    }
 }
 
 /// One part of a chain: the turn about `pivot` in `sense` of at most `max` (radians), no
@@ -162,7 +167,7 @@ impl<G: Grain> Bed<G> {
                 None => (stop_short(land, STOP_SHORT * tol / lever), None),
             };
             pose = pose.rotated_about(pivot, sense.sign() * turn);
-            ghost.fresh = false;
+            ghost.moved();
             arc = if done == Some(FlushEnd::Arc) {
                 arc_max
             } else {
@@ -248,14 +253,5 @@ impl<G: Grain> Bed<G> {
             .iter()
             .any(|&k| g.gap_below(&self.grains[k as usize], e).is_some())
             || walls.iter().any(|&bd| -g.boundary_overlap(bd) <= e)
-    }
-
-    /// The floor and the two walls.
-    fn boundaries(&self) -> [Boundary; 3] {
-        [
-            Boundary::Floor,
-            Boundary::LeftWall,
-            Boundary::RightWall(self.width),
-        ]
     }
 }

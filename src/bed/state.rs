@@ -485,16 +485,21 @@ impl<G: Grain> Bed<G> {
             });
     }
 
+    /// The floor and the two walls.
+    pub(super) fn boundaries(&self) -> [Boundary; 3] {
+        [
+            Boundary::Floor,
+            Boundary::LeftWall,
+            Boundary::RightWall(self.width),
+        ]
+    }
+
     /// Smallest gap between grain `i` and anything (negative: overlap depth).
     pub fn min_gap(&self, i: usize) -> f64 {
         let g = &self.grains[i];
         let mut m = f64::INFINITY;
         self.for_each_neighbour(i, |j| m = m.min(g.gap(&self.grains[j])));
-        for b in [
-            Boundary::Floor,
-            Boundary::LeftWall,
-            Boundary::RightWall(self.width),
-        ] {
+        for b in self.boundaries() {
             m = m.min(-g.boundary_overlap(b));
         }
         m
@@ -517,13 +522,10 @@ impl<G: Grain> Bed<G> {
     /// bounds keep them from overlapping that much ([`Grain::gap_below`]).
     pub fn overlaps_anything(&self, i: usize) -> bool {
         let g = &self.grains[i];
-        let boundary = [
-            Boundary::Floor,
-            Boundary::LeftWall,
-            Boundary::RightWall(self.width),
-        ]
-        .into_iter()
-        .any(|b| -g.boundary_overlap(b) < -self.tol);
+        let boundary = self
+            .boundaries()
+            .into_iter()
+            .any(|b| -g.boundary_overlap(b) < -self.tol);
         let (p, h) = (g.pose(), self.grid.cell());
         boundary
             || !self.grid.all_in(p.x - h, p.y - h, p.x + h, p.y + h, |j| {
